@@ -1,0 +1,38 @@
+cmake_minimum_required(VERSION 3.25)
+project(canopy VERSION 0.1.0 DESCRIPTION "Behavior trees for robot fleets, split over DDS" LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(CANOPY_WERROR "Treat warnings as errors (CI builds with this on)" OFF)
+option(CANOPY_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+option(CANOPY_TESTS "Build the tests" ON)
+option(CANOPY_BENCH "Build the benchmarks" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(CanopyWarnings)
+
+find_package(fmt REQUIRED CONFIG)
+find_package(nlohmann_json 3.10 REQUIRED CONFIG)
+find_package(CLI11 REQUIRED CONFIG)
+
+add_subdirectory(grammar)
+add_subdirectory(stdlib)
+add_subdirectory(compiler)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/CMakeLists.txt)
+  add_subdirectory(runtime)
+endif()
+add_subdirectory(cli)
+
+if(CANOPY_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(CANOPY_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,24 @@
+#pragma once
+/// The subcommands of `canopy`. Each registers its options on the CLI11 app
+/// and returns the function that runs it; the function returns the exit
+/// status: 0 success, 1 the program has errors, 2 usage or I/O error.
+
+#include <CLI/CLI.hpp>
+#include <functional>
+
+namespace canopy::cli {
+
+using Command = std::function<int()>;
+
+/// Options every compiling subcommand shares.
+struct FrontEndOptions {
+  std::string diagnostics = "text";  ///< text | json
+  std::string color = "auto";        ///< auto | always | never
+  std::vector<std::string> nodeManifests;
+};
+void addFrontEndOptions(CLI::App& app, FrontEndOptions& options);
+
+Command addCheck(CLI::App& app);
+Command addCompile(CLI::App& app);
+
+}  // namespace canopy::cli

@@ -1,0 +1,64 @@
+#pragma once
+/// One run of the compiler front end: the stages in order, each named, so
+/// `--emit=STAGE` can stop after any of them.
+///
+///   parse  read the root file and every module it imports, build ASTs
+///   check  resolve names, check types and placement (sema.h)
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "canopy/compiler/ast.h"
+#include "canopy/compiler/diagnostics.h"
+#include "canopy/compiler/parse.h"
+#include "canopy/compiler/sema.h"
+
+namespace canopy {
+
+struct CompileOptions {
+  ParseOptions parse;
+  /// User-node manifests (JSON written by the runtime's node registry), whose
+  /// nodes are declared as if a module declared them.
+  std::vector<std::string> nodeManifests;
+};
+
+class Compilation {
+ public:
+  explicit Compilation(CompileOptions options = {});
+
+  /// Stage `parse` from a file on disk. Returns false when the root file
+  /// cannot be read (a usage error, reported in `ioError()`); syntax errors
+  /// go to diags().
+  bool parseFile(const std::string& path);
+  /// Stage `parse` from text (tests, the fuzzer, stdin).
+  void parseText(const std::string& path, std::string text);
+  /// Stage `check`. Runs only if parsing found no errors.
+  bool check();
+
+  SourceManager& sources() { return sources_; }
+  DiagnosticEngine& diags() { return diags_; }
+  const std::string& ioError() const { return ioError_; }
+  const ast::Module& root() const { return *modules_.at(rootIndex_); }
+  ast::Module& root() { return *modules_.at(rootIndex_); }
+  const Program* program() const { return program_.get(); }
+  /// All modules, imports first and the root module last.
+  std::vector<ast::Module*> modules() const;
+
+ private:
+  void loadPrelude();
+  void loadManifests();
+  size_t load(const std::string& path, std::string text);
+  void resolveImports(size_t moduleIndex);
+
+  CompileOptions options_;
+  SourceManager sources_;
+  DiagnosticEngine diags_;
+  std::vector<std::unique_ptr<ast::Module>> modules_;
+  std::vector<std::string> loadedKeys_;  ///< per module: canonical path or std name
+  size_t rootIndex_ = 0;
+  std::string ioError_;
+  std::unique_ptr<Program> program_;
+};
+
+}  // namespace canopy

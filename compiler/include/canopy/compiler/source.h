@@ -1,0 +1,73 @@
+#pragma once
+/// Source files and positions. Every AST node and diagnostic points into a
+/// SourceManager by (file, line, column); lines and columns are 1-based and
+/// columns count Unicode code points, as an editor shows them.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace canopy {
+
+using FileId = uint32_t;
+inline constexpr FileId kNoFile = UINT32_MAX;
+
+struct SourcePos {
+  uint32_t line = 0;    ///< 1-based; 0 means "no position"
+  uint32_t column = 0;  ///< 1-based, in code points
+
+  friend auto operator<=>(const SourcePos&, const SourcePos&) = default;
+};
+
+struct SourceRange {
+  FileId file = kNoFile;
+  SourcePos begin;
+  SourcePos end;  ///< exclusive
+
+  bool valid() const { return file != kNoFile && begin.line != 0; }
+  friend auto operator<=>(const SourceRange&, const SourceRange&) = default;
+};
+
+/// Spans from the start of `a` to the end of `b` (same file).
+SourceRange join(const SourceRange& a, const SourceRange& b);
+
+class SourceFile {
+ public:
+  SourceFile(FileId id, std::string path, std::string text);
+
+  FileId id() const { return id_; }
+  const std::string& path() const { return path_; }
+  const std::string& text() const { return text_; }
+  uint32_t lineCount() const { return static_cast<uint32_t>(lineStarts_.size()); }
+  /// The text of a 1-based line, without its line terminator.
+  std::string_view line(uint32_t line) const;
+
+ private:
+  FileId id_;
+  std::string path_;
+  std::string text_;
+  std::vector<uint32_t> lineStarts_;
+};
+
+/// Owns every file a compilation reads, so ranges stay valid to the end.
+class SourceManager {
+ public:
+  FileId add(std::string path, std::string text);
+  const SourceFile& file(FileId id) const { return *files_.at(id); }
+  size_t size() const { return files_.size(); }
+
+ private:
+  std::vector<std::unique_ptr<SourceFile>> files_;
+};
+
+/// Reads a whole file. Returns false and sets `error` for a missing file, a
+/// directory or an unreadable one.
+bool readFile(const std::string& path, std::string& out, std::string& error);
+
+/// Checks that `text` is valid UTF-8. On failure reports the position of the
+/// first bad byte.
+bool validateUtf8(std::string_view text, SourcePos& badAt);
+
+}  // namespace canopy
