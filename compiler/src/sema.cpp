@@ -83,7 +83,8 @@ class Analyzer {
     for (Module* m : modules_) checkConstsAndVars(*m);
     for (Module* m : modules_) checkTrees(*m);
     checkRecursion();
-    lintUnused();
+    // Lints are noise next to errors: they run only on a correct program.
+    if (!diags_.hasErrors()) lintUnused();
     return std::move(program_);
   }
 
@@ -206,6 +207,11 @@ class Analyzer {
     }
   }
 
+  /// Records that the file of `at` uses `s`, for the unused-import lint.
+  void noteUse(const Symbol* s, const SourceRange& at) {
+    if (s && at.file != s->module) moduleUses_.insert({at.file, s->module});
+  }
+
   Symbol* lookupGlobal(const std::string& name) const {
     auto it = globals_.find(name);
     return it == globals_.end() ? nullptr : it->second;
@@ -246,6 +252,7 @@ class Analyzer {
                s && (s->kind == SymbolKind::OpaqueType || s->kind == SymbolKind::RobotType)) {
       t = s->type;
       ++s->reads;
+      noteUse(s, ref.range);
     } else {
       if (ref.name.name.empty()) return Type::error();
       auto& d = diags_.report(DiagCode::E0102, ref.name.range, "unknown type `{}`", ref.name.name);
@@ -313,6 +320,7 @@ class Analyzer {
     Symbol* s = lookupGlobal(name.name);
     if (s && s->kind == SymbolKind::RobotType) {
       ++s->reads;
+      noteUse(s, name.range);
       return s;
     }
     if (name.name.empty()) return nullptr;
@@ -610,6 +618,7 @@ class Analyzer {
     }
     n.symbol = s;
     ++s->reads;
+    noteUse(s, n.range);
     switch (s->kind) {
       case SymbolKind::Const:
       case SymbolKind::LocalVar:
@@ -743,6 +752,7 @@ class Analyzer {
       return std::nullopt;
     }
     ++out.target->reads;
+    noteUse(out.target, out.nameRange);
     c.target = out.target;
     return out;
   }
@@ -956,7 +966,7 @@ class Analyzer {
   void bindArgs(std::vector<Arg>& args, const std::vector<Port>& ports, const std::string& callee,
                 const char* what, Scope& scope, const SourceRange& callRange) {
     std::vector<const Arg*> bound(ports.size(), nullptr);
-    bool sawNamed = false;
+    bool sawNamed = false, rejected = false;
     size_t positional = 0;
     for (Arg& a : args) {
       int index = -1;
@@ -966,6 +976,7 @@ class Analyzer {
           if (ports[i].name.name == a.name->name) index = static_cast<int>(i);
         }
         if (index < 0) {
+          rejected = true;
           std::vector<std::string> names;
           for (const Port& p : ports) names.push_back(p.name.name);
           auto& d = diags_.report(DiagCode::E0108, a.name->range, "the {} `{}` has no port `{}`",
@@ -975,6 +986,7 @@ class Analyzer {
           }
         }
       } else if (sawNamed) {
+        rejected = true;
         diags_.report(DiagCode::E0112, a.range,
                       "positional arguments come before named ones");
       } else if (positional < ports.size()) {
@@ -1000,7 +1012,8 @@ class Analyzer {
     }
     for (size_t i = 0; i < ports.size(); ++i) {
       const Port& p = ports[i];
-      if (!bound[i] && p.dir == PortDir::In && !p.defaultValue) {
+      // A rejected argument was probably meant for the missing port.
+      if (!bound[i] && p.dir == PortDir::In && !p.defaultValue && !rejected) {
         diags_.report(DiagCode::E0110, callRange, "the {} `{}` needs `{}` ({})", what, callee,
                       p.name.name, portTypes_[&p].str())
             .notes.push_back({p.range, "the port is declared here"});
@@ -1551,9 +1564,7 @@ class Analyzer {
         if (d->kind != DeclKind::Import) continue;
         auto& imp = d->as<ImportDecl>();
         if (imp.resolved == kNoFile) continue;
-        bool used = std::any_of(program_->symbols.begin(), program_->symbols.end(),
-                                [&](const Symbol& s) { return s.module == imp.resolved && s.reads; });
-        if (!used) {
+        if (!moduleUses_.count({m->file, imp.resolved})) {
           diags_.report(DiagCode::W0003, imp.targetRange, "nothing from `{}` is used", imp.target);
         }
       }
@@ -1568,6 +1579,7 @@ class Analyzer {
   std::map<const Port*, Type> portTypes_;
   std::vector<Symbol*> treeLocals_;
   std::map<const TreeDecl*, std::vector<std::pair<const TreeDecl*, SourceRange>>> calls_;
+  std::set<std::pair<FileId, FileId>> moduleUses_;  ///< (using file, used module)
   SourceRange fleetRange_;
   TreeContext ctx_;
 };

@@ -1,0 +1,69 @@
+#!/usr/bin/env bash
+# canopy's two set-up commands, for a fresh Debian 12 (bookworm) machine:
+#
+#   sudo ./setup.sh demo   install what is missing, build, run the main job
+#   sudo ./setup.sh test   install what is missing, build (warnings are errors), run every test
+#
+# Installing is idempotent: packages already present are skipped, and an
+# existing build directory is reused. BUILD_DIR overrides ./build.
+set -euo pipefail
+
+cd "$(dirname "$0")"
+mode=${1:-}
+build=${BUILD_DIR:-build}
+
+packages=(
+  cmake ninja-build g++ make pkg-config
+  antlr4 libantlr4-runtime-dev uuid-dev          # the .task parser (ANTLR 4.7.2 tool, 4.9 runtime)
+  libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools  # DDS between agents
+  libompl-dev libeigen3-dev                      # the simulated fleet
+  libfmt-dev nlohmann-json3-dev libcli11-dev     # formatting, JSON, command line
+  libgtest-dev libbenchmark-dev                  # tests and benchmarks
+  clang libclang-rt-14-dev                       # the libFuzzer target
+  graphviz                                       # canopy graph
+)
+
+usage() {
+  sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
+  exit 2
+}
+
+install_missing() {
+  local missing=()
+  for p in "${packages[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  if ((${#missing[@]} == 0)); then
+    echo "setup: all ${#packages[@]} packages are installed"
+    return
+  fi
+  echo "setup: installing ${missing[*]}"
+  local sudo=""
+  ((EUID == 0)) || sudo=sudo
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+}
+
+build() {
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+  cmake --build "$build" -j"$(nproc)"
+}
+
+case "$mode" in
+  demo)
+    install_missing
+    build
+    "$build/cli/canopy" check examples/patrol/patrol.task
+    "$build/cli/canopy" compile --emit=split examples/patrol/patrol.task
+    ;;
+  test)
+    install_missing
+    build -DCANOPY_WERROR=ON
+    echo "setup: checking that every .task file is formatted"
+    "$build/cli/canopy" fmt --check examples/*/*.task stdlib/std/*.task
+    echo "setup: fuzzing the front end for 60 s"
+    tests/fuzz/run.sh 60
+    ctest --test-dir "$build" --output-on-failure -j"$(nproc)"
+    ;;
+  *) usage ;;
+esac
