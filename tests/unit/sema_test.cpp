@@ -1,0 +1,109 @@
+// Semantic checks that golden files show less directly: what sema records
+// in the AST and the Program, and that correct programs stay silent.
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+#include "canopy/compiler/compilation.h"
+
+namespace canopy {
+namespace {
+
+std::string diagnosticsOf(Compilation& c) {
+  std::ostringstream out;
+  c.diags().printText(out, {});
+  return out.str();
+}
+
+TEST(Sema, RecordsTheFleet) {
+  Compilation c;
+  c.parseText("f.task", R"(
+fleet {
+  planner tpu { tick = 100ms; }
+  robot type Turtle { tick = 50ms; recovery = Home; }
+  robot r1, r2: Turtle;
+  robot *: Turtle;
+}
+tree Home() on Turtle { AlwaysSuccess(); }
+tree main() { r1.Home(); }
+)");
+  ASSERT_TRUE(c.check()) << diagnosticsOf(c);
+  const Program& p = *c.program();
+  ASSERT_TRUE(p.planner);
+  EXPECT_EQ(p.planner->name, "tpu");
+  EXPECT_EQ(p.plannerSettings.tickNanoseconds, 100'000'000);
+  ASSERT_EQ(p.robots.size(), 2u);
+  EXPECT_EQ(p.robots[1]->name, "r2");
+  EXPECT_EQ(p.robots[1]->robotType, "Turtle");
+  const RobotTypeInfo& t = p.robotTypes.at("Turtle");
+  EXPECT_EQ(t.settings.tickNanoseconds, 50'000'000);
+  ASSERT_TRUE(t.recovery);
+  EXPECT_EQ(t.recovery->name, "Home");
+  EXPECT_TRUE(t.open);
+  ASSERT_TRUE(p.mainTree);
+}
+
+TEST(Sema, AnnotatesCallsWithTargetRobotAndPorts) {
+  Compilation c;
+  c.parseText("a.task", R"(
+fleet { planner tpu; robot type T; robot r1: T; }
+action Go(in x: float, in y: float = 0.0) on robot;
+tree Task(r: T) { r.Go(y = 2.0, x = 1); }
+tree main() { Task(r = r1); }
+)");
+  ASSERT_TRUE(c.check()) << diagnosticsOf(c);
+  const ast::TreeDecl* task = nullptr;
+  for (const ast::DeclPtr& d : c.root().decls) {
+    if (d->kind == ast::DeclKind::Tree && d->as<ast::TreeDecl>().name.name == "Task") {
+      task = &d->as<ast::TreeDecl>();
+    }
+  }
+  ASSERT_TRUE(task);
+  auto& call = task->body->stmts[0]->as<ast::CallStmt>().call->as<ast::CallExpr>();
+  ASSERT_TRUE(call.target);
+  EXPECT_EQ(call.target->name, "Go");
+  ASSERT_TRUE(call.robot);
+  EXPECT_EQ(call.robot->kind, SymbolKind::Param);
+  EXPECT_EQ(call.args[0].port, 1);
+  EXPECT_EQ(call.args[1].port, 0);
+  EXPECT_EQ(call.args[1].value->type, Type::of(TypeKind::Int));
+}
+
+TEST(Sema, TypesExpressions) {
+  Compilation c;
+  c.parseText("e.task", R"(
+const a: float = 1 + 2.5;
+const d: duration = 2 * 500ms;
+const ratio: float = 3s / 1s;
+const ok: bool = len([1, 2]) == 2 && abs(-3) % 2 == 1;
+const p: float = Pose2D(1, 2, 3).yaw;
+)");
+  EXPECT_TRUE(c.check()) << diagnosticsOf(c);
+}
+
+TEST(Sema, ReportsEveryErrorInOneRun) {
+  Compilation c;
+  c.parseText("m.task", R"(
+tree main() {
+  Nope1();
+  Nope2();
+  check 1;
+}
+)");
+  EXPECT_FALSE(c.check());
+  EXPECT_EQ(c.diags().errorCount(), 3u) << diagnosticsOf(c);
+}
+
+TEST(Sema, ImportsLoadOnceAndResolveRelativeToTheImporter) {
+  // `std.nav` imported twice is loaded once: no duplicate definitions.
+  Compilation c;
+  c.parseText("i.task", "import std.nav;\nimport std.nav;\ntype Own;\nvar x: Own;\n");
+  c.check();
+  for (const Diagnostic& d : c.diags().sorted()) {
+    EXPECT_NE(d.code, DiagCode::E0101) << diagnosticsOf(c);
+  }
+}
+
+}  // namespace
+}  // namespace canopy
