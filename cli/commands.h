@@ -20,5 +20,6 @@ void addFrontEndOptions(CLI::App& app, FrontEndOptions& options);
 
 Command addCheck(CLI::App& app);
 Command addCompile(CLI::App& app);
+Command addFmt(CLI::App& app);
 
 }  // namespace canopy::cli

@@ -19,6 +19,7 @@ add_library(canopy::parse ALIAS canopy_parse)
 add_library(canopy_compiler STATIC
   src/ast_printer.cpp
   src/compilation.cpp
+  src/formatter.cpp
   src/sema.cpp
 )
 target_link_libraries(canopy_compiler
