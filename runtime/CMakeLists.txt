@@ -1,0 +1,33 @@
+# canopy::runtime — the behavior-tree engine: tree specs, blackboard, expressions, user nodes,
+# tick loop, remote channels and the transition log. Depends on fmt and nlohmann_json only.
+#
+# A shared library, so the program and the node plugins it dlopen()s share one node registry
+# and one copy of every type's RTTI.
+
+add_library(canopy_runtime SHARED
+  src/blackboard.cpp
+  src/clock.cpp
+  src/expression.cpp
+  src/node_kind.cpp
+  src/registry.cpp
+  src/remote_channel.cpp
+  src/status.cpp
+  src/text_util.cpp
+  src/transition_log.cpp
+  src/tree.cpp
+  src/tree_spec.cpp
+  src/user_node.cpp
+  src/value.cpp
+)
+add_library(canopy::runtime ALIAS canopy_runtime)
+target_include_directories(canopy_runtime PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(canopy_runtime
+  PUBLIC fmt::fmt
+  PRIVATE nlohmann_json::nlohmann_json canopy::warnings ${CMAKE_DL_LIBS})
+target_compile_features(canopy_runtime PUBLIC cxx_std_20)
+
+# Scripted leaves for the engine's own tests and the conformance suite; not installed.
+add_library(canopy_runtime_testing STATIC testing/src/scripted_nodes.cpp)
+add_library(canopy::runtime_testing ALIAS canopy_runtime_testing)
+target_include_directories(canopy_runtime_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/testing/include)
+target_link_libraries(canopy_runtime_testing PUBLIC canopy::runtime PRIVATE canopy::warnings)

@@ -1,0 +1,19 @@
+#pragma once
+
+#include <cstdint>
+
+#include "canopy/runtime/tree_spec.h"
+
+namespace canopy::runtime::detail {
+
+/// Every check of validateTree except expression bytecode; sibling-name uniqueness only when
+/// asked (it hashes every name, the only part that is not a plain linear scan).
+void checkStructure(const TreeSpec& spec, bool check_sibling_names);
+
+/// A Parallel/ParallelAll threshold with negative values counted from the number of children.
+std::int64_t resolveThreshold(std::int64_t threshold, std::int64_t children);
+
+/// Number of children of node i.
+std::int64_t childCount(const TreeSpec& spec, std::uint32_t i);
+
+}  // namespace canopy::runtime::detail

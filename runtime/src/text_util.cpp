@@ -1,0 +1,293 @@
+#include "text_util.h"
+
+#include <fmt/format.h>
+
+#include <charconv>
+#include <cmath>
+
+#include "canopy/runtime/tree_spec.h"
+#include "type_dispatch.h"
+
+namespace canopy::runtime::detail {
+
+std::string formatDouble(double value) {
+  if (std::isnan(value)) return "nan";
+  if (std::isinf(value)) return value < 0 ? "-inf" : "inf";
+  char buffer[64];
+  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
+  std::string text(buffer, result.ptr);
+  if (text.find_first_of(".e") == std::string::npos) text += ".0";
+  return text;
+}
+
+std::string formatDuration(Duration value) {
+  const std::int64_t ns = value.count();
+  struct Unit {
+    std::int64_t size;
+    const char* suffix;
+  };
+  constexpr Unit kUnits[] = {{1'000'000'000, "s"}, {1'000'000, "ms"}, {1'000, "us"}};
+  for (const Unit& u : kUnits) {
+    if (ns != 0 && ns % u.size == 0) return fmt::format("{}{}", ns / u.size, u.suffix);
+  }
+  return fmt::format("{}ns", ns);
+}
+
+void appendQuoted(std::string& out, std::string_view text) {
+  out += '"';
+  for (char c : text) {
+    switch (c) {
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      default:
+        out += c;
+    }
+  }
+  out += '"';
+}
+
+namespace {
+
+std::string formatPose(const Pose2D& p) {
+  return fmt::format("({}, {}, {})", formatDouble(p.x), formatDouble(p.y), formatDouble(p.yaw));
+}
+
+template <class T>
+std::string formatElement(const T& v) {
+  if constexpr (std::is_same_v<T, bool>) {
+    return v ? "true" : "false";
+  } else if constexpr (std::is_same_v<T, std::int64_t>) {
+    return std::to_string(v);
+  } else if constexpr (std::is_same_v<T, double>) {
+    return formatDouble(v);
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    std::string out;
+    appendQuoted(out, v);
+    return out;
+  } else if constexpr (std::is_same_v<T, Duration>) {
+    return formatDuration(v);
+  } else {
+    return formatPose(v);
+  }
+}
+
+}  // namespace
+
+std::string formatValue(const Value& value) {
+  return std::visit(
+      [&]<class T>(const T& v) -> std::string {
+        if constexpr (std::is_same_v<T, std::monostate>) {
+          return "";
+        } else if constexpr (requires {
+                               v.size();
+                               typename T::value_type;
+                             } &&
+                             !std::is_same_v<T, std::string>) {
+          if (v.empty()) return fmt::format("[:{}]", typeName({value.type()->base, false}));
+          std::string out = "[";
+          for (std::size_t i = 0; i < v.size(); ++i) {
+            if (i) out += ", ";
+            out += formatElement<typename T::value_type>(v[i]);
+          }
+          return out + "]";
+        } else {
+          return formatElement<T>(v);
+        }
+      },
+      value.storage());
+}
+
+void Scanner::skipSpaces() {
+  while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t')) ++pos_;
+}
+
+bool Scanner::consume(char c) {
+  if (peek() != c) return false;
+  ++pos_;
+  return true;
+}
+
+void Scanner::expect(char c) {
+  if (!consume(c)) {
+    const char found = peek();
+    throw SpecError(found == '\0' ? fmt::format("expected '{}' at the end of the line", c)
+                                  : fmt::format("expected '{}', found '{}'", c, found));
+  }
+}
+
+std::string_view Scanner::word(std::string_view stops) {
+  skipSpaces();
+  const std::size_t start = pos_;
+  while (pos_ < text_.size() && text_[pos_] != ' ' && text_[pos_] != '\t' &&
+         stops.find(text_[pos_]) == std::string_view::npos) {
+    ++pos_;
+  }
+  return text_.substr(start, pos_ - start);
+}
+
+std::string Scanner::quoted() {
+  expect('"');
+  std::string out;
+  while (true) {
+    if (pos_ >= text_.size()) throw SpecError("unterminated string");
+    const char c = text_[pos_++];
+    if (c == '"') return out;
+    if (c != '\\') {
+      out += c;
+      continue;
+    }
+    if (pos_ >= text_.size()) throw SpecError("unterminated string");
+    const char e = text_[pos_++];
+    switch (e) {
+      case 'n':
+        out += '\n';
+        break;
+      case 't':
+        out += '\t';
+        break;
+      case '"':
+        out += '"';
+        break;
+      case '\\':
+        out += '\\';
+        break;
+      default:
+        throw SpecError(fmt::format("unknown escape '\\{}' in string", e));
+    }
+  }
+}
+
+double Scanner::floating() {
+  const std::string_view token = word();
+  const Value v = number(token, ValueType{BaseType::Float, false});
+  return *v.get<double>();
+}
+
+Value Scanner::number(std::string_view token, std::optional<ValueType> expected) {
+  if (token.empty()) throw SpecError("expected a value");
+  const bool want_float = expected && expected->base == BaseType::Float;
+  if (token == "inf" || token == "-inf" || token == "nan") {
+    const double v = token == "nan" ? std::nan("") : (token[0] == '-' ? -INFINITY : INFINITY);
+    return Value(v);
+  }
+  std::int64_t integer = 0;
+  const char* begin = token.data();
+  const char* end = token.data() + token.size();
+  auto [ptr, ec] = std::from_chars(begin, end, integer);
+  if (ec == std::errc() && ptr == end) {
+    if (want_float) return Value(static_cast<double>(integer));
+    return Value(integer);
+  }
+  if (ec == std::errc() && ptr != begin) {
+    const std::string_view unit(ptr, static_cast<std::size_t>(end - ptr));
+    std::int64_t scale = 0;
+    if (unit == "ns") scale = 1;
+    if (unit == "us") scale = 1'000;
+    if (unit == "ms") scale = 1'000'000;
+    if (unit == "s") scale = 1'000'000'000;
+    if (unit == "min") scale = 60'000'000'000;
+    if (scale != 0) return Value(Duration{integer * scale});
+  }
+  double floating = 0;
+  auto [fptr, fec] = std::from_chars(begin, end, floating);
+  if (fec == std::errc() && fptr == end) return Value(floating);
+  throw SpecError(fmt::format("'{}' is not a value", token));
+}
+
+Value Scanner::scalar(std::optional<ValueType> expected) {
+  const char c = peek();
+  if (c == '"') return Value(quoted());
+  if (c == '(') {
+    ++pos_;
+    Pose2D p;
+    p.x = floating();
+    expect(',');
+    p.y = floating();
+    expect(',');
+    p.yaw = floating();
+    expect(')');
+    return Value(p);
+  }
+  const std::string_view token = word();
+  if (token == "true") return Value(true);
+  if (token == "false") return Value(false);
+  return number(token, expected);
+}
+
+namespace {
+
+template <class T>
+bool appendElement(std::vector<T>& out, const Value& v) {
+  if (const T* e = v.get<T>()) {
+    out.push_back(*e);
+    return true;
+  }
+  if constexpr (std::is_same_v<T, double>) {
+    if (const std::int64_t* i = v.get<std::int64_t>()) {
+      out.push_back(static_cast<double>(*i));
+      return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
+Value Scanner::literal(std::optional<ValueType> expected) {
+  if (peek() != '[') {
+    Value v = scalar(expected);
+    return v;
+  }
+  ++pos_;
+  if (consume(':')) {
+    const std::string_view name = word();
+    expect(']');
+    const auto element = typeFromName(name);
+    if (!element || element->is_array) throw SpecError(fmt::format("'{}' is not a type", name));
+    return Value::zero({element->base, true});
+  }
+  std::vector<Value> elements;
+  if (!consume(']')) {
+    do {
+      std::optional<ValueType> element_type;
+      if (expected) element_type = ValueType{expected->base, false};
+      elements.push_back(scalar(element_type));
+    } while (consume(','));
+    expect(']');
+  }
+  if (elements.empty()) {
+    if (!expected) throw SpecError("an empty array needs its type: write [:int]");
+    return Value::zero(*expected);
+  }
+  // The element type: the expected one, else the first element's (ints widen to floats).
+  BaseType base = expected ? expected->base : elements[0].type()->base;
+  if (!expected && base == BaseType::Int) {
+    for (const Value& e : elements) {
+      if (e.type()->base == BaseType::Float) base = BaseType::Float;
+    }
+  }
+  return visitType({base, true}, [&]<class A>(std::type_identity<A>) -> Value {
+    if constexpr (std::is_same_v<A, std::any> || std::is_same_v<A, std::string> ||
+                  !requires { typename A::value_type; }) {
+      throw SpecError("arrays of opaque values do not exist");
+    } else {
+      A out;
+      for (const Value& e : elements) {
+        if (!appendElement(out, e)) throw SpecError("array elements must all have one type");
+      }
+      return Value(std::move(out));
+    }
+  });
+}
+
+}  // namespace canopy::runtime::detail

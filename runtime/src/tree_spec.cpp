@@ -1,0 +1,476 @@
+#include "canopy/runtime/tree_spec.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <unordered_set>
+
+#include "spec_check.h"
+#include "text_util.h"
+
+namespace canopy::runtime {
+
+std::int32_t BlackboardSpec::find(std::string_view name) const {
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    if (slots[i].name == name) return static_cast<std::int32_t>(i);
+  }
+  return -1;
+}
+
+namespace detail {
+
+std::int64_t resolveThreshold(std::int64_t threshold, std::int64_t children) {
+  return threshold < 0 ? std::max<std::int64_t>(children + threshold + 1, 0) : threshold;
+}
+
+std::int64_t childCount(const TreeSpec& spec, std::uint32_t i) {
+  std::int64_t count = 0;
+  for (std::uint32_t c = i + 1; c < spec.nodes[i].end; c = spec.nodes[c].end) ++count;
+  return count;
+}
+
+namespace {
+
+std::string describeNode(const TreeSpec& spec, std::uint32_t i) {
+  return fmt::format("node {} '{}' ({})", i, spec.nodes[i].name, kindInfo(spec.nodes[i].kind).name);
+}
+
+void checkBlackboard(const BlackboardSpec& bb) {
+  std::unordered_set<std::string_view> names;
+  for (const SlotSpec& s : bb.slots) {
+    if (s.name.empty()) throw SpecError("a blackboard slot has no name");
+    if (!names.insert(s.name).second) {
+      throw SpecError(fmt::format("blackboard slot '{}' is declared twice", s.name));
+    }
+    if (s.type.base == BaseType::Opaque) {
+      if (s.type.is_array) throw SpecError(fmt::format("slot '{}': no opaque arrays", s.name));
+      if (s.opaque_type.empty()) {
+        throw SpecError(fmt::format("opaque slot '{}' names no type", s.name));
+      }
+      if (!s.initial.empty()) {
+        throw SpecError(fmt::format("opaque slot '{}' cannot have an initial value", s.name));
+      }
+      continue;
+    }
+    if (s.initial.empty()) continue;
+    const ValueType held = *s.initial.type();
+    const bool widened =
+        s.type == ValueType{BaseType::Float, false} && held == ValueType{BaseType::Int, false};
+    if (held != s.type && !widened) {
+      throw SpecError(fmt::format("slot '{}' is {} but its initial value is {}", s.name,
+                                  typeName(s.type), typeName(held)));
+    }
+  }
+}
+
+void checkSlotIndex(const TreeSpec& spec, std::int32_t slot, const std::string& where) {
+  if (slot < 0 || static_cast<std::size_t>(slot) >= spec.blackboard.slots.size()) {
+    throw SpecError(fmt::format("{}: slot {} does not exist", where, slot));
+  }
+}
+
+void checkNode(const TreeSpec& spec, std::uint32_t i, std::vector<int>& channel_users) {
+  const NodeSpec& n = spec.nodes[i];
+  const KindInfo& k = kindInfo(n.kind);
+  const std::int64_t children = childCount(spec, i);
+  if (children < k.min_children || (k.max_children >= 0 && children > k.max_children)) {
+    throw SpecError(fmt::format(
+        "{} has {} children; it takes {}{}", describeNode(spec, i), children, k.min_children,
+        k.max_children < 0                 ? " or more"
+        : k.max_children == k.min_children ? ""
+                                           : fmt::format(" to {}", k.max_children)));
+  }
+  if (k.uses_expression &&
+      (n.expression < 0 || static_cast<std::size_t>(n.expression) >= spec.expressions.size())) {
+    throw SpecError(fmt::format("{} refers to expression {}, which does not exist",
+                                describeNode(spec, i), n.expression));
+  }
+  if (k.uses_channel) {
+    if (n.channel < 0 || static_cast<std::size_t>(n.channel) >= spec.channels.size()) {
+      throw SpecError(fmt::format("{} refers to channel {}, which does not exist",
+                                  describeNode(spec, i), n.channel));
+    }
+    const ChannelSpec& ch = spec.channels[static_cast<std::size_t>(n.channel)];
+    const ChannelRole want =
+        n.kind == NodeKind::ActionClient ? ChannelRole::Client : ChannelRole::Server;
+    if (ch.role != want) {
+      throw SpecError(
+          fmt::format("{} uses channel '{}' of the wrong role", describeNode(spec, i), ch.name));
+    }
+    if (channel_users[static_cast<std::size_t>(n.channel)]++ > 0) {
+      throw SpecError(fmt::format("{}: channel '{}' is already used by another node",
+                                  describeNode(spec, i), ch.name));
+    }
+  }
+  switch (n.kind) {
+    case NodeKind::Parallel: {
+      const std::int64_t success = resolveThreshold(n.count, children);
+      const std::int64_t failure = resolveThreshold(n.count2, children);
+      if (success > children || failure > children) {
+        throw SpecError(fmt::format("{}: thresholds success={} failure={} exceed its {} children",
+                                    describeNode(spec, i), n.count, n.count2, children));
+      }
+      break;
+    }
+    case NodeKind::ParallelAll:
+      if (resolveThreshold(n.count, children) > children) {
+        throw SpecError(fmt::format("{}: max_failures={} exceeds its {} children",
+                                    describeNode(spec, i), n.count, children));
+      }
+      break;
+    case NodeKind::UserNode:
+      if (n.user_type.empty()) {
+        throw SpecError(fmt::format("{} names no user node type", describeNode(spec, i)));
+      }
+      for (const PortBinding& p : n.ports) {
+        if (p.slot >= 0) {
+          checkSlotIndex(spec, p.slot, fmt::format("{} port '{}'", describeNode(spec, i), p.port));
+        } else if (p.constant.empty()) {
+          throw SpecError(
+              fmt::format("{} port '{}' is bound to nothing", describeNode(spec, i), p.port));
+        }
+      }
+      break;
+    default:
+      break;
+  }
+}
+
+}  // namespace
+
+void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
+  if (spec.version != kTreeSpecVersion) {
+    throw SpecError(fmt::format("tree spec version {} is not supported (this runtime reads {})",
+                                spec.version, kTreeSpecVersion));
+  }
+  if (spec.nodes.empty()) throw SpecError("the tree has no nodes");
+  checkBlackboard(spec.blackboard);
+  for (const ChannelSpec& ch : spec.channels) {
+    for (std::int32_t s : ch.command_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
+    for (std::int32_t s : ch.state_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
+  }
+  const std::uint32_t n = static_cast<std::uint32_t>(spec.nodes.size());
+  if (spec.nodes[0].end != n) throw SpecError("the root's subtree must span every node");
+  std::vector<std::uint32_t> open;  // ends of the enclosing subtrees
+  std::vector<int> channel_users(spec.channels.size(), 0);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const NodeSpec& node = spec.nodes[i];
+    if (static_cast<int>(node.kind) >= kNodeKindCount) {
+      throw SpecError(fmt::format("node {} has unknown kind {}", i, static_cast<int>(node.kind)));
+    }
+    while (!open.empty() && open.back() <= i) open.pop_back();
+    if (node.end <= i || node.end > n || (!open.empty() && node.end > open.back())) {
+      throw SpecError(
+          fmt::format("{}: end {} breaks the pre-order nesting", describeNode(spec, i), node.end));
+    }
+    if (node.name.empty() || node.name.find_first_of("/ \t\n") != std::string::npos) {
+      throw SpecError(
+          fmt::format("node {}: name '{}' must be non-empty without '/' or spaces", i, node.name));
+    }
+    open.push_back(node.end);
+    checkNode(spec, i, channel_users);
+  }
+  if (!check_sibling_names) return;
+  for (std::uint32_t i = 0; i < n; ++i) {
+    std::unordered_set<std::string_view> names;
+    for (std::uint32_t c = i + 1; c < spec.nodes[i].end; c = spec.nodes[c].end) {
+      if (!names.insert(spec.nodes[c].name).second) {
+        throw SpecError(fmt::format("{} has two children named '{}'", describeNode(spec, i),
+                                    spec.nodes[c].name));
+      }
+    }
+  }
+}
+
+}  // namespace detail
+
+void validateTree(const TreeSpec& spec) {
+  detail::checkStructure(spec, true);
+  for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
+    const NodeSpec& n = spec.nodes[i];
+    if (!kindInfo(n.kind).uses_expression) continue;
+    try {
+      verifyExpression(
+          spec.expressions[static_cast<std::size_t>(n.expression)], spec.blackboard,
+          n.kind == NodeKind::Condition ? ExpressionUse::Condition : ExpressionUse::Script);
+    } catch (const SpecError& e) {
+      throw SpecError(fmt::format("node {} '{}': {}", i, n.name, e.what()));
+    }
+  }
+}
+
+TreeBuilder::TreeBuilder(std::string host) {
+  spec_.host = std::move(host);
+}
+
+TreeBuilder& TreeBuilder::tickPeriod(Duration period) {
+  spec_.tick_period = period;
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::slot(std::string name, Value initial) {
+  if (initial.empty()) throw SpecError(fmt::format("slot '{}' needs a value or a type", name));
+  const ValueType type = *initial.type();
+  return slot(std::move(name), type, std::move(initial));
+}
+
+TreeBuilder& TreeBuilder::slot(std::string name, ValueType type, Value initial) {
+  if (spec_.blackboard.find(name) >= 0) {
+    throw SpecError(fmt::format("slot '{}' is declared twice", name));
+  }
+  spec_.blackboard.slots.push_back({std::move(name), type, {}, std::move(initial), false});
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::opaqueSlot(std::string name, std::string opaque_type) {
+  slot(std::move(name), ValueType{BaseType::Opaque, false});
+  spec_.blackboard.slots.back().opaque_type = std::move(opaque_type);
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::parameter(std::string name, Value initial) {
+  slot(std::move(name), std::move(initial));
+  spec_.blackboard.slots.back().is_parameter = true;
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::channel(std::string name, ChannelRole role,
+                                  const std::vector<std::string>& command_slots,
+                                  const std::vector<std::string>& state_slots) {
+  ChannelSpec ch{std::move(name), role, {}, {}};
+  auto resolve = [&](const std::string& slot_name) {
+    const std::int32_t s = spec_.blackboard.find(slot_name);
+    if (s < 0) throw SpecError(fmt::format("channel '{}': no slot '{}'", ch.name, slot_name));
+    return s;
+  };
+  for (const auto& s : command_slots) ch.command_slots.push_back(resolve(s));
+  for (const auto& s : state_slots) ch.state_slots.push_back(resolve(s));
+  spec_.channels.push_back(std::move(ch));
+  return *this;
+}
+
+NodeSpec& TreeBuilder::open(NodeKind kind, std::string name) {
+  if (!spec_.nodes.empty() && open_.empty()) {
+    throw SpecError(fmt::format("node '{}' would be a second root", name));
+  }
+  const auto index = static_cast<std::uint32_t>(spec_.nodes.size());
+  NodeSpec& n = spec_.nodes.emplace_back();
+  n.kind = kind;
+  n.name = std::move(name);
+  for (const KindParam& p : kindInfo(kind).params) {
+    switch (p.field) {
+      case ParamField::Count:
+        n.count = p.default_value;
+        break;
+      case ParamField::Count2:
+        n.count2 = p.default_value;
+        break;
+      case ParamField::Flag:
+        n.flag = p.default_value != 0;
+        break;
+      case ParamField::Duration:
+        n.duration = Duration{p.default_value};
+        break;
+    }
+  }
+  if (kindInfo(kind).category == KindCategory::Leaf) {
+    n.end = index + 1;
+  } else {
+    open_.push_back(index);
+  }
+  return n;
+}
+
+void TreeBuilder::closeFinishedDecorators() {
+  while (!open_.empty()) {
+    const std::uint32_t top = open_.back();
+    if (kindInfo(spec_.nodes[top].kind).category != KindCategory::Decorator) return;
+    if (spec_.nodes.size() <= top + 1) return;  // still waiting for its child
+    closeNode();
+  }
+}
+
+void TreeBuilder::closeNode() {
+  spec_.nodes[open_.back()].end = static_cast<std::uint32_t>(spec_.nodes.size());
+  open_.pop_back();
+}
+
+TreeBuilder& TreeBuilder::node(NodeKind kind, std::string name) {
+  open(kind, std::move(name));
+  if (kindInfo(kind).category == KindCategory::Leaf) closeFinishedDecorators();
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::doc(std::string text) {
+  if (spec_.nodes.empty()) throw SpecError("doc() before any node");
+  spec_.nodes.back().doc = std::move(text);
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::end() {
+  if (open_.empty()) throw SpecError("end() with no open composite");
+  const NodeSpec& top = spec_.nodes[open_.back()];
+  if (kindInfo(top.kind).category == KindCategory::Decorator) {
+    throw SpecError(fmt::format("end() while decorator '{}' still has no child", top.name));
+  }
+  closeNode();
+  closeFinishedDecorators();
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::sequenceWithMemory(std::string name) {
+  return node(NodeKind::SequenceWithMemory, std::move(name));
+}
+TreeBuilder& TreeBuilder::reactiveSequence(std::string name) {
+  return node(NodeKind::ReactiveSequence, std::move(name));
+}
+TreeBuilder& TreeBuilder::reactiveFallback(std::string name) {
+  return node(NodeKind::ReactiveFallback, std::move(name));
+}
+TreeBuilder& TreeBuilder::parallel(std::string name, std::int64_t success_threshold,
+                                   std::int64_t failure_threshold) {
+  NodeSpec& n = open(NodeKind::Parallel, std::move(name));
+  n.count = success_threshold;
+  n.count2 = failure_threshold;
+  return *this;
+}
+TreeBuilder& TreeBuilder::parallelAll(std::string name, std::int64_t max_failures) {
+  open(NodeKind::ParallelAll, std::move(name)).count = max_failures;
+  return *this;
+}
+TreeBuilder& TreeBuilder::ifThenElse(std::string name) {
+  return node(NodeKind::IfThenElse, std::move(name));
+}
+TreeBuilder& TreeBuilder::whileDoElse(std::string name) {
+  return node(NodeKind::WhileDoElse, std::move(name));
+}
+TreeBuilder& TreeBuilder::recovery(std::string name, std::int64_t number_of_retries) {
+  open(NodeKind::Recovery, std::move(name)).count = number_of_retries;
+  return *this;
+}
+TreeBuilder& TreeBuilder::pipelineSequence(std::string name) {
+  return node(NodeKind::PipelineSequence, std::move(name));
+}
+TreeBuilder& TreeBuilder::roundRobin(std::string name) {
+  return node(NodeKind::RoundRobin, std::move(name));
+}
+TreeBuilder& TreeBuilder::inverter(std::string name) {
+  return node(NodeKind::Inverter, std::move(name));
+}
+TreeBuilder& TreeBuilder::forceSuccess(std::string name) {
+  return node(NodeKind::ForceSuccess, std::move(name));
+}
+TreeBuilder& TreeBuilder::forceFailure(std::string name) {
+  return node(NodeKind::ForceFailure, std::move(name));
+}
+TreeBuilder& TreeBuilder::repeat(std::string name, std::int64_t cycles) {
+  open(NodeKind::Repeat, std::move(name)).count = cycles;
+  return *this;
+}
+TreeBuilder& TreeBuilder::retry(std::string name, std::int64_t attempts) {
+  open(NodeKind::RetryUntilSuccessful, std::move(name)).count = attempts;
+  return *this;
+}
+TreeBuilder& TreeBuilder::keepRunningUntilFailure(std::string name) {
+  return node(NodeKind::KeepRunningUntilFailure, std::move(name));
+}
+TreeBuilder& TreeBuilder::timeout(std::string name, Duration limit) {
+  open(NodeKind::Timeout, std::move(name)).duration = limit;
+  return *this;
+}
+TreeBuilder& TreeBuilder::delay(std::string name, Duration wait) {
+  open(NodeKind::Delay, std::move(name)).duration = wait;
+  return *this;
+}
+TreeBuilder& TreeBuilder::runOnce(std::string name, bool then_skip) {
+  open(NodeKind::RunOnce, std::move(name)).flag = then_skip;
+  return *this;
+}
+TreeBuilder& TreeBuilder::rateController(std::string name, Duration period) {
+  open(NodeKind::RateController, std::move(name)).duration = period;
+  return *this;
+}
+TreeBuilder& TreeBuilder::alwaysSuccess(std::string name) {
+  return node(NodeKind::AlwaysSuccess, std::move(name));
+}
+TreeBuilder& TreeBuilder::alwaysFailure(std::string name) {
+  return node(NodeKind::AlwaysFailure, std::move(name));
+}
+TreeBuilder& TreeBuilder::sleep(std::string name, Duration duration) {
+  open(NodeKind::Sleep, std::move(name)).duration = duration;
+  closeFinishedDecorators();
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::script(std::string name, std::string_view assembly) {
+  Expression e = assembleExpression(assembly, spec_.blackboard);
+  open(NodeKind::Script, std::move(name)).expression =
+      static_cast<std::int32_t>(spec_.expressions.size());
+  spec_.expressions.push_back(std::move(e));
+  closeFinishedDecorators();
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::condition(std::string name, std::string_view assembly) {
+  Expression e = assembleExpression(assembly, spec_.blackboard);
+  open(NodeKind::Condition, std::move(name)).expression =
+      static_cast<std::int32_t>(spec_.expressions.size());
+  spec_.expressions.push_back(std::move(e));
+  closeFinishedDecorators();
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::user(std::string name, std::string type,
+                               const std::vector<std::pair<std::string, std::string>>& bindings) {
+  std::vector<PortBinding> ports;
+  for (const auto& [port, text] : bindings) {
+    PortBinding b{port, -1, {}};
+    if (text.starts_with('$')) {
+      b.slot = spec_.blackboard.find(std::string_view(text).substr(1));
+      if (b.slot < 0) {
+        throw SpecError(fmt::format("node '{}' port '{}': no slot '{}'", name, port, text));
+      }
+    } else {
+      detail::Scanner sc(text);
+      b.constant = sc.literal();
+      if (!sc.atEnd()) {
+        throw SpecError(
+            fmt::format("node '{}' port '{}': '{}' is not a literal", name, port, text));
+      }
+    }
+    ports.push_back(std::move(b));
+  }
+  NodeSpec& n = open(NodeKind::UserNode, std::move(name));
+  n.user_type = std::move(type);
+  n.ports = std::move(ports);
+  closeFinishedDecorators();
+  return *this;
+}
+
+std::int32_t TreeBuilder::channelIndex(std::string_view name) const {
+  for (std::size_t i = 0; i < spec_.channels.size(); ++i) {
+    if (spec_.channels[i].name == name) return static_cast<std::int32_t>(i);
+  }
+  throw SpecError(fmt::format("no channel named '{}'", name));
+}
+
+TreeBuilder& TreeBuilder::actionClient(std::string name, std::string_view channel) {
+  const std::int32_t index = channelIndex(channel);
+  open(NodeKind::ActionClient, std::move(name)).channel = index;
+  closeFinishedDecorators();
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::serverRoot(std::string name, std::string_view channel) {
+  const std::int32_t index = channelIndex(channel);
+  open(NodeKind::ServerRoot, std::move(name)).channel = index;
+  return *this;
+}
+
+TreeSpec TreeBuilder::build() {
+  while (!open_.empty()) end();
+  validateTree(spec_);
+  return spec_;
+}
+
+}  // namespace canopy::runtime
