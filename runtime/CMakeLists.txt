@@ -15,6 +15,7 @@ add_library(canopy_runtime SHARED
   src/text_util.cpp
   src/transition_log.cpp
   src/tree.cpp
+  src/tree_format.cpp
   src/tree_spec.cpp
   src/user_node.cpp
   src/value.cpp

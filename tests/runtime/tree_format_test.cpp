@@ -1,0 +1,124 @@
+#include "canopy/runtime/tree_format.h"
+
+#include <gtest/gtest.h>
+
+#include "test_support.h"
+
+namespace canopy::runtime {
+namespace {
+
+using namespace std::chrono_literals;
+
+TreeSpec sampleSpec() {
+  TreeBuilder b("robot1");
+  b.tickPeriod(50ms)
+      .slot("battery", 0.5)
+      .slot("docked", false)
+      .slot("i", std::int64_t{0})
+      .slot("goals", Value(std::vector<Pose2D>{{1, 2, 0}, {3.5, -4, 1.25}}))
+      .slot("names", ValueType{BaseType::String, true})
+      .slot("label", std::string("say \"hi\"\n"))
+      .slot("wait", Duration{1500us})
+      .opaqueSlot("path", "Path")
+      .parameter("robot", std::string("r1"))
+      .channel("/robot1/nav", ChannelRole::Client, {"goals"}, {"battery"});
+  b.sequence("root")
+      .doc("Patrol; then rest.")
+      .condition("low", "load battery; push.f 0.2; lt.f; and.jump +3; load docked; not")
+      .script("next", "load i; push.i 1; add.i; len goals; mod.i; store i")
+      .parallel("both", -1, 1)
+      .user("move", "ScriptedAction", {{"script", "\"RS\""}})
+      .actionClient("go", "/robot1/nav")
+      .end()
+      .timeout("limit", 2s)
+      .delay("later", 10ms)
+      .sleep("nap", 1us)
+      .runOnce("once", false)
+      .alwaysSuccess("ok")
+      .end();
+  TreeSpec spec = b.build();
+  spec.expressions[0].source = "battery < 0.2 && !docked";
+  return spec;
+}
+
+TEST(TreeFormat, RoundTripsByteForByte) {
+  const TreeSpec spec = sampleSpec();
+  const std::string text = writeTree(spec);
+  const TreeSpec back = readTree(text);
+  EXPECT_EQ(writeTree(back), text);
+  EXPECT_EQ(back.nodes.size(), spec.nodes.size());
+  EXPECT_EQ(back.expressions, spec.expressions);
+  EXPECT_EQ(back.channels, spec.channels);
+  for (std::size_t i = 0; i < spec.nodes.size(); ++i) {
+    EXPECT_EQ(back.nodes[i].end, spec.nodes[i].end) << i;
+    EXPECT_EQ(back.nodes[i].ports, spec.nodes[i].ports) << i;
+    EXPECT_EQ(back.nodes[i].duration, spec.nodes[i].duration) << i;
+  }
+  for (std::size_t i = 0; i < spec.blackboard.slots.size(); ++i) {
+    EXPECT_EQ(back.blackboard.slots[i].initial, spec.blackboard.slots[i].initial) << i;
+  }
+}
+
+TEST(TreeFormat, WritesTheDocumentedLayout) {
+  const std::string text = writeTree(sampleSpec());
+  EXPECT_TRUE(
+      text.starts_with("canopy-tree 1\nhost robot1\nperiod 50ms\nslot battery float = 0.5\n"))
+      << text;
+  EXPECT_NE(
+      text.find("\n  Condition low {load battery; push.f 0.2; lt.f; and.jump +3; load docked; "
+                "not} source=\"battery < 0.2 && !docked\"\n"),
+      std::string::npos)
+      << text;
+  EXPECT_NE(text.find("\n    UserNode move type=ScriptedAction .script=\"RS\"\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("slot goals pose[] = [(1.0, 2.0, 0.0), (3.5, -4.0, 1.25)]"),
+            std::string::npos);
+  EXPECT_NE(text.find("slot names string[]\n"), std::string::npos);
+  EXPECT_NE(text.find("slot wait duration = 1500us\n"), std::string::npos);
+  EXPECT_NE(text.find("Parallel both success=-1 failure=1\n"), std::string::npos);
+}
+
+void expectError(std::string_view text, int line, std::string_view fragment) {
+  try {
+    readTree(text);
+    FAIL() << "expected an error for:\n" << text;
+  } catch (const TreeFormatError& e) {
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(TreeFormat, ErrorsNameTheLineAndTheProblem) {
+  expectError("canopy-tree 2\n", 1, "first line");
+  expectError("canopy-tree 1\nhost h\ntree\nSequense root\n", 4, "unknown node kind 'Sequense'");
+  expectError("canopy-tree 1\ntree\nSequence root\n    AlwaysSuccess a\n", 4, "indented deeper");
+  expectError("canopy-tree 1\nslot x float = true\ntree\nAlwaysSuccess a\n", 2, "");
+  expectError("canopy-tree 1\ntree\nRepeat r cycles=x\n  AlwaysSuccess a\n", 3, "cycles");
+  expectError("canopy-tree 1\ntree\nSequence root\n  Condition c {load nope}\n", 4,
+              "no slot named 'nope'");
+  expectError("canopy-tree 1\ntree\nSequence root\n  IfThenElse i\n    AlwaysSuccess a\n", 4,
+              "children");
+  expectError(
+      "canopy-tree 1\nslot b bool\ntree\nSequence root\n  Condition c {load b; "
+      "push.i 1}\n",
+      5, "condition must leave one bool");
+}
+
+TEST(TreeFormat, ParsesATenThousandNodeTreeQuickly) {
+  TreeBuilder b("big");
+  b.sequence("root");
+  for (int i = 0; i < 100; ++i) {
+    b.fallback("f" + std::to_string(i));
+    for (int j = 0; j < 99; ++j) b.alwaysFailure("leaf" + std::to_string(j));
+    b.end();
+  }
+  b.end();
+  const std::string text = writeTree(b.build());
+  const TreeSpec spec = readTree(text);
+  EXPECT_EQ(spec.nodes.size(), 10001u);
+  EXPECT_EQ(writeTree(spec), text);
+}
+
+}  // namespace
+}  // namespace canopy::runtime
