@@ -124,7 +124,7 @@ class Formatter {
       if (used_[i]) continue;
       separate(comments_[i].range.begin.line);
       ownLine(i);
-      lastLine_ = comments_[i].range.end.line;
+      lastLine_ = std::max(lastLine_, comments_[i].range.end.line);
     }
     while (next_ < comments_.size() && used_[next_]) ++next_;
   }
