@@ -20,6 +20,7 @@ void addFrontEndOptions(CLI::App& app, FrontEndOptions& options);
 
 Command addCheck(CLI::App& app);
 Command addCompile(CLI::App& app);
+Command addGraph(CLI::App& app);
 Command addFmt(CLI::App& app);
 
 }  // namespace canopy::cli

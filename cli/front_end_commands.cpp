@@ -1,13 +1,19 @@
-// `canopy check` and `canopy compile`: run the front end's stages and print
-// diagnostics or the requested stage's output.
+// `canopy check`, `canopy compile` and `canopy graph`: run the compiler's
+// stages and print diagnostics or the requested stage's output.
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
+#include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "canopy/compiler/ast_printer.h"
 #include "canopy/compiler/compilation.h"
+#include "canopy/compiler/split/split_pipeline.h"
+#include "canopy/compiler/split/split_printer.h"
 #include "commands.h"
 
 namespace canopy::cli {
@@ -36,19 +42,93 @@ void printDiagnostics(Compilation& c, const FrontEndOptions& options) {
   c.diags().printText(std::cerr, render);
 }
 
-/// Runs parse (and check unless `stopAfterParse`), printing diagnostics.
-/// Returns the exit status so far: 0, 1 or 2.
+/// How far runFrontEnd goes.
+enum class LastStage { Parse, CheckSplit, Split };
+
+/// Runs the stages up to `last`, printing diagnostics. Returns the exit
+/// status so far (0, 1 or 2) and, for LastStage::Split, the split program.
 int runFrontEnd(Compilation& c, const std::string& file, const FrontEndOptions& options,
-                bool stopAfterParse) {
-  bool read = file == "-" ? (c.parseText("<stdin>", std::string(std::istreambuf_iterator<char>(std::cin), {})), true)
-                          : c.parseFile(file);
+                LastStage last, std::unique_ptr<split::SplitProgram>* splitOut = nullptr) {
+  bool read =
+      file == "-"
+          ? (c.parseText("<stdin>", std::string(std::istreambuf_iterator<char>(std::cin), {})),
+             true)
+          : c.parseFile(file);
   if (!read || !c.ioError().empty()) {
     std::cerr << "canopy: error: " << c.ioError() << '\n';
     return 2;
   }
-  if (!stopAfterParse) c.check();
+  if (last != LastStage::Parse && c.check() && c.program()) {
+    auto stage =
+        last == LastStage::Split ? split::SplitStage::Split : split::SplitStage::CheckSplit;
+    auto program = split::runSplitStages(*c.program(), c.diags(), stage);
+    if (splitOut) *splitOut = std::move(program);
+  }
   printDiagnostics(c, options);
   return c.diags().hasErrors() ? 1 : 0;
+}
+
+/// Opens `path` for writing, or standard output when it is empty.
+std::ostream* openOutput(const std::string& path, std::ofstream& file) {
+  if (path.empty()) return &std::cout;
+  file.open(path);
+  if (!file) {
+    std::cerr << "canopy: error: cannot write `" << path << "`\n";
+    return nullptr;
+  }
+  return &file;
+}
+
+/// The full path of `program` on PATH, or empty.
+std::string findOnPath(const std::string& program) {
+  const char* path = std::getenv("PATH");
+  std::stringstream dirs(path ? path : "");
+  std::string dir;
+  while (std::getline(dirs, dir, ':')) {
+    std::string candidate = (dir.empty() ? "." : dir) + "/" + program;
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate;
+  }
+  return {};
+}
+
+/// Pipes `dot` text through `dot -Tsvg -o output`. Returns the exit status.
+int runGraphviz(const std::string& dotExe, const std::string& dotText, const std::string& output) {
+  int fds[2];
+  if (::pipe(fds) != 0) {
+    std::cerr << "canopy: error: cannot start `dot`\n";
+    return 2;
+  }
+  pid_t pid = ::fork();
+  if (pid < 0) {
+    std::cerr << "canopy: error: cannot start `dot`\n";
+    return 2;
+  }
+  if (pid == 0) {
+    ::dup2(fds[0], 0);
+    ::close(fds[0]);
+    ::close(fds[1]);
+    std::string out = "-o" + output;
+    char* argv[] = {const_cast<char*>("dot"), const_cast<char*>("-Tsvg"), out.data(), nullptr};
+    ::execv(dotExe.c_str(), argv);
+    ::_exit(127);
+  }
+  ::close(fds[0]);
+  size_t done = 0;
+  while (done < dotText.size()) {
+    ssize_t n = ::write(fds[1], dotText.data() + done, dotText.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<size_t>(n);
+  }
+  ::close(fds[1]);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::cerr << "canopy: error: `dot -Tsvg` failed writing `" << output << "`\n";
+    return 2;
+  }
+  return 0;
 }
 
 }  // namespace
@@ -66,7 +146,7 @@ Command addCheck(CLI::App& app) {
     CompileOptions co;
     co.nodeManifests = options->nodeManifests;
     Compilation c(co);
-    return runFrontEnd(c, *file, *options, false);
+    return runFrontEnd(c, *file, *options, LastStage::CheckSplit);
   };
 }
 
@@ -75,15 +155,18 @@ Command addCompile(CLI::App& app) {
   cmd->footer(
       "Stages for --emit:\n"
       "  ast     the syntax tree with source positions (after parsing)\n"
-      "  check   nothing but diagnostics (after semantic checks)\n"
-      "Example:\n  canopy compile --emit=ast examples/patrol/patrol.task");
+      "  check   nothing but diagnostics (after semantic and split checks)\n"
+      "  split   one behavior tree per host, in the paper's notation, and the\n"
+      "          channels (DDS topics) between them; see docs/split.md\n"
+      "  dot     the split program as Graphviz, one cluster per host\n"
+      "Example:\n  canopy compile --emit=split examples/patrol/patrol.task");
   auto file = std::make_shared<std::string>();
   auto emit = std::make_shared<std::string>("check");
   auto out = std::make_shared<std::string>();
   auto options = std::make_shared<FrontEndOptions>();
   cmd->add_option("file", *file, "The .task program ('-' reads standard input)")->required();
   cmd->add_option("--emit", *emit, "What to print")
-      ->check(CLI::IsMember({"ast", "check"}))
+      ->check(CLI::IsMember({"ast", "check", "split", "dot"}))
       ->capture_default_str();
   cmd->add_option("-o,--output", *out, "Write the output here instead of standard output");
   addFrontEndOptions(*cmd, *options);
@@ -91,19 +174,53 @@ Command addCompile(CLI::App& app) {
     CompileOptions co;
     co.nodeManifests = options->nodeManifests;
     Compilation c(co);
-    int status = runFrontEnd(c, *file, *options, *emit == "ast");
+    bool wantsSplit = *emit == "split" || *emit == "dot";
+    LastStage last = *emit == "ast" ? LastStage::Parse
+                     : wantsSplit   ? LastStage::Split
+                                    : LastStage::CheckSplit;
+    std::unique_ptr<split::SplitProgram> program;
+    int status = runFrontEnd(c, *file, *options, last, &program);
     if (status != 0) return status;
     std::ofstream fileOut;
-    if (!out->empty()) {
-      fileOut.open(*out);
-      if (!fileOut) {
-        std::cerr << "canopy: error: cannot write `" << *out << "`\n";
-        return 2;
-      }
-    }
-    std::ostream& o = out->empty() ? std::cout : fileOut;
-    if (*emit == "ast") printAst(o, c.root(), c.sources());
+    std::ostream* o = openOutput(*out, fileOut);
+    if (!o) return 2;
+    if (*emit == "ast") printAst(*o, c.root(), c.sources());
+    if (*emit == "split" && program) split::printSplit(*o, *program, c.sources());
+    if (*emit == "dot" && program) split::printDot(*o, *program);
     return 0;
+  };
+}
+
+Command addGraph(CLI::App& app) {
+  auto* cmd =
+      app.add_subcommand("graph", "Draw the split program as an SVG picture (needs Graphviz)");
+  cmd->footer(
+      "Runs `dot -Tsvg` on the output of `canopy compile --emit=dot`: one box per host,\n"
+      "dashed arrows from each action client to its server, labelled with the topic.\n"
+      "Exit status: 0 written, 1 the program has errors, 2 usage or I/O error or no Graphviz.\n"
+      "Example:\n  canopy graph examples/patrol/patrol.task -o patrol.svg");
+  auto file = std::make_shared<std::string>();
+  auto out = std::make_shared<std::string>();
+  auto options = std::make_shared<FrontEndOptions>();
+  cmd->add_option("file", *file, "The .task program ('-' reads standard input)")->required();
+  cmd->add_option("-o,--output", *out, "The SVG file to write")->required();
+  addFrontEndOptions(*cmd, *options);
+  return [file, out, options] {
+    std::string dotExe = findOnPath("dot");
+    if (dotExe.empty()) {
+      std::cerr << "canopy: error: `canopy graph` needs Graphviz's `dot`, which is not on PATH; "
+                   "install it with: sudo apt-get install graphviz\n";
+      return 2;
+    }
+    CompileOptions co;
+    co.nodeManifests = options->nodeManifests;
+    Compilation c(co);
+    std::unique_ptr<split::SplitProgram> program;
+    int status = runFrontEnd(c, *file, *options, LastStage::Split, &program);
+    if (status != 0 || !program) return status;
+    std::ostringstream dot;
+    split::printDot(dot, *program);
+    return runGraphviz(dotExe, dot.str(), *out);
   };
 }
 

@@ -31,6 +31,7 @@ int run(int argc, char** argv) {
   std::map<std::string, canopy::cli::Command> commands;
   commands["check"] = canopy::cli::addCheck(app);
   commands["compile"] = canopy::cli::addCompile(app);
+  commands["graph"] = canopy::cli::addGraph(app);
   commands["fmt"] = canopy::cli::addFmt(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");

@@ -21,6 +21,14 @@ add_library(canopy_compiler STATIC
   src/compilation.cpp
   src/formatter.cpp
   src/sema.cpp
+  src/split/split_ir.cpp
+  src/split/blackboard_access.cpp
+  src/split/instantiate.cpp
+  src/split/host_assignment.cpp
+  src/split/split_checks.cpp
+  src/split/split_pass.cpp
+  src/split/split_pipeline.cpp
+  src/split/split_printer.cpp
 )
 target_link_libraries(canopy_compiler
   PUBLIC canopy::ast canopy::parse

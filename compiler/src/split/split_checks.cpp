@@ -1,0 +1,132 @@
+#include "canopy/compiler/split/split_checks.h"
+
+#include <map>
+
+#include "canopy/compiler/split/blackboard_access.h"
+
+namespace canopy::split {
+
+void SplitChecks::run() {
+  checkRobotNames();
+  if (program_.instantiated) visit(*program_.instantiated, kPlannerHost);
+  for (const NodePtr& r : program_.recoveries) {
+    if (r) visit(*r, hosts_.host(*r));
+  }
+}
+
+std::string SplitChecks::hostName(HostId h) const {
+  const Host& host = program_.hosts.at(h);
+  switch (host.kind) {
+    case HostKind::Planner:
+      return "the planner `" + host.name + "`";
+    case HostKind::Robot:
+      return "the robot `" + host.name + "`";
+    case HostKind::EachRobot:
+      return "each `" + host.robotType + "` robot";
+  }
+  return host.name;
+}
+
+void SplitChecks::checkRobotNames() {
+  for (const Host& h : program_.hosts) {
+    if (h.kind != HostKind::Robot) continue;
+    std::string why = invalidTopicTokenReason(h.name);
+    if (why.empty()) continue;
+    diags_
+        .report(DiagCode::E0400, h.symbol->range,
+                "the robot name `{}` cannot be a DDS topic namespace: {}", h.name, why)
+        .notes.push_back({{}, fmt::format("its topics would be `/{}/...`", h.name)});
+  }
+}
+
+void SplitChecks::visit(const Node& n, HostId parentHost) {
+  HostId host = hosts_.host(n);
+  if (host != parentHost) checkSplitName(n, host);
+  if (n.kind == NodeKind::Composite) {
+    if (n.composite == ast::CompositeKind::Parallel ||
+        n.composite == ast::CompositeKind::ParallelAll) {
+      checkParallel(n);
+    }
+  }
+  checkReactive(n);
+  for (const NodePtr& c : n.children) visit(*c, host);
+}
+
+void SplitChecks::checkSplitName(const Node& n, HostId server) {
+  std::string label = splitLabel(n);
+  std::string token = topicToken(label);
+  std::string why = invalidTopicTokenReason(token);
+  std::string topic = topicPrefix(program_.hosts.at(server), token) + "/command";
+  if (why.empty() && topic.size() > kMaxTopicLength) {
+    why = fmt::format("`{}` is {} bytes long, more than DDS allows ({})", topic, topic.size(),
+                      kMaxTopicLength);
+  }
+  if (why.empty()) return;
+  auto& d = diags_.report(DiagCode::E0400, n.range,
+                          "this call runs on {} and needs the topic `{}`, which is invalid: {}",
+                          hostName(server), topic, why);
+  if (n.target) d.notes.push_back({n.target->range, fmt::format("`{}` declared here", label)});
+}
+
+void SplitChecks::checkParallel(const Node& n) {
+  struct FirstWrite {
+    size_t child;
+    const Access* access;
+  };
+  std::vector<std::vector<Access>> perChild;
+  for (const NodePtr& c : n.children) perChild.push_back(blackboardAccesses(*c));
+  std::map<VarRef, FirstWrite> first;
+  for (size_t i = 0; i < perChild.size(); ++i) {
+    HostId hi = hosts_.host(*n.children[i]);
+    for (const Access& a : perChild[i]) {
+      if (!a.write) continue;
+      auto [it, inserted] = first.try_emplace(a.var, FirstWrite{i, &a});
+      if (inserted || it->second.child == i) continue;
+      HostId hj = hosts_.host(*n.children[it->second.child]);
+      if (hi == hj) continue;
+      const std::string& name = a.var.symbol->name;
+      auto& d = diags_.report(DiagCode::E0401, a.at->range,
+                              "`{}` is written by two branches of this parallel that run on "
+                              "different hosts, {} and {}",
+                              name, hostName(hj), hostName(hi));
+      d.notes.push_back(
+          {it->second.access->at->range, fmt::format("also written here, on {}", hostName(hj))});
+      d.notes.push_back({{},
+                         "the results come back over DDS in no defined order; give each branch "
+                         "its own variable"});
+      it->second = FirstWrite{i, &a};
+    }
+  }
+}
+
+void SplitChecks::checkReactive(const Node& n) {
+  size_t reevaluated = 0;
+  const char* what = nullptr;
+  if (n.kind == NodeKind::Composite && n.composite == ast::CompositeKind::ReactiveSequence) {
+    reevaluated = n.children.empty() ? 0 : n.children.size() - 1;
+    what = "reactive sequence";
+  } else if (n.kind == NodeKind::Composite && n.composite == ast::CompositeKind::ReactiveFallback) {
+    reevaluated = n.children.empty() ? 0 : n.children.size() - 1;
+    what = "reactive fallback";
+  } else if (n.kind == NodeKind::WhileDoElse) {
+    reevaluated = 1;
+    what = "while loop";
+  } else {
+    return;
+  }
+  HostId host = hosts_.host(n);
+  for (size_t i = 0; i < reevaluated && i < n.children.size(); ++i) {
+    const Node& c = *n.children[i];
+    HostId ch = hosts_.host(c);
+    if (ch == host) continue;
+    diags_
+        .report(DiagCode::W0004, c.range,
+                "this {} runs on {} and re-evaluates this node, which runs on {}, on every "
+                "tick: each tick waits for a round trip over DDS",
+                what, hostName(host), hostName(ch))
+        .notes.push_back(
+            {n.range, "move the whole node to one host, or use a non-reactive node here"});
+  }
+}
+
+}  // namespace canopy::split

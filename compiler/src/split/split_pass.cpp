@@ -1,0 +1,136 @@
+#include "canopy/compiler/split/split_pass.h"
+
+#include <set>
+
+#include "canopy/compiler/split/blackboard_access.h"
+
+namespace canopy::split {
+
+namespace {
+
+bool isCall(const Node& n) {
+  return n.kind == NodeKind::Subtree || n.kind == NodeKind::Action || n.kind == NodeKind::Condition;
+}
+
+}  // namespace
+
+void SplitPass::run() {
+  servers_.clear();
+  servers_.resize(program_.hosts.size());
+  program_.trees.clear();
+  for (HostId h = 0; h < program_.hosts.size(); ++h) program_.trees.push_back(HostTree{h, nullptr});
+  if (program_.instantiated) {
+    process(program_.instantiated, kPlannerHost);
+    program_.trees[kPlannerHost].root = std::move(program_.instantiated);
+  }
+  for (HostId h = 1; h < program_.hosts.size(); ++h) program_.trees[h].root = robotRoot(h);
+  program_.recoveries.clear();
+}
+
+void SplitPass::process(NodePtr& slot, HostId parentHost) {
+  HostId host = hosts_.host(*slot);
+  if (host == parentHost) {
+    for (NodePtr& c : slot->children) process(c, host);
+    return;
+  }
+  program_.channels.push_back(makeChannel(*slot, parentHost, host));
+  int index = static_cast<int>(program_.channels.size() - 1);
+  for (NodePtr& c : slot->children) process(c, host);
+  NodePtr client = newNode(NodeKind::ActionClient, *slot);
+  client->channel = index;
+  NodePtr server = newNode(NodeKind::ActionServer, *slot);
+  server->channel = index;
+  server->instance = slot->instance;
+  if (isCall(*slot)) slot->portsFromChannel = index;
+  server->children.push_back(std::move(slot));
+  servers_[host].push_back(std::move(server));
+  slot = std::move(client);
+}
+
+NodePtr SplitPass::newNode(NodeKind kind, const Node& like) {
+  auto n = std::make_unique<Node>(kind, like.range);
+  n->id = program_.nodeCount++;
+  n->doc = like.doc;
+  n->instance = like.instance;
+  return n;
+}
+
+namespace {
+
+void addField(std::vector<Field>& fields, Field f) {
+  for (const Field& g : fields) {
+    if (g.name == f.name) return;
+  }
+  fields.push_back(std::move(f));
+}
+
+}  // namespace
+
+Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
+  Channel ch;
+  ch.index = static_cast<uint32_t>(program_.channels.size() + 1);
+  ch.client = client;
+  ch.server = server;
+  ch.range = cut.range;
+  ch.label = splitLabel(cut);
+  std::string token = topicToken(ch.label);
+  int uses = ++tokenUses_[{server, token}];
+  ch.name = uses == 1 ? token : token + "_" + std::to_string(uses);
+  std::string prefix = topicPrefix(program_.hosts.at(server), ch.name);
+  ch.commandTopic = prefix + "/command";
+  ch.stateTopic = prefix + "/state";
+  ch.statusTopic = prefix + "/status";
+
+  // A call's arguments are evaluated by the client and travel as its ports.
+  if (isCall(cut)) {
+    for (const PortBinding& a : cut.args) {
+      if (!a.value || a.type.kind == TypeKind::Robot) continue;
+      addField(a.output ? ch.state : ch.command, Field{a.port, a.type, a.value, cut.instance});
+    }
+  }
+  std::set<uint32_t> inside;
+  forEachNode(cut, [&inside](const Node& n) {
+    if (n.kind == NodeKind::Subtree) inside.insert(n.bodyInstance);
+  });
+  std::vector<Access> accesses;
+  if (isCall(cut)) {
+    for (const NodePtr& c : cut.children) {
+      std::vector<Access> more = blackboardAccesses(*c);
+      accesses.insert(accesses.end(), more.begin(), more.end());
+    }
+  } else {
+    accesses = blackboardAccesses(cut);
+  }
+  for (const Access& a : accesses) {
+    if (a.var.instance != 0 && inside.count(a.var.instance)) continue;
+    Field f{a.var.symbol->name, a.var.symbol->type, a.at, a.var.instance};
+    addField(a.write ? ch.state : ch.command, std::move(f));
+  }
+  return ch;
+}
+
+NodePtr SplitPass::robotRoot(HostId h) {
+  std::vector<NodePtr>& servers = servers_[h];
+  NodePtr& recovery = program_.recoveries.at(h);
+  if (servers.empty()) return nullptr;
+  NodePtr root;
+  if (servers.size() == 1) {
+    root = std::move(servers[0]);
+  } else {
+    root = newNode(NodeKind::ServerSet, *servers[0]);
+    root->range = {};
+    root->doc.clear();
+    for (NodePtr& s : servers) root->children.push_back(std::move(s));
+  }
+  if (!recovery) return root;
+  process(recovery, h);
+  NodePtr fallback = newNode(NodeKind::Composite, *recovery);
+  fallback->range = {};
+  fallback->doc.clear();
+  fallback->composite = ast::CompositeKind::Fallback;
+  fallback->children.push_back(std::move(root));
+  fallback->children.push_back(std::move(recovery));
+  return fallback;
+}
+
+}  // namespace canopy::split
