@@ -478,7 +478,7 @@ NodeStatus Tree::tickNode(std::uint32_t i) {
 }
 
 NodeStatus Tree::tickSequence(std::uint32_t i, Node& n, bool memory) {
-  if (n.status == NodeStatus::Idle) n.flags |= kAllSkipped;
+  if (n.status != NodeStatus::Running) n.flags |= kAllSkipped;
   std::uint32_t c = n.cursor ? static_cast<std::uint32_t>(n.cursor) : i + 1;
   while (c < n.end) {
     const NodeStatus s = tickNode(c);
@@ -505,7 +505,7 @@ NodeStatus Tree::tickSequence(std::uint32_t i, Node& n, bool memory) {
 }
 
 NodeStatus Tree::tickFallback(std::uint32_t i, Node& n) {
-  if (n.status == NodeStatus::Idle) n.flags |= kAllSkipped;
+  if (n.status != NodeStatus::Running) n.flags |= kAllSkipped;
   std::uint32_t c = n.cursor ? static_cast<std::uint32_t>(n.cursor) : i + 1;
   while (c < n.end) {
     const NodeStatus s = tickNode(c);
@@ -760,7 +760,7 @@ NodeStatus Tree::tickRepeat(std::uint32_t i, Node& n) {
 
 NodeStatus Tree::tickRetry(std::uint32_t i, Node& n) {
   const bool forever = n.a < 0;
-  if (n.status == NodeStatus::Idle) n.flags |= kAllSkipped;
+  if (n.status != NodeStatus::Running) n.flags |= kAllSkipped;
   while (forever || n.counter < n.a) {
     const NodeStatus s = tickNode(i + 1);
     if (s != NodeStatus::Skipped) n.flags &= static_cast<std::uint8_t>(~kAllSkipped);
@@ -846,7 +846,7 @@ NodeStatus Tree::tickRateController(std::uint32_t i, Node& n) {
 }
 
 NodeStatus Tree::tickSleep(Node& n) {
-  if (n.status == NodeStatus::Idle) {
+  if (n.status != NodeStatus::Running) {
     if (n.wide <= 0) return NodeStatus::Success;
     n.time = now_ + n.wide;
   }

@@ -1,0 +1,15 @@
+# The conformance suite: every node kind ticked on a mock clock against an expected
+# tick-by-tick trace of every node (see conformance_runner.cpp for the file formats).
+# One ctest test per case, label "conformance". Regenerate a trace after a deliberate change
+# with: canopy_conformance --update cases/NAME.tree   (never in CI).
+
+add_executable(canopy_conformance conformance_runner.cpp)
+target_link_libraries(canopy_conformance PRIVATE
+  canopy::runtime canopy::runtime_testing fmt::fmt canopy::warnings)
+
+file(GLOB conformance_cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.tree)
+foreach(case_file IN LISTS conformance_cases)
+  get_filename_component(case_name ${case_file} NAME_WE)
+  add_test(NAME conformance.${case_name} COMMAND canopy_conformance ${case_file})
+  set_tests_properties(conformance.${case_name} PROPERTIES LABELS conformance)
+endforeach()
