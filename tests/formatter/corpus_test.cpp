@@ -57,7 +57,9 @@ TEST_P(Corpus, FormatKeepsMeaningAndCommentsAndIsIdempotent) {
 // glob silently tests nothing.
 TEST(CorpusFiles, IncludeExamplesAndStdlib) {
   std::vector<std::string> files = corpus();
-  auto has = [&](const std::string& f) { return std::find(files.begin(), files.end(), f) != files.end(); };
+  auto has = [&](const std::string& f) {
+    return std::find(files.begin(), files.end(), f) != files.end();
+  };
   EXPECT_TRUE(has("examples/patrol/patrol.task"));
   EXPECT_TRUE(has("stdlib/std/core.task"));
   EXPECT_TRUE(has("stdlib/std/nav.task"));

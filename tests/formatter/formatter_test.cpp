@@ -26,7 +26,9 @@ std::string fmt(const std::string& text) {
 /// Block comments are in the language, but a lexer that lets
 /// UNTERMINATED_COMMENT win the longest match rejects them; those cases
 /// run once the lexer accepts `/* */`.
-bool lexerAcceptsBlockComments() { return Parsed("probe.task", "/* a */\ntype X;\n").ok(); }
+bool lexerAcceptsBlockComments() {
+  return Parsed("probe.task", "/* a */\ntype X;\n").ok();
+}
 
 // ------------------------------------------------------------------ layout
 
@@ -78,7 +80,9 @@ TEST(Layout, EmptyBlocksAndEmptyFleet) {
             "}\n");
 }
 
-TEST(Layout, EmptyFileStaysEmpty) { EXPECT_EQ(fmt(""), ""); }
+TEST(Layout, EmptyFileStaysEmpty) {
+  EXPECT_EQ(fmt(""), "");
+}
 
 // ------------------------------------------------------------- expressions
 
@@ -165,21 +169,22 @@ TEST(Statements, DecoratorWithSingleStatementBodyStaysOnOneLine) {
 }
 
 TEST(Statements, CompositesLoopsChecksAssignments) {
-  EXPECT_EQ(fmt("tree T(r: Turtle) { var n:int=0; reactive  fallback{ check n<3; n=n+1; }\n"
-                "parallel(success=2,failure=1){X();} for each t : Turtle { t.Spin(angle = 1.5e3); } }"),
-            "tree T(r: Turtle) {\n"
-            "  var n: int = 0;\n"
-            "  reactive fallback {\n"
-            "    check n < 3;\n"
-            "    n = n + 1;\n"
-            "  }\n"
-            "  parallel(success = 2, failure = 1) {\n"
-            "    X();\n"
-            "  }\n"
-            "  for each t: Turtle {\n"
-            "    t.Spin(angle = 1.5e3);\n"
-            "  }\n"
-            "}\n");
+  EXPECT_EQ(
+      fmt("tree T(r: Turtle) { var n:int=0; reactive  fallback{ check n<3; n=n+1; }\n"
+          "parallel(success=2,failure=1){X();} for each t : Turtle { t.Spin(angle = 1.5e3); } }"),
+      "tree T(r: Turtle) {\n"
+      "  var n: int = 0;\n"
+      "  reactive fallback {\n"
+      "    check n < 3;\n"
+      "    n = n + 1;\n"
+      "  }\n"
+      "  parallel(success = 2, failure = 1) {\n"
+      "    X();\n"
+      "  }\n"
+      "  for each t: Turtle {\n"
+      "    t.Spin(angle = 1.5e3);\n"
+      "  }\n"
+      "}\n");
 }
 
 // ------------------------------------------------------------------ fleet
@@ -226,13 +231,14 @@ TEST(Comments, DocAndLineCommentsAboveTheirNode) {
 }
 
 TEST(Comments, TrailingStayOnTheirLine) {
-  EXPECT_EQ(fmt("import std.nav;   // nav\ntree T() { // opens\n  A();    // a\n  B(); }  // end\n"),
-            "import std.nav; // nav\n"
-            "\n"
-            "tree T() { // opens\n"
-            "  A(); // a\n"
-            "  B();\n"
-            "} // end\n");
+  EXPECT_EQ(
+      fmt("import std.nav;   // nav\ntree T() { // opens\n  A();    // a\n  B(); }  // end\n"),
+      "import std.nav; // nav\n"
+      "\n"
+      "tree T() { // opens\n"
+      "  A(); // a\n"
+      "  B();\n"
+      "} // end\n");
 }
 
 TEST(Comments, TwoStatementsOnALineKeepTheCommentWithTheSecond) {
@@ -288,27 +294,29 @@ TEST(Comments, BeforeElseGoIntoTheElseBlock) {
 }
 
 TEST(Comments, FleetMembersAndSettings) {
-  EXPECT_EQ(fmt("fleet { // the fleet\n  /// the planner\n  planner tpu { tick = 100ms; } // tpu\n\n"
-                "  // robots\n  robot r1: Turtle;\n  // end of fleet\n}\n"),
-            "fleet { // the fleet\n"
-            "  /// the planner\n"
-            "  planner tpu { tick = 100ms; } // tpu\n"
-            "\n"
-            "  // robots\n"
-            "  robot r1: Turtle;\n"
-            "  // end of fleet\n"
-            "}\n");
+  EXPECT_EQ(
+      fmt("fleet { // the fleet\n  /// the planner\n  planner tpu { tick = 100ms; } // tpu\n\n"
+          "  // robots\n  robot r1: Turtle;\n  // end of fleet\n}\n"),
+      "fleet { // the fleet\n"
+      "  /// the planner\n"
+      "  planner tpu { tick = 100ms; } // tpu\n"
+      "\n"
+      "  // robots\n"
+      "  robot r1: Turtle;\n"
+      "  // end of fleet\n"
+      "}\n");
 }
 
 TEST(Comments, BlockCommentsKeepTheirPlace) {
   if (!lexerAcceptsBlockComments()) GTEST_SKIP() << "the lexer rejects `/* */`";
-  EXPECT_EQ(fmt("/* header\n   spans lines */\ntree T() {\n  A(); /* after A */\n  B(/* x */);\n}\n"),
-            "/* header\n   spans lines */\n"
-            "tree T() {\n"
-            "  A(); /* after A */\n"
-            "  /* x */\n"
-            "  B();\n"
-            "}\n");
+  EXPECT_EQ(
+      fmt("/* header\n   spans lines */\ntree T() {\n  A(); /* after A */\n  B(/* x */);\n}\n"),
+      "/* header\n   spans lines */\n"
+      "tree T() {\n"
+      "  A(); /* after A */\n"
+      "  /* x */\n"
+      "  B();\n"
+      "}\n");
 }
 
 }  // namespace
