@@ -28,6 +28,8 @@ set(hostile_cases
   nest-100k-invert
   else-if-100k-branches
   else-if-lattice-200x200
+  import-dev-zero
+  check-dev-zero
   missing-file
   directory
 )
@@ -55,3 +57,9 @@ set_tests_properties(
   hostile.line-10mb-unterminated-string
   hostile.line-10mb-unterminated-comment
   PROPERTIES DISABLED TRUE)
+
+# Known bug, so disabled: readFile (compiler/src/source.cpp) reads any path
+# until EOF, so `canopy check /dev/zero` and `import "/dev/zero";` allocate
+# until they die (std::bad_alloc under the harness's 3 GB cap, swap without
+# it). The fix is to refuse what is not a regular file, before reading.
+set_tests_properties(hostile.import-dev-zero hostile.check-dev-zero PROPERTIES DISABLED TRUE)

@@ -43,6 +43,9 @@ constexpr double kWallLimitSeconds = 10.0;
 /// Long lines are cut around the caret and syntax errors are capped, so the
 /// whole stderr stays small whatever the input.
 constexpr size_t kMaxStderrBytes = 64 * 1024;
+/// The child's address space is capped so that a runaway allocation fails
+/// fast instead of pushing a shared machine into swap.
+constexpr rlim_t kAddressSpaceLimit = rlim_t{3} << 30;
 
 /// What the input is and what `canopy check` must answer.
 struct HostileCase {
@@ -134,6 +137,9 @@ std::vector<HostileCase> allCases() {
        [] { return "tree main() { if a {} " + repeat("else if a {} ", kDeep) + "}"; }, 1, "E0006",
        "", ""},
       {"else-if-lattice-200x200", [] { return elseIfLattice(200, 200); }, 1, "E0006", "", ""},
+      {"import-dev-zero", [] { return std::string("import \"/dev/zero\";\n"); }, 1, "E0008", "1:8",
+       ""},
+      {"check-dev-zero", {}, 2, "", "", "/dev/zero"},
       {"missing-file", {}, 2, "", "", "does/not/exist.task"},
       {"directory", {}, 2, "", "", "."},
   };
@@ -168,6 +174,8 @@ RunResult runCanopy(const std::string& canopy, const std::string& input, const f
     int devNull = open("/dev/null", O_WRONLY);
     int err = open(errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (devNull < 0 || err < 0) _exit(127);
+    rlimit memory{kAddressSpaceLimit, kAddressSpaceLimit};
+    setrlimit(RLIMIT_AS, &memory);
     dup2(devNull, 1);
     dup2(err, 2);
     execl(canopy.c_str(), canopy.c_str(), "check", input.c_str(), static_cast<char*>(nullptr));

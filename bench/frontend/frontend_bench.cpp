@@ -1,0 +1,192 @@
+// The front-end benchmark: parse + check throughput and peak memory on
+// generated programs of 1k, 10k and 100k lines, against ANTLR lex+parse
+// alone on the same text. Run on demand, not by ctest:
+//
+//   frontend_bench                      the table (median of 7 runs each)
+//   frontend_bench --runs 9 1000 50000  other sizes and run counts
+//   frontend_bench --generate 10000     print a generated program
+//
+// Every measurement runs in a fresh child process, so its peak RSS
+// (`ru_maxrss` from wait4) belongs to that one measurement alone.
+
+#include <malloc.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "antlr_baseline.h"
+#include "canopy/compiler/compilation.h"
+#include "program_generator.h"
+
+namespace {
+
+using canopy::bench::antlrLexAndParse;
+using canopy::bench::generateProgram;
+
+enum class Mode { Baseline, FrontEnd, AntlrOnly };
+
+/// What one child reports back through its pipe.
+struct ChildReport {
+  double parseSeconds = 0;    ///< parseText, or ANTLR lex+parse for AntlrOnly
+  double totalSeconds = 0;    ///< parse + check
+  size_t heapAfterParse = 0;  ///< bytes malloc still holds after parseText
+  size_t errors = 0;
+};
+
+struct Measurement {
+  ChildReport report;
+  double maxRssMb = 0;
+};
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+size_t heapInUse() {
+  struct mallinfo2 m = mallinfo2();
+  return m.uordblks + m.hblkhd;
+}
+
+ChildReport measureInChild(Mode mode, const std::string& text) {
+  ChildReport r;
+  auto start = std::chrono::steady_clock::now();
+  if (mode == Mode::AntlrOnly) {
+    r.errors = antlrLexAndParse(text);
+    r.parseSeconds = r.totalSeconds = secondsSince(start);
+  } else if (mode == Mode::FrontEnd) {
+    canopy::Compilation compilation;
+    compilation.parseText("bench.task", text);
+    r.parseSeconds = secondsSince(start);
+    r.heapAfterParse = heapInUse();
+    compilation.check();
+    r.totalSeconds = secondsSince(start);
+    r.errors = compilation.diags().errorCount();
+  }
+  return r;
+}
+
+Measurement measure(Mode mode, const std::string& text) {
+  int fds[2];
+  if (pipe(fds) != 0) {
+    std::perror("pipe");
+    std::exit(2);
+  }
+  pid_t pid = fork();
+  if (pid < 0) {
+    std::perror("fork");
+    std::exit(2);
+  }
+  if (pid == 0) {
+    close(fds[0]);
+    ChildReport r = measureInChild(mode, text);
+    bool ok = write(fds[1], &r, sizeof r) == static_cast<ssize_t>(sizeof r);
+    _exit(ok ? 0 : 1);
+  }
+  close(fds[1]);
+  Measurement m;
+  bool got = read(fds[0], &m.report, sizeof m.report) == static_cast<ssize_t>(sizeof m.report);
+  close(fds[0]);
+  int status = 0;
+  rusage usage{};
+  wait4(pid, &status, 0, &usage);
+  if (!got || !WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::cerr << "frontend_bench: a measurement child failed\n";
+    std::exit(2);
+  }
+  m.maxRssMb = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  return m;
+}
+
+template <typename F>
+double median(const std::vector<Measurement>& ms, F field) {
+  std::vector<double> v;
+  for (const Measurement& m : ms) v.push_back(field(m));
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+std::vector<Measurement> repeatMeasure(Mode mode, const std::string& text, int runs) {
+  std::vector<Measurement> out;
+  for (int i = 0; i < runs; ++i) out.push_back(measure(mode, text));
+  return out;
+}
+
+std::string loadAverage() {
+  std::ifstream in("/proc/loadavg");
+  std::string one, five, fifteen;
+  in >> one >> five >> fifteen;
+  return one + " " + five + " " + fifteen;
+}
+
+void benchmark(const std::vector<size_t>& sizes, int runs) {
+  std::cout << "load average before: " << loadAverage() << "\n";
+  std::cout << "median of " << runs << " runs, each in a fresh process\n\n";
+  std::cout
+      << "| lines | KB | front end s | front end lines/s | of which parse s | ANTLR lex+parse s"
+         " | ANTLR lines/s | peak RSS front end MB | peak RSS ANTLR MB | heap after parse MB"
+         " |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  double baselineRss = median(repeatMeasure(Mode::Baseline, "", runs),
+                              [](const Measurement& m) { return m.maxRssMb; });
+  for (size_t target : sizes) {
+    std::string text = generateProgram(target);
+    size_t lines = static_cast<size_t>(std::count(text.begin(), text.end(), '\n'));
+    Measurement check = measure(Mode::FrontEnd, text);
+    if (check.report.errors != 0) {
+      std::cerr << "frontend_bench: the generated " << lines << "-line program has "
+                << check.report.errors << " errors; see `frontend_bench --generate " << target
+                << "`\n";
+      std::exit(2);
+    }
+    auto front = repeatMeasure(Mode::FrontEnd, text, runs);
+    auto antlr = repeatMeasure(Mode::AntlrOnly, text, runs);
+    double frontS = median(front, [](const Measurement& m) { return m.report.totalSeconds; });
+    double parseS = median(front, [](const Measurement& m) { return m.report.parseSeconds; });
+    double antlrS = median(antlr, [](const Measurement& m) { return m.report.totalSeconds; });
+    double frontRss = median(front, [](const Measurement& m) { return m.maxRssMb; });
+    double antlrRss = median(antlr, [](const Measurement& m) { return m.maxRssMb; });
+    double heapMb = median(front, [](const Measurement& m) {
+      return static_cast<double>(m.report.heapAfterParse) / (1 << 20);
+    });
+    std::printf("| %zu | %zu | %.3f | %.0f | %.3f | %.3f | %.0f | %.1f | %.1f | %.1f |\n", lines,
+                text.size() / 1024, frontS, static_cast<double>(lines) / frontS, parseS, antlrS,
+                static_cast<double>(lines) / antlrS, frontRss, antlrRss, heapMb);
+    std::fflush(stdout);
+  }
+  std::cout << "\npeak RSS of an idle child (the benchmark's own baseline): " << baselineRss
+            << " MB\nload average after: " << loadAverage() << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.size() == 2 && args[0] == "--generate") {
+    std::cout << generateProgram(std::stoul(args[1]));
+    return 0;
+  }
+  int runs = 7;
+  std::vector<size_t> sizes;
+  for (size_t i = 0; i < args.size(); ++i) {
+    if (args[i] == "--runs" && i + 1 < args.size()) {
+      runs = std::max(1, std::stoi(args[++i]));
+    } else if (!args[i].empty() && std::isdigit(static_cast<unsigned char>(args[i][0]))) {
+      sizes.push_back(std::stoul(args[i]));
+    } else {
+      std::cerr
+          << "usage: frontend_bench [--runs N] [LINES...] | frontend_bench --generate LINES\n";
+      return 2;
+    }
+  }
+  if (sizes.empty()) sizes = {1'000, 10'000, 100'000};
+  benchmark(sizes, runs);
+  return 0;
+}

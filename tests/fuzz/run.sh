@@ -1,0 +1,63 @@
+#!/usr/bin/env bash
+# Fuzzes the front end for SECONDS: configures build-fuzz with clang and the
+# sanitizers, builds only the fuzz target, seeds a corpus from every .task
+# file in the repository and runs libFuzzer. Exits non-zero on any crash,
+# leak, timeout or out-of-memory, printing the reproducer's path.
+#
+#   tests/fuzz/run.sh 60
+#
+# A reproducer replays with: build-fuzz/tests/fuzz/frontend_fuzzer FILE
+# Keep small ones as tests/fuzz/regressions/NAME.task (checked by ctest).
+set -euo pipefail
+
+seconds=${1:?usage: tests/fuzz/run.sh SECONDS}
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+build=${CANOPY_FUZZ_BUILD:-$root/build-fuzz}
+sanitize="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
+
+# tests/ (and with it tests/fuzz/) is only added when CANOPY_TESTS is on, so
+# the tests are configured here but only the fuzz target is built.
+CC=clang CXX=clang++ CXXFLAGS="$sanitize -fno-omit-frame-pointer" \
+  cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCANOPY_FUZZ=ON -DCANOPY_TESTS=ON -DCANOPY_BENCH=OFF >"$build.configure.log" 2>&1 ||
+  { cat "$build.configure.log"; exit 2; }
+cmake --build "$build" -j2 --target frontend_fuzzer
+
+seeds=$build/fuzz-seeds
+corpus=$build/fuzz-corpus
+artifacts=$build/fuzz-artifacts
+rm -rf "$seeds" "$artifacts"
+mkdir -p "$seeds" "$corpus" "$artifacts"
+n=0
+while IFS= read -r -d '' f; do
+  cp "$f" "$seeds/seed-$n.task"
+  n=$((n + 1))
+done < <(find "$root/examples" "$root/stdlib/std" "$root/tests" -name '*.task' -type f \
+  -not -path '*/tests/fuzz/regressions/*' -print0)
+echo "fuzz: $n seed files, running for $seconds s"
+
+# Under the sanitizers, first replay every input that once broke the front
+# end: `canopy check` in ctest cannot see a use-after-free, ASan can.
+export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+regressions=("$root"/tests/fuzz/regressions/*.task)
+if ! "$build/tests/fuzz/frontend_fuzzer" -artifact_prefix="$artifacts/" "${regressions[@]}" \
+  >"$build/fuzz-regressions.log" 2>&1; then
+  cat "$build/fuzz-regressions.log" >&2
+  echo "fuzz: FAILED: a committed regression input breaks the front end again" >&2
+  exit 1
+fi
+echo "fuzz: ${#regressions[@]} regression inputs replayed under the sanitizers"
+cp "${regressions[@]}" "$seeds/"
+
+status=0
+"$build/tests/fuzz/frontend_fuzzer" "$corpus" "$seeds" \
+  -dict="$root/tests/fuzz/task.dict" -max_total_time="$seconds" -max_len=65536 -timeout=5 \
+  -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/" || status=$?
+
+found=$(find "$artifacts" -type f)
+if [[ $status -ne 0 || -n $found ]]; then
+  echo "fuzz: FAILED (libFuzzer exit status $status)" >&2
+  for f in $found; do echo "fuzz: reproducer: $f" >&2; done
+  exit 1
+fi
+echo "fuzz: no crash, leak or timeout in $seconds s"
