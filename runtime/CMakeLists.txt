@@ -14,6 +14,7 @@ add_library(canopy_runtime SHARED
   src/status.cpp
   src/text_util.cpp
   src/transition_log.cpp
+  src/tick_loop.cpp
   src/tree.cpp
   src/tree_format.cpp
   src/tree_spec.cpp
@@ -32,3 +33,5 @@ add_library(canopy_runtime_testing STATIC testing/src/scripted_nodes.cpp)
 add_library(canopy::runtime_testing ALIAS canopy_runtime_testing)
 target_include_directories(canopy_runtime_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/testing/include)
 target_link_libraries(canopy_runtime_testing PUBLIC canopy::runtime PRIVATE canopy::warnings)
+
+add_subdirectory(examples)

@@ -16,6 +16,13 @@ namespace {
 NodeRegistry* g_load_target = nullptr;
 std::string g_load_source;
 
+/// What each plugin registered when it was first opened: a second registry loading the same
+/// path gets copies, since dlopen does not run a loaded object's initialisers again.
+std::map<std::string, std::vector<NodeTypeInfo>>& pluginCatalogue() {
+  static std::map<std::string, std::vector<NodeTypeInfo>> catalogue;
+  return catalogue;
+}
+
 nlohmann::json toJson(const Value& value) {
   return std::visit(
       []<class T>(const T& v) -> nlohmann::json {
@@ -110,13 +117,26 @@ std::vector<const NodeTypeInfo*> NodeRegistry::types() const {
 
 void NodeRegistry::loadPlugin(const std::string& path) {
   if (plugins_.contains(path)) return;
+  if (const auto known = pluginCatalogue().find(path); known != pluginCatalogue().end()) {
+    std::vector<std::string> names;
+    for (const NodeTypeInfo& info : known->second) {
+      add(info);
+      names.push_back(info.name);
+    }
+    plugins_[path] = std::move(names);
+    return;
+  }
+  pluginCatalogue()[path];
   g_load_target = this;
   g_load_source = path;
   // The handle is never closed: node objects and their vtables live in the plugin.
   void* handle = dlopen(path.c_str(), RTLD_NOW | RTLD_LOCAL);
   g_load_target = nullptr;
   g_load_source.clear();
-  if (!handle) throw std::runtime_error(fmt::format("cannot load plugin: {}", dlerror()));
+  if (!handle) {
+    pluginCatalogue().erase(path);
+    throw std::runtime_error(fmt::format("cannot load plugin: {}", dlerror()));
+  }
   std::vector<std::string> names;
   for (const auto& [name, info] : types_) {
     if (info.source == path) names.push_back(name);
@@ -185,7 +205,10 @@ void NodeRegistry::writeManifest(const std::string& path) const {
 
 bool detail::registerAtLoad(NodeTypeInfo info) {
   NodeRegistry& target = g_load_target ? *g_load_target : NodeRegistry::global();
-  if (g_load_target) info.source = g_load_source;
+  if (g_load_target) {
+    info.source = g_load_source;
+    pluginCatalogue()[g_load_source].push_back(info);
+  }
   target.add(std::move(info));
   return true;
 }

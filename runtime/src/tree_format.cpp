@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <unordered_map>
 
 #include "spec_check.h"
@@ -165,7 +166,7 @@ class TreeReader {
   }
 
   [[noreturn]] void fail(const std::string& problem, int line = 0) const {
-    throw TreeFormatError(line ? line : line_number_, problem);
+    throw TreeFormatError(line ? line : std::max(line_number_, 1), problem);
   }
 
   int lineOfProblem(std::string_view message) const {

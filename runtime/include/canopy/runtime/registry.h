@@ -87,7 +87,8 @@ class NodeRegistry {
   std::vector<const NodeTypeInfo*> types() const;  ///< Sorted by name.
 
   /// Opens a plugin with dlopen; the nodes it registers land here. Loading the same path twice
-  /// is a no-op. Throws std::runtime_error with dlerror()'s text.
+  /// into one registry is a no-op; another registry loading it gets the same types. Not
+  /// thread-safe. Throws std::runtime_error with dlerror()'s text.
   void loadPlugin(const std::string& path);
 
   std::string manifestJson() const;
