@@ -38,6 +38,7 @@ enum class Mode { Baseline, FrontEnd, AntlrOnly };
 struct ChildReport {
   double parseSeconds = 0;    ///< parseText, or ANTLR lex+parse for AntlrOnly
   double totalSeconds = 0;    ///< parse + check
+  double cpuSeconds = 0;      ///< user + system time of the whole measurement
   size_t heapAfterParse = 0;  ///< bytes malloc still holds after parseText
   size_t errors = 0;
 };
@@ -56,8 +57,16 @@ size_t heapInUse() {
   return m.uordblks + m.hblkhd;
 }
 
+double cpuSecondsSoFar() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  auto seconds = [](timeval t) { return static_cast<double>(t.tv_sec) + t.tv_usec / 1e6; };
+  return seconds(u.ru_utime) + seconds(u.ru_stime);
+}
+
 ChildReport measureInChild(Mode mode, const std::string& text) {
   ChildReport r;
+  double cpuStart = cpuSecondsSoFar();
   auto start = std::chrono::steady_clock::now();
   if (mode == Mode::AntlrOnly) {
     r.errors = antlrLexAndParse(text);
@@ -71,6 +80,7 @@ ChildReport measureInChild(Mode mode, const std::string& text) {
     r.totalSeconds = secondsSince(start);
     r.errors = compilation.diags().errorCount();
   }
+  r.cpuSeconds = cpuSecondsSoFar() - cpuStart;
   return r;
 }
 
@@ -130,10 +140,10 @@ std::string loadAverage() {
 void benchmark(const std::vector<size_t>& sizes, int runs) {
   std::cout << "load average before: " << loadAverage() << "\n";
   std::cout << "median of " << runs << " runs, each in a fresh process\n\n";
-  std::cout
-      << "| lines | KB | front end s | front end lines/s | of which parse s | ANTLR lex+parse s"
-         " | ANTLR lines/s | peak RSS front end MB | peak RSS ANTLR MB | heap after parse MB"
-         " |\n|---|---|---|---|---|---|---|---|---|---|\n";
+  std::cout << "| lines | KB | front end s | of which parse s | front end CPU s | lines per CPU s"
+               " | ANTLR lex+parse s | ANTLR CPU s | ANTLR lines per CPU s | peak RSS front end MB"
+               " | peak RSS ANTLR MB | heap after parse MB |\n"
+               "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   double baselineRss = median(repeatMeasure(Mode::Baseline, "", runs),
                               [](const Measurement& m) { return m.maxRssMb; });
   for (size_t target : sizes) {
@@ -151,14 +161,18 @@ void benchmark(const std::vector<size_t>& sizes, int runs) {
     double frontS = median(front, [](const Measurement& m) { return m.report.totalSeconds; });
     double parseS = median(front, [](const Measurement& m) { return m.report.parseSeconds; });
     double antlrS = median(antlr, [](const Measurement& m) { return m.report.totalSeconds; });
+    double frontCpu = median(front, [](const Measurement& m) { return m.report.cpuSeconds; });
+    double antlrCpu = median(antlr, [](const Measurement& m) { return m.report.cpuSeconds; });
     double frontRss = median(front, [](const Measurement& m) { return m.maxRssMb; });
     double antlrRss = median(antlr, [](const Measurement& m) { return m.maxRssMb; });
     double heapMb = median(front, [](const Measurement& m) {
       return static_cast<double>(m.report.heapAfterParse) / (1 << 20);
     });
-    std::printf("| %zu | %zu | %.3f | %.0f | %.3f | %.3f | %.0f | %.1f | %.1f | %.1f |\n", lines,
-                text.size() / 1024, frontS, static_cast<double>(lines) / frontS, parseS, antlrS,
-                static_cast<double>(lines) / antlrS, frontRss, antlrRss, heapMb);
+    auto perSecond = [lines](double s) { return static_cast<double>(lines) / s; };
+    std::printf(
+        "| %zu | %zu | %.3f | %.3f | %.3f | %.0f | %.3f | %.3f | %.0f | %.1f | %.1f | %.1f |\n",
+        lines, text.size() / 1024, frontS, parseS, frontCpu, perSecond(frontCpu), antlrS, antlrCpu,
+        perSecond(antlrCpu), frontRss, antlrRss, heapMb);
     std::fflush(stdout);
   }
   std::cout << "\npeak RSS of an idle child (the benchmark's own baseline): " << baselineRss
