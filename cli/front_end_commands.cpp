@@ -43,12 +43,12 @@ void printDiagnostics(Compilation& c, const FrontEndOptions& options) {
 }
 
 /// How far runFrontEnd goes.
-enum class LastStage { Parse, CheckSplit, Split };
+enum class LastStage { Parse, Check, Split };
 
 /// Runs the stages up to `last`, printing diagnostics. Returns the exit
-/// status so far (0, 1 or 2) and, for LastStage::Split, the split program.
+/// status so far: 0, 1 or 2.
 int runFrontEnd(Compilation& c, const std::string& file, const FrontEndOptions& options,
-                LastStage last, std::unique_ptr<split::SplitProgram>* splitOut = nullptr) {
+                LastStage last) {
   bool read =
       file == "-"
           ? (c.parseText("<stdin>", std::string(std::istreambuf_iterator<char>(std::cin), {})),
@@ -58,12 +58,8 @@ int runFrontEnd(Compilation& c, const std::string& file, const FrontEndOptions& 
     std::cerr << "canopy: error: " << c.ioError() << '\n';
     return 2;
   }
-  if (last != LastStage::Parse && c.check() && c.program()) {
-    auto stage =
-        last == LastStage::Split ? split::SplitStage::Split : split::SplitStage::CheckSplit;
-    auto program = split::runSplitStages(*c.program(), c.diags(), stage);
-    if (splitOut) *splitOut = std::move(program);
-  }
+  if (last == LastStage::Check) c.check();
+  if (last == LastStage::Split) c.split();
   printDiagnostics(c, options);
   return c.diags().hasErrors() ? 1 : 0;
 }
@@ -146,7 +142,7 @@ Command addCheck(CLI::App& app) {
     CompileOptions co;
     co.nodeManifests = options->nodeManifests;
     Compilation c(co);
-    return runFrontEnd(c, *file, *options, LastStage::CheckSplit);
+    return runFrontEnd(c, *file, *options, LastStage::Check);
   };
 }
 
@@ -177,9 +173,9 @@ Command addCompile(CLI::App& app) {
     bool wantsSplit = *emit == "split" || *emit == "dot";
     LastStage last = *emit == "ast" ? LastStage::Parse
                      : wantsSplit   ? LastStage::Split
-                                    : LastStage::CheckSplit;
-    std::unique_ptr<split::SplitProgram> program;
-    int status = runFrontEnd(c, *file, *options, last, &program);
+                                    : LastStage::Check;
+    int status = runFrontEnd(c, *file, *options, last);
+    const split::SplitProgram* program = wantsSplit ? c.split() : nullptr;
     if (status != 0) return status;
     std::ofstream fileOut;
     std::ostream* o = openOutput(*out, fileOut);
@@ -215,8 +211,8 @@ Command addGraph(CLI::App& app) {
     CompileOptions co;
     co.nodeManifests = options->nodeManifests;
     Compilation c(co);
-    std::unique_ptr<split::SplitProgram> program;
-    int status = runFrontEnd(c, *file, *options, LastStage::Split, &program);
+    int status = runFrontEnd(c, *file, *options, LastStage::Split);
+    const split::SplitProgram* program = c.split();
     if (status != 0 || !program) return status;
     std::ostringstream dot;
     split::printDot(dot, *program);

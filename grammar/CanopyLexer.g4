@@ -92,7 +92,9 @@ WS            : [ \t\r\n\f]+ -> skip;
 // Anything else becomes a token the parser never expects, so the error names
 // the exact character instead of the lexer giving up.
 UNTERMINATED_STRING  : '"' (ESC | ~["\\\r\n])*;
-UNTERMINATED_COMMENT : '/*' .*? EOF;
+// Only a comment with no `*/` anywhere after it: longest match must not
+// prefer this rule over BLOCK_COMMENT.
+UNTERMINATED_COMMENT : '/*' (~'*' | '*'+ ~[*/])* '*'* EOF;
 STRAY                : .;
 
 fragment DIGITS   : [0-9]+ ('_' [0-9]+)*;

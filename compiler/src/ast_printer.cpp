@@ -118,7 +118,6 @@ class AstPrinter {
       Indent in(depth_);
       expr(*v.init);
     }
-    doc(v.doc);
   }
 
   void port(const Port& p) {

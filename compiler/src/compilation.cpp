@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "canopy/compiler/split/split_pipeline.h"
 #include "canopy/stdlib/modules.h"
 
 namespace canopy {
@@ -156,9 +157,21 @@ void Compilation::loadManifests() {
 }
 
 bool Compilation::check() {
+  if (checked_) return !diags_.hasErrors();
+  checked_ = true;
   if (diags_.hasErrors()) return false;
   program_ = analyze(modules(), root().file, diags_);
+  if (!diags_.hasErrors() && program_->mainTree) {
+    split::runSplitStages(*program_, diags_, split::SplitStage::CheckSplit);
+  }
   return !diags_.hasErrors();
+}
+
+const split::SplitProgram* Compilation::split() {
+  if (!split_ && check() && program_->mainTree) {
+    split_ = split::runSplitStages(*program_, diags_, split::SplitStage::Split);
+  }
+  return split_.get();
 }
 
 std::vector<ast::Module*> Compilation::modules() const {

@@ -45,7 +45,7 @@ for f in "${outputs[@]}"; do
     echo "  CANOPY_UPDATE_GOLDEN=1 ctest --test-dir BUILD -R 'golden/$stage/$name\$'"
     echo "and review it before committing."
     failed=1
-  elif ! diff -u --label "expected $f" --label "actual $f" "$f" "$tmp/$f"; then
+  elif ! diff -u -a --label "expected $f" --label "actual $f" "$f" "$tmp/$f"; then
     failed=1
   fi
 done

@@ -182,12 +182,13 @@ struct Block : Stmt {
   Block() : Stmt(StmtKind::Block) {}
 };
 
+/// The shared part of `const`, `var` and local `var` declarations (their
+/// doc comment is on the enclosing Decl or Stmt).
 struct VarDecl {
   Ident name;
   TypeRef type;
   ExprPtr init;  ///< may be null
   SourceRange range;
-  std::string doc;
 };
 
 struct LocalVarStmt : Stmt {

@@ -3,7 +3,10 @@
 /// `--emit=STAGE` can stop after any of them.
 ///
 ///   parse  read the root file and every module it imports, build ASTs
-///   check  resolve names, check types and placement (sema.h)
+///   check  resolve names, check types and placement (sema.h), then the
+///          split's own checks (split/split_pipeline.h: instantiate,
+///          assign-hosts, check-split)
+///   split  one tree per host, joined by action channels
 
 #include <memory>
 #include <string>
@@ -13,6 +16,7 @@
 #include "canopy/compiler/diagnostics.h"
 #include "canopy/compiler/parse.h"
 #include "canopy/compiler/sema.h"
+#include "canopy/compiler/split/split_ir.h"
 
 namespace canopy {
 
@@ -33,8 +37,12 @@ class Compilation {
   bool parseFile(const std::string& path);
   /// Stage `parse` from text (tests, the fuzzer, stdin).
   void parseText(const std::string& path, std::string text);
-  /// Stage `check`. Runs only if parsing found no errors.
+  /// Stage `check`. Runs only if parsing found no errors; the split's checks
+  /// run only for a program with a fleet and no errors so far.
   bool check();
+  /// Stage `split`, after `check`. Null when there were errors or the
+  /// program has no fleet.
+  const split::SplitProgram* split();
 
   SourceManager& sources() { return sources_; }
   DiagnosticEngine& diags() { return diags_; }
@@ -59,6 +67,8 @@ class Compilation {
   size_t rootIndex_ = 0;
   std::string ioError_;
   std::unique_ptr<Program> program_;
+  std::unique_ptr<split::SplitProgram> split_;
+  bool checked_ = false;
 };
 
 }  // namespace canopy
