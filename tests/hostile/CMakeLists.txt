@@ -20,6 +20,7 @@ set(hostile_cases
   line-10mb-string-literal
   line-10mb-unterminated-string
   line-10mb-unterminated-comment
+  line-10mb-comment-openers
   nest-100k-braces
   nest-100k-parens
   nest-100k-brackets
@@ -56,6 +57,7 @@ set_tests_properties(
   hostile.line-10mb-string-literal
   hostile.line-10mb-unterminated-string
   hostile.line-10mb-unterminated-comment
+  hostile.line-10mb-comment-openers
   PROPERTIES DISABLED TRUE)
 
 # Known bug, so disabled: readFile (compiler/src/source.cpp) reads any path

@@ -118,8 +118,11 @@ std::vector<HostileCase> allCases() {
        ""},
       {"line-10mb-unterminated-string",
        [] { return "const s: string = \"" + repeat("x", kTenMegabytes); }, 1, "E0003", "1:19", ""},
-      {"line-10mb-unterminated-comment", [] { return repeat("/*", kTenMegabytes / 2); }, 1, "E0004",
-       "1:1", ""},
+      {"line-10mb-unterminated-comment", [] { return "/*" + repeat("x", kTenMegabytes); }, 1,
+       "E0004", "1:1", ""},
+      // `/*/*/` is a closed comment, so this is comments and stray `*`s.
+      {"line-10mb-comment-openers", [] { return repeat("/*", kTenMegabytes / 2); }, 1, "E0005",
+       "1:6", ""},
       {"nest-100k-braces", [] { return "tree main() " + repeat("{", kDeep); }, 1, "E0006", "", ""},
       {"nest-100k-parens",
        [] { return "const x: int = " + repeat("(", kDeep) + "1" + repeat(")", kDeep) + ";"; }, 1,
