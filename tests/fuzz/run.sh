@@ -17,10 +17,11 @@ sanitize="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=unde
 
 # tests/ (and with it tests/fuzz/) is only added when CANOPY_TESTS is on, so
 # the tests are configured here but only the fuzz target is built.
+mkdir -p "$build"
 CC=clang CXX=clang++ CXXFLAGS="$sanitize -fno-omit-frame-pointer" \
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCANOPY_FUZZ=ON -DCANOPY_TESTS=ON -DCANOPY_BENCH=OFF >"$build.configure.log" 2>&1 ||
-  { cat "$build.configure.log"; exit 2; }
+  -DCANOPY_FUZZ=ON -DCANOPY_TESTS=ON -DCANOPY_BENCH=OFF >"$build/configure.log" 2>&1 ||
+  { cat "$build/configure.log"; exit 2; }
 cmake --build "$build" -j2 --target frontend_fuzzer
 
 seeds=$build/fuzz-seeds
