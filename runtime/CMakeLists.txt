@@ -27,6 +27,10 @@ target_link_libraries(canopy_runtime
   PUBLIC fmt::fmt
   PRIVATE nlohmann_json::nlohmann_json canopy::warnings ${CMAKE_DL_LIBS})
 target_compile_features(canopy_runtime PUBLIC cxx_std_20)
+# A shared library's calls between its own functions would otherwise go through the PLT (ELF
+# interposition), which blocks inlining on the tick path: measured 24 -> see
+# docs/performance-engine.md.
+target_compile_options(canopy_runtime PRIVATE -fno-semantic-interposition)
 
 # Scripted leaves for the engine's own tests and the conformance suite; not installed.
 add_library(canopy_runtime_testing STATIC testing/src/scripted_nodes.cpp)

@@ -5,6 +5,7 @@
 #include <array>
 #include <bit>
 #include <optional>
+#include <unordered_map>
 
 #include "canopy/runtime/tree_spec.h"
 #include "expression_detail.h"
@@ -160,9 +161,13 @@ class Verifier {
 
   int run(ExpressionUse use) {
     const std::size_t n = e_.code.size();
-    incoming_.assign(n + 1, std::nullopt);
+    // Join points exist only where there are jumps; straight code needs no table.
+    bool jumps = false;
+    for (const Instr& in : e_.code) jumps |= in.op >= Op::Jump && in.op <= Op::OrJump;
+    if (jumps) incoming_.assign(n + 1, std::nullopt);
     if (widths_) widths_->assign(n, 0);
-    std::optional<std::vector<VT>> stack = std::vector<VT>{};
+    std::optional<std::vector<VT>> stack;
+    stack.emplace().reserve(8);
     for (pc_ = 0; pc_ < n; ++pc_) {
       stack = merge(std::move(stack), pc_);
       if (!stack) fail("unreachable instruction");
@@ -191,6 +196,7 @@ class Verifier {
   }
 
   std::optional<std::vector<VT>> merge(std::optional<std::vector<VT>> current, std::size_t at) {
+    if (incoming_.empty()) return current;
     auto& in = incoming_[at];
     if (!in) return current;
     if (current && *current != *in) {
@@ -447,13 +453,13 @@ Expression assembleExpression(std::string_view text, const BlackboardSpec& black
   while (!sc.atEnd()) {
     const std::string_view mnemonic = sc.word();
     if (mnemonic.empty()) throw SpecError(fmt::format("expression: unexpected '{}'", sc.peek()));
-    const OpInfo* found = nullptr;
-    for (const OpInfo& i : kOps) {
-      if (i.mnemonic == mnemonic) {
-        found = &i;
-        break;
-      }
-    }
+    static const std::unordered_map<std::string_view, const OpInfo*> by_mnemonic = [] {
+      std::unordered_map<std::string_view, const OpInfo*> m;
+      for (const OpInfo& i : kOps) m.emplace(i.mnemonic, &i);  // keeps the first typed variant
+      return m;
+    }();
+    const auto hit = by_mnemonic.find(mnemonic);
+    const OpInfo* found = hit == by_mnemonic.end() ? nullptr : hit->second;
     if (!found) throw SpecError(fmt::format("expression: unknown instruction '{}'", mnemonic));
     Instr in{found->op};
     auto where = [&] { return fmt::format("expression instruction {} ({})", index, mnemonic); };

@@ -1,6 +1,7 @@
 #include "canopy/runtime/node_kind.h"
 
 #include <array>
+#include <unordered_map>
 
 namespace canopy::runtime {
 
@@ -228,10 +229,14 @@ std::span<const KindInfo> allKinds() {
 }
 
 std::optional<NodeKind> kindFromName(std::string_view name) {
-  for (const KindInfo& info : kKinds) {
-    if (info.name == name) return info.kind;
-  }
-  return std::nullopt;
+  static const std::unordered_map<std::string_view, NodeKind> by_name = [] {
+    std::unordered_map<std::string_view, NodeKind> m;
+    for (const KindInfo& info : kKinds) m.emplace(info.name, info.kind);
+    return m;
+  }();
+  const auto it = by_name.find(name);
+  if (it == by_name.end()) return std::nullopt;
+  return it->second;
 }
 
 }  // namespace canopy::runtime

@@ -36,8 +36,10 @@ class Scanner {
   }
   bool consume(char c);
   void expect(char c);
+  /// A run of characters up to whitespace or one of = ; , ( ) [ ] "
+  std::string_view word();
   /// A run of characters up to whitespace or one of `stops`.
-  std::string_view word(std::string_view stops = "=;,()[]\"");
+  std::string_view word(std::string_view stops);
   std::string quoted();
   /// A literal; `expected` lets "[]"-style and int-for-float literals take the right type.
   Value literal(std::optional<ValueType> expected = std::nullopt);

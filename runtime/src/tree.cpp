@@ -214,7 +214,11 @@ void Tree::createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeR
       throw LoadError(fmt::format("{}: '{}' is not a port of {}", path(index), b.port, type->name));
     }
   }
-  NodeContext ctx({*blackboard_, ns, type->ports, constants_, *clock_, wake_, path(index)});
+  NodeContext ctx({*blackboard_, ns, type->ports, constants_, *clock_, wake_,
+                   [](const void* tree, std::uint32_t node) {
+                     return static_cast<const Tree*>(tree)->path(node);
+                   },
+                   this, index});
   try {
     nodes_[index].a = static_cast<std::int32_t>(users_.size());
     users_.push_back(type->factory(ctx));
@@ -300,7 +304,7 @@ std::size_t Tree::footprint() const {
 }
 
 NodeStatus Tree::tickOnce() {
-  now_ = clock_->now().count();
+  now_valid_ = false;
   next_deadline_ = Duration::max();
   ++tick_count_;
   return tickNode(0);
@@ -317,7 +321,7 @@ void Tree::setStatus(std::uint32_t i, NodeStatus s) {
   Node& n = nodes_[i];
   if (n.status == s) return;
   if (log_) [[unlikely]]
-    log_->append(now_, i, n.status, s);
+    log_->append(now(), i, n.status, s);
   n.status = s;
 }
 
@@ -781,10 +785,10 @@ NodeStatus Tree::tickRetry(std::uint32_t i, Node& n) {
 NodeStatus Tree::tickTimeout(std::uint32_t i, Node& n) {
   const bool limited = n.wide > 0;
   if (!(n.flags & kArmed)) {
-    n.time = now_ + n.wide;
+    n.time = now() + n.wide;
     n.flags |= kArmed;
   }
-  if (limited && now_ >= n.time) {
+  if (limited && now() >= n.time) {
     resetNode(i + 1);
     n.flags &= static_cast<std::uint8_t>(~kArmed);
     return NodeStatus::Failure;
@@ -801,10 +805,10 @@ NodeStatus Tree::tickTimeout(std::uint32_t i, Node& n) {
 
 NodeStatus Tree::tickDelay(std::uint32_t i, Node& n) {
   if (!(n.flags & kArmed)) {
-    n.time = now_ + n.wide;
+    n.time = now() + n.wide;
     n.flags |= kArmed;
   }
-  if (now_ < n.time) {
+  if (now() < n.time) {
     noteDeadline(n.time);
     return NodeStatus::Running;
   }
@@ -829,18 +833,18 @@ NodeStatus Tree::tickRunOnce(std::uint32_t i, Node& n) {
 
 NodeStatus Tree::tickRateController(std::uint32_t i, Node& n) {
   if (n.status == NodeStatus::Idle) {
-    n.time = now_;
+    n.time = now();
     n.flags |= kFirst;
   }
   const bool due =
-      (n.flags & kFirst) || nodes_[i + 1].status == NodeStatus::Running || now_ - n.time >= n.wide;
+      (n.flags & kFirst) || nodes_[i + 1].status == NodeStatus::Running || now() - n.time >= n.wide;
   if (!due) {
     noteDeadline(n.time + n.wide);
     return NodeStatus::Running;
   }
   n.flags &= static_cast<std::uint8_t>(~kFirst);
   const NodeStatus s = tickNode(i + 1);
-  if (s == NodeStatus::Success) n.time = now_;
+  if (s == NodeStatus::Success) n.time = now();
   if (isCompleted(s)) resetNode(i + 1);
   return s;
 }
@@ -848,9 +852,9 @@ NodeStatus Tree::tickRateController(std::uint32_t i, Node& n) {
 NodeStatus Tree::tickSleep(Node& n) {
   if (n.status != NodeStatus::Running) {
     if (n.wide <= 0) return NodeStatus::Success;
-    n.time = now_ + n.wide;
+    n.time = now() + n.wide;
   }
-  if (now_ >= n.time) return NodeStatus::Success;
+  if (now() >= n.time) return NodeStatus::Success;
   noteDeadline(n.time);
   return NodeStatus::Running;
 }

@@ -120,6 +120,7 @@ class TreeReader {
   explicit TreeReader(std::string_view text) : text_(text) {}
 
   TreeSpec read() {
+    spec_.nodes.reserve(static_cast<std::size_t>(std::count(text_.begin(), text_.end(), '\n')));
     bool header = false;
     bool in_tree = false;
     while (nextLine()) {

@@ -124,7 +124,10 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::vector<int>& channel_
       }
       for (const PortBinding& p : n.ports) {
         if (p.slot >= 0) {
-          checkSlotIndex(spec, p.slot, fmt::format("{} port '{}'", describeNode(spec, i), p.port));
+          if (static_cast<std::size_t>(p.slot) >= spec.blackboard.slots.size()) {
+            checkSlotIndex(spec, p.slot,
+                           fmt::format("{} port '{}'", describeNode(spec, i), p.port));
+          }
         } else if (p.constant.empty()) {
           throw SpecError(
               fmt::format("{} port '{}' is bound to nothing", describeNode(spec, i), p.port));
@@ -163,7 +166,10 @@ void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
       throw SpecError(
           fmt::format("{}: end {} breaks the pre-order nesting", describeNode(spec, i), node.end));
     }
-    if (node.name.empty() || node.name.find_first_of("/ \t\n") != std::string::npos) {
+    const bool bad_char = std::any_of(node.name.begin(), node.name.end(), [](char c) {
+      return c == '/' || c == ' ' || c == '\t' || c == '\n';
+    });
+    if (node.name.empty() || bad_char) {
       throw SpecError(
           fmt::format("node {}: name '{}' must be non-empty without '/' or spaces", i, node.name));
     }
@@ -171,8 +177,10 @@ void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
     checkNode(spec, i, channel_users);
   }
   if (!check_sibling_names) return;
+  std::unordered_set<std::string_view> names;  // reused: clear() keeps the buckets
   for (std::uint32_t i = 0; i < n; ++i) {
-    std::unordered_set<std::string_view> names;
+    if (spec.nodes[i].end <= i + 2) continue;  // fewer than two children
+    names.clear();
     for (std::uint32_t c = i + 1; c < spec.nodes[i].end; c = spec.nodes[c].end) {
       if (!names.insert(spec.nodes[c].name).second) {
         throw SpecError(fmt::format("{} has two children named '{}'", describeNode(spec, i),

@@ -13,7 +13,7 @@ std::string typeText(ValueType type, std::string_view opaque) {
 }  // namespace
 
 std::string NodeContext::unboundMessage(std::string_view port) const {
-  return fmt::format("{}: port '{}' is not bound to a slot and has no usable value", r_.path, port);
+  return fmt::format("{}: port '{}' is not bound to a slot and has no usable value", path(), port);
 }
 
 NodeContext::Resolved NodeContext::resolve(std::string_view port, ValueType type,
@@ -24,16 +24,16 @@ NodeContext::Resolved NodeContext::resolve(std::string_view port, ValueType type
   }
   if (!declared) {
     throw std::invalid_argument(fmt::format(
-        "{}: the node asks for port '{}', which providedPorts() does not list", r_.path, port));
+        "{}: the node asks for port '{}', which providedPorts() does not list", path(), port));
   }
   if (declared->type != type || declared->opaque_type != opaque_name) {
-    throw std::invalid_argument(fmt::format("{}: port '{}' is declared {} but read as {}", r_.path,
+    throw std::invalid_argument(fmt::format("{}: port '{}' is declared {} but read as {}", path(),
                                             port, typeText(declared->type, declared->opaque_type),
                                             typeText(type, opaque_name)));
   }
   if (writes && declared->direction == PortDirection::Input) {
     throw std::invalid_argument(
-        fmt::format("{}: port '{}' is an input and cannot be written", r_.path, port));
+        fmt::format("{}: port '{}' is an input and cannot be written", path(), port));
   }
   const PortBinding* binding = nullptr;
   for (const PortBinding& b : r_.spec.ports) {
@@ -44,7 +44,7 @@ NodeContext::Resolved NodeContext::resolve(std::string_view port, ValueType type
     const ValueType slot_type = r_.blackboard.type(binding->slot);
     if (slot_type != type || r_.blackboard.opaqueType(binding->slot) != opaque_name) {
       throw std::invalid_argument(
-          fmt::format("{}: port '{}' ({}) is bound to slot '{}' of type {}", r_.path, port,
+          fmt::format("{}: port '{}' ({}) is bound to slot '{}' of type {}", path(), port,
                       typeText(type, opaque_name), r_.blackboard.name(binding->slot),
                       typeText(slot_type, r_.blackboard.opaqueType(binding->slot))));
     }
@@ -54,14 +54,14 @@ NodeContext::Resolved NodeContext::resolve(std::string_view port, ValueType type
   if (binding) {
     if (writes) {
       throw std::invalid_argument(
-          fmt::format("{}: output port '{}' is bound to a constant", r_.path, port));
+          fmt::format("{}: output port '{}' is bound to a constant", path(), port));
     }
     const auto held = binding->constant.type();
     const bool widened = type == ValueType{BaseType::Float, false} && held &&
                          *held == ValueType{BaseType::Int, false};
     if (!held || (*held != type && !widened)) {
       throw std::invalid_argument(fmt::format("{}: port '{}' ({}) is bound to a {} constant",
-                                              r_.path, port, typeName(type),
+                                              path(), port, typeName(type),
                                               held ? typeName(*held) : "empty"));
     }
     out.constant = &binding->constant;

@@ -74,7 +74,8 @@ class Tree {
   Tree(const Tree&) = delete;
   Tree& operator=(const Tree&) = delete;
 
-  /// Samples the clock once, ticks the root, returns its status. Ticking a tree whose root has
+  /// Ticks the root and returns its status. The clock is read at most once per tick, when a
+  /// node first needs the time. Ticking a tree whose root has
   /// completed starts it again.
   NodeStatus tickOnce();
   /// Halts every running node (their halt hooks run); the tree is IDLE after.
@@ -213,7 +214,17 @@ class Tree {
 
   ExecutionObserver* observer_ = nullptr;
   TransitionLog* log_ = nullptr;
+  /// The tick's time, read from the clock the first time a node needs it (a clock read costs
+  /// about as much as ticking a small tree), then the same for the whole tick.
+  std::int64_t now() {
+    if (!now_valid_) {
+      now_ = clock_->now().count();
+      now_valid_ = true;
+    }
+    return now_;
+  }
   std::int64_t now_ = 0;
+  bool now_valid_ = false;
   Duration next_deadline_ = Duration::max();
   std::uint64_t tick_count_ = 0;
   std::uint64_t next_goal_id_ = 1;

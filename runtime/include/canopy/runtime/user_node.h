@@ -154,11 +154,14 @@ class NodeContext {
     std::vector<std::unique_ptr<PortConstantBase>>& constants;
     const Clock& clock;
     std::shared_ptr<WakeSignal> wake;
-    std::string path;
+    /// Computes the node's path when asked (only error messages and path() need it).
+    std::string (*path_of)(const void* owner, std::uint32_t node);
+    const void* owner;
+    std::uint32_t node;
   };
   explicit NodeContext(Resources resources) : r_(std::move(resources)) {}
 
-  std::string_view path() const { return r_.path; }
+  std::string path() const { return r_.path_of(r_.owner, r_.node); }
   const Clock& clock() const { return r_.clock; }
   Waker waker() const { return Waker(r_.wake); }
 
