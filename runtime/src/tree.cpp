@@ -466,7 +466,7 @@ NodeStatus Tree::tickNode(std::uint32_t i) {
       s = tickSleep(n);
       break;
     case NodeKind::UserNode:
-      s = tickUser(n);
+      s = tickUser(i, n);
       break;
     case NodeKind::ActionClient:
       s = tickActionClient(i, n);
@@ -879,9 +879,14 @@ NodeStatus Tree::tickExpression(std::uint32_t i, Node& n, bool condition) {
   return stack_[0].b ? NodeStatus::Success : NodeStatus::Failure;
 }
 
-NodeStatus Tree::tickUser(Node& n) {
+NodeStatus Tree::tickUser(std::uint32_t i, Node& n) {
   UserNode& u = *users_[static_cast<std::size_t>(n.a)];
-  return n.status == NodeStatus::Running ? u.onRunning() : u.onStart();
+  const NodeStatus s = n.status == NodeStatus::Running ? u.onRunning() : u.onStart();
+  if (s == NodeStatus::Idle) [[unlikely]] {
+    reportOnce(i, "the node returned IDLE, which is not a tick result; treated as FAILURE");
+    return NodeStatus::Failure;
+  }
+  return s;
 }
 
 void Tree::sendGoal(Node& n) {

@@ -168,7 +168,7 @@ class Tree {
   NodeStatus tickRateController(std::uint32_t i, Node& n);
   NodeStatus tickSleep(Node& n);
   NodeStatus tickExpression(std::uint32_t i, Node& n, bool condition);
-  NodeStatus tickUser(Node& n);
+  NodeStatus tickUser(std::uint32_t i, Node& n);
   NodeStatus tickActionClient(std::uint32_t i, Node& n);
   NodeStatus tickServerRoot(std::uint32_t i, Node& n);
 
