@@ -302,11 +302,32 @@ void BM_Load10000NodeTree(benchmark::State& state) {
 }
 BENCHMARK(BM_Load10000NodeTree)->Unit(benchmark::kMillisecond);
 
+/// The same shape with built-in leaves only (no ports, no expressions).
+void BM_Load10000BuiltinNodeTree(benchmark::State& state) {
+  TreeBuilder b("plain");
+  b.sequence("root");
+  for (int g = 0; g < 100; ++g) {
+    b.fallback(indexed("g", g));
+    for (int i = 0; i < 99; ++i) b.alwaysFailure(indexed("f", i));
+    b.end();
+  }
+  b.end();
+  const std::string text = writeTree(b.build());
+  for (auto _ : state) benchmark::DoNotOptimize(instantiate(readTree(text)));
+}
+BENCHMARK(BM_Load10000BuiltinNodeTree)->Unit(benchmark::kMillisecond);
+
 void BM_Parse10000NodeTreeOnly(benchmark::State& state) {
   const std::string text = tenThousandNodeTree();
   for (auto _ : state) benchmark::DoNotOptimize(readTree(text));
 }
 BENCHMARK(BM_Parse10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
+
+void BM_Validate10000NodeTreeOnly(benchmark::State& state) {
+  const TreeSpec spec = readTree(tenThousandNodeTree());
+  for (auto _ : state) validateTree(spec);
+}
+BENCHMARK(BM_Validate10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
 
 void BM_Instantiate10000NodeTreeOnly(benchmark::State& state) {
   const TreeSpec spec = readTree(tenThousandNodeTree());

@@ -161,13 +161,18 @@ class Verifier {
 
   int run(ExpressionUse use) {
     const std::size_t n = e_.code.size();
-    // Join points exist only where there are jumps; straight code needs no table.
+    if (widths_) widths_->assign(n, 0);
     bool jumps = false;
     for (const Instr& in : e_.code) jumps |= in.op >= Op::Jump && in.op <= Op::OrJump;
-    if (jumps) incoming_.assign(n + 1, std::nullopt);
-    if (widths_) widths_->assign(n, 0);
-    std::optional<std::vector<VT>> stack;
-    stack.emplace().reserve(8);
+    if (!jumps) {
+      // Straight-line code (most conditions): one reusable stack, no join-point table.
+      thread_local std::vector<VT> scratch;
+      scratch.clear();
+      for (pc_ = 0; pc_ < n; ++pc_) step(scratch);
+      return finish(scratch, use);
+    }
+    incoming_.assign(n + 1, std::nullopt);
+    std::optional<std::vector<VT>> stack = std::vector<VT>{};
     for (pc_ = 0; pc_ < n; ++pc_) {
       stack = merge(std::move(stack), pc_);
       if (!stack) fail("unreachable instruction");
@@ -176,18 +181,22 @@ class Verifier {
     }
     stack = merge(std::move(stack), n);
     if (!stack) throw SpecError("expression: the end is unreachable");
-    if (use == ExpressionUse::Condition && (stack->size() != 1 || stack->front() != VT::Bool)) {
+    return finish(*stack, use);
+  }
+
+ private:
+  int finish(const std::vector<VT>& stack, ExpressionUse use) const {
+    if (use == ExpressionUse::Condition && (stack.size() != 1 || stack.front() != VT::Bool)) {
       throw SpecError(
-          fmt::format("expression: a condition must leave one bool, leaves {}", describe(*stack)));
+          fmt::format("expression: a condition must leave one bool, leaves {}", describe(stack)));
     }
-    if (use == ExpressionUse::Script && !stack->empty()) {
+    if (use == ExpressionUse::Script && !stack.empty()) {
       throw SpecError(
-          fmt::format("expression: a script must leave nothing, leaves {}", describe(*stack)));
+          fmt::format("expression: a script must leave nothing, leaves {}", describe(stack)));
     }
     return max_depth_;
   }
 
- private:
   static std::string describe(const std::vector<VT>& s) {
     if (s.empty()) return "nothing";
     std::string out;

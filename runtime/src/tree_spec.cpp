@@ -177,15 +177,30 @@ void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
     checkNode(spec, i, channel_users);
   }
   if (!check_sibling_names) return;
-  std::unordered_set<std::string_view> names;  // reused: clear() keeps the buckets
+  // An open-addressing set reused across parents: no allocation per name.
+  std::vector<std::string_view> table;
+  std::vector<std::uint32_t> used;
   for (std::uint32_t i = 0; i < n; ++i) {
     if (spec.nodes[i].end <= i + 2) continue;  // fewer than two children
-    names.clear();
+    const std::size_t children = static_cast<std::size_t>(childCount(spec, i));
+    std::size_t size = 4;
+    while (size < children * 2) size *= 2;
+    if (table.size() < size) table.assign(size, std::string_view());
+    for (std::uint32_t slot : used) table[slot] = std::string_view();
+    used.clear();
+    const std::size_t mask = size - 1;
     for (std::uint32_t c = i + 1; c < spec.nodes[i].end; c = spec.nodes[c].end) {
-      if (!names.insert(spec.nodes[c].name).second) {
-        throw SpecError(fmt::format("{} has two children named '{}'", describeNode(spec, i),
-                                    spec.nodes[c].name));
+      const std::string_view name = spec.nodes[c].name;
+      std::size_t at = std::hash<std::string_view>{}(name)&mask;
+      while (!table[at].empty()) {
+        if (table[at] == name) {
+          throw SpecError(
+              fmt::format("{} has two children named '{}'", describeNode(spec, i), name));
+        }
+        at = (at + 1) & mask;
       }
+      table[at] = name;
+      used.push_back(static_cast<std::uint32_t>(at));
     }
   }
 }

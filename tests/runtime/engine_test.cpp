@@ -365,6 +365,25 @@ TEST(Engine, HaltingTheTreeRunsTheHaltHooksOfRunningNodes) {
   for (std::uint32_t i = 0; i < tree->size(); ++i) EXPECT_EQ(tree->status(i), S::Idle);
 }
 
+class ReturnsIdle final : public SyncActionNode {
+ public:
+  static PortList providedPorts() { return {}; }
+  explicit ReturnsIdle(const NodeContext&) {}
+  NodeStatus tick() override { return NodeStatus::Idle; }
+};
+
+TEST(Engine, AUserNodeReturningIdleFailsAndIsReportedOnce) {
+  EngineFixture f;
+  f.registry.add<ReturnsIdle>("ReturnsIdle", Placement::Any);
+  TreeBuilder b;
+  b.sequence("root").user("bad", "ReturnsIdle").alwaysSuccess("after").end();
+  auto tree = f.make(b);
+  EXPECT_EQ(tree->tickOnce(), S::Failure);
+  EXPECT_EQ(tree->tickOnce(), S::Failure);
+  ASSERT_EQ(f.diagnostics.size(), 1u);
+  EXPECT_EQ(f.diagnostics[0].path, "root/bad");
+}
+
 TEST(Engine, UnknownUserNodeTypesFailToLoadNamingThePath) {
   EngineFixture f;
   TreeBuilder b;
