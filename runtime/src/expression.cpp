@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <bit>
 #include <optional>
@@ -457,6 +458,7 @@ int verifyExpression(const Expression& expr, const BlackboardSpec& blackboard, E
 
 Expression assembleExpression(std::string_view text, const BlackboardSpec& blackboard) {
   Expression e;
+  e.code.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), ';')) + 1);
   detail::Scanner sc(text);
   int index = 0;
   while (!sc.atEnd()) {

@@ -44,7 +44,6 @@ class Scanner {
   /// A literal; `expected` lets "[]"-style and int-for-float literals take the right type.
   Value literal(std::optional<ValueType> expected = std::nullopt);
   std::string_view rest() const { return text_.substr(pos_); }
-  std::size_t position() const { return pos_; }
 
  private:
   Value scalar(std::optional<ValueType> expected);

@@ -35,7 +35,6 @@ std::int32_t clampCount(std::int64_t v) {
 
 struct Tree::ClientState {
   ActionClientEndpoint* endpoint = nullptr;
-  const ChannelSpec* spec = nullptr;
   std::vector<std::int32_t> command_slots;
   std::vector<std::int32_t> state_slots;
   std::string name;
@@ -154,7 +153,7 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
 
 void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node) {
   const Expression& e = spec.expressions[static_cast<std::size_t>(ns.expression)];
-  std::vector<std::int32_t> widths;
+  thread_local std::vector<std::int32_t> widths;  // scratch, reused across expressions
   const ExpressionUse use =
       ns.kind == NodeKind::Condition ? ExpressionUse::Condition : ExpressionUse::Script;
   int depth = 0;
@@ -222,7 +221,6 @@ void Tree::createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeR
   try {
     nodes_[index].a = static_cast<std::int32_t>(users_.size());
     users_.push_back(type->factory(ctx));
-    user_nodes_.push_back(index);
   } catch (const std::invalid_argument& e) {
     throw LoadError(e.what());
   } catch (const SpecError& e) {
@@ -300,7 +298,7 @@ std::size_t Tree::footprint() const {
          parents_.capacity() * sizeof(std::int32_t) + names_.capacity() +
          name_offsets_.capacity() * sizeof(std::uint32_t) + blackboard_->footprint() +
          code_.capacity() * sizeof(Instr) + stack_.capacity() * sizeof(Cell) +
-         users_.capacity() * sizeof(void*) + user_nodes_.capacity() * sizeof(std::uint32_t);
+         users_.capacity() * sizeof(void*);
 }
 
 NodeStatus Tree::tickOnce() {

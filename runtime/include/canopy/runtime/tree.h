@@ -201,7 +201,6 @@ class Tree {
   std::vector<Cell> stack_;
 
   std::vector<std::unique_ptr<UserNode>> users_;
-  std::vector<std::uint32_t> user_nodes_;  ///< Node index of each users_ entry.
   std::vector<std::unique_ptr<PortConstantBase>> constants_;
   std::vector<std::unique_ptr<ClientState>> clients_;
   std::vector<std::unique_ptr<ServerState>> servers_;
