@@ -425,8 +425,9 @@ TreeBuilder& TreeBuilder::sleep(std::string name, Duration duration) {
   return *this;
 }
 
-TreeBuilder& TreeBuilder::script(std::string name, std::string_view assembly) {
+TreeBuilder& TreeBuilder::script(std::string name, std::string_view assembly, std::string source) {
   Expression e = assembleExpression(assembly, spec_.blackboard);
+  e.source = std::move(source);
   open(NodeKind::Script, std::move(name)).expression =
       static_cast<std::int32_t>(spec_.expressions.size());
   spec_.expressions.push_back(std::move(e));
@@ -434,8 +435,10 @@ TreeBuilder& TreeBuilder::script(std::string name, std::string_view assembly) {
   return *this;
 }
 
-TreeBuilder& TreeBuilder::condition(std::string name, std::string_view assembly) {
+TreeBuilder& TreeBuilder::condition(std::string name, std::string_view assembly,
+                                    std::string source) {
   Expression e = assembleExpression(assembly, spec_.blackboard);
+  e.source = std::move(source);
   open(NodeKind::Condition, std::move(name)).expression =
       static_cast<std::int32_t>(spec_.expressions.size());
   spec_.expressions.push_back(std::move(e));

@@ -98,7 +98,7 @@ TEST(Expression, RuntimeFailuresFailTheNodeAndAreReportedOnce) {
   EXPECT_EQ(tree->tickOnce(), S::Failure);
   ASSERT_EQ(f.diagnostics.size(), 1u);
   EXPECT_EQ(f.diagnostics[0].path, "root/div");
-  EXPECT_NE(f.diagnostics[0].message.find("division by zero"), std::string::npos);
+  EXPECT_EQ(f.diagnostics[0].message, "expression `out_i = 1 / n` failed: division by zero");
 
   f.diagnostics.clear();
   f.script("push.i 2; index goals; store out_p");

@@ -153,8 +153,9 @@ class TreeBuilder {
   TreeBuilder& alwaysSuccess(std::string name);
   TreeBuilder& alwaysFailure(std::string name);
   TreeBuilder& sleep(std::string name, Duration duration);
-  TreeBuilder& script(std::string name, std::string_view assembly);
-  TreeBuilder& condition(std::string name, std::string_view assembly);
+  /// `source` is the `.task` text the expression came from, quoted in runtime diagnostics.
+  TreeBuilder& script(std::string name, std::string_view assembly, std::string source = {});
+  TreeBuilder& condition(std::string name, std::string_view assembly, std::string source = {});
   /// A user node. Each binding is {port, text}: "$slot" binds a slot, anything else is parsed
   /// as a literal in tree-format syntax (42, 0.5, true, "text", 100ms, (1,2,0), [1,2]).
   TreeBuilder& user(std::string name, std::string type,
