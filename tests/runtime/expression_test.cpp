@@ -92,7 +92,7 @@ TEST(Expression, ArithmeticBuiltinsIndexingAndFields) {
 TEST(Expression, RuntimeFailuresFailTheNodeAndAreReportedOnce) {
   ExpressionFixture f;
   TreeBuilder b = f.builder;
-  b.sequence("root").script("div", "push.i 1; load n; div.i; store out_i").end();
+  b.sequence("root").script("div", "push.i 1; load n; div.i; store out_i", "out_i = 1 / n").end();
   auto tree = f.make(b);
   EXPECT_EQ(tree->tickOnce(), S::Failure);
   EXPECT_EQ(tree->tickOnce(), S::Failure);
