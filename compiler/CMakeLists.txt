@@ -10,7 +10,7 @@ target_link_libraries(canopy_ast PUBLIC fmt::fmt PRIVATE canopy::warnings nlohma
 add_library(canopy::ast ALIAS canopy_ast)
 
 # canopy::parse — the ANTLR wall: the only library that sees generated code.
-add_library(canopy_parse STATIC parse/AstBuilder.cpp)
+add_library(canopy_parse STATIC parse/AstBuilder.cpp parse/TokenScanner.cpp)
 target_link_libraries(canopy_parse PUBLIC canopy::ast PRIVATE canopy::grammar canopy::warnings)
 add_library(canopy::parse ALIAS canopy_parse)
 

@@ -11,6 +11,7 @@
 
 #include "CanopyLexer.h"
 #include "CanopyParser.h"
+#include "TokenScanner.h"
 #include "canopy/compiler/parse.h"
 
 namespace canopy {
@@ -127,6 +128,21 @@ class SyntaxErrorStrategy : public antlr4::DefaultErrorStrategy {
     antlr4::Token* t = parser->getCurrentToken();
     emit(t, "unexpected " + describeToken(t) + expectedSuffix(parser, getExpectedTokens(parser)));
   }
+  /// ANTLR's version asks the token's source for its input stream; scanned
+  /// tokens have neither, so the placeholder is made here.
+  antlr4::Token* getMissingSymbol(antlr4::Parser* parser) override {
+    antlr4::Token* current = parser->getCurrentToken();
+    antlr4::Token* previous = parser->getTokenStream()->LT(-1);
+    if (current->getType() == antlr4::Token::EOF && previous) current = previous;
+    size_t expected = getExpectedTokens(parser).getMinElement();
+    auto token = std::make_unique<antlr4::CommonToken>(
+        expected, "<missing " + describeTokenType(parser->getVocabulary(), expected) + ">");
+    token->setLine(current->getLine());
+    token->setCharPositionInLine(current->getCharPositionInLine());
+    missing_.push_back(std::move(token));
+    return missing_.back().get();
+  }
+
   void reportMissingToken(antlr4::Parser* parser) override {
     if (inErrorRecoveryMode(parser)) return;
     beginErrorCondition(parser);
@@ -172,6 +188,7 @@ class SyntaxErrorStrategy : public antlr4::DefaultErrorStrategy {
   uint32_t limit_;
   uint32_t count_ = 0;
   const std::vector<bool>& lexicalError_;
+  std::vector<std::unique_ptr<antlr4::Token>> missing_;
 };
 
 // ------------------------------------------------------------------- builder
@@ -184,10 +201,16 @@ class AstBuilder {
              const ParseOptions& options)
       : file_(file), tokens_(tokens), diags_(diags), options_(options) {}
 
-  void buildProgram(P::ProgramContext* ctx, ast::Module& module) {
-    if (!ctx) return;
-    for (P::ItemContext* item : ctx->item()) {
-      if (ast::DeclPtr decl = buildItem(item)) module.decls.push_back(std::move(decl));
+  /// Parses and converts one top-level item at a time, freeing each item's
+  /// parse tree before the next: the parse tree of a whole program would be
+  /// most of the front end's memory and allocation time.
+  void buildProgram(CanopyParser& parser, ast::Module& module) {
+    while (tokens_.LA(1) != antlr4::Token::EOF) {
+      size_t before = tokens_.index();
+      if (ast::DeclPtr decl = buildItem(parser.item())) module.decls.push_back(std::move(decl));
+      parser.getTreeTracker().reset();
+      // Error recovery always moves on; this makes sure of it.
+      if (tokens_.index() == before) tokens_.consume();
     }
   }
 
@@ -491,12 +514,22 @@ class AstBuilder {
   ast::StmtPtr buildIf(P::IfStmtContext* ctx) {
     auto first = std::make_unique<ast::IfStmt>();
     if (!ctx) return first;
+    // Each `else if` is one more level of IfStmt, so the chain counts toward
+    // the nesting of everything inside it.
     std::vector<P::ElseIfContext*> elseIfs = ctx->elseIf();
-    if (elseIfs.size() >= options_.maxNesting) {
-      diags_.report(DiagCode::E0006, range(elseIfs[options_.maxNesting - 1]),
-                    "`else if` chain longer than {} branches", options_.maxNesting);
-      elseIfs.resize(options_.maxNesting - 1);
+    size_t room = options_.maxNesting > depth_ ? options_.maxNesting - depth_ : 0;
+    if (elseIfs.size() >= room) {
+      size_t keep = room > 0 ? room - 1 : 0;
+      if (!reportedDepth_) {
+        reportedDepth_ = true;
+        diags_.report(DiagCode::E0006, range(elseIfs[keep]), "nesting deeper than {} levels",
+                      options_.maxNesting)
+            .notes.push_back({{}, "this `else if` chain counts one level per branch"});
+      }
+      elseIfs.resize(keep);
     }
+    uint32_t chain = static_cast<uint32_t>(elseIfs.size());
+    depth_ += chain;
     std::vector<P::BlockContext*> blocks = ctx->block();
     ast::StmtPtr tail;
     if (ctx->ELSE() && blocks.size() > 1) tail = buildBlock(blocks.back());
@@ -511,6 +544,7 @@ class AstBuilder {
     first->cond = buildExpr(ctx->expr());
     first->then = buildBlock(blocks.empty() ? nullptr : blocks.front());
     first->otherwise = std::move(tail);
+    depth_ -= chain;
     return first;
   }
 
@@ -797,30 +831,53 @@ std::vector<bool> reportLexicalErrors(FileId file, const std::vector<antlr4::Tok
   return marked;
 }
 
-/// Rejects input nested deeper than the parser can recurse. Counts open
+/// Rejects input nested deeper than the parser can recurse, token by token
+/// as the scanner makes them, so a hostile file stops early. Counts open
 /// brackets plus runs of prefix constructs (unary operators, decorators),
-/// which nest without brackets.
-bool checkNesting(FileId file, const std::vector<antlr4::Token*>& tokens, DiagnosticEngine& diags,
-                  uint32_t limit) {
-  uint32_t brackets = 0, prefixRun = 0;
-  size_t previous = antlr4::Token::INVALID_TYPE;
-  for (antlr4::Token* t : tokens) {
-    if (t->getChannel() != antlr4::Token::DEFAULT_CHANNEL) continue;
+/// which nest without brackets, and the operators of one statement: ANTLR's
+/// time and memory grow with those (its parse tree is as deep as a
+/// left-associative chain is long).
+class NestingCheck {
+ public:
+  static constexpr uint32_t kMaxOperators = 20'000;
+
+  NestingCheck(FileId file, DiagnosticEngine& diags, uint32_t limit)
+      : file_(file), diags_(diags), limit_(limit) {}
+
+  /// Takes the next token; false once the input is refused.
+  bool accept(const antlr4::Token* t) {
+    if (t->getChannel() != antlr4::Token::DEFAULT_CHANNEL) return true;
     size_t type = t->getType();
     switch (type) {
       case CanopyLexer::LPAREN:
       case CanopyLexer::LBRACKET:
       case CanopyLexer::LBRACE:
         ++brackets;
-        if (type == CanopyLexer::LBRACE) prefixRun = 0;
+        if (type == CanopyLexer::LBRACE) prefixRun = operators = 0;
         break;
       case CanopyLexer::RPAREN:
       case CanopyLexer::RBRACKET:
       case CanopyLexer::RBRACE:
         if (brackets) --brackets;
-        if (type == CanopyLexer::RBRACE) prefixRun = 0;
+        if (type == CanopyLexer::RBRACE) prefixRun = operators = 0;
         break;
-      case CanopyLexer::SEMI: prefixRun = 0; break;
+      case CanopyLexer::SEMI: operators = 0; [[fallthrough]];
+      case CanopyLexer::COMMA: prefixRun = 0; break;
+      case CanopyLexer::PLUS:
+      case CanopyLexer::STAR:
+      case CanopyLexer::SLASH:
+      case CanopyLexer::PERCENT:
+      case CanopyLexer::LT:
+      case CanopyLexer::LE:
+      case CanopyLexer::GT:
+      case CanopyLexer::GE:
+      case CanopyLexer::EQEQ:
+      case CanopyLexer::NEQ:
+      case CanopyLexer::ANDAND:
+      case CanopyLexer::OROR:
+      case CanopyLexer::DOT:
+        if (++operators > kMaxOperators) return reportOperators(t);
+        break;
       case CanopyLexer::BANG:
       case CanopyLexer::REPEAT:
       case CanopyLexer::RETRY:
@@ -838,16 +895,56 @@ bool checkNesting(FileId file, const std::vector<antlr4::Token*>& tokens, Diagno
                             previous == CanopyLexer::RBRACKET || previous == CanopyLexer::TRUE ||
                             previous == CanopyLexer::FALSE;
         if (!afterOperand) ++prefixRun;
+        else if (++operators > kMaxOperators) return reportOperators(t);
         break;
       }
       default: break;
     }
     previous = type;
-    if (brackets + prefixRun > limit) {
-      diags.report(DiagCode::E0006, tokenRange(file, t), "nesting deeper than {} levels", limit)
+    if (brackets + prefixRun > limit_) {
+      diags_.report(DiagCode::E0006, tokenRange(file_, t), "nesting deeper than {} levels", limit_)
           .notes.push_back({{}, "split the expression or tree into smaller named trees"});
       return false;
     }
+    return true;
+  }
+
+ private:
+  bool reportOperators(const antlr4::Token* t) {
+    diags_.report(DiagCode::E0006, tokenRange(file_, t), "more than {} operators in one statement",
+                  kMaxOperators)
+        .notes.push_back({{}, "split the expression over several variables"});
+    return false;
+  }
+
+  FileId file_;
+  DiagnosticEngine& diags_;
+  uint32_t limit_;
+  uint32_t brackets = 0, prefixRun = 0, operators = 0;
+  size_t previous = antlr4::Token::INVALID_TYPE;
+};
+
+/// Refuses text that is larger or has longer lines than any real program, so
+/// that ANTLR never sees it (E0009).
+bool checkSize(const SourceFile& file, DiagnosticEngine& diags) {
+  const std::string& text = file.text();
+  if (text.size() > kMaxSourceBytes) {
+    diags.report(DiagCode::E0009, {file.id(), {1, 1}, {1, 2}},
+                 "the file is {} MiB; canopy reads sources of up to {} MiB", text.size() >> 20,
+                 kMaxSourceBytes >> 20);
+    return false;
+  }
+  uint32_t line = 1;
+  for (size_t begin = 0; begin < text.size(); ++line) {
+    size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    if (end - begin > kMaxLineBytes) {
+      diags.report(DiagCode::E0009, {file.id(), {line, 1}, {line, 2}},
+                   "line {} is {} bytes long; lines are limited to {} bytes", line, end - begin,
+                   kMaxLineBytes);
+      return false;
+    }
+    begin = end + 1;
   }
   return true;
 }
@@ -859,6 +956,7 @@ std::unique_ptr<ast::Module> parseModule(const SourceFile& file, DiagnosticEngin
   auto module = std::make_unique<ast::Module>();
   module->file = file.id();
 
+  if (!checkSize(file, diags)) return module;
   SourcePos bad;
   if (!validateUtf8(file.text(), bad)) {
     diags.report(DiagCode::E0001, {file.id(), bad, {bad.line, bad.column + 1}},
@@ -866,13 +964,18 @@ std::unique_ptr<ast::Module> parseModule(const SourceFile& file, DiagnosticEngin
     return module;
   }
 
-  antlr4::ANTLRInputStream input(file.text());
-  CanopyLexer lexer(&input);
-  lexer.removeErrorListeners();
-  antlr4::CommonTokenStream tokens(&lexer);
+  // TokenScanner produces exactly the tokens of CanopyLexer.g4, much faster
+  // than ANTLR's generated lexer (see TokenScanner.h).
+  NestingCheck nesting(file.id(), diags, options.maxNesting);
+  bool nestingOk = true;
+  antlr4::ListTokenSource source(parse::scanTokens(file.text(), [&](const antlr4::Token& t) {
+    return nestingOk = nesting.accept(&t);
+  }));
+  antlr4::CommonTokenStream tokens(&source);
   tokens.fill();
+  const std::vector<antlr4::Token*> all = tokens.getTokens();
 
-  for (antlr4::Token* t : tokens.getTokens()) {
+  for (antlr4::Token* t : all) {
     size_t ch = t->getChannel();
     if (ch == CanopyLexer::DOC || ch == CanopyLexer::COMMENTS) {
       module->comments.push_back(
@@ -880,18 +983,16 @@ std::unique_ptr<ast::Module> parseModule(const SourceFile& file, DiagnosticEngin
     }
   }
   std::vector<bool> lexical =
-      reportLexicalErrors(file.id(), tokens.getTokens(), diags, options.maxSyntaxErrors);
-  if (!checkNesting(file.id(), tokens.getTokens(), diags, options.maxNesting)) return module;
+      reportLexicalErrors(file.id(), all, diags, options.maxSyntaxErrors);
+  if (!nestingOk) return module;
 
   CanopyParser parser(&tokens);
   parser.removeErrorListeners();
   auto strategy = std::make_shared<SyntaxErrorStrategy>(file.id(), diags, options.maxSyntaxErrors,
                                                         lexical);
   parser.setErrorHandler(strategy);
-  P::ProgramContext* program = parser.program();
-
   AstBuilder builder(file.id(), tokens, diags, options);
-  builder.buildProgram(program, *module);
+  builder.buildProgram(parser, *module);
   return module;
 }
 

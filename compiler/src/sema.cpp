@@ -1508,7 +1508,9 @@ class Analyzer {
     std::set<const TreeDecl*> reported;
     std::function<void(const TreeDecl*)> visit = [&](const TreeDecl* t) {
       state[t] = 1;
-      for (auto& [callee, where] : calls_[t]) {
+      for (const auto& edge : calls_[t]) {
+        const TreeDecl* callee = edge.first;
+        const SourceRange& where = edge.second;
         if (state[callee] == 1) {
           auto it = std::find_if(stack.begin(), stack.end(),
                                  [&](auto& e) { return e.first == callee; });

@@ -47,6 +47,15 @@ bool readFile(const std::string& path, std::string& out, std::string& error) {
     error = "is a directory";
     return false;
   }
+  if (!S_ISREG(st.st_mode)) {
+    error = "is not a regular file";
+    return false;
+  }
+  if (static_cast<size_t>(st.st_size) > kMaxSourceBytes) {
+    error = "is " + std::to_string(st.st_size >> 20) + " MiB; canopy reads files of up to " +
+            std::to_string(kMaxSourceBytes >> 20) + " MiB";
+    return false;
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) {
     error = std::strerror(errno);

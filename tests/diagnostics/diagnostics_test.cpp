@@ -37,18 +37,22 @@ std::map<std::string, Example> readExamples() {
   EXPECT_TRUE(in) << "cannot read " << CANOPY_DIAGNOSTICS_DOC;
   std::map<std::string, Example> out;
   std::string line, section, block;
-  bool inBlock = false, bytes = false;
+  bool inBlock = false, bytes = false, longLine = false;
   while (std::getline(in, line)) {
     if (!inBlock && line.rfind("## ", 0) == 0) {
       section = line.substr(3, line.find(':') - 3);
-    } else if (!inBlock && (line == "```task" || line == "```task-bytes") && !section.empty()) {
+    } else if (!inBlock && line.rfind("```task", 0) == 0 && !section.empty()) {
       inBlock = true;
       bytes = line == "```task-bytes";
+      longLine = line == "```task-long-line";
       block.clear();
     } else if (inBlock && line == "```") {
       inBlock = false;
       EXPECT_FALSE(out.count(section)) << section << " has two examples";
-      out[section] = {section, bytes ? decodeBytes(block) : block};
+      // A ```task-long-line block stands for one line of 70,000 spaces.
+      out[section] = {section, longLine ? std::string(70'000, ' ') + "\n"
+                               : bytes  ? decodeBytes(block)
+                                        : block};
       section.clear();
     } else if (inBlock) {
       block += line + "\n";

@@ -21,6 +21,7 @@ set(hostile_cases
   line-10mb-unterminated-string
   line-10mb-unterminated-comment
   line-10mb-comment-openers
+  sum-5m-operators-over-lines
   nest-100k-braces
   nest-100k-parens
   nest-100k-brackets
@@ -43,25 +44,3 @@ foreach(case IN LISTS hostile_cases)
   set_tests_properties(hostile.${case} PROPERTIES LABELS hostile TIMEOUT 60)
 endforeach()
 
-# Known slow, so disabled (ctest lists them as "Disabled"; run one with
-# `ctest -R hostile.line-10mb --output-on-failure` after clearing DISABLED):
-# one 10 MB line takes 2-45 s and up to 5.6 GB inside ANTLR 4.9 (its UTF-32
-# input copy, a token per character pair, ~1 KB of parse tree per `1+`).
-# The fix is a limit checked in parseModule before ANTLR sees the text (a
-# longest-line or file-size bound with its own diagnostic code), which needs a
-# new entry in diagnostic_codes.def; see docs/performance-frontend.md.
-set_tests_properties(
-  hostile.line-10mb-identifier
-  hostile.line-10mb-sum
-  hostile.line-10mb-member-chain
-  hostile.line-10mb-string-literal
-  hostile.line-10mb-unterminated-string
-  hostile.line-10mb-unterminated-comment
-  hostile.line-10mb-comment-openers
-  PROPERTIES DISABLED TRUE)
-
-# Known bug, so disabled: readFile (compiler/src/source.cpp) reads any path
-# until EOF, so `canopy check /dev/zero` and `import "/dev/zero";` allocate
-# until they die (std::bad_alloc under the harness's 3 GB cap, swap without
-# it). The fix is to refuse what is not a regular file, before reading.
-set_tests_properties(hostile.import-dev-zero hostile.check-dev-zero PROPERTIES DISABLED TRUE)

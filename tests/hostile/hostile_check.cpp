@@ -88,7 +88,7 @@ std::string withBadUtf8(std::string_view bad) {
 std::string elseIfLattice(size_t levels, size_t branches) {
   std::string open, close;
   for (size_t i = 0; i < levels; ++i) {
-    open += "if a {} " + repeat("else if a {} ", branches - 1) + "else if a { ";
+    open += "if a {} " + repeat("else if a {}\n", branches - 1) + "else if a {\n";
     close += "} ";
   }
   return "tree main() { " + open + "Foo(); " + close + "}\n";
@@ -106,38 +106,41 @@ std::vector<HostileCase> allCases() {
       {"utf8-past-u10ffff", [] { return withBadUtf8("\xF4\x90\x80\x80"); }, 1, "E0001", "2:8", ""},
       {"utf8-truncated-at-eof", [] { return std::string("const s: string = \"\xC3\xA9\xE2\x82"); },
        1, "E0001", "1:21", ""},
-      {"line-10mb-identifier", [] { return repeat("a", kTenMegabytes); }, 1, "E0005", "1:1", ""},
+      {"line-10mb-identifier", [] { return repeat("a", kTenMegabytes); }, 1, "E0009", "1:1", ""},
       {"line-10mb-sum",
-       [] { return "tree main() { x = " + repeat("1+", kTenMegabytes / 2) + "1; }"; }, 1, "E0006",
-       "", ""},
+       [] { return "tree main() { x = " + repeat("1+", kTenMegabytes / 2) + "1; }"; }, 1, "E0009", "1:1", ""},
       {"line-10mb-member-chain",
-       [] { return "tree main() { " + repeat("a.", kTenMegabytes / 2) + "a(); }"; }, 1, "E0006", "",
+       [] { return "tree main() { " + repeat("a.", kTenMegabytes / 2) + "a(); }"; }, 1, "E0009", "1:1",
        ""},
       {"line-10mb-string-literal",
-       [] { return "const s: int = \"" + repeat("x", kTenMegabytes) + "\";"; }, 1, "E0200", "1:16",
+       [] { return "const s: int = \"" + repeat("x", kTenMegabytes) + "\";"; }, 1, "E0009", "1:1",
        ""},
       {"line-10mb-unterminated-string",
-       [] { return "const s: string = \"" + repeat("x", kTenMegabytes); }, 1, "E0003", "1:19", ""},
+       [] { return "const s: string = \"" + repeat("x", kTenMegabytes); }, 1, "E0009", "1:1", ""},
       {"line-10mb-unterminated-comment", [] { return "/*" + repeat("x", kTenMegabytes); }, 1,
-       "E0004", "1:1", ""},
+       "E0009", "1:1", ""},
+      // The same 10 MB sum over short lines passes the line limit; the
+      // operator limit per statement stops it before ANTLR parses it.
+      {"sum-5m-operators-over-lines",
+       [] { return "tree main() { x = " + repeat("1 +\n", kTenMegabytes / 4) + "1; }"; }, 1,
+       "E0006", "", ""},
       // `/*/*/` is a closed comment, so this is comments and stray `*`s.
-      {"line-10mb-comment-openers", [] { return repeat("/*", kTenMegabytes / 2); }, 1, "E0005",
-       "1:6", ""},
-      {"nest-100k-braces", [] { return "tree main() " + repeat("{", kDeep); }, 1, "E0006", "", ""},
+      {"line-10mb-comment-openers", [] { return repeat("/*", kTenMegabytes / 2); }, 1, "E0009", "1:1", ""},
+      {"nest-100k-braces", [] { return "tree main() " + repeat("{\n", kDeep); }, 1, "E0006", "", ""},
       {"nest-100k-parens",
-       [] { return "const x: int = " + repeat("(", kDeep) + "1" + repeat(")", kDeep) + ";"; }, 1,
+       [] { return "const x: int = " + repeat("(\n", kDeep) + "1" + repeat(")\n", kDeep) + ";"; }, 1,
        "E0006", "", ""},
       {"nest-100k-brackets",
-       [] { return "const x: int = " + repeat("[", kDeep) + "1" + repeat("]", kDeep) + ";"; }, 1,
+       [] { return "const x: int = " + repeat("[\n", kDeep) + "1" + repeat("]\n", kDeep) + ";"; }, 1,
        "E0006", "", ""},
-      {"nest-100k-minus", [] { return "const x: int = " + repeat("-", kDeep) + "1;"; }, 1, "E0006",
+      {"nest-100k-minus", [] { return "const x: int = " + repeat("-\n", kDeep) + "1;"; }, 1, "E0006",
        "", ""},
-      {"nest-100k-bang", [] { return "const x: bool = " + repeat("!", kDeep) + "true;"; }, 1,
+      {"nest-100k-bang", [] { return "const x: bool = " + repeat("!\n", kDeep) + "true;"; }, 1,
        "E0006", "", ""},
-      {"nest-100k-invert", [] { return "tree main() { " + repeat("invert ", kDeep) + "Foo(); }"; },
+      {"nest-100k-invert", [] { return "tree main() { " + repeat("invert\n", kDeep) + "Foo(); }"; },
        1, "E0006", "", ""},
       {"else-if-100k-branches",
-       [] { return "tree main() { if a {} " + repeat("else if a {} ", kDeep) + "}"; }, 1, "E0006",
+       [] { return "tree main() { if a {} " + repeat("else if a {}\n", kDeep) + "}"; }, 1, "E0006",
        "", ""},
       {"else-if-lattice-200x200", [] { return elseIfLattice(200, 200); }, 1, "E0006", "", ""},
       {"import-dev-zero", [] { return std::string("import \"/dev/zero\";\n"); }, 1, "E0008", "1:8",

@@ -62,8 +62,15 @@ class SourceManager {
   std::vector<std::unique_ptr<SourceFile>> files_;
 };
 
-/// Reads a whole file. Returns false and sets `error` for a missing file, a
-/// directory or an unreadable one.
+/// The largest source file canopy reads, and the longest line it parses.
+/// Real programs are far below both; past them ANTLR's time and memory grow
+/// out of proportion, so the input is refused up front instead (E0009).
+inline constexpr size_t kMaxSourceBytes = size_t{16} << 20;
+inline constexpr size_t kMaxLineBytes = size_t{64} << 10;
+
+/// Reads a whole regular file of at most kMaxSourceBytes. Returns false and
+/// sets `error` for a missing file, a directory, a device or pipe, an
+/// unreadable or an over-large file.
 bool readFile(const std::string& path, std::string& out, std::string& error);
 
 /// Checks that `text` is valid UTF-8. On failure reports the position of the
