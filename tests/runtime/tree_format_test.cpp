@@ -46,6 +46,7 @@ TEST(TreeFormat, RoundTripsByteForByte) {
   const std::string text = writeTree(spec);
   const TreeSpec back = readTree(text);
   EXPECT_EQ(writeTree(back), text);
+  EXPECT_TRUE(back == spec);
   EXPECT_EQ(back.nodes.size(), spec.nodes.size());
   EXPECT_EQ(back.expressions, spec.expressions);
   EXPECT_EQ(back.channels, spec.channels);

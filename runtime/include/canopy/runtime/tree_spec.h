@@ -32,6 +32,7 @@ struct SlotSpec {
   std::string opaque_type;    ///< For BaseType::Opaque: the user type's name (e.g. "Path").
   Value initial;              ///< Empty: the type's zero value (opaque slots are always empty).
   bool is_parameter = false;  ///< A tree parameter: TreeOptions::parameters may override it.
+  friend bool operator==(const SlotSpec&, const SlotSpec&) = default;
 };
 
 struct BlackboardSpec {
@@ -39,6 +40,7 @@ struct BlackboardSpec {
 
   /// Index of the slot named `name`, or -1. Linear: for building and loading, not ticking.
   std::int32_t find(std::string_view name) const;
+  friend bool operator==(const BlackboardSpec&, const BlackboardSpec&) = default;
 };
 
 /// How one port of a user node is connected: to a blackboard slot, or to a constant.
@@ -63,6 +65,7 @@ struct NodeSpec {
   std::int32_t channel = -1;       ///< ActionClient / ServerRoot: index into TreeSpec::channels.
   std::string user_type;           ///< UserNode: the registered node type name.
   std::vector<PortBinding> ports;  ///< UserNode: port bindings, any order.
+  friend bool operator==(const NodeSpec&, const NodeSpec&) = default;
 };
 
 enum class ChannelRole : std::uint8_t { Client, Server };
@@ -85,6 +88,7 @@ struct TreeSpec {
   std::vector<NodeSpec> nodes;  ///< Pre-order; nodes[0] is the root.
   std::vector<Expression> expressions;
   std::vector<ChannelSpec> channels;
+  friend bool operator==(const TreeSpec&, const TreeSpec&) = default;
 };
 
 /// Checks every layout rule, child counts per kind, slot/expression/channel references and
