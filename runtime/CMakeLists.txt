@@ -6,6 +6,7 @@
 
 add_library(canopy_runtime SHARED
   src/blackboard.cpp
+  src/bundle.cpp
   src/clock.cpp
   src/expression.cpp
   src/node_kind.cpp
@@ -39,3 +40,5 @@ target_include_directories(canopy_runtime_testing PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(canopy_runtime_testing PUBLIC canopy::runtime PRIVATE canopy::warnings)
 
 add_subdirectory(examples)
+
+add_subdirectory(dds)

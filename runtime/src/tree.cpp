@@ -904,9 +904,14 @@ NodeStatus Tree::tickActionClient(std::uint32_t i, Node& n) {
     if (cs.reply.goal_id != static_cast<std::uint64_t>(n.time)) continue;  // a stale goal
     switch (cs.reply.kind) {
       case ReplyKind::Accepted:
+      case ReplyKind::Running:
         n.cursor = 1;
         break;
       case ReplyKind::Rejected:
+      case ReplyKind::Canceled:
+        return NodeStatus::Failure;
+      case ReplyKind::ServerLost:
+        reportOnce(i, fmt::format("channel '{}': the server stopped responding", cs.name));
         return NodeStatus::Failure;
       case ReplyKind::Succeeded:
       case ReplyKind::Failed: {
@@ -945,14 +950,14 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
       if (n.cursor && id == n.time) {
         resetNode(child);
         n.cursor = 0;
-        ss.endpoint->send(ReplyMessage{ss.goal.goal_id, ReplyKind::Failed, stateValues()});
+        ss.endpoint->send(ReplyMessage{ss.goal.goal_id, ReplyKind::Canceled, stateValues()});
       }
       continue;
     }
     if (n.cursor) {  // a new goal pre-empts the current one
       resetNode(child);
       ss.endpoint->send(
-          ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Failed, stateValues()});
+          ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Canceled, stateValues()});
       n.cursor = 0;
     }
     try {
@@ -974,7 +979,10 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
   }
   if (n.cursor) {
     const NodeStatus s = tickNode(child);
-    if (s != NodeStatus::Running) {
+    if (s == NodeStatus::Running && n.cursor == 1) {  // reported once per goal, not per tick
+      n.cursor = 2;
+      ss.endpoint->send(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Running, {}});
+    } else if (s != NodeStatus::Running) {
       ss.endpoint->send(ReplyMessage{
           static_cast<std::uint64_t>(n.time),
           s == NodeStatus::Success ? ReplyKind::Succeeded : ReplyKind::Failed, stateValues()});

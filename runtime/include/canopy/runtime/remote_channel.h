@@ -3,12 +3,18 @@
 /// The abstract link between an ActionClient leaf on one host and the ServerRoot that runs the
 /// dual action on another (the paper's action client / action server, Algorithms 1 and 2).
 ///
-/// Protocol, per goal (ids are chosen by the client, unique per client):
+/// Protocol, per goal (ids are chosen by the client, unique per client); docs/protocol.md is the
+/// full description, shared by this in-process channel and the DDS transport (canopy::dds):
 ///   client -> server  Goal{id, command values}    the client's command slots, in order
 ///   client -> server  Cancel{id}                  the client was halted
 ///   server -> client  Accepted{id} | Rejected{id}
-///   server -> client  Succeeded{id, state} | Failed{id, state}   the server's state slots
-/// A new goal preempts the server's current one. Messages of an old goal id are ignored.
+///   server -> client  Running{id}                 once, when the subtree first returns RUNNING
+///   server -> client  Succeeded | Failed | Canceled {id, state}   the server's state slots
+///   endpoint -> client ServerLost{id}             the server's process stopped asserting
+///   liveliness
+/// A new goal preempts the server's current one (which ends Canceled). Messages of an old goal id
+/// are ignored. A goal id seen twice runs once; a Cancel for a goal not seen yet is remembered, so
+/// the goal never starts when it arrives later (it is answered Canceled).
 ///
 /// Endpoints are polled from the ticking thread only; arrivals may happen on any thread and
 /// call the wake callback, so a tick loop reacts at once. The DDS transport implements the same
@@ -19,6 +25,8 @@
 #include <functional>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -28,7 +36,15 @@
 namespace canopy::runtime {
 
 enum class GoalMessageKind : std::uint8_t { Goal, Cancel };
-enum class ReplyKind : std::uint8_t { Accepted, Rejected, Succeeded, Failed };
+enum class ReplyKind : std::uint8_t {
+  Accepted,
+  Rejected,
+  Running,
+  Succeeded,
+  Failed,
+  Canceled,
+  ServerLost
+};
 
 struct GoalMessage {
   std::uint64_t goal_id = 0;
@@ -60,11 +76,36 @@ class ActionServerEndpoint {
   virtual void setWakeCallback(std::function<void()> wake) = 0;
 };
 
+/// The server side's memory of goal ids, applied by every ActionServerEndpoint before a message
+/// reaches the engine: duplicates are dropped, and a Cancel for a goal not seen yet is kept so the
+/// goal is answered Canceled instead of started when it arrives (Nav2 issue 6426). Memory is
+/// bounded: the newest `capacity` ids of each kind are remembered.
+class ServerGoalFilter {
+ public:
+  enum class Verdict : std::uint8_t { Deliver, Drop, AnswerCanceled };
+  explicit ServerGoalFilter(std::size_t capacity = 256) : capacity_(capacity) {}
+  /// What to do with `message`; `reason` says why when it is not delivered.
+  Verdict admit(const GoalMessage& message, std::string& reason);
+
+ private:
+  static void remember(std::set<std::uint64_t>& ids, std::deque<std::uint64_t>& order,
+                       std::uint64_t id, std::size_t capacity);
+  std::size_t capacity_;
+  std::set<std::uint64_t> seen_, canceled_early_;
+  std::deque<std::uint64_t> seen_order_, canceled_order_;
+};
+
+/// Writes a dropped message's reason to stderr, prefixed with the channel name.
+void logDroppedMessage(std::string_view channel, std::string_view reason);
+
 /// Two mutex-protected queues; both endpoints live as long as the channel.
 class InProcessActionChannel {
  public:
-  InProcessActionChannel();
+  explicit InProcessActionChannel(std::string name = "in-process");
   ActionClientEndpoint& client() { return client_; }
+  /// What the DDS client does when the server's liveliness lease expires: the client's
+  /// outstanding goal (if any) gets ServerLost. Stands in for a robot process dying.
+  void loseServer();
   ActionServerEndpoint& server() { return server_; }
 
  private:
@@ -76,7 +117,9 @@ class InProcessActionChannel {
     void setWakeCallback(std::function<void()> wake) override;
 
    private:
+    friend class InProcessActionChannel;
     InProcessActionChannel& c_;
+    std::optional<std::uint64_t> outstanding_;  // guarded by to_server_.mutex
   };
   class Server final : public ActionServerEndpoint {
    public:
@@ -92,7 +135,10 @@ class InProcessActionChannel {
     std::mutex mutex;
     std::function<void()> wake;
   };
+  void deliverToClient(ReplyMessage message);
+  std::string name_;
   Queue to_server_, to_client_;
+  ServerGoalFilter filter_;  // guarded by to_server_.mutex
   std::deque<GoalMessage> goals_;
   std::deque<ReplyMessage> replies_;
   Client client_;

@@ -1,0 +1,102 @@
+#pragma once
+
+/// canopy's action channels over Fast DDS (docs/protocol.md). One DdsParticipant per agent
+/// process owns the DomainParticipant; it makes the ActionClientEndpoint / ActionServerEndpoint
+/// the engine polls. Fast DDS headers stay in src/: including this header costs nothing.
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "canopy/runtime/remote_channel.h"
+
+namespace canopy::dds {
+
+enum class Transport : std::uint8_t { UdpV4, SharedMemory };
+
+struct ParticipantOptions {
+  /// 0..232: Fast DDS 2.9 exits inside create_participant above that.
+  std::uint32_t domain_id = 0;
+  /// Publisher and subscriber partition; only equal partitions match. Empty: the default one.
+  std::string partition;
+  Transport transport = Transport::UdpV4;
+  /// How long a server's writers may stay silent before its clients count it as dead.
+  std::chrono::milliseconds liveliness_lease{1000};
+  /// "ip:port" of a `fastdds discovery` server (id 0 prefix); empty: multicast discovery.
+  std::string discovery_server;
+  /// The participant's name, seen by discovery tools.
+  std::string name = "canopy";
+};
+
+/// Client-side options of one channel.
+struct ClientOptions {
+  /// The upper 32 bits of every wire goal id, so that two clients (or a restarted planner) never
+  /// reuse an id the server remembers. 0: a random value.
+  std::uint32_t session = 0;
+};
+
+class DdsActionClient;
+class DdsActionServer;
+
+class DdsParticipant {
+ public:
+  /// Throws std::runtime_error if Fast DDS refuses the participant.
+  explicit DdsParticipant(ParticipantOptions options);
+  ~DdsParticipant();
+  DdsParticipant(const DdsParticipant&) = delete;
+  DdsParticipant& operator=(const DdsParticipant&) = delete;
+
+  /// Endpoints for the channel named `channel` (the bundle manifest's topic prefix, e.g.
+  /// "/robot1/navigate"); they must be destroyed before the participant.
+  std::unique_ptr<DdsActionClient> makeClient(const std::string& channel,
+                                              ClientOptions options = {});
+  std::unique_ptr<DdsActionServer> makeServer(const std::string& channel);
+
+  const ParticipantOptions& options() const { return options_; }
+  struct Impl;
+
+ private:
+  ParticipantOptions options_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Traffic an endpoint has written, for the benchmark and the per-tick-traffic tests.
+struct TrafficCounters {
+  std::uint64_t messages = 0;
+  std::uint64_t bytes = 0;  ///< Serialized payload bytes, without RTPS headers.
+};
+
+class DdsActionClient final : public runtime::ActionClientEndpoint {
+ public:
+  ~DdsActionClient() override;
+  void send(runtime::GoalMessage message) override;
+  bool poll(runtime::ReplyMessage& out) override;
+  void setWakeCallback(std::function<void()> wake) override;
+  /// Blocks until the server's command reader and status writer are both matched.
+  bool waitForServer(std::chrono::milliseconds timeout);
+  TrafficCounters sent() const;
+  struct Impl;
+  explicit DdsActionClient(std::unique_ptr<Impl> impl);
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+class DdsActionServer final : public runtime::ActionServerEndpoint {
+ public:
+  ~DdsActionServer() override;
+  void send(runtime::ReplyMessage message) override;
+  bool poll(runtime::GoalMessage& out) override;
+  void setWakeCallback(std::function<void()> wake) override;
+  /// Blocks until a client's command writer and status reader are both matched.
+  bool waitForClient(std::chrono::milliseconds timeout);
+  TrafficCounters sent() const;
+  struct Impl;
+  explicit DdsActionServer(std::unique_ptr<Impl> impl);
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace canopy::dds

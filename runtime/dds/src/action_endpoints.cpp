@@ -1,0 +1,376 @@
+#include <fmt/format.h>
+
+#include <atomic>
+#include <condition_variable>
+#include <deque>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <mutex>
+#include <optional>
+#include <random>
+
+#include "canopy_actionPubSubTypes.h"
+#include "participant_impl.h"
+#include "wire_values.h"
+
+namespace canopy::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+using runtime::GoalMessage;
+using runtime::GoalMessageKind;
+using runtime::ReplyKind;
+using runtime::ReplyMessage;
+
+namespace {
+
+constexpr const char* kCommandType = "canopy_wire::CommandSample";
+constexpr const char* kStatusType = "canopy_wire::StatusSample";
+constexpr std::uint8_t kStart = 0, kCancel = 1;
+// Wire status codes; ServerLost is local to the client and never sent.
+constexpr std::uint8_t kStatusCount = 6;
+// Status instances of finished goals the server keeps latched for late joiners.
+constexpr std::size_t kLatchedGoals = 8;
+
+eprosima::fastrtps::Duration_t toDds(std::chrono::milliseconds ms) {
+  return eprosima::fastrtps::Duration_t(static_cast<double>(ms.count()) / 1000.0);
+}
+
+fdds::DataWriterQos writerQos(std::chrono::milliseconds lease) {
+  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 1;
+  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+  q.liveliness().lease_duration = toDds(lease);
+  q.liveliness().announcement_period = toDds(lease / 4);
+  return q;
+}
+
+fdds::DataReaderQos readerQos() {
+  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 1;
+  return q;
+}
+
+bool isTerminal(ReplyKind k) {
+  return k != ReplyKind::Accepted && k != ReplyKind::Running;
+}
+
+// Matched-peer counts of one endpoint's writer and reader, waited on by waitFor*().
+struct MatchState {
+  std::mutex mutex;
+  std::condition_variable cv;
+  int writer_matched = 0;
+  int reader_matched = 0;
+
+  void set(int& which, int count) {
+    {
+      std::lock_guard lock(mutex);
+      which = count;
+    }
+    cv.notify_all();
+  }
+  bool wait(std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex);
+    return cv.wait_for(lock, timeout, [&] { return writer_matched > 0 && reader_matched > 0; });
+  }
+};
+
+struct WriterMatch final : fdds::DataWriterListener {
+  explicit WriterMatch(MatchState& m) : match(m) {}
+  void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
+    match.set(match.writer_matched, s.current_count);
+  }
+  MatchState& match;
+};
+
+template <class Sample>
+std::uint32_t serializedSize(fdds::TypeSupport& type, Sample& sample) {
+  return type.get_serialized_size_provider(&sample)();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+struct DdsActionClient::Impl final : fdds::DataReaderListener {
+  std::string channel;
+  std::uint64_t session = 0;
+  DdsParticipant::Impl* participant = nullptr;
+  fdds::DataWriter* command_writer = nullptr;
+  fdds::DataReader* status_reader = nullptr;
+  MatchState match;
+  WriterMatch writer_listener{match};
+
+  std::mutex mutex;  // guards everything below
+  std::deque<ReplyMessage> replies;
+  std::function<void()> wake;
+  std::optional<std::uint64_t> outstanding;  // the engine's id of the goal awaiting its end
+  TrafficCounters sent;
+
+  void deliver(ReplyMessage reply) {
+    std::function<void()> w;
+    {
+      std::lock_guard lock(mutex);
+      if (isTerminal(reply.kind) && outstanding == reply.goal_id) outstanding.reset();
+      replies.push_back(std::move(reply));
+      w = wake;
+    }
+    if (w) w();
+  }
+
+  void on_data_available(fdds::DataReader* reader) override {
+    canopy_wire::StatusSample sample;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;  // an instance the server unregistered
+      std::string reason;
+      ReplyMessage reply;
+      if ((sample.goal_id() >> 32) != session) {
+        runtime::logDroppedMessage(
+            channel, fmt::format("status for goal {:#x} of another client", sample.goal_id()));
+        continue;
+      }
+      if (sample.status() >= kStatusCount) {
+        runtime::logDroppedMessage(channel, fmt::format("unknown status {}", sample.status()));
+        continue;
+      }
+      if (!detail::fromWire(sample.state(), reply.state, reason)) {
+        runtime::logDroppedMessage(channel, fmt::format("status carries {}", reason));
+        continue;
+      }
+      reply.goal_id = sample.goal_id() & 0xffffffffu;
+      reply.kind = static_cast<ReplyKind>(sample.status());
+      deliver(std::move(reply));
+    }
+  }
+
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& s) override {
+    match.set(match.reader_matched, s.current_count);
+  }
+
+  void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
+    if (s.alive_count_change >= 0 || s.alive_count > 0) return;
+    std::optional<std::uint64_t> lost;
+    {
+      std::lock_guard lock(mutex);
+      lost = outstanding;
+    }
+    if (lost) deliver(ReplyMessage{*lost, ReplyKind::ServerLost, {}});
+  }
+};
+
+DdsActionClient::DdsActionClient(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+DdsActionClient::~DdsActionClient() {
+  impl_->participant->publisher->delete_datawriter(impl_->command_writer);
+  impl_->participant->subscriber->delete_datareader(impl_->status_reader);
+}
+
+void DdsActionClient::send(GoalMessage message) {
+  canopy_wire::CommandSample sample;
+  sample.goal_id((impl_->session << 32) | (message.goal_id & 0xffffffffu));
+  sample.kind(message.kind == GoalMessageKind::Goal ? kStart : kCancel);
+  sample.inputs(detail::toWire(message.command));
+  {
+    std::lock_guard lock(impl_->mutex);
+    if (message.kind == GoalMessageKind::Goal) {
+      impl_->outstanding = message.goal_id;
+    } else if (impl_->outstanding == message.goal_id) {
+      impl_->outstanding.reset();
+    }
+    ++impl_->sent.messages;
+    impl_->sent.bytes += serializedSize(impl_->participant->command_type, sample);
+  }
+  impl_->command_writer->write(&sample);
+}
+
+bool DdsActionClient::poll(ReplyMessage& out) {
+  std::lock_guard lock(impl_->mutex);
+  if (impl_->replies.empty()) return false;
+  out = std::move(impl_->replies.front());
+  impl_->replies.pop_front();
+  return true;
+}
+
+void DdsActionClient::setWakeCallback(std::function<void()> wake) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->wake = std::move(wake);
+}
+
+bool DdsActionClient::waitForServer(std::chrono::milliseconds timeout) {
+  return impl_->match.wait(timeout);
+}
+
+TrafficCounters DdsActionClient::sent() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->sent;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+struct DdsActionServer::Impl final : fdds::DataReaderListener {
+  std::string channel;
+  DdsParticipant::Impl* participant = nullptr;
+  fdds::DataWriter* status_writer = nullptr;
+  fdds::DataReader* command_reader = nullptr;
+  MatchState match;
+  WriterMatch writer_listener{match};
+
+  std::mutex mutex;  // guards everything below
+  std::deque<GoalMessage> goals;
+  std::function<void()> wake;
+  runtime::ServerGoalFilter filter;
+  std::deque<std::uint64_t> latched;  // status instances still registered, oldest first
+  TrafficCounters sent;
+
+  void on_data_available(fdds::DataReader* reader) override {
+    canopy_wire::CommandSample sample;
+    fdds::SampleInfo info;
+    bool any = false;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      if (sample.kind() != kStart && sample.kind() != kCancel) {
+        runtime::logDroppedMessage(channel, fmt::format("command {} has unknown kind {}",
+                                                        sample.goal_id(), sample.kind()));
+        continue;
+      }
+      GoalMessage goal;
+      std::string reason;
+      if (!detail::fromWire(sample.inputs(), goal.command, reason)) {
+        runtime::logDroppedMessage(channel,
+                                   fmt::format("goal {} carries {}", sample.goal_id(), reason));
+        continue;
+      }
+      goal.goal_id = sample.goal_id();
+      goal.kind = sample.kind() == kStart ? GoalMessageKind::Goal : GoalMessageKind::Cancel;
+      std::lock_guard lock(mutex);
+      goals.push_back(std::move(goal));
+      any = true;
+    }
+    std::function<void()> w;
+    {
+      std::lock_guard lock(mutex);
+      w = wake;
+    }
+    if (any && w) w();
+  }
+
+  void on_subscription_matched(fdds::DataReader*,
+                               const fdds::SubscriptionMatchedStatus& s) override {
+    match.set(match.reader_matched, s.current_count);
+  }
+
+  // Keeps the status of the newest kLatchedGoals goals; older instances are unregistered so a
+  // long-running server's writer history stays bounded.
+  void latch(std::uint64_t goal_id) {
+    if (!latched.empty() && latched.back() == goal_id) return;
+    latched.push_back(goal_id);
+    if (latched.size() <= kLatchedGoals) return;
+    canopy_wire::StatusSample old;
+    old.goal_id(latched.front());
+    latched.pop_front();
+    status_writer->unregister_instance(&old, fdds::HANDLE_NIL);
+  }
+};
+
+DdsActionServer::DdsActionServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+
+DdsActionServer::~DdsActionServer() {
+  impl_->participant->publisher->delete_datawriter(impl_->status_writer);
+  impl_->participant->subscriber->delete_datareader(impl_->command_reader);
+}
+
+void DdsActionServer::send(ReplyMessage message) {
+  canopy_wire::StatusSample sample;
+  sample.goal_id(message.goal_id);
+  sample.status(static_cast<std::uint8_t>(message.kind));
+  sample.state(detail::toWire(message.state));
+  std::lock_guard lock(impl_->mutex);
+  impl_->latch(message.goal_id);
+  ++impl_->sent.messages;
+  impl_->sent.bytes += serializedSize(impl_->participant->status_type, sample);
+  impl_->status_writer->write(&sample);
+}
+
+bool DdsActionServer::poll(GoalMessage& out) {
+  for (;;) {
+    std::string reason;
+    runtime::ServerGoalFilter::Verdict verdict;
+    {
+      std::lock_guard lock(impl_->mutex);
+      if (impl_->goals.empty()) return false;
+      out = std::move(impl_->goals.front());
+      impl_->goals.pop_front();
+      verdict = impl_->filter.admit(out, reason);
+    }
+    if (verdict == runtime::ServerGoalFilter::Verdict::Deliver) return true;
+    runtime::logDroppedMessage(impl_->channel, reason);
+    if (verdict == runtime::ServerGoalFilter::Verdict::AnswerCanceled) {
+      send(ReplyMessage{out.goal_id, ReplyKind::Canceled, {}});
+    }
+  }
+}
+
+void DdsActionServer::setWakeCallback(std::function<void()> wake) {
+  std::lock_guard lock(impl_->mutex);
+  impl_->wake = std::move(wake);
+}
+
+bool DdsActionServer::waitForClient(std::chrono::milliseconds timeout) {
+  return impl_->match.wait(timeout);
+}
+
+TrafficCounters DdsActionServer::sent() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->sent;
+}
+
+// ---------------------------------------------------------------------------------------------
+
+std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& channel,
+                                                            ClientOptions options) {
+  auto impl = std::make_unique<DdsActionClient::Impl>();
+  impl->channel = channel;
+  impl->participant = impl_.get();
+  std::uint32_t session = options.session;
+  while (session == 0) session = std::random_device{}();
+  impl->session = session;
+  auto* command = impl_->topic(channel + "/command", kCommandType);
+  auto* status = impl_->topic(channel + "/status", kStatusType);
+  impl->command_writer =
+      impl_->publisher->create_datawriter(command, writerQos(impl_->lease), &impl->writer_listener);
+  impl->status_reader = impl_->subscriber->create_datareader(status, readerQos(), impl.get());
+  if (!impl->command_writer || !impl->status_reader) {
+    throw std::runtime_error(fmt::format("cannot create the DDS client of '{}'", channel));
+  }
+  return std::make_unique<DdsActionClient>(std::move(impl));
+}
+
+std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& channel) {
+  auto impl = std::make_unique<DdsActionServer::Impl>();
+  impl->channel = channel;
+  impl->participant = impl_.get();
+  auto* command = impl_->topic(channel + "/command", kCommandType);
+  auto* status = impl_->topic(channel + "/status", kStatusType);
+  impl->status_writer =
+      impl_->publisher->create_datawriter(status, writerQos(impl_->lease), &impl->writer_listener);
+  impl->command_reader = impl_->subscriber->create_datareader(command, readerQos(), impl.get());
+  if (!impl->status_writer || !impl->command_reader) {
+    throw std::runtime_error(fmt::format("cannot create the DDS server of '{}'", channel));
+  }
+  return std::make_unique<DdsActionServer>(std::move(impl));
+}
+
+}  // namespace canopy::dds

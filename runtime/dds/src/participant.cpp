@@ -1,0 +1,99 @@
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
+#include <fmt/format.h>
+
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <stdexcept>
+
+#include "canopy_actionPubSubTypes.h"
+#include "participant_impl.h"
+
+namespace canopy::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
+
+namespace {
+
+// `fastdds discovery -i 0` announces this GUID prefix.
+constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
+
+void useDiscoveryServer(fdds::DomainParticipantQos& qos, const std::string& address) {
+  const auto colon = address.rfind(':');
+  if (colon == std::string::npos) {
+    throw std::runtime_error(fmt::format("discovery server '{}' is not ip:port", address));
+  }
+  rtps::RemoteServerAttributes server;
+  server.ReadguidPrefix(kDiscoveryServerPrefix);
+  rtps::Locator_t locator;
+  rtps::IPLocator::setIPv4(locator, address.substr(0, colon));
+  locator.port = static_cast<std::uint32_t>(std::stoul(address.substr(colon + 1)));
+  server.metatrafficUnicastLocatorList.push_back(locator);
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+  discovery.m_DiscoveryServers.push_back(server);
+}
+
+fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
+  fdds::DomainParticipantQos qos;
+  qos.name(o.name);
+  qos.transport().use_builtin_transports = false;
+  if (o.transport == Transport::SharedMemory) {
+    qos.transport().user_transports.push_back(
+        std::make_shared<fdds::SharedMemTransportDescriptor>());
+  } else {
+    qos.transport().user_transports.push_back(std::make_shared<fdds::UDPv4TransportDescriptor>());
+  }
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  // A missed first announcement is otherwise repaired only by the 3 s periodic one.
+  discovery.initial_announcements.count = 10;
+  discovery.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 20'000'000);
+  discovery.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(0, 500'000'000);
+  if (!o.discovery_server.empty()) useDiscoveryServer(qos, o.discovery_server);
+  return qos;
+}
+
+}  // namespace
+
+fdds::Topic* DdsParticipant::Impl::topic(const std::string& name, const std::string& type) {
+  if (auto* d = participant->lookup_topicdescription(name)) return static_cast<fdds::Topic*>(d);
+  auto* t = participant->create_topic(name, type, fdds::TOPIC_QOS_DEFAULT);
+  if (!t) throw std::runtime_error(fmt::format("cannot create DDS topic '{}'", name));
+  return t;
+}
+
+DdsParticipant::DdsParticipant(ParticipantOptions options)
+    : options_(std::move(options)), impl_(std::make_unique<Impl>()) {
+  if (options_.domain_id > 232) {
+    throw std::runtime_error(fmt::format("DDS domain id {} is above 232", options_.domain_id));
+  }
+  impl_->lease = options_.liveliness_lease;
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  impl_->participant = factory->create_participant(options_.domain_id, participantQos(options_));
+  if (!impl_->participant) throw std::runtime_error("Fast DDS refused to create a participant");
+  impl_->command_type = fdds::TypeSupport(new canopy_wire::CommandSamplePubSubType());
+  impl_->status_type = fdds::TypeSupport(new canopy_wire::StatusSamplePubSubType());
+  impl_->command_type.register_type(impl_->participant);
+  impl_->status_type.register_type(impl_->participant);
+  fdds::PublisherQos pub = fdds::PUBLISHER_QOS_DEFAULT;
+  fdds::SubscriberQos sub = fdds::SUBSCRIBER_QOS_DEFAULT;
+  if (!options_.partition.empty()) {
+    pub.partition().push_back(options_.partition.c_str());
+    sub.partition().push_back(options_.partition.c_str());
+  }
+  impl_->publisher = impl_->participant->create_publisher(pub);
+  impl_->subscriber = impl_->participant->create_subscriber(sub);
+  if (!impl_->publisher || !impl_->subscriber) {
+    throw std::runtime_error("Fast DDS refused to create a publisher or subscriber");
+  }
+}
+
+DdsParticipant::~DdsParticipant() {
+  if (!impl_->participant) return;
+  impl_->participant->delete_contained_entities();
+  fdds::DomainParticipantFactory::get_instance()->delete_participant(impl_->participant);
+}
+
+}  // namespace canopy::dds

@@ -1,0 +1,24 @@
+#pragma once
+
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include "canopy/dds/participant.h"
+
+namespace canopy::dds {
+
+struct DdsParticipant::Impl {
+  eprosima::fastdds::dds::DomainParticipant* participant = nullptr;
+  eprosima::fastdds::dds::Publisher* publisher = nullptr;
+  eprosima::fastdds::dds::Subscriber* subscriber = nullptr;
+  eprosima::fastdds::dds::TypeSupport command_type;
+  eprosima::fastdds::dds::TypeSupport status_type;
+  std::chrono::milliseconds lease{1000};
+
+  /// The topic `name`, created on first use (a process may hold both ends of one channel).
+  eprosima::fastdds::dds::Topic* topic(const std::string& name, const std::string& type);
+};
+
+}  // namespace canopy::dds

@@ -1,0 +1,260 @@
+// The action protocol (docs/protocol.md) between this test process (the client) and a
+// canopy_dds_peer process (the server), over real DDS on loopback. Each test has its own domain
+// id so that ctest may run them in parallel. Every wait is for an event, with a timeout.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <optional>
+#include <thread>
+
+#include "canopy/dds/participant.h"
+#include "canopy_actionPubSubTypes.h"
+#include "peer_process.h"
+
+namespace canopy::dds {
+namespace {
+
+using namespace std::chrono_literals;
+using runtime::GoalMessage;
+using runtime::GoalMessageKind;
+using runtime::Pose2D;
+using runtime::ReplyKind;
+using runtime::ReplyMessage;
+using runtime::Value;
+using testing::PeerProcess;
+
+constexpr const char* kChannel = "/robot1/navigate";
+constexpr auto kMatch = 10s;  // discovery is usually < 100 ms, rarely ~3 s
+
+ParticipantOptions options(std::uint32_t domain) {
+  ParticipantOptions o;
+  o.domain_id = domain;
+  o.name = "canopy_dds_tests";
+  return o;
+}
+
+struct Client {
+  explicit Client(std::uint32_t domain, ClientOptions co = {})
+      : participant(options(domain)), endpoint(participant.makeClient(kChannel, co)) {
+    endpoint->setWakeCallback([this] { wake.notify(); });
+  }
+  /// The next reply for `goal`, skipping others; nullopt after `timeout`.
+  std::optional<ReplyMessage> next(std::uint64_t goal, std::chrono::milliseconds timeout = 5s) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      ReplyMessage r;
+      while (endpoint->poll(r)) {
+        if (r.goal_id == goal) return r;
+      }
+      if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+      wake.waitUntil(deadline);
+    }
+  }
+  /// The statuses of `goal` up to and including `kind`; ends early (without `kind`) on timeout.
+  /// Status is keep-last 1 per goal, so an ACCEPTED overtaken by RUNNING may never be seen.
+  std::vector<ReplyKind> until(std::uint64_t goal, ReplyKind kind,
+                               std::chrono::milliseconds timeout = 5s) {
+    std::vector<ReplyKind> seen;
+    while (seen.empty() || seen.back() != kind) {
+      const auto r = next(goal, timeout);
+      if (!r) break;
+      seen.push_back(r->kind);
+      last_state = r->state;
+    }
+    return seen;
+  }
+  void start(std::uint64_t goal, Value target = Pose2D{3, 4, 0}) {
+    endpoint->send(GoalMessage{goal, GoalMessageKind::Goal, {std::move(target)}});
+  }
+  void cancel(std::uint64_t goal) {
+    endpoint->send(GoalMessage{goal, GoalMessageKind::Cancel, {}});
+  }
+  DdsParticipant participant;
+  std::unique_ptr<DdsActionClient> endpoint;
+  runtime::WakeSignal wake;
+  std::vector<Value> last_state;
+};
+
+bool endsWith(const std::vector<ReplyKind>& seen, ReplyKind kind) {
+  return !seen.empty() && seen.back() == kind;
+}
+
+PeerProcess server(std::uint32_t domain, const char* script) {
+  return PeerProcess({"server", std::to_string(domain), kChannel, script});
+}
+
+ReplyKind kindOf(const std::optional<ReplyMessage>& r) {
+  return r ? r->kind : static_cast<ReplyKind>(255);
+}
+
+TEST(DdsProtocol, GoalIsAcceptedAndSucceedsWithTheServersState) {
+  auto peer = server(101, "RS");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(101);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1);
+  const auto seen = c.until(1, ReplyKind::Succeeded);
+  ASSERT_TRUE(endsWith(seen, ReplyKind::Succeeded));
+  EXPECT_EQ(c.last_state, (std::vector<Value>{Value(Pose2D{3, 4, 0})}));
+  for (ReplyKind k : seen) EXPECT_NE(k, ReplyKind::Failed);
+}
+
+TEST(DdsProtocol, AGoalOfTheWrongTypeIsRejected) {
+  auto peer = server(102, "S");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(102);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1, Value(1.5));
+  EXPECT_EQ(kindOf(c.next(1)), ReplyKind::Rejected);
+  c.start(2);  // the server keeps serving
+  EXPECT_TRUE(endsWith(c.until(2, ReplyKind::Succeeded), ReplyKind::Succeeded));
+}
+
+TEST(DdsProtocol, CancelFromTheClientHaltsTheServersSubtree) {
+  auto peer = server(103, "R");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(103);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1);
+  ASSERT_TRUE(peer.waitForLine("start 1", 5s));
+  ASSERT_TRUE(endsWith(c.until(1, ReplyKind::Running), ReplyKind::Running));
+  c.cancel(1);
+  EXPECT_TRUE(peer.waitForLine("halt 1", 5s));
+  EXPECT_TRUE(endsWith(c.until(1, ReplyKind::Canceled), ReplyKind::Canceled));
+}
+
+TEST(DdsProtocol, ACancelBeforeItsGoalMeansTheGoalNeverStarts) {
+  auto peer = server(104, "R");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(104);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.cancel(1);
+  ASSERT_FALSE(c.next(1, 300ms)) << "a cancel of an unknown goal is not answered";
+  c.start(1);
+  EXPECT_EQ(c.until(1, ReplyKind::Canceled), (std::vector<ReplyKind>{ReplyKind::Canceled}));
+  c.start(2);  // a marker: once goal 2 starts, goal 1 would have started before it
+  EXPECT_TRUE(endsWith(c.until(2, ReplyKind::Running), ReplyKind::Running));
+  ASSERT_TRUE(peer.waitForLine("start 1", 5s));
+  for (const auto& line : peer.lines()) EXPECT_NE(line, "start 2");
+}
+
+TEST(DdsProtocol, TheSameGoalIdSentTwiceRunsOnce) {
+  auto peer = server(105, "RRRRS");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(105);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1);
+  ASSERT_TRUE(peer.waitForLine("start 1", 5s));
+  c.start(1);
+  const auto seen = c.until(1, ReplyKind::Succeeded);
+  ASSERT_TRUE(endsWith(seen, ReplyKind::Succeeded));
+  EXPECT_LE(std::count(seen.begin(), seen.end(), ReplyKind::Accepted), 1);
+  EXPECT_LE(std::count(seen.begin(), seen.end(), ReplyKind::Running), 1);
+  c.start(2);
+  ASSERT_TRUE(peer.waitForLine("start 2", 5s));
+  for (const auto& line : peer.lines()) EXPECT_NE(line, "halt 1");
+}
+
+TEST(DdsProtocol, ANewGoalPreemptsTheRunningOne) {
+  auto peer = server(106, "R");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(106);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1);
+  ASSERT_TRUE(peer.waitForLine("start 1", 5s));
+  c.start(2);
+  EXPECT_TRUE(peer.waitForLine("halt 1", 5s));
+  EXPECT_TRUE(peer.waitForLine("start 2", 5s));
+  EXPECT_TRUE(endsWith(c.until(1, ReplyKind::Canceled), ReplyKind::Canceled));
+  EXPECT_TRUE(endsWith(c.until(2, ReplyKind::Running), ReplyKind::Running));
+}
+
+TEST(DdsProtocol, AKilledServerFailsTheRunningGoalWithinTheLease) {
+  auto peer = server(107, "R");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(107);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1);
+  ASSERT_TRUE(endsWith(c.until(1, ReplyKind::Running), ReplyKind::Running));
+  const auto killed = std::chrono::steady_clock::now();
+  peer.killHard();
+  const auto lost = c.next(1, 5s);
+  const auto took = std::chrono::steady_clock::now() - killed;
+  ASSERT_EQ(kindOf(lost), ReplyKind::ServerLost);
+  const auto lease = c.participant.options().liveliness_lease;
+  EXPECT_LE(took, lease + 500ms);
+  RecordProperty("detected_ms", static_cast<int>(took / 1ms));
+}
+
+TEST(DdsProtocol, ALateJoiningClientSeesTheLatchedStatus) {
+  auto peer = server(108, "S");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  {
+    Client c(108, ClientOptions{77});
+    ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+    c.start(5);
+    ASSERT_TRUE(endsWith(c.until(5, ReplyKind::Succeeded), ReplyKind::Succeeded));
+  }  // the client process part leaves; a restarted planner with the same session joins
+  PeerProcess watcher({"watch", "108", kChannel, "77", "5"});
+  EXPECT_TRUE(watcher.waitForLine(fmt::format("status {}", int(ReplyKind::Succeeded)), 12s));
+  EXPECT_EQ(watcher.wait(), 0);
+}
+
+TEST(DdsProtocol, MalformedAndUnknownMessagesAreDroppedAndTheServerKeepsRunning) {
+  auto peer = server(109, "S");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  namespace fdds = eprosima::fastdds::dds;
+  auto* factory = fdds::DomainParticipantFactory::get_instance();
+  auto* raw = factory->create_participant(109, fdds::PARTICIPANT_QOS_DEFAULT);
+  ASSERT_TRUE(raw);
+  fdds::TypeSupport type(new canopy_wire::CommandSamplePubSubType());
+  type.register_type(raw);
+  auto* topic = raw->create_topic(std::string(kChannel) + "/command", type.get_type_name(),
+                                  fdds::TOPIC_QOS_DEFAULT);
+  auto* pub = raw->create_publisher(fdds::PUBLISHER_QOS_DEFAULT);
+  fdds::DataWriterQos wq = fdds::DATAWRITER_QOS_DEFAULT;
+  wq.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  wq.history().kind = fdds::KEEP_ALL_HISTORY_QOS;
+  auto* writer = pub->create_datawriter(topic, wq);
+  ASSERT_TRUE(writer);
+  Client c(109, ClientOptions{9});
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  for (int i = 0; i < 200 &&
+                  [&] {
+                    fdds::PublicationMatchedStatus s;
+                    writer->get_publication_matched_status(s);
+                    return s.current_count == 0;
+                  }();
+       ++i) {
+    std::this_thread::sleep_for(10ms);  // polling the matched status, not a fixed delay
+  }
+  canopy_wire::CommandSample bad_kind;
+  bad_kind.goal_id((9ull << 32) | 1);
+  bad_kind.kind(7);
+  writer->write(&bad_kind);
+  canopy_wire::CommandSample bad_value;
+  bad_value.goal_id((9ull << 32) | 2);
+  canopy_wire::WireValue v;
+  v.base(42);
+  bad_value.inputs().push_back(v);
+  writer->write(&bad_value);
+  canopy_wire::CommandSample unknown_cancel;
+  unknown_cancel.goal_id((9ull << 32) | 3);
+  unknown_cancel.kind(1);
+  writer->write(&unknown_cancel);
+  c.start(4);
+  EXPECT_TRUE(endsWith(c.until(4, ReplyKind::Succeeded), ReplyKind::Succeeded));
+  EXPECT_FALSE(c.next(1, 100ms));
+  EXPECT_FALSE(c.next(2, 100ms));
+  raw->delete_contained_entities();
+  factory->delete_participant(raw);
+}
+
+}  // namespace
+}  // namespace canopy::dds

@@ -1,0 +1,105 @@
+// canopy_dds_peer: the robot side of the DDS protocol tests, run as its own process.
+//
+//   canopy_dds_peer server DOMAIN CHANNEL SCRIPT
+//       Runs a server tree (ServerRoot > Sequence(ScriptedAction SCRIPT, store target in pose))
+//       on CHANNEL and prints "ready", then "start N" / "halt N" whenever the scripted action is
+//       started or halted (N counts them), until it is killed.
+//   canopy_dds_peer watch DOMAIN CHANNEL SESSION GOAL
+//       A client that joins late with session SESSION: prints the first status it gets for GOAL
+//       ("status K", K a ReplyKind number) and exits 0, or exits 1 after 10 s.
+
+#include <fmt/format.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "canopy/dds/participant.h"
+#include "canopy/runtime/registry.h"
+#include "canopy/runtime/testing/scripted_nodes.h"
+#include "canopy/runtime/tree.h"
+#include "canopy/runtime/tree_spec.h"
+
+namespace {
+
+using namespace canopy;
+using namespace std::chrono_literals;
+
+dds::ParticipantOptions participantOptions(const char* domain) {
+  dds::ParticipantOptions o;
+  o.domain_id = static_cast<std::uint32_t>(std::stoul(domain));
+  o.name = "canopy_dds_peer";
+  return o;
+}
+
+int serve(const char* domain, const std::string& channel, const std::string& script) {
+  dds::DdsParticipant participant(participantOptions(domain));
+  auto endpoint = participant.makeServer(channel);
+  runtime::ChannelDirectory directory;
+  directory.addServer(channel, *endpoint);
+  runtime::NodeRegistry registry;
+  runtime::testing::registerScriptedNodes(registry);
+  runtime::TreeBuilder b("robot");
+  b.slot("target", runtime::Pose2D{}).slot("pose", runtime::Pose2D{});
+  b.channel(channel, runtime::ChannelRole::Server, {"target"}, {"pose"});
+  b.serverRoot("serve", channel)
+      .sequence("navigate")
+      .user("drive", "ScriptedAction", {{"script", "\"" + script + "\""}})
+      .script("arrive", "load target; store pose")
+      .end();
+  runtime::TreeOptions options;
+  options.registry = &registry;
+  options.channels = &directory;
+  runtime::Tree tree(b.build(), options);
+  const auto drive = static_cast<std::uint32_t>(tree.find("serve/navigate/drive"));
+  fmt::print("ready\n");
+  std::fflush(stdout);
+  std::int64_t starts = 0, halts = 0;
+  for (;;) {
+    tree.tickOnce();
+    const auto* c = runtime::testing::scriptCounters(tree, drive);
+    if (c->starts != starts) fmt::print("start {}\n", starts = c->starts);
+    if (c->halts != halts) fmt::print("halt {}\n", halts = c->halts);
+    std::fflush(stdout);
+    tree.wakeSignal().waitUntil(std::chrono::steady_clock::now() + 20ms);
+  }
+}
+
+int watch(const char* domain, const std::string& channel, const char* session, const char* goal) {
+  dds::DdsParticipant participant(participantOptions(domain));
+  dds::ClientOptions co;
+  co.session = static_cast<std::uint32_t>(std::stoul(session));
+  auto endpoint = participant.makeClient(channel, co);
+  runtime::WakeSignal wake;
+  endpoint->setWakeCallback([&] { wake.notify(); });
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  const std::uint64_t id = std::stoull(goal);
+  while (std::chrono::steady_clock::now() < deadline) {
+    runtime::ReplyMessage reply;
+    while (endpoint->poll(reply)) {
+      if (reply.goal_id != id) continue;
+      fmt::print("status {}\n", static_cast<int>(reply.kind));
+      return 0;
+    }
+    wake.waitUntil(deadline);
+  }
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const std::string mode = argc > 1 ? argv[1] : "";
+  try {
+    if (mode == "server" && argc == 5) return serve(argv[2], argv[3], argv[4]);
+    if (mode == "watch" && argc == 6) return watch(argv[2], argv[3], argv[4], argv[5]);
+  } catch (const std::exception& e) {
+    fmt::print(stderr, "canopy_dds_peer: {}\n", e.what());
+    return 2;
+  }
+  fmt::print(stderr,
+             "usage: canopy_dds_peer server DOMAIN CHANNEL SCRIPT\n"
+             "       canopy_dds_peer watch DOMAIN CHANNEL SESSION GOAL\n");
+  return 2;
+}
