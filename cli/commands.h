@@ -22,5 +22,7 @@ Command addCheck(CLI::App& app);
 Command addCompile(CLI::App& app);
 Command addGraph(CLI::App& app);
 Command addFmt(CLI::App& app);
+Command addTrace(CLI::App& app);
+Command addNodes(CLI::App& app);
 
 }  // namespace canopy::cli

@@ -33,6 +33,8 @@ int run(int argc, char** argv) {
   commands["compile"] = canopy::cli::addCompile(app);
   commands["graph"] = canopy::cli::addGraph(app);
   commands["fmt"] = canopy::cli::addFmt(app);
+  commands["trace"] = canopy::cli::addTrace(app);
+  commands["nodes"] = canopy::cli::addNodes(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");
   std::string topic;

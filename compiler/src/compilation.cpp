@@ -29,8 +29,7 @@ std::string stdPath(std::string_view name) {
 
 }  // namespace
 
-Compilation::Compilation(CompileOptions options)
-    : options_(std::move(options)), diags_(sources_) {}
+Compilation::Compilation(CompileOptions options) : options_(std::move(options)), diags_(sources_) {}
 
 void Compilation::loadPrelude() {
   if (!modules_.empty()) return;
@@ -108,9 +107,43 @@ void Compilation::resolveImports(size_t moduleIndex) {
   }
 }
 
+namespace {
+
+/// A manifest type (the runtime's tree-format names) as .task source.
+std::string manifestType(const nlohmann::json& port) {
+  std::string type = port.value("type", "");
+  bool array = type.ends_with("[]");
+  if (array) type.resize(type.size() - 2);
+  if (type == "pose") type = "Pose2D";
+  if (type == "opaque") type = port.value("opaque_type", "opaque");
+  return array ? type + "[]" : type;
+}
+
+/// A manifest default value (JSON) as a .task literal; empty if it has none.
+std::string manifestDefault(const nlohmann::json& port, const std::string& type) {
+  if (!port.contains("default")) return {};
+  const nlohmann::json& v = port["default"];
+  if (type == "duration" && v.is_number_integer())
+    return fmt::format("{}us", v.get<int64_t>() / 1000);
+  if (type == "Pose2D" && v.is_object()) {
+    return fmt::format("Pose2D({}, {}, {})", v.value("x", 0.0), v.value("y", 0.0),
+                       v.value("yaw", 0.0));
+  }
+  if (type == "float" && v.is_number()) {
+    std::string text = fmt::format("{}", v.get<double>());
+    return text.find_first_of(".e") == std::string::npos ? text + ".0" : text;
+  }
+  // JSON's spelling of ints, bools and escaped strings is .task's too.
+  if (v.is_number_integer() || v.is_boolean() || v.is_string()) return v.dump();
+  return {};
+}
+
+}  // namespace
+
 void Compilation::loadManifests() {
   // A manifest's nodes become declarations of a module of their own, written
-  // in .task syntax, so that they are checked exactly like library nodes.
+  // in .task syntax, so that they are checked exactly like library nodes and
+  // a bad type in a manifest is reported at its generated declaration.
   for (const std::string& path : options_.nodeManifests) {
     std::string text, error;
     if (!readFile(path, text, error)) {
@@ -118,41 +151,42 @@ void Compilation::loadManifests() {
       continue;
     }
     nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-    std::string source = "// Declarations generated from the node manifest " + path + "\n";
-    if (j.is_discarded() || !j.contains("nodes") || !j["nodes"].is_array()) {
-      ioError_ = "node manifest `" + path + "` is not a canopy node manifest (no \"nodes\" array)";
+    if (j.is_discarded() || !j.is_object() || j.value("canopy_manifest", 0) != 1 ||
+        !j.contains("nodes") || !j["nodes"].is_array()) {
+      ioError_ = "`" + path +
+                 "` is not a canopy node manifest of version 1 (write one with `canopy nodes`)";
       continue;
     }
+    std::string source = "// Declared by the node manifest " + path + "\n";
     for (const nlohmann::json& n : j["nodes"]) {
       if (!n.is_object()) continue;
       std::string description = n.value("description", "");
-      for (size_t at = 0; !description.empty();) {
-        size_t nl = description.find('\n', at);
-        source += "/// " + description.substr(at, nl == std::string::npos ? nl : nl - at) + "\n";
-        if (nl == std::string::npos) break;
+      for (size_t at = 0; at < description.size();) {
+        size_t nl = std::min(description.find('\n', at), description.size());
+        source += "/// " + description.substr(at, nl - at) + "\n";
         at = nl + 1;
       }
       source += n.value("kind", "action") == "condition" ? "condition " : "action ";
       source += n.value("name", "?") + "(";
-      bool first = true;
+      std::string separator;
       for (const nlohmann::json& p : n.value("ports", nlohmann::json::array())) {
         if (!p.is_object()) continue;
-        source += first ? "" : ", ";
-        first = false;
-        source += p.value("direction", "in") == "out" ? "out " : "in ";
-        source += p.value("name", "?") + ": " + p.value("type", "?");
-        if (p.contains("default") && p["default"].is_string()) {
-          source += " = " + p["default"].get<std::string>();
+        // .task has no in-out ports: an inout port is bound like an output.
+        std::string direction = p.value("direction", "input") == "input" ? "in " : "out ";
+        std::string type = manifestType(p);
+        source += separator + direction + p.value("name", "?") + ": " + type;
+        if (std::string d = manifestDefault(p, type); !d.empty() && direction == "in ") {
+          source += " = " + d;
         }
+        separator = ", ";
       }
       source += ")";
-      std::string where = n.value("runs_on", "any");
-      if (where != "any") source += " on " + where;
+      std::string placement = n.value("placement", "any");
+      if (placement != "any") source += " on " + placement;
       source += ";\n";
     }
-    size_t index = load(path + ".task", std::move(source));
+    load(path + ".task", std::move(source));
     loadedKeys_.back() = canonicalKey(path);
-    (void)index;
   }
 }
 

@@ -1,0 +1,124 @@
+// `canopy trace` and `canopy nodes`: thin layers over the runtime library's
+// transition-log reader and node registry.
+
+#include <charconv>
+#include <iostream>
+
+#include "canopy/runtime/registry.h"
+#include "canopy/runtime/transition_log.h"
+#include "commands.h"
+
+namespace canopy::cli {
+namespace {
+
+/// "1.5" (seconds), "1.5s", "250ms", "20us", "100ns" -> nanoseconds.
+bool parseTime(const std::string& text, runtime::Duration& out) {
+  double value = 0;
+  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || value < 0) return false;
+  std::string_view unit(end, static_cast<size_t>(text.data() + text.size() - end));
+  double scale = unit.empty() || unit == "s" ? 1e9
+                 : unit == "ms"              ? 1e6
+                 : unit == "us"              ? 1e3
+                 : unit == "ns"              ? 1
+                 : unit == "min"             ? 60e9
+                                             : -1;
+  if (scale < 0) return false;
+  out = runtime::Duration(static_cast<int64_t>(value * scale));
+  return true;
+}
+
+}  // namespace
+
+Command addTrace(CLI::App& app) {
+  auto* cmd = app.add_subcommand("trace", "Print transition logs: what every node did, and when");
+  cmd->footer(
+      "A transition log has one record per status change of a host's tree (see\n"
+      "runtime/include/canopy/runtime/transition_log.h). Several logs (one per host)\n"
+      "are merged by time. Times are seconds, or take a unit: 1.5s, 250ms, 20us.\n"
+      "Examples:\n"
+      "  canopy trace run/tpu.trace run/r1.trace --node root/patrol\n"
+      "  canopy trace run/r1.trace --at 12.5        the tree's state at 12.5 s");
+  struct Options {
+    std::vector<std::string> files;
+    std::string host, node, from, to, at;
+  };
+  auto o = std::make_shared<Options>();
+  cmd->add_option("logs", o->files, "Transition log files")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--host", o->host, "Only this host");
+  cmd->add_option("--node", o->node, "Only this node path and the nodes below it");
+  cmd->add_option("--from", o->from, "Only records at or after this time");
+  cmd->add_option("--to", o->to, "Only records at or before this time");
+  cmd->add_option("--at", o->at, "Instead of records, print each node's status at this time");
+  return [o] {
+    runtime::TraceSet traces;
+    try {
+      traces = runtime::TraceSet::load(o->files);
+    } catch (const std::exception& e) {
+      std::cerr << "canopy: error: " << e.what() << '\n';
+      return 2;
+    }
+    runtime::TraceFilter filter;
+    filter.host = o->host;
+    filter.node = o->node;
+    for (auto [text, slot] : {std::pair{&o->from, &filter.from}, std::pair{&o->to, &filter.to}}) {
+      if (!text->empty() && !parseTime(*text, *slot)) {
+        std::cerr << "canopy: error: `" << *text << "` is not a time (try 1.5 or 250ms)\n";
+        return 2;
+      }
+    }
+    if (!o->host.empty() && traces.findHost(o->host) < 0) {
+      std::cerr << "canopy: error: no log for host `" << o->host << "`\n";
+      return 2;
+    }
+    if (!o->at.empty()) {
+      runtime::Duration at;
+      if (!parseTime(o->at, at)) {
+        std::cerr << "canopy: error: `" << o->at << "` is not a time (try 1.5 or 250ms)\n";
+        return 2;
+      }
+      for (size_t h = 0; h < traces.hosts().size(); ++h) {
+        if (!o->host.empty() && traces.hosts()[h].name != o->host) continue;
+        std::cout << traces.hosts()[h].name << ":\n" << traces.formatState(static_cast<int>(h), at);
+      }
+      return 0;
+    }
+    for (const runtime::TraceRecord& r : traces.select(filter)) {
+      std::cout << traces.format(r) << '\n';
+    }
+    return 0;
+  };
+}
+
+Command addNodes(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "nodes", "Write the node manifest of user C++ nodes, for `canopy check --nodes`");
+  cmd->footer(
+      "Loads each plugin (a shared library that registers nodes with CANOPY_REGISTER_NODE)\n"
+      "and writes the JSON manifest of their names, ports and placement. The compiler\n"
+      "checks calls of these nodes against it like the standard library's.\n"
+      "Example:\n"
+      "  canopy nodes build/examples/user-nodes/libwarehouse_nodes.so -o nodes.json\n"
+      "  canopy check --nodes nodes.json examples/user-nodes/programs/warehouse.task");
+  auto plugins = std::make_shared<std::vector<std::string>>();
+  auto out = std::make_shared<std::string>();
+  cmd->add_option("plugins", *plugins, "Plugin shared libraries")->check(CLI::ExistingFile);
+  cmd->add_option("-o,--output", *out, "Write the manifest here instead of standard output");
+  return [plugins, out] {
+    runtime::NodeRegistry registry;
+    try {
+      for (const std::string& p : *plugins) registry.loadPlugin(p);
+      if (out->empty()) {
+        std::cout << registry.manifestJson();
+      } else {
+        registry.writeManifest(*out);
+      }
+    } catch (const std::exception& e) {
+      std::cerr << "canopy: error: " << e.what() << '\n';
+      return 2;
+    }
+    return 0;
+  };
+}
+
+}  // namespace canopy::cli
