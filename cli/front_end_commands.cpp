@@ -6,12 +6,14 @@
 
 #include <cerrno>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
 
 #include "canopy/compiler/ast_printer.h"
 #include "canopy/compiler/compilation.h"
+#include "canopy/compiler/export/btcpp_xml.h"
 #include "canopy/compiler/split/split_pipeline.h"
 #include "canopy/compiler/split/split_printer.h"
 #include "commands.h"
@@ -73,6 +75,32 @@ std::ostream* openOutput(const std::string& path, std::ofstream& file) {
     return nullptr;
   }
   return &file;
+}
+
+/// `--emit=btcpp-xml`: with `-o DIR` one `DIR/<host>.xml` per host, else
+/// every host's document on standard output after a `<!-- host: NAME -->`.
+int writeBtcppXml(const split::SplitProgram& program, const std::string& dir) {
+  std::vector<btcpp::HostDocument> docs = btcpp::exportBtcppXml(program);
+  if (dir.empty()) {
+    for (const btcpp::HostDocument& d : docs) std::cout << "<!-- host: " << d.host << " -->\n" << d.xml;
+    return 0;
+  }
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error) {
+    std::cerr << "canopy: error: cannot create directory `" << dir << "`: " << error.message()
+              << '\n';
+    return 2;
+  }
+  for (const btcpp::HostDocument& d : docs) {
+    std::string path = (std::filesystem::path(dir) / (d.host + ".xml")).string();
+    std::ofstream file(path);
+    if (!(file << d.xml)) {
+      std::cerr << "canopy: error: cannot write `" << path << "`\n";
+      return 2;
+    }
+  }
+  return 0;
 }
 
 /// The full path of `program` on PATH, or empty.
@@ -155,6 +183,7 @@ Command addCompile(CLI::App& app) {
       "  split   one behavior tree per host, in the paper's notation, and the\n"
       "          channels (DDS topics) between them; see docs/split.md\n"
       "  dot     the split program as Graphviz, one cluster per host\n"
+      "  btcpp-xml  BehaviorTree.CPP v4 XML per host (with -o DIR: DIR/<host>.xml)\n"
       "Example:\n  canopy compile --emit=split examples/patrol/patrol.task");
   auto file = std::make_shared<std::string>();
   auto emit = std::make_shared<std::string>("check");
@@ -162,7 +191,7 @@ Command addCompile(CLI::App& app) {
   auto options = std::make_shared<FrontEndOptions>();
   cmd->add_option("file", *file, "The .task program ('-' reads standard input)")->required();
   cmd->add_option("--emit", *emit, "What to print")
-      ->check(CLI::IsMember({"ast", "check", "split", "dot"}))
+      ->check(CLI::IsMember({"ast", "check", "split", "dot", "btcpp-xml"}))
       ->capture_default_str();
   cmd->add_option("-o,--output", *out, "Write the output here instead of standard output");
   addFrontEndOptions(*cmd, *options);
@@ -170,13 +199,14 @@ Command addCompile(CLI::App& app) {
     CompileOptions co;
     co.nodeManifests = options->nodeManifests;
     Compilation c(co);
-    bool wantsSplit = *emit == "split" || *emit == "dot";
+    bool wantsSplit = *emit == "split" || *emit == "dot" || *emit == "btcpp-xml";
     LastStage last = *emit == "ast" ? LastStage::Parse
                      : wantsSplit   ? LastStage::Split
                                     : LastStage::Check;
     int status = runFrontEnd(c, *file, *options, last);
     const split::SplitProgram* program = wantsSplit ? c.split() : nullptr;
     if (status != 0) return status;
+    if (*emit == "btcpp-xml") return program ? writeBtcppXml(*program, *out) : 0;
     std::ofstream fileOut;
     std::ostream* o = openOutput(*out, fileOut);
     if (!o) return 2;

@@ -29,6 +29,7 @@ add_library(canopy_compiler STATIC
   src/split/split_pass.cpp
   src/split/split_pipeline.cpp
   src/split/split_printer.cpp
+  src/export/btcpp_xml.cpp
 )
 target_link_libraries(canopy_compiler
   PUBLIC canopy::ast canopy::parse
