@@ -2,9 +2,11 @@
 // canopy_dds_peer process (the server), over real DDS on loopback. Each test has its own domain
 // id so that ctest may run them in parallel. Every wait is for an event, with a timeout.
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -14,6 +16,7 @@
 #include <thread>
 
 #include "canopy/dds/participant.h"
+#include "canopy/runtime/clock.h"
 #include "canopy_actionPubSubTypes.h"
 #include "peer_process.h"
 
@@ -170,7 +173,7 @@ TEST(DdsProtocol, ANewGoalPreemptsTheRunningOne) {
   ASSERT_TRUE(peer.waitForLine("start 1", 5s));
   c.start(2);
   EXPECT_TRUE(peer.waitForLine("halt 1", 5s));
-  EXPECT_TRUE(peer.waitForLine("start 2", 5s));
+  EXPECT_TRUE(peer.sawLine("start 2", 5s));
   EXPECT_TRUE(endsWith(c.until(1, ReplyKind::Canceled), ReplyKind::Canceled));
   EXPECT_TRUE(endsWith(c.until(2, ReplyKind::Running), ReplyKind::Running));
 }

@@ -16,6 +16,7 @@
 #include <string>
 
 #include "canopy/dds/participant.h"
+#include "canopy/runtime/clock.h"
 #include "canopy/runtime/registry.h"
 #include "canopy/runtime/testing/scripted_nodes.h"
 #include "canopy/runtime/tree.h"

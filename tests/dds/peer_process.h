@@ -45,6 +45,13 @@ class PeerProcess {
   PeerProcess(const PeerProcess&) = delete;
   PeerProcess& operator=(const PeerProcess&) = delete;
 
+  /// True if a line equal to `line` was printed already or comes within `timeout`.
+  bool sawLine(const std::string& line, std::chrono::milliseconds timeout) {
+    for (const auto& l : lines_) {
+      if (l == line) return true;
+    }
+    return waitForLine(line, timeout);
+  }
   /// Waits for a line equal to `line`; false on timeout or end of output.
   bool waitForLine(const std::string& line, std::chrono::milliseconds timeout) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
@@ -72,7 +79,7 @@ class PeerProcess {
     waitpid(pid_, nullptr, 0);
     pid_ = -1;
   }
-  /// Waits for the process to exit; its exit status, or -1 on timeout... blocking wait.
+  /// Waits for the process to exit; its exit code, -1 if a signal ended it.
   int wait() {
     int status = 0;
     waitpid(pid_, &status, 0);

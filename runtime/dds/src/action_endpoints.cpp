@@ -53,12 +53,15 @@ fdds::DataWriterQos writerQos(std::chrono::milliseconds lease) {
   return q;
 }
 
-fdds::DataReaderQos readerQos() {
+// A reader's requested lease must be at least the writers' offered one for them to match.
+fdds::DataReaderQos readerQos(std::chrono::milliseconds lease) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
+  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+  q.liveliness().lease_duration = toDds(lease);
   return q;
 }
 
@@ -351,7 +354,8 @@ std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& c
   auto* status = impl_->topic(channel + "/status", kStatusType);
   impl->command_writer =
       impl_->publisher->create_datawriter(command, writerQos(impl_->lease), &impl->writer_listener);
-  impl->status_reader = impl_->subscriber->create_datareader(status, readerQos(), impl.get());
+  impl->status_reader =
+      impl_->subscriber->create_datareader(status, readerQos(impl_->lease), impl.get());
   if (!impl->command_writer || !impl->status_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS client of '{}'", channel));
   }
@@ -366,7 +370,8 @@ std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& c
   auto* status = impl_->topic(channel + "/status", kStatusType);
   impl->status_writer =
       impl_->publisher->create_datawriter(status, writerQos(impl_->lease), &impl->writer_listener);
-  impl->command_reader = impl_->subscriber->create_datareader(command, readerQos(), impl.get());
+  impl->command_reader =
+      impl_->subscriber->create_datareader(command, readerQos(impl_->lease), impl.get());
   if (!impl->status_writer || !impl->command_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS server of '{}'", channel));
   }

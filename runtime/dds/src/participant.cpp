@@ -42,9 +42,10 @@ fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
   qos.transport().use_builtin_transports = false;
   if (o.transport == Transport::SharedMemory) {
     qos.transport().user_transports.push_back(
-        std::make_shared<fdds::SharedMemTransportDescriptor>());
+        std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   } else {
-    qos.transport().user_transports.push_back(std::make_shared<fdds::UDPv4TransportDescriptor>());
+    qos.transport().user_transports.push_back(
+        std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
   }
   auto& discovery = qos.wire_protocol().builtin.discovery_config;
   // A missed first announcement is otherwise repaired only by the 3 s periodic one.
