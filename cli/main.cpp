@@ -9,7 +9,8 @@
 
 namespace {
 
-constexpr const char* kOverview = R"(canopy compiles one .task program — a planner, its robots and the behavior
+constexpr const char* kOverview =
+    R"(canopy compiles one .task program — a planner, its robots and the behavior
 trees they run — into one executable tree per host, split at every place
 where a subtree runs on another host, and runs them over DDS.
 
@@ -54,8 +55,7 @@ int run(int argc, char** argv) {
       std::cout << app.get_subcommand(topic)->help();
       return 0;
     } catch (const CLI::OptionNotFound&) {
-      std::cerr << "canopy: error: there is no subcommand `" << topic << "`\n"
-                << app.help();
+      std::cerr << "canopy: error: there is no subcommand `" << topic << "`\n" << app.help();
       return 2;
     }
   }

@@ -76,13 +76,20 @@ std::string singleTokenText(antlr4::ParserRuleContext* ctx) {
 /// How a token kind reads in an error message: `;`, `sequence`, a name.
 std::string describeTokenType(const antlr4::dfa::Vocabulary& vocab, size_t type) {
   switch (type) {
-    case antlr4::Token::EOF: return "end of file";
-    case CanopyLexer::IDENT: return "a name";
-    case CanopyLexer::INT: return "an integer";
-    case CanopyLexer::FLOAT: return "a number";
-    case CanopyLexer::DURATION: return "a duration";
-    case CanopyLexer::STRING: return "a string";
-    default: break;
+    case antlr4::Token::EOF:
+      return "end of file";
+    case CanopyLexer::IDENT:
+      return "a name";
+    case CanopyLexer::INT:
+      return "an integer";
+    case CanopyLexer::FLOAT:
+      return "a number";
+    case CanopyLexer::DURATION:
+      return "a duration";
+    case CanopyLexer::STRING:
+      return "a string";
+    default:
+      break;
   }
   std::string literal = vocab.getLiteralName(type);
   if (literal.size() >= 2 && literal.front() == '\'') {
@@ -235,8 +242,8 @@ class AstBuilder {
   std::string docComment(antlr4::ParserRuleContext* ctx) {
     if (!ctx || !ctx->getStart()) return {};
     std::string doc;
-    for (antlr4::Token* t : tokens_.getHiddenTokensToLeft(ctx->getStart()->getTokenIndex(),
-                                                          CanopyLexer::DOC)) {
+    for (antlr4::Token* t :
+         tokens_.getHiddenTokensToLeft(ctx->getStart()->getTokenIndex(), CanopyLexer::DOC)) {
       std::string text = t->getText();
       size_t skip = text.size() > 3 && text[3] == ' ' ? 4 : 3;
       if (!doc.empty()) doc += '\n';
@@ -250,7 +257,8 @@ class AstBuilder {
   struct DepthGuard {
     AstBuilder& b;
     bool ok;
-    DepthGuard(AstBuilder& builder, SourceRange where) : b(builder), ok(++b.depth_ <= b.options_.maxNesting) {
+    DepthGuard(AstBuilder& builder, SourceRange where)
+        : b(builder), ok(++b.depth_ <= b.options_.maxNesting) {
       if (!ok && !b.reportedDepth_) {
         b.reportedDepth_ = true;
         b.diags_.report(DiagCode::E0006, where, "nesting deeper than {} levels",
@@ -266,13 +274,20 @@ class AstBuilder {
     if (!ctx) return nullptr;
     ast::DeclPtr decl;
     antlr4::ParserRuleContext* inner = nullptr;
-    if (auto* im = ctx->importDecl()) decl = buildImport(im), inner = im;
-    else if (auto* fl = ctx->fleetDecl()) decl = buildFleet(fl), inner = fl;
-    else if (auto* ty = ctx->typeDecl()) decl = buildTypeDecl(ty), inner = ty;
-    else if (auto* co = ctx->constDecl()) decl = buildConst(co), inner = co;
-    else if (auto* va = ctx->varDecl()) decl = buildGlobalVar(va), inner = va;
-    else if (auto* ac = ctx->actionDecl()) decl = buildAction(ac), inner = ac;
-    else if (auto* tr = ctx->treeDecl()) decl = buildTree(tr), inner = tr;
+    if (auto* im = ctx->importDecl())
+      decl = buildImport(im), inner = im;
+    else if (auto* fl = ctx->fleetDecl())
+      decl = buildFleet(fl), inner = fl;
+    else if (auto* ty = ctx->typeDecl())
+      decl = buildTypeDecl(ty), inner = ty;
+    else if (auto* co = ctx->constDecl())
+      decl = buildConst(co), inner = co;
+    else if (auto* va = ctx->varDecl())
+      decl = buildGlobalVar(va), inner = va;
+    else if (auto* ac = ctx->actionDecl())
+      decl = buildAction(ac), inner = ac;
+    else if (auto* tr = ctx->treeDecl())
+      decl = buildTree(tr), inner = tr;
     if (decl) {
       decl->range = range(inner);
       decl->doc = docComment(ctx);
@@ -469,8 +484,10 @@ class AstBuilder {
       s->keywordRange = range(c->decoratorHead());
       s->args = buildArgs(c->args());
       if (P::BodyContext* body = c->body()) {
-        if (body->block()) s->body = buildBlock(body->block());
-        else s->body = buildStmt(body->stmt());
+        if (body->block())
+          s->body = buildBlock(body->block());
+        else
+          s->body = buildStmt(body->stmt());
       }
       if (!s->body) s->body = std::make_unique<ast::Block>();
       return s;
@@ -522,8 +539,9 @@ class AstBuilder {
       size_t keep = room > 0 ? room - 1 : 0;
       if (!reportedDepth_) {
         reportedDepth_ = true;
-        diags_.report(DiagCode::E0006, range(elseIfs[keep]), "nesting deeper than {} levels",
-                      options_.maxNesting)
+        diags_
+            .report(DiagCode::E0006, range(elseIfs[keep]), "nesting deeper than {} levels",
+                    options_.maxNesting)
             .notes.push_back({{}, "this `else if` chain counts one level per branch"});
       }
       elseIfs.resize(keep);
@@ -551,7 +569,8 @@ class AstBuilder {
   static ast::CompositeKind compositeKind(P::CompositeHeadContext* h) {
     using K = ast::CompositeKind;
     if (!h) return K::Sequence;
-    if (h->SEQUENCE()) return h->REACTIVE() ? K::ReactiveSequence : h->MEMORY() ? K::MemorySequence : K::Sequence;
+    if (h->SEQUENCE())
+      return h->REACTIVE() ? K::ReactiveSequence : h->MEMORY() ? K::MemorySequence : K::Sequence;
     if (h->FALLBACK()) return h->REACTIVE() ? K::ReactiveFallback : K::Fallback;
     if (h->PARALLEL()) return h->ALL() ? K::ParallelAll : K::Parallel;
     if (h->PIPELINE()) return K::Pipeline;
@@ -765,12 +784,24 @@ class AstBuilder {
       }
       char c = text[++i];
       switch (c) {
-        case 'n': out += '\n'; break;
-        case 't': out += '\t'; break;
-        case 'r': out += '\r'; break;
-        case '\\': out += '\\'; break;
-        case '"': out += '"'; break;
-        case '0': out += '\0'; break;
+        case 'n':
+          out += '\n';
+          break;
+        case 't':
+          out += '\t';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '"':
+          out += '"';
+          break;
+        case '0':
+          out += '\0';
+          break;
         default: {
           SourceRange r = range(node);
           r.begin = advancePos(r.begin, std::string_view(text).substr(0, i - 1));
@@ -820,7 +851,8 @@ std::vector<bool> reportLexicalErrors(FileId file, const std::vector<antlr4::Tok
         code = DiagCode::E0004;
         message = "block comment is not closed";
         break;
-      default: continue;
+      default:
+        continue;
     }
     marked[t->getTokenIndex()] = true;
     if (++count > limit) continue;
@@ -861,8 +893,12 @@ class NestingCheck {
         if (brackets) --brackets;
         if (type == CanopyLexer::RBRACE) prefixRun = operators = 0;
         break;
-      case CanopyLexer::SEMI: operators = 0; [[fallthrough]];
-      case CanopyLexer::COMMA: prefixRun = 0; break;
+      case CanopyLexer::SEMI:
+        operators = 0;
+        [[fallthrough]];
+      case CanopyLexer::COMMA:
+        prefixRun = 0;
+        break;
       case CanopyLexer::PLUS:
       case CanopyLexer::STAR:
       case CanopyLexer::SLASH:
@@ -887,18 +923,23 @@ class NestingCheck {
       case CanopyLexer::DELAY:
       case CanopyLexer::ONCE:
       case CanopyLexer::THROTTLE:
-      case CanopyLexer::KEEP_RUNNING: ++prefixRun; break;
+      case CanopyLexer::KEEP_RUNNING:
+        ++prefixRun;
+        break;
       case CanopyLexer::MINUS: {
         bool afterOperand = previous == CanopyLexer::IDENT || previous == CanopyLexer::INT ||
                             previous == CanopyLexer::FLOAT || previous == CanopyLexer::DURATION ||
                             previous == CanopyLexer::STRING || previous == CanopyLexer::RPAREN ||
                             previous == CanopyLexer::RBRACKET || previous == CanopyLexer::TRUE ||
                             previous == CanopyLexer::FALSE;
-        if (!afterOperand) ++prefixRun;
-        else if (++operators > kMaxOperators) return reportOperators(t);
+        if (!afterOperand)
+          ++prefixRun;
+        else if (++operators > kMaxOperators)
+          return reportOperators(t);
         break;
       }
-      default: break;
+      default:
+        break;
     }
     previous = type;
     if (brackets + prefixRun > limit_) {
@@ -911,8 +952,9 @@ class NestingCheck {
 
  private:
   bool reportOperators(const antlr4::Token* t) {
-    diags_.report(DiagCode::E0006, tokenRange(file_, t), "more than {} operators in one statement",
-                  kMaxOperators)
+    diags_
+        .report(DiagCode::E0006, tokenRange(file_, t), "more than {} operators in one statement",
+                kMaxOperators)
         .notes.push_back({{}, "split the expression over several variables"});
     return false;
   }
@@ -968,9 +1010,8 @@ std::unique_ptr<ast::Module> parseModule(const SourceFile& file, DiagnosticEngin
   // than ANTLR's generated lexer (see TokenScanner.h).
   NestingCheck nesting(file.id(), diags, options.maxNesting);
   bool nestingOk = true;
-  antlr4::ListTokenSource source(parse::scanTokens(file.text(), [&](const antlr4::Token& t) {
-    return nestingOk = nesting.accept(&t);
-  }));
+  antlr4::ListTokenSource source(parse::scanTokens(
+      file.text(), [&](const antlr4::Token& t) { return nestingOk = nesting.accept(&t); }));
   antlr4::CommonTokenStream tokens(&source);
   tokens.fill();
   const std::vector<antlr4::Token*> all = tokens.getTokens();
@@ -978,18 +1019,16 @@ std::unique_ptr<ast::Module> parseModule(const SourceFile& file, DiagnosticEngin
   for (antlr4::Token* t : all) {
     size_t ch = t->getChannel();
     if (ch == CanopyLexer::DOC || ch == CanopyLexer::COMMENTS) {
-      module->comments.push_back(
-          {tokenRange(file.id(), t), t->getText(), ch == CanopyLexer::DOC});
+      module->comments.push_back({tokenRange(file.id(), t), t->getText(), ch == CanopyLexer::DOC});
     }
   }
-  std::vector<bool> lexical =
-      reportLexicalErrors(file.id(), all, diags, options.maxSyntaxErrors);
+  std::vector<bool> lexical = reportLexicalErrors(file.id(), all, diags, options.maxSyntaxErrors);
   if (!nestingOk) return module;
 
   CanopyParser parser(&tokens);
   parser.removeErrorListeners();
-  auto strategy = std::make_shared<SyntaxErrorStrategy>(file.id(), diags, options.maxSyntaxErrors,
-                                                        lexical);
+  auto strategy =
+      std::make_shared<SyntaxErrorStrategy>(file.id(), diags, options.maxSyntaxErrors, lexical);
   parser.setErrorHandler(strategy);
   AstBuilder builder(file.id(), tokens, diags, options);
   builder.buildProgram(parser, *module);

@@ -86,9 +86,15 @@ class ScannedToken final : public antlr4::WritableToken {
   uint32_t type_, channel_, line_, column_, start_, stop_, index_ = 0;
 };
 
-bool isDigit(char c) { return c >= '0' && c <= '9'; }
-bool isIdentStart(char c) { return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_'; }
-bool isIdentPart(char c) { return isIdentStart(c) || isDigit(c); }
+bool isDigit(char c) {
+  return c >= '0' && c <= '9';
+}
+bool isIdentStart(char c) {
+  return (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
+}
+bool isIdentPart(char c) {
+  return isIdentStart(c) || isDigit(c);
+}
 
 class Scanner {
  public:
@@ -98,8 +104,8 @@ class Scanner {
   std::vector<std::unique_ptr<antlr4::Token>> run() {
     while (pos_ < text_.size() && !stopped_) scanOne();
     tokens_.push_back(std::make_unique<ScannedToken>(antlr4::Token::EOF,
-                                                     antlr4::Token::DEFAULT_CHANNEL, "<EOF>",
-                                                     line_, column_, codePoint_, codePoint_ - 1));
+                                                     antlr4::Token::DEFAULT_CHANNEL, "<EOF>", line_,
+                                                     column_, codePoint_, codePoint_ - 1));
     return std::move(tokens_);
   }
 

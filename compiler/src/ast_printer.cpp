@@ -26,22 +26,24 @@ class AstPrinter {
   };
 
   std::ostream& line(std::string_view head, const SourceRange& r) {
-    out_ << std::string(static_cast<size_t>(depth_) * 2, ' ') << head << " <" << r.begin.line
-         << ':' << r.begin.column << '-' << r.end.line << ':' << r.end.column << '>';
+    out_ << std::string(static_cast<size_t>(depth_) * 2, ' ') << head << " <" << r.begin.line << ':'
+         << r.begin.column << '-' << r.end.line << ':' << r.end.column << '>';
     return out_;
   }
   void doc(const std::string& text) {
     if (text.empty()) return;
     Indent in(depth_);
-    out_ << std::string(static_cast<size_t>(depth_) * 2, ' ') << "Doc \"" << escape(text)
-         << "\"\n";
+    out_ << std::string(static_cast<size_t>(depth_) * 2, ' ') << "Doc \"" << escape(text) << "\"\n";
   }
   static std::string escape(const std::string& s) {
     std::string out;
     for (char c : s) {
-      if (c == '\n') out += "\\n";
-      else if (c == '"' || c == '\\') out += std::string("\\") + c;
-      else out += c;
+      if (c == '\n')
+        out += "\\n";
+      else if (c == '"' || c == '\\')
+        out += std::string("\\") + c;
+      else
+        out += c;
     }
     return out;
   }
@@ -64,13 +66,19 @@ class AstPrinter {
         for (const FleetMember& m : d.as<FleetDecl>().members) fleetMember(m);
         break;
       }
-      case DeclKind::Type: line("Type", d.range) << ' ' << d.as<TypeDecl>().name.name << '\n'; break;
-      case DeclKind::Const: varDecl("Const", d.as<ConstDecl>().var, d.range); break;
-      case DeclKind::Var: varDecl("Var", d.as<GlobalVarDecl>().var, d.range); break;
+      case DeclKind::Type:
+        line("Type", d.range) << ' ' << d.as<TypeDecl>().name.name << '\n';
+        break;
+      case DeclKind::Const:
+        varDecl("Const", d.as<ConstDecl>().var, d.range);
+        break;
+      case DeclKind::Var:
+        varDecl("Var", d.as<GlobalVarDecl>().var, d.range);
+        break;
       case DeclKind::Action: {
         auto& a = d.as<ActionDecl>();
-        line(a.isCondition ? "Condition" : "Action", d.range) << ' ' << a.name.name
-                                                               << placement(a.placement) << '\n';
+        line(a.isCondition ? "Condition" : "Action", d.range)
+            << ' ' << a.name.name << placement(a.placement) << '\n';
         Indent in(depth_);
         for (const Port& p : a.ports) port(p);
         break;
@@ -89,10 +97,14 @@ class AstPrinter {
 
   static std::string placement(const Placement& p) {
     switch (p.kind) {
-      case PlacementKind::Unspecified: return "";
-      case PlacementKind::Planner: return " on planner";
-      case PlacementKind::AnyRobot: return " on robot";
-      case PlacementKind::RobotType: return " on " + p.robotType.name;
+      case PlacementKind::Unspecified:
+        return "";
+      case PlacementKind::Planner:
+        return " on planner";
+      case PlacementKind::AnyRobot:
+        return " on robot";
+      case PlacementKind::RobotType:
+        return " on " + p.robotType.name;
     }
     return "";
   }
@@ -121,8 +133,8 @@ class AstPrinter {
   }
 
   void port(const Port& p) {
-    line(p.dir == PortDir::Out ? "Out" : "In", p.range) << ' ' << p.name.name << ": "
-                                                        << typeRef(p.type) << '\n';
+    line(p.dir == PortDir::Out ? "Out" : "In", p.range)
+        << ' ' << p.name.name << ": " << typeRef(p.type) << '\n';
     if (p.defaultValue) {
       Indent in(depth_);
       expr(*p.defaultValue);
@@ -147,7 +159,9 @@ class AstPrinter {
         for (const StmtPtr& c : s.as<Block>().stmts) stmt(*c);
         break;
       }
-      case StmtKind::LocalVar: varDecl("LocalVar", s.as<LocalVarStmt>().var, s.range); break;
+      case StmtKind::LocalVar:
+        varDecl("LocalVar", s.as<LocalVarStmt>().var, s.range);
+        break;
       case StmtKind::Composite: {
         auto& c = s.as<CompositeStmt>();
         line("Composite", s.range) << ' ' << spelling(c.composite) << '\n';
@@ -215,8 +229,12 @@ class AstPrinter {
 
   void expr(const Expr& e) {
     switch (e.kind) {
-      case ExprKind::Int: line("Int", e.range) << ' ' << e.as<IntLit>().value << '\n'; break;
-      case ExprKind::Float: line("Float", e.range) << ' ' << e.as<FloatLit>().spelling << '\n'; break;
+      case ExprKind::Int:
+        line("Int", e.range) << ' ' << e.as<IntLit>().value << '\n';
+        break;
+      case ExprKind::Float:
+        line("Float", e.range) << ' ' << e.as<FloatLit>().spelling << '\n';
+        break;
       case ExprKind::Duration:
         line("Duration", e.range) << ' ' << e.as<DurationLit>().nanoseconds << "ns\n";
         break;
@@ -226,7 +244,9 @@ class AstPrinter {
       case ExprKind::Bool:
         line("Bool", e.range) << (e.as<BoolLit>().value ? " true" : " false") << '\n';
         break;
-      case ExprKind::Name: line("Name", e.range) << ' ' << e.as<NameExpr>().name << '\n'; break;
+      case ExprKind::Name:
+        line("Name", e.range) << ' ' << e.as<NameExpr>().name << '\n';
+        break;
       case ExprKind::Member: {
         auto& m = e.as<MemberExpr>();
         line("Member", e.range) << " ." << m.member.name << '\n';
@@ -271,7 +291,9 @@ class AstPrinter {
         for (const ExprPtr& el : e.as<ArrayLit>().elements) expr(*el);
         break;
       }
-      case ExprKind::Error: line("Error", e.range) << '\n'; break;
+      case ExprKind::Error:
+        line("Error", e.range) << '\n';
+        break;
     }
   }
 

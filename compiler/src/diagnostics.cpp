@@ -17,9 +17,12 @@ constexpr DiagInfo kInfos[] = {
 
 const char* severityName(Severity s) {
   switch (s) {
-    case Severity::Error: return "error";
-    case Severity::Warning: return "warning";
-    case Severity::Note: return "note";
+    case Severity::Error:
+      return "error";
+    case Severity::Warning:
+      return "warning";
+    case Severity::Note:
+      return "note";
   }
   return "error";
 }
@@ -32,9 +35,12 @@ struct Style {
 
 const char* severityColor(Severity s) {
   switch (s) {
-    case Severity::Error: return "\x1b[1;31m";
-    case Severity::Warning: return "\x1b[1;35m";
-    case Severity::Note: return "\x1b[1;36m";
+    case Severity::Error:
+      return "\x1b[1;31m";
+    case Severity::Warning:
+      return "\x1b[1;35m";
+    case Severity::Note:
+      return "\x1b[1;36m";
   }
   return "";
 }
@@ -96,7 +102,9 @@ void printLocation(std::ostream& out, const SourceManager& sources, const Source
 
 }  // namespace
 
-const DiagInfo& info(DiagCode code) { return kInfos[static_cast<size_t>(code)]; }
+const DiagInfo& info(DiagCode code) {
+  return kInfos[static_cast<size_t>(code)];
+}
 
 const std::vector<DiagCode>& allDiagCodes() {
   static const std::vector<DiagCode> codes = [] {
@@ -143,9 +151,8 @@ void DiagnosticEngine::printText(std::ostream& out, const RenderOptions& options
     const char* color = severityColor(d.severity);
     out << style.on("\x1b[1m");
     printLocation(out, sources_, d.range);
-    out << style.off() << style.on(color) << severityName(d.severity) << '['
-        << info(d.code).code << "]: " << style.off() << style.on("\x1b[1m") << d.message
-        << style.off() << '\n';
+    out << style.off() << style.on(color) << severityName(d.severity) << '[' << info(d.code).code
+        << "]: " << style.off() << style.on("\x1b[1m") << d.message << style.off() << '\n';
     printSnippet(out, sources_, d.range, style, color, options.maxLineWidth);
     for (const DiagNote& n : d.notes) {
       printLocation(out, sources_, n.range);

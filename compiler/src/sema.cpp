@@ -9,19 +9,32 @@ namespace canopy {
 
 const char* describe(SymbolKind kind) {
   switch (kind) {
-    case SymbolKind::Const: return "constant";
-    case SymbolKind::GlobalVar: return "planner variable";
-    case SymbolKind::LocalVar: return "variable";
-    case SymbolKind::Param: return "parameter";
-    case SymbolKind::LoopRobot: return "robot variable";
-    case SymbolKind::Action: return "action";
-    case SymbolKind::Condition: return "condition";
-    case SymbolKind::Tree: return "tree";
-    case SymbolKind::Planner: return "planner";
-    case SymbolKind::Robot: return "robot";
-    case SymbolKind::RobotType: return "robot type";
-    case SymbolKind::OpaqueType: return "type";
-    case SymbolKind::Builtin: return "function";
+    case SymbolKind::Const:
+      return "constant";
+    case SymbolKind::GlobalVar:
+      return "planner variable";
+    case SymbolKind::LocalVar:
+      return "variable";
+    case SymbolKind::Param:
+      return "parameter";
+    case SymbolKind::LoopRobot:
+      return "robot variable";
+    case SymbolKind::Action:
+      return "action";
+    case SymbolKind::Condition:
+      return "condition";
+    case SymbolKind::Tree:
+      return "tree";
+    case SymbolKind::Planner:
+      return "planner";
+    case SymbolKind::Robot:
+      return "robot";
+    case SymbolKind::RobotType:
+      return "robot type";
+    case SymbolKind::OpaqueType:
+      return "type";
+    case SymbolKind::Builtin:
+      return "function";
   }
   return "name";
 }
@@ -156,8 +169,11 @@ class Analyzer {
           declareGlobal(s);
           break;
         }
-        case DeclKind::Fleet: declareFleet(d->as<FleetDecl>()); break;
-        case DeclKind::Import: break;
+        case DeclKind::Fleet:
+          declareFleet(d->as<FleetDecl>());
+          break;
+        case DeclKind::Import:
+          break;
       }
     }
   }
@@ -202,7 +218,8 @@ class Analyzer {
             if (globals_[s->name] == s) program_->robots.push_back(s);
           }
           break;
-        case FleetMemberKind::OpenRobots: break;
+        case FleetMemberKind::OpenRobots:
+          break;
       }
     }
   }
@@ -357,7 +374,9 @@ class Analyzer {
         }
         break;
       }
-      case FleetMemberKind::Robots: robotTypeNamed(m.robotType); break;
+      case FleetMemberKind::Robots:
+        robotTypeNamed(m.robotType);
+        break;
       case FleetMemberKind::OpenRobots:
         if (Symbol* t = robotTypeNamed(m.robotType)) program_->robotTypes[t->name].open = true;
         break;
@@ -385,8 +404,9 @@ class Analyzer {
         std::vector<std::string> known = {"tick"};
         if (isType) known.push_back("recovery");
         suggest(d, s.key.name, known);
-        d.notes.push_back({{}, isType ? "a robot type has the settings `tick` and `recovery`"
-                                      : "the planner and robots have the setting `tick`"});
+        d.notes.push_back({{},
+                           isType ? "a robot type has the settings `tick` and `recovery`"
+                                  : "the planner and robots have the setting `tick`"});
       }
     }
   }
@@ -409,16 +429,18 @@ class Analyzer {
     if (decl.placement.kind != PlacementKind::AnyRobot &&
         !(decl.placement.kind == PlacementKind::RobotType &&
           decl.placement.robotType.name == robotType)) {
-      diags_.report(DiagCode::E0302, s.value->range,
-                    "the recovery tree of `{}` must run on it: declare `tree {}(...) on {}`",
-                    robotType, name.name, robotType)
+      diags_
+          .report(DiagCode::E0302, s.value->range,
+                  "the recovery tree of `{}` must run on it: declare `tree {}(...) on {}`",
+                  robotType, name.name, robotType)
           .notes.push_back({tree->range, "the tree is declared here"});
       return;
     }
     for (const Port& p : decl.params) {
       if (!p.defaultValue && p.dir == PortDir::In) {
-        diags_.report(DiagCode::E0110, s.value->range,
-                      "the recovery tree `{}` needs an argument for `{}`", name.name, p.name.name)
+        diags_
+            .report(DiagCode::E0110, s.value->range,
+                    "the recovery tree `{}` needs an argument for `{}`", name.name, p.name.name)
             .notes.push_back({p.range, "the parameter is declared here"});
         return;
       }
@@ -492,7 +514,8 @@ class Analyzer {
         const Symbol* s = e.as<NameExpr>().symbol;
         return !s || s->kind == SymbolKind::Const ? nullptr : &e;
       }
-      case ExprKind::Member: return firstNonConstant(*e.as<MemberExpr>().base);
+      case ExprKind::Member:
+        return firstNonConstant(*e.as<MemberExpr>().base);
       case ExprKind::Index: {
         auto& i = e.as<IndexExpr>();
         if (auto* b = firstNonConstant(*i.base)) return b;
@@ -506,7 +529,8 @@ class Analyzer {
         }
         return nullptr;
       }
-      case ExprKind::Unary: return firstNonConstant(*e.as<UnaryExpr>().operand);
+      case ExprKind::Unary:
+        return firstNonConstant(*e.as<UnaryExpr>().operand);
       case ExprKind::Binary: {
         auto& b = e.as<BinaryExpr>();
         if (auto* l = firstNonConstant(*b.lhs)) return l;
@@ -517,7 +541,8 @@ class Analyzer {
           if (auto* b = firstNonConstant(*el)) return b;
         }
         return nullptr;
-      default: return nullptr;
+      default:
+        return nullptr;
     }
   }
 
@@ -536,14 +561,22 @@ class Analyzer {
 
   Type checkExprInner(Expr& e, Scope& scope, const Type& expected) {
     switch (e.kind) {
-      case ExprKind::Int: return Type::of(TypeKind::Int);
-      case ExprKind::Float: return Type::of(TypeKind::Float);
-      case ExprKind::Duration: return Type::of(TypeKind::Duration);
-      case ExprKind::String: return Type::of(TypeKind::String);
-      case ExprKind::Bool: return Type::of(TypeKind::Bool);
-      case ExprKind::Error: return Type::error();
-      case ExprKind::Name: return checkName(e.as<NameExpr>(), scope);
-      case ExprKind::Member: return checkMember(e.as<MemberExpr>(), scope);
+      case ExprKind::Int:
+        return Type::of(TypeKind::Int);
+      case ExprKind::Float:
+        return Type::of(TypeKind::Float);
+      case ExprKind::Duration:
+        return Type::of(TypeKind::Duration);
+      case ExprKind::String:
+        return Type::of(TypeKind::String);
+      case ExprKind::Bool:
+        return Type::of(TypeKind::Bool);
+      case ExprKind::Error:
+        return Type::error();
+      case ExprKind::Name:
+        return checkName(e.as<NameExpr>(), scope);
+      case ExprKind::Member:
+        return checkMember(e.as<MemberExpr>(), scope);
       case ExprKind::Index: {
         auto& i = e.as<IndexExpr>();
         Type base = checkExpr(*i.base, scope);
@@ -559,14 +592,14 @@ class Analyzer {
         }
         return base.element();
       }
-      case ExprKind::Call: return checkValueCall(e.as<CallExpr>(), scope);
+      case ExprKind::Call:
+        return checkValueCall(e.as<CallExpr>(), scope);
       case ExprKind::Unary: {
         auto& u = e.as<UnaryExpr>();
         Type t = checkExpr(*u.operand, scope);
         if (t.isError()) return t;
-        bool ok = u.op == UnaryOp::Not
-                      ? t == Type::of(TypeKind::Bool)
-                      : t.isNumeric() || t == Type::of(TypeKind::Duration);
+        bool ok = u.op == UnaryOp::Not ? t == Type::of(TypeKind::Bool)
+                                       : t.isNumeric() || t == Type::of(TypeKind::Duration);
         if (!ok) {
           diags_.report(DiagCode::E0204, e.range, "cannot apply `{}` to `{}`", spelling(u.op),
                         t.str());
@@ -574,7 +607,8 @@ class Analyzer {
         }
         return t;
       }
-      case ExprKind::Binary: return checkBinary(e.as<BinaryExpr>(), scope);
+      case ExprKind::Binary:
+        return checkBinary(e.as<BinaryExpr>(), scope);
       case ExprKind::Array: {
         auto& a = e.as<ArrayLit>();
         Type elem = expected.isArray() ? expected.element() : Type::error();
@@ -585,7 +619,8 @@ class Analyzer {
           if (!known) {
             elem = t;
             known = true;
-          } else if (elem.kind == TypeKind::Int && t.kind == TypeKind::Float && !expected.isArray()) {
+          } else if (elem.kind == TypeKind::Int && t.kind == TypeKind::Float &&
+                     !expected.isArray()) {
             elem = t;
           } else if (!assignable(t, elem)) {
             diags_.report(DiagCode::E0200, el->range, "array elements are `{}`, found `{}`",
@@ -610,8 +645,8 @@ class Analyzer {
     if (!s) s = lookupGlobal(n.name);
     if (!s) {
       auto& d = diags_.report(DiagCode::E0100, n.range, "unknown name `{}`", n.name);
-      std::vector<std::string> names = globalNames({SymbolKind::Const, SymbolKind::GlobalVar,
-                                                    SymbolKind::Robot});
+      std::vector<std::string> names =
+          globalNames({SymbolKind::Const, SymbolKind::GlobalVar, SymbolKind::Robot});
       scope.collectNames(names);
       suggest(d, n.name, names);
       return Type::error();
@@ -623,11 +658,13 @@ class Analyzer {
       case SymbolKind::Const:
       case SymbolKind::LocalVar:
       case SymbolKind::Param:
-      case SymbolKind::LoopRobot: return s->type;
+      case SymbolKind::LoopRobot:
+        return s->type;
       case SymbolKind::GlobalVar:
         if (ctx_.onRobot) {
-          diags_.report(DiagCode::E0303, n.range,
-                        "`{}` is a planner variable; a robot tree cannot read it", n.name)
+          diags_
+              .report(DiagCode::E0303, n.range,
+                      "`{}` is a planner variable; a robot tree cannot read it", n.name)
               .notes.push_back({s->range, "pass it to the tree as a parameter instead"});
           return Type::error();
         }
@@ -677,18 +714,26 @@ class Analyzer {
     switch (b.op) {
       case BinaryOp::Add:
       case BinaryOp::Sub:
-        if (numeric(l) && numeric(r)) result = l == kInt && r == kInt ? kInt : kFloat;
-        else if (l == kDur && r == kDur) result = kDur;
-        else if (b.op == BinaryOp::Add && l == kStr && r == kStr) result = kStr;
+        if (numeric(l) && numeric(r))
+          result = l == kInt && r == kInt ? kInt : kFloat;
+        else if (l == kDur && r == kDur)
+          result = kDur;
+        else if (b.op == BinaryOp::Add && l == kStr && r == kStr)
+          result = kStr;
         break;
       case BinaryOp::Mul:
-        if (numeric(l) && numeric(r)) result = l == kInt && r == kInt ? kInt : kFloat;
-        else if ((l == kDur && numeric(r)) || (numeric(l) && r == kDur)) result = kDur;
+        if (numeric(l) && numeric(r))
+          result = l == kInt && r == kInt ? kInt : kFloat;
+        else if ((l == kDur && numeric(r)) || (numeric(l) && r == kDur))
+          result = kDur;
         break;
       case BinaryOp::Div:
-        if (numeric(l) && numeric(r)) result = l == kInt && r == kInt ? kInt : kFloat;
-        else if (l == kDur && numeric(r)) result = kDur;
-        else if (l == kDur && r == kDur) result = kFloat;
+        if (numeric(l) && numeric(r))
+          result = l == kInt && r == kInt ? kInt : kFloat;
+        else if (l == kDur && numeric(r))
+          result = kDur;
+        else if (l == kDur && r == kDur)
+          result = kFloat;
         break;
       case BinaryOp::Mod:
         if (l == kInt && r == kInt) result = kInt;
@@ -714,8 +759,8 @@ class Analyzer {
         break;
     }
     if (!result) {
-      diags_.report(DiagCode::E0204, b.range, "cannot apply `{}` to `{}` and `{}`",
-                    spelling(b.op), l.str(), r.str());
+      diags_.report(DiagCode::E0204, b.range, "cannot apply `{}` to `{}` and `{}`", spelling(b.op),
+                    l.str(), r.str());
       return Type::error();
     }
     return *result;
@@ -788,8 +833,7 @@ class Analyzer {
     std::vector<Type> types;
     for (Arg& a : c.args) {
       if (a.name) {
-        diags_.report(DiagCode::E0108, a.name->range, "`{}` takes positional arguments only",
-                      name);
+        diags_.report(DiagCode::E0108, a.name->range, "`{}` takes positional arguments only", name);
       }
       types.push_back(checkExpr(*a.value, scope));
     }
@@ -817,8 +861,9 @@ class Analyzer {
     }
     if (name == "len") {
       if (!arity(1)) return Type::of(TypeKind::Int);
-      expect(0, [](const Type& t) { return t.isArray() || t == Type::of(TypeKind::String); },
-             "an array or a string");
+      expect(
+          0, [](const Type& t) { return t.isArray() || t == Type::of(TypeKind::String); },
+          "an array or a string");
       return Type::of(TypeKind::Int);
     }
     if (name == "abs") {
@@ -827,7 +872,8 @@ class Analyzer {
     }
     // min, max
     if (!arity(2)) return Type::error();
-    if (!expect(0, numOrDur, "a number or duration") || !expect(1, numOrDur, "a number or duration")) {
+    if (!expect(0, numOrDur, "a number or duration") ||
+        !expect(1, numOrDur, "a number or duration")) {
       return Type::error();
     }
     if (types[0].isNumeric() && types[1].isNumeric()) {
@@ -861,8 +907,10 @@ class Analyzer {
       }
       return {};
     }
-    if (callee->robotExpr) checkRobotTarget(c, *callee, scope);
-    else checkLocalPlacement(c, *callee);
+    if (callee->robotExpr)
+      checkRobotTarget(c, *callee, scope);
+    else
+      checkLocalPlacement(c, *callee);
 
     if (target->kind == SymbolKind::Tree) {
       calls_[ctx_.tree].push_back({&target->decl->as<TreeDecl>(), c.range});
@@ -902,27 +950,30 @@ class Analyzer {
     if (t.isError()) return;
     if (t.kind != TypeKind::Robot || t.isArray()) {
       diags_.report(DiagCode::E0114, robot.range,
-                    "`{}` is not a robot; `x.{}(...)` runs `{}` on the robot `x`",
-                    robotText(robot), callee.name, callee.name);
+                    "`{}` is not a robot; `x.{}(...)` runs `{}` on the robot `x`", robotText(robot),
+                    callee.name, callee.name);
       return;
     }
     if (robot.kind == ExprKind::Name) c.robot = robot.as<NameExpr>().symbol;
     const Symbol& target = *callee.target;
     PlacementKind p = placementOf(target);
     if (p == PlacementKind::Planner) {
-      diags_.report(DiagCode::E0301, c.range, "the {} `{}` runs on the planner, not on a robot",
-                    describe(target.kind), callee.name)
+      diags_
+          .report(DiagCode::E0301, c.range, "the {} `{}` runs on the planner, not on a robot",
+                  describe(target.kind), callee.name)
           .notes.push_back({target.range, "declared `on planner` here"});
     } else if (target.kind == SymbolKind::Tree && p == PlacementKind::Unspecified) {
-      diags_.report(DiagCode::E0301, c.range,
-                    "the tree `{}` is a planner tree; to run it on a robot declare it `on robot` "
-                    "or `on <robot type>`",
-                    callee.name)
+      diags_
+          .report(DiagCode::E0301, c.range,
+                  "the tree `{}` is a planner tree; to run it on a robot declare it `on robot` "
+                  "or `on <robot type>`",
+                  callee.name)
           .notes.push_back({target.range, "declared here"});
     } else if (p == PlacementKind::RobotType && placementType(target) != t.name) {
-      diags_.report(DiagCode::E0302, c.range, "the {} `{}` runs on `{}` robots, not on `{}`",
-                    describe(target.kind), callee.name, placementType(target),
-                    t.name.empty() ? "any robot" : t.name)
+      diags_
+          .report(DiagCode::E0302, c.range, "the {} `{}` runs on `{}` robots, not on `{}`",
+                  describe(target.kind), callee.name, placementType(target),
+                  t.name.empty() ? "any robot" : t.name)
           .notes.push_back({target.range, "declared here"});
     }
   }
@@ -941,23 +992,28 @@ class Analyzer {
                                 describe(target.kind), callee.name, callee.name);
         if (!program_->robots.empty()) {
           d.notes.push_back(
-              {{}, fmt::format("for example `{}.{}(...)`", program_->robots[0]->name, callee.name)});
+              {{},
+               fmt::format("for example `{}.{}(...)`", program_->robots[0]->name, callee.name)});
         }
       }
       return;
     }
     if (p == PlacementKind::Planner ||
         (target.kind == SymbolKind::Tree && p == PlacementKind::Unspecified)) {
-      diags_.report(DiagCode::E0301, c.range, "the {} `{}` runs on the planner; robot trees "
-                    "cannot call it",
-                    describe(target.kind), callee.name)
+      diags_
+          .report(DiagCode::E0301, c.range,
+                  "the {} `{}` runs on the planner; robot trees "
+                  "cannot call it",
+                  describe(target.kind), callee.name)
           .notes.push_back({target.range, "declared here"});
     } else if (p == PlacementKind::RobotType &&
                (ctx_.robotType.empty() || placementType(target) != ctx_.robotType)) {
-      diags_.report(DiagCode::E0302, c.range, "the {} `{}` runs on `{}` robots, but this tree "
-                    "runs on {}",
-                    describe(target.kind), callee.name, placementType(target),
-                    ctx_.robotType.empty() ? "any robot" : "`" + ctx_.robotType + "`")
+      diags_
+          .report(DiagCode::E0302, c.range,
+                  "the {} `{}` runs on `{}` robots, but this tree "
+                  "runs on {}",
+                  describe(target.kind), callee.name, placementType(target),
+                  ctx_.robotType.empty() ? "any robot" : "`" + ctx_.robotType + "`")
           .notes.push_back({target.range, "declared here"});
     }
   }
@@ -987,8 +1043,7 @@ class Analyzer {
         }
       } else if (sawNamed) {
         rejected = true;
-        diags_.report(DiagCode::E0112, a.range,
-                      "positional arguments come before named ones");
+        diags_.report(DiagCode::E0112, a.range, "positional arguments come before named ones");
       } else if (positional < ports.size()) {
         index = static_cast<int>(positional++);
       } else {
@@ -1000,8 +1055,9 @@ class Analyzer {
         continue;
       }
       if (bound[static_cast<size_t>(index)]) {
-        diags_.report(DiagCode::E0109, a.range, "`{}` is given twice",
-                      ports[static_cast<size_t>(index)].name.name)
+        diags_
+            .report(DiagCode::E0109, a.range, "`{}` is given twice",
+                    ports[static_cast<size_t>(index)].name.name)
             .notes.push_back({bound[static_cast<size_t>(index)]->range, "first given here"});
         checkExpr(*a.value, scope);
         continue;
@@ -1014,8 +1070,9 @@ class Analyzer {
       const Port& p = ports[i];
       // A rejected argument was probably meant for the missing port.
       if (!bound[i] && p.dir == PortDir::In && !p.defaultValue && !rejected) {
-        diags_.report(DiagCode::E0110, callRange, "the {} `{}` needs `{}` ({})", what, callee,
-                      p.name.name, portTypes_[&p].str())
+        diags_
+            .report(DiagCode::E0110, callRange, "the {} `{}` needs `{}` ({})", what, callee,
+                    p.name.name, portTypes_[&p].str())
             .notes.push_back({p.range, "the port is declared here"});
       }
     }
@@ -1025,8 +1082,8 @@ class Analyzer {
     const Type& want = portTypes_[&p];
     if (p.dir == PortDir::Out) {
       if (a.name && !a.output) {
-        diags_.report(DiagCode::E0202, a.range,
-                      "`{}` is an output port: write `{} -> variable`", p.name.name, p.name.name);
+        diags_.report(DiagCode::E0202, a.range, "`{}` is an output port: write `{} -> variable`",
+                      p.name.name, p.name.name);
       }
       Type got = checkAssignTarget(*a.value, scope, /*viaPort=*/true);
       if (!got.isError() && !assignable(want, got)) {
@@ -1110,8 +1167,7 @@ class Analyzer {
     }
     checkBlockBody(*tree.body, scope);
     if (tree.body->stmts.empty() || nodeCount(*tree.body) == 0) {
-      diags_.report(DiagCode::E0304, tree.name.range, "the tree `{}` has no nodes",
-                    tree.name.name);
+      diags_.report(DiagCode::E0304, tree.name.range, "the tree `{}` has no nodes", tree.name.name);
     }
   }
 
@@ -1136,7 +1192,8 @@ class Analyzer {
     return sequenceOutcomes(children, nodes);
   }
 
-  Outcomes sequenceOutcomes(const std::vector<Outcomes>& children, const std::vector<Stmt*>& nodes) {
+  Outcomes sequenceOutcomes(const std::vector<Outcomes>& children,
+                            const std::vector<Stmt*>& nodes) {
     Outcomes out{true, false};
     for (size_t i = 0; i < children.size(); ++i) {
       out.failure |= children[i].failure;
@@ -1156,7 +1213,8 @@ class Analyzer {
 
   Outcomes checkStmt(Stmt& s, Scope& scope) {
     switch (s.kind) {
-      case StmtKind::Block: return checkBlockBody(s.as<Block>(), scope);
+      case StmtKind::Block:
+        return checkBlockBody(s.as<Block>(), scope);
       case StmtKind::LocalVar: {
         auto& l = s.as<LocalVarStmt>();
         Type t = resolveType(l.var.type);
@@ -1172,16 +1230,19 @@ class Analyzer {
         l.symbol = sym;
         if (Symbol* prev = scope.find(l.var.name.name);
             prev && (prev->kind == SymbolKind::LocalVar || prev->kind == SymbolKind::Param)) {
-          diags_.report(DiagCode::E0101, l.var.name.range, "`{}` is already defined in this tree",
-                        l.var.name.name)
+          diags_
+              .report(DiagCode::E0101, l.var.name.range, "`{}` is already defined in this tree",
+                      l.var.name.name)
               .notes.push_back({prev->range, "defined here"});
         }
         scope.add(sym);
         treeLocals_.push_back(sym);
         return {true, false};
       }
-      case StmtKind::Composite: return checkComposite(s.as<CompositeStmt>(), scope);
-      case StmtKind::Decorator: return checkDecorator(s.as<DecoratorStmt>(), scope);
+      case StmtKind::Composite:
+        return checkComposite(s.as<CompositeStmt>(), scope);
+      case StmtKind::Decorator:
+        return checkDecorator(s.as<DecoratorStmt>(), scope);
       case StmtKind::If: {
         auto& i = s.as<IfStmt>();
         Outcomes cond = checkCondition(*i.cond, scope);
@@ -1321,9 +1382,10 @@ class Analyzer {
         if (!spec) {
           std::vector<std::string> names;
           for (const ParamSpec& p : list) names.emplace_back(p.name);
-          auto& d = diags_.report(DiagCode::E0208, a.name->range, "`{}` has no argument `{}`",
-                                  node, a.name->name);
-          if (names.empty()) d.notes.push_back({{}, fmt::format("`{}` takes no arguments", node)});
+          auto& d = diags_.report(DiagCode::E0208, a.name->range, "`{}` has no argument `{}`", node,
+                                  a.name->name);
+          if (names.empty())
+            d.notes.push_back({{}, fmt::format("`{}` takes no arguments", node)});
           else if (std::string near = closestMatch(a.name->name, names); !near.empty())
             d.notes.push_back({{}, fmt::format("did you mean `{}`?", near)});
         }
@@ -1331,8 +1393,9 @@ class Analyzer {
         spec = &list[positional++];
       } else {
         diags_.report(DiagCode::E0208, a.range,
-                      list.empty() ? fmt::format("`{}` takes no arguments", node)
-                                   : fmt::format("name the arguments of `{}`: `name = value`", node));
+                      list.empty()
+                          ? fmt::format("`{}` takes no arguments", node)
+                          : fmt::format("name the arguments of `{}`: `name = value`", node));
       }
       if (!spec) {
         checkExpr(*a.value, scope);
@@ -1353,9 +1416,8 @@ class Analyzer {
     }
     for (const ParamSpec& p : list) {
       if (p.required && !out.count(p.name) &&
-          std::none_of(args.begin(), args.end(), [&](const Arg& a) {
-            return !a.name || a.name->name == p.name;
-          })) {
+          std::none_of(args.begin(), args.end(),
+                       [&](const Arg& a) { return !a.name || a.name->name == p.name; })) {
         diags_.report(DiagCode::E0208, where, "`{}` needs `{}`", node, p.name);
       }
     }
@@ -1377,9 +1439,9 @@ class Analyzer {
     std::map<std::string, const Expr*> args;
     switch (c.composite) {
       case CompositeKind::Parallel:
-        args = checkControlArgs(c.args, {{"success", TypeKind::Int, false},
-                                         {"failure", TypeKind::Int, false}},
-                                node, scope, c.keywordRange);
+        args = checkControlArgs(
+            c.args, {{"success", TypeKind::Int, false}, {"failure", TypeKind::Int, false}}, node,
+            scope, c.keywordRange);
         break;
       case CompositeKind::ParallelAll:
         args = checkControlArgs(c.args, {{"max_failures", TypeKind::Int, false}}, node, scope,
@@ -1389,7 +1451,9 @@ class Analyzer {
         args = checkControlArgs(c.args, {{"retries", TypeKind::Int, false}}, node, scope,
                                 c.keywordRange);
         break;
-      default: checkControlArgs(c.args, {}, node, scope, c.keywordRange); break;
+      default:
+        checkControlArgs(c.args, {}, node, scope, c.keywordRange);
+        break;
     }
 
     Scope inner(&scope);
@@ -1433,7 +1497,8 @@ class Analyzer {
       case CompositeKind::Sequence:
       case CompositeKind::ReactiveSequence:
       case CompositeKind::MemorySequence:
-      case CompositeKind::Pipeline: return sequenceOutcomes(children, nodes);
+      case CompositeKind::Pipeline:
+        return sequenceOutcomes(children, nodes);
       case CompositeKind::Fallback:
       case CompositeKind::ReactiveFallback: {
         Outcomes out{false, true};
@@ -1467,8 +1532,8 @@ class Analyzer {
                                 d.keywordRange);
         break;
       case DecoratorKind::Retry:
-        args = checkControlArgs(d.args, {{"times", TypeKind::Int, true}}, node, scope,
-                                d.keywordRange);
+        args =
+            checkControlArgs(d.args, {{"times", TypeKind::Int, true}}, node, scope, d.keywordRange);
         break;
       case DecoratorKind::Timeout:
       case DecoratorKind::Delay:
@@ -1476,7 +1541,9 @@ class Analyzer {
         args = checkControlArgs(d.args, {{"period", TypeKind::Duration, true}}, node, scope,
                                 d.keywordRange);
         break;
-      default: checkControlArgs(d.args, {}, node, scope, d.keywordRange); break;
+      default:
+        checkControlArgs(d.args, {}, node, scope, d.keywordRange);
+        break;
     }
     if (auto v = intValue(args["times"]); v && *v < 1) {
       diags_.report(DiagCode::E0208, args["times"]->range, "`{}` needs a count of at least 1",
@@ -1487,15 +1554,21 @@ class Analyzer {
       requireChildren(d.body->as<Block>(), 1, SIZE_MAX, d.keywordRange, "`" + node + "`");
     }
     switch (d.decorator) {
-      case DecoratorKind::Invert: return {child.failure, child.success};
-      case DecoratorKind::ForceSuccess: return {child.success || child.failure, false};
-      case DecoratorKind::ForceFailure: return {false, child.success || child.failure};
+      case DecoratorKind::Invert:
+        return {child.failure, child.success};
+      case DecoratorKind::ForceSuccess:
+        return {child.success || child.failure, false};
+      case DecoratorKind::ForceFailure:
+        return {false, child.success || child.failure};
       case DecoratorKind::Repeat:
         if (!args.count("times")) return {false, child.failure};
         return child;
-      case DecoratorKind::KeepRunning: return {false, child.failure};
-      case DecoratorKind::Timeout: return {child.success, true};
-      default: return child;
+      case DecoratorKind::KeepRunning:
+        return {false, child.failure};
+      case DecoratorKind::Timeout:
+        return {child.success, true};
+      default:
+        return child;
     }
   }
 
@@ -1512,8 +1585,8 @@ class Analyzer {
         const TreeDecl* callee = edge.first;
         const SourceRange& where = edge.second;
         if (state[callee] == 1) {
-          auto it = std::find_if(stack.begin(), stack.end(),
-                                 [&](auto& e) { return e.first == callee; });
+          auto it =
+              std::find_if(stack.begin(), stack.end(), [&](auto& e) { return e.first == callee; });
           if (reported.insert(callee).second) {
             auto& d = diags_.report(DiagCode::E0113, where,
                                     "the tree `{}` calls itself through this call; behavior trees "
@@ -1521,9 +1594,9 @@ class Analyzer {
                                     callee->name.name);
             for (auto e = it; e != stack.end(); ++e) {
               if (e + 1 != stack.end()) {
-                d.notes.push_back({(e + 1)->second, fmt::format("`{}` calls `{}` here",
-                                                                e->first->name.name,
-                                                                (e + 1)->first->name.name)});
+                d.notes.push_back(
+                    {(e + 1)->second, fmt::format("`{}` calls `{}` here", e->first->name.name,
+                                                  (e + 1)->first->name.name)});
               }
             }
           }
@@ -1550,8 +1623,9 @@ class Analyzer {
     for (Symbol* s : treeLocals_) {
       if (s->reads > 0 || s->name.empty() || s->name[0] == '_') continue;
       if (s->range.file != root_) continue;
-      diags_.report(DiagCode::W0001, s->range, "the {} `{}` is never read", describe(s->kind),
-                    s->name)
+      diags_
+          .report(DiagCode::W0001, s->range, "the {} `{}` is never read", describe(s->kind),
+                  s->name)
           .notes.push_back({{}, fmt::format("remove it, or name it `_{}` to keep it", s->name)});
     }
     for (auto& [name, s] : globals_) {

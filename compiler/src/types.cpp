@@ -5,16 +5,36 @@ namespace canopy {
 std::string Type::str() const {
   std::string s;
   switch (kind) {
-    case TypeKind::Error: s = "<error>"; break;
-    case TypeKind::Void: s = "node"; break;
-    case TypeKind::Bool: s = "bool"; break;
-    case TypeKind::Int: s = "int"; break;
-    case TypeKind::Float: s = "float"; break;
-    case TypeKind::String: s = "string"; break;
-    case TypeKind::Duration: s = "duration"; break;
-    case TypeKind::Pose2D: s = "Pose2D"; break;
-    case TypeKind::Opaque: s = name; break;
-    case TypeKind::Robot: s = name.empty() ? "robot" : name; break;
+    case TypeKind::Error:
+      s = "<error>";
+      break;
+    case TypeKind::Void:
+      s = "node";
+      break;
+    case TypeKind::Bool:
+      s = "bool";
+      break;
+    case TypeKind::Int:
+      s = "int";
+      break;
+    case TypeKind::Float:
+      s = "float";
+      break;
+    case TypeKind::String:
+      s = "string";
+      break;
+    case TypeKind::Duration:
+      s = "duration";
+      break;
+    case TypeKind::Pose2D:
+      s = "Pose2D";
+      break;
+    case TypeKind::Opaque:
+      s = name;
+      break;
+    case TypeKind::Robot:
+      s = name.empty() ? "robot" : name;
+      break;
   }
   for (uint8_t i = 0; i < arrayDepth; ++i) s += "[]";
   return s;

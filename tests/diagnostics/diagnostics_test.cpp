@@ -83,9 +83,8 @@ TEST(Diagnostics, EveryExampleProducesExactlyItsCode) {
     for (const Diagnostic& d : c.diags().sorted()) reported.insert(info(d.code).code);
     std::ostringstream text;
     c.diags().printText(text, {});
-    EXPECT_EQ(reported, std::set<std::string>{code})
-        << "the example for " << code << " reports:\n"
-        << text.str();
+    EXPECT_EQ(reported, std::set<std::string>{code}) << "the example for " << code << " reports:\n"
+                                                     << text.str();
   }
 }
 

@@ -19,8 +19,8 @@ namespace {
 std::string describe(const antlr4::Token& t) {
   std::ostringstream out;
   out << "type " << t.getType() << " channel " << t.getChannel() << " at " << t.getLine() << ':'
-      << t.getCharPositionInLine() << " [" << t.getStartIndex() << ',' << t.getStopIndex()
-      << "] `" << t.getText() << '`';
+      << t.getCharPositionInLine() << " [" << t.getStartIndex() << ',' << t.getStopIndex() << "] `"
+      << t.getText() << '`';
   return out.str();
 }
 
@@ -69,12 +69,50 @@ TEST(TokenScanner, AgreesWithTheGrammarOnEveryTaskFile) {
 
 TEST(TokenScanner, AgreesOnEdgeCases) {
   for (const char* text : {
-           "", "1", "1.5", "1.", "1.e3", "1e3", "1e", "1e+", "1.5e-3", "1_000", "1__0", "1_",
-           "2ms", "2msx", "2m", "2min", "2mi", "1.5s", "1.5h", "5sec", "3us", "1.5e3s",
-           "\"a\\\"b\"", "\"open", "\"a\\", "\"a\\\nb\"", "\"caf\xc3\xa9\"", "\xc3\xa9",
-           "//x\n///d\n////e", "/* a */", "/**/", "/*/", "/* * / */ x", "/* never",
-           "->=<=>=!==&&||!&|", "a.b", "x-1", "-x", "robot type", "sequence1", "_a",
-           "#", "\t\f\r\n", "a\r\nb",
+           "",
+           "1",
+           "1.5",
+           "1.",
+           "1.e3",
+           "1e3",
+           "1e",
+           "1e+",
+           "1.5e-3",
+           "1_000",
+           "1__0",
+           "1_",
+           "2ms",
+           "2msx",
+           "2m",
+           "2min",
+           "2mi",
+           "1.5s",
+           "1.5h",
+           "5sec",
+           "3us",
+           "1.5e3s",
+           "\"a\\\"b\"",
+           "\"open",
+           "\"a\\",
+           "\"a\\\nb\"",
+           "\"caf\xc3\xa9\"",
+           "\xc3\xa9",
+           "//x\n///d\n////e",
+           "/* a */",
+           "/**/",
+           "/*/",
+           "/* * / */ x",
+           "/* never",
+           "->=<=>=!==&&||!&|",
+           "a.b",
+           "x-1",
+           "-x",
+           "robot type",
+           "sequence1",
+           "_a",
+           "#",
+           "\t\f\r\n",
+           "a\r\nb",
        }) {
     expectSameTokens(text, std::string("`") + text + "`");
   }
@@ -83,8 +121,9 @@ TEST(TokenScanner, AgreesOnEdgeCases) {
 TEST(TokenScanner, AgreesOnRandomInput) {
   // Characters chosen to exercise every rule's boundaries.
   const std::vector<std::string> alphabet = {
-      "a", "s", "m", "i", "n", "u", "h", "e", "E", "_", "0", "1", "9", ".", "+", "-", "*",
-      "/", "\"", "\\", "\n", "\r", " ", "=", "<", ">", "!", "&", "|", "(", ")", "{", ";",
+      "a", "s",        "m",    "i",  "n",   "u",  "h",  "e",  "E",   "_",   "0",
+      "1", "9",        ".",    "+",  "-",   "*",  "/",  "\"", "\\",  "\n",  "\r",
+      " ", "=",        "<",    ">",  "!",   "&",  "|",  "(",  ")",   "{",   ";",
       "#", "\xc3\xa9", "tree", "ms", "min", "//", "/*", "*/", "///", "1.5", "1e3",
   };
   std::mt19937 rng(20261213);

@@ -1,6 +1,6 @@
-#include <gtest/gtest.h>
-
 #include "canopy/compiler/source.h"
+
+#include <gtest/gtest.h>
 
 namespace canopy {
 namespace {
@@ -16,12 +16,12 @@ TEST(Utf8, ReportsTheFirstBadByte) {
     std::string text;
     SourcePos where;
   } cases[] = {
-      {"ab\x80", {1, 3}},                 // stray continuation byte
-      {"x\n\xc0\xaf", {2, 1}},            // overlong '/'
-      {"\xed\xa0\x80", {1, 1}},           // surrogate U+D800
-      {"ok\xe2\x86", {1, 3}},             // truncated at end of input
-      {"\xf4\x90\x80\x80", {1, 1}},       // past U+10FFFF
-      {"\xc3\xa9\xff", {1, 2}},           // columns count code points
+      {"ab\x80", {1, 3}},            // stray continuation byte
+      {"x\n\xc0\xaf", {2, 1}},       // overlong '/'
+      {"\xed\xa0\x80", {1, 1}},      // surrogate U+D800
+      {"ok\xe2\x86", {1, 3}},        // truncated at end of input
+      {"\xf4\x90\x80\x80", {1, 1}},  // past U+10FFFF
+      {"\xc3\xa9\xff", {1, 2}},      // columns count code points
   };
   for (const Case& c : cases) {
     SourcePos at;

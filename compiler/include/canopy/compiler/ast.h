@@ -32,7 +32,21 @@ struct TypeRef {
 
 // ---------------------------------------------------------------- expressions
 
-enum class ExprKind : uint8_t { Int, Float, Duration, String, Bool, Name, Member, Index, Call, Unary, Binary, Array, Error };
+enum class ExprKind : uint8_t {
+  Int,
+  Float,
+  Duration,
+  String,
+  Bool,
+  Name,
+  Member,
+  Index,
+  Call,
+  Unary,
+  Binary,
+  Array,
+  Error
+};
 enum class UnaryOp : uint8_t { Neg, Not };
 enum class BinaryOp : uint8_t { Mul, Div, Mod, Add, Sub, Lt, Le, Gt, Ge, Eq, Ne, And, Or };
 
@@ -49,9 +63,13 @@ struct Expr {
   explicit Expr(ExprKind k) : kind(k) {}
   virtual ~Expr() = default;
   template <typename T>
-  T& as() { return static_cast<T&>(*this); }
+  T& as() {
+    return static_cast<T&>(*this);
+  }
   template <typename T>
-  const T& as() const { return static_cast<const T&>(*this); }
+  const T& as() const {
+    return static_cast<const T&>(*this);
+  }
 };
 using ExprPtr = std::unique_ptr<Expr>;
 
@@ -70,7 +88,7 @@ struct DurationLit : Expr {
   DurationLit() : Expr(ExprKind::Duration) {}
 };
 struct StringLit : Expr {
-  std::string value;     ///< unescaped
+  std::string value;  ///< unescaped
   StringLit() : Expr(ExprKind::String) {}
 };
 struct BoolLit : Expr {
@@ -131,7 +149,18 @@ struct ErrorExpr : Expr {
 
 // ------------------------------------------------------------- tree statements
 
-enum class StmtKind : uint8_t { Block, LocalVar, Composite, Decorator, If, While, ForEach, Check, Call, Assign };
+enum class StmtKind : uint8_t {
+  Block,
+  LocalVar,
+  Composite,
+  Decorator,
+  If,
+  While,
+  ForEach,
+  Check,
+  Call,
+  Assign
+};
 
 enum class CompositeKind : uint8_t {
   Sequence,
@@ -169,9 +198,13 @@ struct Stmt {
   explicit Stmt(StmtKind k) : kind(k) {}
   virtual ~Stmt() = default;
   template <typename T>
-  T& as() { return static_cast<T&>(*this); }
+  T& as() {
+    return static_cast<T&>(*this);
+  }
   template <typename T>
-  const T& as() const { return static_cast<const T&>(*this); }
+  const T& as() const {
+    return static_cast<const T&>(*this);
+  }
 };
 using StmtPtr = std::unique_ptr<Stmt>;
 
@@ -263,9 +296,13 @@ struct Decl {
   explicit Decl(DeclKind k) : kind(k) {}
   virtual ~Decl() = default;
   template <typename T>
-  T& as() { return static_cast<T&>(*this); }
+  T& as() {
+    return static_cast<T&>(*this);
+  }
   template <typename T>
-  const T& as() const { return static_cast<const T&>(*this); }
+  const T& as() const {
+    return static_cast<const T&>(*this);
+  }
 };
 using DeclPtr = std::unique_ptr<Decl>;
 

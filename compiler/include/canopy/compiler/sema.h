@@ -41,13 +41,13 @@ struct Symbol {
   FileId module = kNoFile;
   Type type;  ///< value type (variables, params, robots), result type (builtins)
 
-  const ast::Decl* decl = nullptr;            ///< Const, GlobalVar, Action, Condition, Tree, OpaqueType
-  const ast::VarDecl* var = nullptr;          ///< Const, GlobalVar, LocalVar
-  const ast::Port* port = nullptr;            ///< Param
-  const ast::FleetMember* member = nullptr;   ///< Planner, Robot, RobotType
-  const ast::TreeDecl* owner = nullptr;       ///< LocalVar, Param, LoopRobot
-  std::string robotType;                      ///< Robot: its type
-  uint32_t reads = 0;                         ///< filled while checking, for W0001/W0003
+  const ast::Decl* decl = nullptr;    ///< Const, GlobalVar, Action, Condition, Tree, OpaqueType
+  const ast::VarDecl* var = nullptr;  ///< Const, GlobalVar, LocalVar
+  const ast::Port* port = nullptr;    ///< Param
+  const ast::FleetMember* member = nullptr;  ///< Planner, Robot, RobotType
+  const ast::TreeDecl* owner = nullptr;      ///< LocalVar, Param, LoopRobot
+  std::string robotType;                     ///< Robot: its type
+  uint32_t reads = 0;                        ///< filled while checking, for W0001/W0003
 };
 
 /// Settings of a host or robot type, after checking.

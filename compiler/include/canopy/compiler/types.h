@@ -7,16 +7,16 @@
 namespace canopy {
 
 enum class TypeKind : uint8_t {
-  Error,     ///< an expression that already failed to check; silences follow-on errors
-  Void,      ///< the "value" of a node call used as a statement
+  Error,  ///< an expression that already failed to check; silences follow-on errors
+  Void,   ///< the "value" of a node call used as a statement
   Bool,
   Int,
   Float,
   String,
   Duration,
   Pose2D,
-  Opaque,    ///< a `type Name;` declared in a module, passed only through ports
-  Robot,     ///< a robot of a given robot type (or of any type when `name` is empty)
+  Opaque,  ///< a `type Name;` declared in a module, passed only through ports
+  Robot,   ///< a robot of a given robot type (or of any type when `name` is empty)
 };
 
 struct Type {
@@ -30,7 +30,9 @@ struct Type {
 
   bool isError() const { return kind == TypeKind::Error; }
   bool isArray() const { return arrayDepth > 0; }
-  bool isNumeric() const { return !isArray() && (kind == TypeKind::Int || kind == TypeKind::Float); }
+  bool isNumeric() const {
+    return !isArray() && (kind == TypeKind::Int || kind == TypeKind::Float);
+  }
   Type element() const {
     Type t = *this;
     --t.arrayDepth;
