@@ -19,7 +19,7 @@ packages=(
   libompl-dev libeigen3-dev                      # the simulated fleet
   libfmt-dev nlohmann-json3-dev libcli11-dev     # formatting, JSON, command line
   libgtest-dev libbenchmark-dev                  # tests and benchmarks
-  clang libclang-rt-14-dev                       # the libFuzzer target
+  clang libclang-rt-14-dev clang-format          # the libFuzzer target, formatting
   graphviz                                       # canopy graph
 )
 
