@@ -11,6 +11,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "canopy/backend/bundle_writer.h"
 #include "canopy/compiler/ast_printer.h"
 #include "canopy/compiler/compilation.h"
 #include "canopy/compiler/export/btcpp_xml.h"
@@ -103,6 +104,25 @@ int writeBtcppXml(const split::SplitProgram& program, const std::string& dir) {
   return 0;
 }
 
+/// `--emit=bundle` / `-o DIR`: the bundle of docs/bundle-format.md under DIR.
+int writeBundleDir(Compilation& c, const split::SplitProgram& program, const std::string& dir) {
+  if (dir.empty()) {
+    std::cerr << "canopy: error: a bundle is a directory: give it with -o DIR\n";
+    return 2;
+  }
+  backend::Bundle bundle = backend::buildBundle(c, program);
+  if (!bundle.problems.empty()) {
+    std::cerr << backend::describeProblems(bundle, c.sources());
+    return 1;
+  }
+  std::string error = backend::writeBundle(bundle, dir);
+  if (!error.empty()) {
+    std::cerr << "canopy: error: " << error << '\n';
+    return 2;
+  }
+  return 0;
+}
+
 /// The full path of `program` on PATH, or empty.
 std::string findOnPath(const std::string& program) {
   const char* path = std::getenv("PATH");
@@ -184,22 +204,27 @@ Command addCompile(CLI::App& app) {
       "          channels (DDS topics) between them; see docs/split.md\n"
       "  dot     the split program as Graphviz, one cluster per host\n"
       "  btcpp-xml  BehaviorTree.CPP v4 XML per host (with -o DIR: DIR/<host>.xml)\n"
+      "  bundle  the deployable bundle in -o DIR (the default with -o and no --emit);\n"
+      "          see docs/bundle-format.md\n"
       "Example:\n  canopy compile --emit=split examples/patrol/patrol.task");
   auto file = std::make_shared<std::string>();
   auto emit = std::make_shared<std::string>("check");
   auto out = std::make_shared<std::string>();
   auto options = std::make_shared<FrontEndOptions>();
   cmd->add_option("file", *file, "The .task program ('-' reads standard input)")->required();
-  cmd->add_option("--emit", *emit, "What to print")
-      ->check(CLI::IsMember({"ast", "check", "split", "dot", "btcpp-xml"}))
+  auto* emitOption = cmd->add_option("--emit", *emit, "What to print");
+  emitOption->check(CLI::IsMember({"ast", "check", "split", "dot", "btcpp-xml", "bundle"}))
       ->capture_default_str();
   cmd->add_option("-o,--output", *out, "Write the output here instead of standard output");
   addFrontEndOptions(*cmd, *options);
-  return [file, emit, out, options] {
+  return [file, emit, emitOption, out, options] {
     CompileOptions co;
     co.nodeManifests = options->nodeManifests;
     Compilation c(co);
-    bool wantsSplit = *emit == "split" || *emit == "dot" || *emit == "btcpp-xml";
+    // `-o DIR` without `--emit` writes the bundle.
+    if (emitOption->count() == 0 && !out->empty()) *emit = "bundle";
+    bool wantsSplit =
+        *emit == "split" || *emit == "dot" || *emit == "btcpp-xml" || *emit == "bundle";
     LastStage last = *emit == "ast" ? LastStage::Parse
                      : wantsSplit   ? LastStage::Split
                                     : LastStage::Check;
@@ -207,6 +232,7 @@ Command addCompile(CLI::App& app) {
     const split::SplitProgram* program = wantsSplit ? c.split() : nullptr;
     if (status != 0) return status;
     if (*emit == "btcpp-xml") return program ? writeBtcppXml(*program, *out) : 0;
+    if (*emit == "bundle") return program ? writeBundleDir(c, *program, *out) : 0;
     std::ofstream fileOut;
     std::ostream* o = openOutput(*out, fileOut);
     if (!o) return 2;

@@ -35,3 +35,4 @@ target_link_libraries(canopy_compiler
   PUBLIC canopy::ast canopy::parse
   PRIVATE canopy::warnings canopy::stdlib_modules nlohmann_json::nlohmann_json)
 add_library(canopy::compiler ALIAS canopy_compiler)
+add_subdirectory(backend)

@@ -1,0 +1,75 @@
+#pragma once
+/// TreeLowering: one host tree of the split program -> the runtime's TreeSpec for that host.
+///
+/// Before: the SplitProgram is complete (SplitPass ran, no errors); its expressions are checked.
+/// After:  a TreeSpec that validateTree accepts, for hosts[host]. Node kinds map one to one
+///         (docs/bundle-format.md lists the table). Subtree instances are inlined as a Sequence
+///         named `Tree#k` whose first child, a Script, initialises the instance's locals and
+///         copied parameters on every entry; locals are slots `Tree#k.name`. Parameters bound
+///         to a variable alias its slot, to a constant are folded. Channel fields are slots
+///         `a<i>.<field>` unless the value is already a slot of the right type.
+/// Throws LoweringError for what the runtime cannot run (`for each`, arrays of arrays...).
+
+#include <map>
+#include <set>
+#include <string>
+
+#include "canopy/backend/expression_lowering.h"
+#include "canopy/compiler/split/split_ir.h"
+#include "canopy/runtime/tree_spec.h"
+
+namespace canopy::backend {
+
+class TreeLowering final : NameResolver {
+ public:
+  TreeLowering(const split::SplitProgram& program, split::HostId host);
+  runtime::TreeSpec run();
+
+  NameBinding resolve(const ast::NameExpr& name, uint32_t instance) override;
+  std::int32_t slotOf(const ast::NameExpr& name, uint32_t instance) override;
+
+ private:
+  using VarKey = std::pair<uint32_t, const Symbol*>;
+  using ParamKey = std::pair<uint32_t, std::string>;
+  struct ParamValue {
+    const ast::Expr* expr = nullptr;  ///< a constant, folded in `instance`
+    uint32_t instance = 0;
+  };
+
+  void lower(const split::Node& n, std::set<std::string>& siblings);
+  std::uint32_t open(runtime::NodeKind kind, std::string base, std::set<std::string>& siblings,
+                     const std::string& doc);
+  void close(std::uint32_t node) {
+    spec_.nodes[node].end = static_cast<uint32_t>(spec_.nodes.size());
+  }
+  void lowerChildren(const split::Node& n);
+  void lowerComposite(const split::Node& n, std::set<std::string>& siblings);
+  void lowerDecorator(const split::Node& n, std::set<std::string>& siblings);
+  void lowerCall(const split::Node& n, std::set<std::string>& siblings);
+  void lowerSubtree(const split::Node& n, std::set<std::string>& siblings);
+  void lowerClient(const split::Node& n, std::set<std::string>& siblings);
+  void lowerServer(const split::Node& n, std::set<std::string>& siblings);
+  void leafScript(runtime::NodeKind kind, std::string base, runtime::Expression e,
+                  std::set<std::string>& siblings, const std::string& doc);
+
+  std::int32_t addSlot(const std::string& name, const Type& type, SourceRange at,
+                       runtime::Value initial = {});
+  /// The slot a value of `type` read by `e` can be bound to directly, or -1.
+  std::int32_t directSlot(const ast::Expr& e, const Type& type, uint32_t instance);
+  std::int64_t countArg(const split::Node& n, const char* port, std::int64_t fallback);
+  runtime::Duration durationArg(const split::Node& n, const char* port);
+  std::string channelSlotName(int channel, const std::string& field) const;
+
+  const split::SplitProgram& program_;
+  split::HostId host_;
+  runtime::TreeSpec spec_;
+  ExpressionLowering expressions_;
+  std::map<std::string, std::int32_t> slots_;
+  std::map<VarKey, std::int32_t> vars_;
+  std::map<ParamKey, std::int32_t> paramSlots_;
+  std::map<ParamKey, ParamValue> paramValues_;
+  std::map<uint32_t, std::string> instanceNames_;
+  std::map<std::string, int> instanceCounts_;
+};
+
+}  // namespace canopy::backend

@@ -1,0 +1,125 @@
+#include "canopy/backend/bundle_writer.h"
+
+#include <fmt/format.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "canopy/backend/tree_lowering.h"
+#include "canopy/runtime/bundle.h"
+#include "canopy/runtime/tree_format.h"
+
+namespace canopy::backend {
+
+namespace {
+
+runtime::BundleField field(const split::Field& f, SourceRange at) {
+  runtime::BundleField out;
+  out.name = f.name;
+  out.type = runtimeType(f.type, at);
+  if (f.type.kind == TypeKind::Opaque) out.opaque_type = f.type.name;
+  return out;
+}
+
+runtime::Duration tickOf(int64_t ns) {
+  return ns > 0 ? runtime::Duration{ns} : runtime::TreeSpec{}.tick_period;
+}
+
+}  // namespace
+
+Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program) {
+  Bundle bundle;
+  runtime::BundleManifest m;
+  m.compiler = std::string("canopy ") + CANOPY_VERSION;
+  for (const ast::Module* mod : compilation.modules()) {
+    const SourceFile& f = compilation.sources().file(mod->file);
+    m.sources.push_back({f.path(), runtime::sha256Hex(f.text())});
+  }
+  const Program& checked = *compilation.program();
+  std::map<std::string, std::pair<std::string, std::string>> typeTrees;  // type -> file, hash
+  for (const split::HostTree& t : program.trees) {
+    const split::Host& h = program.hosts.at(t.host);
+    std::string file, hash;
+    if (t.root) {
+      try {
+        const std::string text = runtime::writeTree(TreeLowering(program, t.host).run());
+        file = (h.kind == split::HostKind::EachRobot ? "types/" + h.robotType : "hosts/" + h.name) +
+               ".tree";
+        hash = runtime::sha256Hex(text);
+        bundle.files[file] = text;
+      } catch (const LoweringError& e) {
+        bundle.problems.push_back(e);
+      }
+    }
+    if (h.kind == split::HostKind::EachRobot) {
+      typeTrees[h.robotType] = {file, hash};
+      continue;
+    }
+    m.hosts.push_back({h.name, h.kind == split::HostKind::Planner ? "planner" : "robot",
+                       h.robotType, tickOf(h.tickNanoseconds), file, hash});
+  }
+  for (const auto& [name, info] : checked.robotTypes) {
+    runtime::BundleRobotType t;
+    t.name = name;
+    t.tick_period = tickOf(info.settings.tickNanoseconds);
+    if (info.recovery) t.recovery = info.recovery->name;
+    t.open = info.open;
+    if (auto it = typeTrees.find(name); it != typeTrees.end()) {
+      t.tree = it->second.first;
+      t.tree_sha256 = it->second.second;
+    }
+    m.robot_types.push_back(std::move(t));
+  }
+  for (const split::Channel& c : program.channels) {
+    runtime::BundleChannel ch;
+    ch.index = c.index;
+    ch.name = c.commandTopic.substr(0, c.commandTopic.size() - std::string_view("/command").size());
+    ch.client = program.hosts.at(c.client).name;
+    ch.server = program.hosts.at(c.server).name;
+    ch.command_topic = c.commandTopic;
+    ch.state_topic = c.stateTopic;
+    ch.status_topic = c.statusTopic;
+    try {
+      for (const split::Field& f : c.command) ch.command.push_back(field(f, c.range));
+      for (const split::Field& f : c.state) ch.state.push_back(field(f, c.range));
+    } catch (const LoweringError& e) {
+      bundle.problems.push_back(e);
+    }
+    m.channels.push_back(std::move(ch));
+  }
+  if (!bundle.problems.empty()) {
+    bundle.files.clear();
+    return bundle;
+  }
+  bundle.files["manifest.json"] = runtime::writeManifest(m);
+  return bundle;
+}
+
+std::string writeBundle(const Bundle& bundle, const std::string& dir) {
+  namespace fs = std::filesystem;
+  for (const auto& [path, text] : bundle.files) {
+    const fs::path target = fs::path(dir) / path;
+    std::error_code error;
+    fs::create_directories(target.parent_path(), error);
+    if (error)
+      return fmt::format("cannot create directory `{}`: {}", target.parent_path().string(),
+                         error.message());
+    std::ofstream out(target, std::ios::binary);
+    if (!(out << text)) return fmt::format("cannot write `{}`", target.string());
+  }
+  return {};
+}
+
+std::string describeProblems(const Bundle& bundle, const SourceManager& sources) {
+  std::string out;
+  for (const LoweringError& e : bundle.problems) {
+    if (e.range.valid()) {
+      out += fmt::format("{}:{}:{}: ", sources.file(e.range.file).path(), e.range.begin.line,
+                         e.range.begin.column);
+    }
+    out += fmt::format("error: {}\n", e.what());
+  }
+  return out;
+}
+
+}  // namespace canopy::backend

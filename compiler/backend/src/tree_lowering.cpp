@@ -1,0 +1,574 @@
+#include "canopy/backend/tree_lowering.h"
+
+#include <fmt/format.h>
+
+#include "canopy/compiler/sema.h"
+
+namespace canopy::backend {
+
+using runtime::NodeKind;
+using split::Node;
+
+namespace {
+
+[[noreturn]] void unsupported(SourceRange at, const std::string& what) {
+  throw LoweringError(at, "unsupported in this version: " + what);
+}
+[[noreturn]] void internal(SourceRange at, const std::string& what) {
+  throw LoweringError(at, "internal error: " + what);
+}
+
+bool scalar(const Type& t) {
+  return !t.isArray() && t.kind != TypeKind::Opaque;
+}
+
+std::string topicBase(const split::Channel& c) {
+  return c.commandTopic.substr(0, c.commandTopic.size() - std::string_view("/command").size());
+}
+
+const split::PortBinding* findArg(const Node& n, const char* port) {
+  for (const split::PortBinding& a : n.args) {
+    if (a.port == port && a.value) return &a;
+  }
+  return nullptr;
+}
+
+}  // namespace
+
+TreeLowering::TreeLowering(const split::SplitProgram& program, split::HostId host)
+    : program_(program), host_(host), expressions_(spec_.blackboard, *this) {}
+
+runtime::TreeSpec TreeLowering::run() {
+  const split::Host& h = program_.hosts.at(host_);
+  spec_.host = h.name;
+  if (h.tickNanoseconds > 0) spec_.tick_period = runtime::Duration{h.tickNanoseconds};
+  const split::NodePtr& root = program_.trees.at(host_).root;
+  if (!root) internal({}, fmt::format("host `{}` has no tree to lower", h.name));
+  std::set<std::string> siblings;
+  lower(*root, siblings);
+  try {
+    runtime::validateTree(spec_);
+  } catch (const runtime::SpecError& e) {
+    internal(root->range,
+             fmt::format("the tree lowered for `{}` is invalid: {}", h.name, e.what()));
+  }
+  return std::move(spec_);
+}
+
+// ------------------------------------------------------------------ names and slots
+
+std::int32_t TreeLowering::addSlot(const std::string& name, const Type& type, SourceRange at,
+                                   runtime::Value initial) {
+  if (auto it = slots_.find(name); it != slots_.end()) return it->second;
+  runtime::SlotSpec s;
+  s.name = name;
+  s.type = runtimeType(type, at);
+  if (type.kind == TypeKind::Opaque)
+    s.opaque_type = type.name;
+  else if (!initial.empty())
+    s.initial = convertValue(std::move(initial), type);
+  const auto index = static_cast<std::int32_t>(spec_.blackboard.slots.size());
+  spec_.blackboard.slots.push_back(std::move(s));
+  slots_.emplace(name, index);
+  return index;
+}
+
+NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) {
+  const Symbol* sym = name.symbol;
+  if (!sym) internal(name.range, fmt::format("`{}` was not resolved", name.name));
+  switch (sym->kind) {
+    case SymbolKind::Const: {
+      if (auto it = vars_.find({0, sym}); it != vars_.end()) {
+        return {it->second, spec_.blackboard.slots[static_cast<size_t>(it->second)].initial};
+      }
+      std::optional<runtime::Value> v =
+          sym->var && sym->var->init ? expressions_.fold(*sym->var->init, 0) : std::nullopt;
+      if (!v)
+        unsupported(name.range,
+                    fmt::format("constant `{}` is not a compile-time value", sym->name));
+      return {-1, convertValue(std::move(*v), sym->type)};
+    }
+    case SymbolKind::GlobalVar:
+    case SymbolKind::LocalVar: {
+      const uint32_t owner = sym->kind == SymbolKind::GlobalVar ? 0 : instance;
+      if (auto it = vars_.find({owner, sym}); it != vars_.end()) return {it->second, {}};
+      if (sym->kind == SymbolKind::GlobalVar && host_ != split::kPlannerHost) {
+        internal(name.range, fmt::format("planner variable `{}` is read on host `{}` outside a "
+                                         "channel",
+                                         sym->name, program_.hosts[host_].name));
+      }
+      // Globals and the locals of `main` (which no Subtree node enters) start with their
+      // initialiser as the slot's initial value.
+      runtime::Value initial;
+      if (sym->var && sym->var->init) {
+        std::optional<runtime::Value> v = expressions_.fold(*sym->var->init, owner);
+        if (!v)
+          unsupported(sym->var->init->range,
+                      "a non-constant initialiser of a variable of `main` or the planner");
+        initial = std::move(*v);
+      }
+      std::string slotName = sym->name;
+      if (owner != 0) {
+        auto inst = instanceNames_.find(owner);
+        slotName =
+            (inst != instanceNames_.end() ? inst->second : std::string("main")) + "." + sym->name;
+      }
+      const std::int32_t slot = addSlot(slotName, sym->type, name.range, std::move(initial));
+      vars_[{owner, sym}] = slot;
+      return {slot, {}};
+    }
+    case SymbolKind::Param: {
+      const ParamKey key{instance, sym->name};
+      if (auto it = paramSlots_.find(key); it != paramSlots_.end()) return {it->second, {}};
+      if (auto it = paramValues_.find(key); it != paramValues_.end()) {
+        std::optional<runtime::Value> v = expressions_.fold(*it->second.expr, it->second.instance);
+        return {-1, convertValue(std::move(*v), sym->type)};
+      }
+      if (sym->port && sym->port->defaultValue) {
+        if (std::optional<runtime::Value> v = expressions_.fold(*sym->port->defaultValue, 0)) {
+          return {-1, convertValue(std::move(*v), sym->type)};
+        }
+      }
+      internal(name.range, fmt::format("parameter `{}` is not bound", sym->name));
+    }
+    default:
+      internal(name.range, fmt::format("`{}` ({}) is not a value", sym->name, describe(sym->kind)));
+  }
+}
+
+std::int32_t TreeLowering::slotOf(const ast::NameExpr& name, uint32_t instance) {
+  NameBinding b = resolve(name, instance);
+  if (b.slot >= 0) return b.slot;
+  // An array constant: a slot whose initial value it is, shared by every reader on the host.
+  const Symbol* sym = name.symbol;
+  std::string slotName = sym->name;
+  if (sym->kind == SymbolKind::Param) slotName = instanceNames_[instance] + "." + sym->name;
+  const std::int32_t slot = addSlot(slotName, sym->type, name.range, std::move(*b.constant));
+  if (sym->kind == SymbolKind::Const)
+    vars_[{0, sym}] = slot;
+  else
+    paramSlots_[{instance, sym->name}] = slot;
+  return slot;
+}
+
+std::int32_t TreeLowering::directSlot(const ast::Expr& e, const Type& type, uint32_t instance) {
+  if (e.kind != ast::ExprKind::Name) return -1;
+  const NameBinding b = resolve(e.as<ast::NameExpr>(), instance);
+  if (b.slot < 0) return -1;
+  const runtime::SlotSpec& s = spec_.blackboard.slots[static_cast<size_t>(b.slot)];
+  if (s.type != runtimeType(type, e.range)) return -1;
+  return b.slot;
+}
+
+std::string TreeLowering::channelSlotName(int channel, const std::string& field) const {
+  return fmt::format("a{}.{}", program_.channels.at(static_cast<size_t>(channel)).index, field);
+}
+
+std::int64_t TreeLowering::countArg(const Node& n, const char* port, std::int64_t fallback) {
+  const split::PortBinding* a = findArg(n, port);
+  if (!a) return fallback;
+  std::optional<runtime::Value> v = expressions_.fold(*a->value, n.instance);
+  const auto* i = v ? v->get<std::int64_t>() : nullptr;
+  if (!i)
+    unsupported(a->value->range, fmt::format("a `{}` that is not a compile-time constant", port));
+  return *i;
+}
+
+runtime::Duration TreeLowering::durationArg(const Node& n, const char* port) {
+  const split::PortBinding* a = findArg(n, port);
+  std::optional<runtime::Value> v = a ? expressions_.fold(*a->value, n.instance) : std::nullopt;
+  const auto* d = v ? v->get<runtime::Duration>() : nullptr;
+  if (!d)
+    unsupported(a ? a->value->range : n.range,
+                fmt::format("a `{}` that is not a compile-time constant", port));
+  return *d;
+}
+
+// ------------------------------------------------------------------ nodes
+
+std::uint32_t TreeLowering::open(NodeKind kind, std::string base, std::set<std::string>& siblings,
+                                 const std::string& doc) {
+  for (char& c : base) {
+    if (c == '/' || c == ' ' || c == '\t' || c == '\n') c = '_';
+  }
+  std::string name = base;
+  for (int k = 2; siblings.count(name); ++k) name = fmt::format("{}_{}", base, k);
+  siblings.insert(name);
+  runtime::NodeSpec n;
+  n.kind = kind;
+  n.name = std::move(name);
+  n.doc = doc;
+  const auto index = static_cast<std::uint32_t>(spec_.nodes.size());
+  spec_.nodes.push_back(std::move(n));
+  return index;
+}
+
+void TreeLowering::lowerChildren(const Node& n) {
+  std::set<std::string> siblings;
+  for (const split::NodePtr& c : n.children) lower(*c, siblings);
+}
+
+void TreeLowering::leafScript(NodeKind kind, std::string base, runtime::Expression e,
+                              std::set<std::string>& siblings, const std::string& doc) {
+  const std::uint32_t i = open(kind, std::move(base), siblings, doc);
+  spec_.nodes[i].expression = static_cast<std::int32_t>(spec_.expressions.size());
+  spec_.expressions.push_back(std::move(e));
+  close(i);
+}
+
+void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
+  switch (n.kind) {
+    case split::NodeKind::Composite:
+      return lowerComposite(n, siblings);
+    case split::NodeKind::Decorator:
+      return lowerDecorator(n, siblings);
+    case split::NodeKind::IfThenElse:
+    case split::NodeKind::WhileDoElse: {
+      const bool isIf = n.kind == split::NodeKind::IfThenElse;
+      const std::uint32_t i = open(isIf ? NodeKind::IfThenElse : NodeKind::WhileDoElse,
+                                   isIf ? "if" : "while", siblings, n.doc);
+      lowerChildren(n);
+      return close(i);
+    }
+    case split::NodeKind::ForEach:
+      unsupported(n.range,
+                  "`for each` (the runtime has no node kind that instantiates a "
+                  "subtree per live robot)");
+    case split::NodeKind::Subtree:
+      return lowerSubtree(n, siblings);
+    case split::NodeKind::Action:
+    case split::NodeKind::Condition:
+      return lowerCall(n, siblings);
+    case split::NodeKind::Check: {
+      if (std::optional<runtime::Value> v = expressions_.fold(*n.expr, n.instance)) {
+        const bool ok = v->get<bool>() && *v->get<bool>();
+        return close(
+            open(ok ? NodeKind::AlwaysSuccess : NodeKind::AlwaysFailure, "check", siblings, n.doc));
+      }
+      return leafScript(NodeKind::Condition, "check", expressions_.condition(*n.expr, n.instance),
+                        siblings, n.doc);
+    }
+    case split::NodeKind::Assign:
+      return leafScript(NodeKind::Script, "set",
+                        expressions_.assignment(*n.assignTarget, *n.expr, n.instance), siblings,
+                        n.doc);
+    case split::NodeKind::ActionClient:
+      return lowerClient(n, siblings);
+    case split::NodeKind::ActionServer:
+      return lowerServer(n, siblings);
+    case split::NodeKind::ServerSet: {
+      // Every server always returns RUNNING, so ParallelAll keeps ticking all of them.
+      const std::uint32_t i = open(NodeKind::ParallelAll, "servers", siblings, n.doc);
+      spec_.nodes[i].count = 1;
+      lowerChildren(n);
+      return close(i);
+    }
+  }
+}
+
+void TreeLowering::lowerComposite(const Node& n, std::set<std::string>& siblings) {
+  NodeKind kind = NodeKind::Sequence;
+  switch (n.composite) {
+    case ast::CompositeKind::Sequence:
+      kind = NodeKind::Sequence;
+      break;
+    case ast::CompositeKind::ReactiveSequence:
+      kind = NodeKind::ReactiveSequence;
+      break;
+    case ast::CompositeKind::MemorySequence:
+      kind = NodeKind::SequenceWithMemory;
+      break;
+    case ast::CompositeKind::Fallback:
+      kind = NodeKind::Fallback;
+      break;
+    case ast::CompositeKind::ReactiveFallback:
+      kind = NodeKind::ReactiveFallback;
+      break;
+    case ast::CompositeKind::Parallel:
+      kind = NodeKind::Parallel;
+      break;
+    case ast::CompositeKind::ParallelAll:
+      kind = NodeKind::ParallelAll;
+      break;
+    case ast::CompositeKind::Pipeline:
+      kind = NodeKind::PipelineSequence;
+      break;
+    case ast::CompositeKind::RoundRobin:
+      kind = NodeKind::RoundRobin;
+      break;
+    case ast::CompositeKind::Recovery:
+      kind = NodeKind::Recovery;
+      break;
+  }
+  const std::uint32_t i = open(kind, std::string(runtime::kindInfo(kind).name), siblings, n.doc);
+  runtime::NodeSpec& spec = spec_.nodes[i];
+  if (kind == NodeKind::Parallel) {
+    spec.count = countArg(n, "success", -1);
+    spec.count2 = countArg(n, "failure", 1);
+  } else if (kind == NodeKind::ParallelAll) {
+    spec.count = countArg(n, "max_failures", 1);
+  } else if (kind == NodeKind::Recovery) {
+    spec.count = countArg(n, "retries", 1);
+  }
+  lowerChildren(n);
+  close(i);
+}
+
+void TreeLowering::lowerDecorator(const Node& n, std::set<std::string>& siblings) {
+  NodeKind kind = NodeKind::Inverter;
+  switch (n.decorator) {
+    case ast::DecoratorKind::Repeat:
+      kind = NodeKind::Repeat;
+      break;
+    case ast::DecoratorKind::Retry:
+      kind = NodeKind::RetryUntilSuccessful;
+      break;
+    case ast::DecoratorKind::Invert:
+      kind = NodeKind::Inverter;
+      break;
+    case ast::DecoratorKind::ForceSuccess:
+      kind = NodeKind::ForceSuccess;
+      break;
+    case ast::DecoratorKind::ForceFailure:
+      kind = NodeKind::ForceFailure;
+      break;
+    case ast::DecoratorKind::Timeout:
+      kind = NodeKind::Timeout;
+      break;
+    case ast::DecoratorKind::Delay:
+      kind = NodeKind::Delay;
+      break;
+    case ast::DecoratorKind::Once:
+      kind = NodeKind::RunOnce;
+      break;
+    case ast::DecoratorKind::Throttle:
+      kind = NodeKind::RateController;
+      break;
+    case ast::DecoratorKind::KeepRunning:
+      kind = NodeKind::KeepRunningUntilFailure;
+      break;
+  }
+  const std::uint32_t i = open(kind, std::string(runtime::kindInfo(kind).name), siblings, n.doc);
+  switch (kind) {
+    case NodeKind::Repeat:
+    case NodeKind::RetryUntilSuccessful:
+      spec_.nodes[i].count = countArg(n, "times", -1);
+      break;
+    case NodeKind::Timeout:
+    case NodeKind::Delay:
+    case NodeKind::RateController:
+      spec_.nodes[i].duration = durationArg(n, "period");
+      break;
+    case NodeKind::RunOnce:
+      spec_.nodes[i].flag = true;
+      break;
+    default:
+      break;
+  }
+  if (n.children.size() == 1) {
+    lowerChildren(n);
+  } else {
+    std::set<std::string> one;
+    const std::uint32_t seq = open(NodeKind::Sequence, "Sequence", one, {});
+    lowerChildren(n);
+    close(seq);
+  }
+  close(i);
+}
+
+void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
+  if ((n.name == "AlwaysSuccess" || n.name == "AlwaysFailure") && n.args.empty()) {
+    return close(open(n.name == "AlwaysSuccess" ? NodeKind::AlwaysSuccess : NodeKind::AlwaysFailure,
+                      n.name, siblings, n.doc));
+  }
+  const auto* decl = n.target && n.target->decl ? &n.target->decl->as<ast::ActionDecl>() : nullptr;
+  if (n.name == "Wait" && decl && decl->ports.size() == 1 &&
+      decl->ports[0].name.name == "duration") {
+    const split::PortBinding* a = findArg(n, "duration");
+    const ast::Expr* value = a ? a->value : decl->ports[0].defaultValue.get();
+    std::optional<runtime::Value> v =
+        value && n.portsFromChannel < 0 ? expressions_.fold(*value, n.instance) : std::nullopt;
+    const auto* d = v ? v->get<runtime::Duration>() : nullptr;
+    if (!d) unsupported(n.range, "`Wait` with a duration that is not a compile-time constant");
+    const std::uint32_t i = open(NodeKind::Sleep, "Wait", siblings, n.doc);
+    spec_.nodes[i].duration = *d;
+    return close(i);
+  }
+  runtime::NodeSpec leaf;
+  leaf.kind = NodeKind::UserNode;
+  leaf.user_type = n.name;
+  runtime::Expression prelude;
+  for (const split::PortBinding& a : n.args) {
+    if (!a.value || a.type.kind == TypeKind::Robot) continue;
+    runtime::PortBinding b;
+    b.port = a.port;
+    if (n.portsFromChannel >= 0) {
+      b.slot = addSlot(channelSlotName(n.portsFromChannel, a.port), a.type, a.value->range);
+    } else if (a.output) {
+      b.slot = directSlot(*a.value, a.type, n.instance);
+      if (b.slot < 0) {
+        unsupported(a.value->range, fmt::format("output `{}` bound to `{}` (bind outputs to a "
+                                                "variable of the port's type)",
+                                                a.port, split::exprText(*a.value)));
+      }
+    } else if (std::optional<runtime::Value> v = expressions_.fold(*a.value, n.instance)) {
+      b.constant = convertValue(std::move(*v), a.type);
+    } else if ((b.slot = directSlot(*a.value, a.type, n.instance)) < 0) {
+      if (!scalar(a.type))
+        unsupported(a.value->range, "an array or opaque port argument that is not a variable");
+      b.slot = addSlot(fmt::format("{}#{}.{}", n.name, n.id, a.port), a.type, a.value->range);
+      expressions_.appendStore(prelude, b.slot, a.type, *a.value, n.instance);
+      prelude.source +=
+          (prelude.source.empty() ? "" : "; ") + a.port + " = " + split::exprText(*a.value);
+    }
+    leaf.ports.push_back(std::move(b));
+  }
+  std::set<std::string> inner;
+  std::set<std::string>& names = prelude.code.empty() ? siblings : inner;
+  std::uint32_t seq = 0;
+  if (!prelude.code.empty()) {
+    seq = open(NodeKind::Sequence, n.name, siblings, {});
+    leafScript(NodeKind::Script, "arguments", std::move(prelude), inner, {});
+  }
+  const std::uint32_t i = open(NodeKind::UserNode, n.name, names, n.doc);
+  spec_.nodes[i].user_type = std::move(leaf.user_type);
+  spec_.nodes[i].ports = std::move(leaf.ports);
+  close(i);
+  if (seq) close(seq);
+}
+
+void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) {
+  const uint32_t body = n.bodyInstance;
+  const std::string label = fmt::format("{}#{}", n.name, ++instanceCounts_[n.name]);
+  instanceNames_[body] = label;
+  runtime::Expression enter;
+  auto note = [&](const std::string& text) {
+    enter.source += (enter.source.empty() ? "" : "; ") + text;
+  };
+  for (const split::PortBinding& a : n.args) {
+    if (!a.value || a.type.kind == TypeKind::Robot) continue;
+    const ParamKey key{body, a.port};
+    if (n.portsFromChannel >= 0) {
+      paramSlots_[key] =
+          addSlot(channelSlotName(n.portsFromChannel, a.port), a.type, a.value->range);
+      continue;
+    }
+    const bool constant = !a.output && expressions_.fold(*a.value, n.instance).has_value();
+    if (constant) {
+      paramValues_[key] = {a.value, n.instance};
+      continue;
+    }
+    if (std::int32_t slot = directSlot(*a.value, a.type, n.instance); slot >= 0) {
+      paramSlots_[key] = slot;
+      continue;
+    }
+    if (a.output || !scalar(a.type)) {
+      unsupported(a.value->range, fmt::format("parameter `{}` bound to `{}` (bind it to a "
+                                              "variable of its type)",
+                                              a.port, split::exprText(*a.value)));
+    }
+    const std::int32_t slot = addSlot(label + "." + a.port, a.type, a.value->range);
+    paramSlots_[key] = slot;
+    expressions_.appendStore(enter, slot, a.type, *a.value, n.instance);
+    note(a.port + " = " + split::exprText(*a.value));
+  }
+  for (const ast::LocalVarStmt* l : program_.instances.at(body).locals) {
+    const Type& type = l->symbol->type;
+    std::optional<runtime::Value> init =
+        l->var.init ? expressions_.fold(*l->var.init, body) : std::nullopt;
+    if (l->var.init && !init && !scalar(type)) {
+      unsupported(l->var.init->range, "a non-constant initialiser of an array variable");
+    }
+    const std::int32_t slot =
+        addSlot(label + "." + l->var.name.name, type, l->range, init ? *init : runtime::Value{});
+    vars_[{body, l->symbol}] = slot;
+    if (l->var.init && scalar(type)) {
+      expressions_.appendStore(enter, slot, type, *l->var.init, body);
+      note(l->var.name.name + " = " + split::exprText(*l->var.init));
+    }
+  }
+  const std::uint32_t i = open(NodeKind::Sequence, label, siblings, n.doc);
+  std::set<std::string> inner;
+  if (!enter.code.empty()) leafScript(NodeKind::Script, "enter", std::move(enter), inner, {});
+  for (const split::NodePtr& c : n.children) lower(*c, inner);
+  if (n.children.empty()) close(open(NodeKind::AlwaysSuccess, "empty", inner, {}));
+  close(i);
+}
+
+void TreeLowering::lowerClient(const Node& n, std::set<std::string>& siblings) {
+  const split::Channel& ch = program_.channels.at(static_cast<size_t>(n.channel));
+  runtime::ChannelSpec spec;
+  spec.name = topicBase(ch);
+  spec.role = runtime::ChannelRole::Client;
+  runtime::Expression command;
+  for (const split::Field& f : ch.command) {
+    std::int32_t slot = f.source ? directSlot(*f.source, f.type, f.instance) : -1;
+    if (slot < 0) {
+      std::optional<runtime::Value> v =
+          f.source ? expressions_.fold(*f.source, f.instance) : std::nullopt;
+      slot =
+          addSlot(channelSlotName(n.channel, f.name), f.type, ch.range, v ? *v : runtime::Value{});
+      if (!v && f.source) {
+        if (!scalar(f.type))
+          unsupported(f.source->range, "an array or opaque command value that is not a variable");
+        expressions_.appendStore(command, slot, f.type, *f.source, f.instance);
+        command.source +=
+            (command.source.empty() ? "" : "; ") + f.name + " = " + split::exprText(*f.source);
+      }
+    }
+    spec.command_slots.push_back(slot);
+  }
+  for (const split::Field& f : ch.state) {
+    const std::int32_t slot = f.source ? directSlot(*f.source, f.type, f.instance) : -1;
+    if (slot < 0) {
+      unsupported(
+          f.source ? f.source->range : ch.range,
+          fmt::format("state value `{}` is not written back to a variable of its type", f.name));
+    }
+    spec.state_slots.push_back(slot);
+  }
+  const auto channel = static_cast<std::int32_t>(spec_.channels.size());
+  spec_.channels.push_back(std::move(spec));
+  std::set<std::string> inner;
+  std::uint32_t seq = 0;
+  if (!command.code.empty()) {
+    seq = open(NodeKind::Sequence, ch.name, siblings, {});
+    leafScript(NodeKind::Script, "command", std::move(command), inner, {});
+  }
+  const std::uint32_t i =
+      open(NodeKind::ActionClient, ch.name, command.code.empty() && !seq ? siblings : inner, n.doc);
+  spec_.nodes[i].channel = channel;
+  close(i);
+  if (seq) close(seq);
+}
+
+void TreeLowering::lowerServer(const Node& n, std::set<std::string>& siblings) {
+  const split::Channel& ch = program_.channels.at(static_cast<size_t>(n.channel));
+  const bool call = !n.children.empty() && n.children[0]->portsFromChannel == n.channel;
+  runtime::ChannelSpec spec;
+  spec.name = topicBase(ch);
+  spec.role = runtime::ChannelRole::Server;
+  auto fieldSlot = [&](const split::Field& f) {
+    const std::int32_t slot = addSlot(channelSlotName(n.channel, f.name), f.type, ch.range);
+    // A cut that is not a call reads and writes the caller's variables: here they are the
+    // channel's slots.
+    if (!call && f.source && f.source->kind == ast::ExprKind::Name) {
+      const Symbol* sym = f.source->as<ast::NameExpr>().symbol;
+      if (sym->kind == SymbolKind::Param)
+        paramSlots_[{f.instance, sym->name}] = slot;
+      else
+        vars_[{sym->kind == SymbolKind::GlobalVar ? 0u : f.instance, sym}] = slot;
+    }
+    return slot;
+  };
+  for (const split::Field& f : ch.command) spec.command_slots.push_back(fieldSlot(f));
+  for (const split::Field& f : ch.state) spec.state_slots.push_back(fieldSlot(f));
+  const auto channel = static_cast<std::int32_t>(spec_.channels.size());
+  spec_.channels.push_back(std::move(spec));
+  const std::uint32_t i = open(NodeKind::ServerRoot, ch.name, siblings, n.doc);
+  spec_.nodes[i].channel = channel;
+  lowerChildren(n);
+  close(i);
+}
+
+}  // namespace canopy::backend

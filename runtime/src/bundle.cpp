@@ -1,0 +1,420 @@
+#include "canopy/runtime/bundle.h"
+
+#include <fmt/format.h>
+
+#include <array>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "canopy/runtime/tree_format.h"
+
+namespace canopy::runtime {
+
+BundleError::BundleError(std::string file, const std::string& problem)
+    : std::runtime_error(file + ": " + problem), file_(std::move(file)) {}
+
+// ------------------------------------------------------------------ SHA-256
+
+namespace {
+
+constexpr std::array<std::uint32_t, 64> kRoundConstants = {
+    0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4, 0xab1c5ed5,
+    0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe, 0x9bdc06a7, 0xc19bf174,
+    0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f, 0x4a7484aa, 0x5cb0a9dc, 0x76f988da,
+    0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7, 0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967,
+    0x27b70a85, 0x2e1b2138, 0x4d2c6dfc, 0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85,
+    0xa2bfe8a1, 0xa81a664b, 0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070,
+    0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
+    0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2};
+
+constexpr std::uint32_t rotr(std::uint32_t x, int n) {
+  return (x >> n) | (x << (32 - n));
+}
+
+void compress(std::array<std::uint32_t, 8>& h, const unsigned char* block) {
+  std::array<std::uint32_t, 64> w;
+  for (int i = 0; i < 16; ++i) {
+    w[i] = (std::uint32_t{block[4 * i]} << 24) | (std::uint32_t{block[4 * i + 1]} << 16) |
+           (std::uint32_t{block[4 * i + 2]} << 8) | std::uint32_t{block[4 * i + 3]};
+  }
+  for (int i = 16; i < 64; ++i) {
+    const std::uint32_t s0 = rotr(w[i - 15], 7) ^ rotr(w[i - 15], 18) ^ (w[i - 15] >> 3);
+    const std::uint32_t s1 = rotr(w[i - 2], 17) ^ rotr(w[i - 2], 19) ^ (w[i - 2] >> 10);
+    w[i] = w[i - 16] + s0 + w[i - 7] + s1;
+  }
+  std::uint32_t a = h[0], b = h[1], c = h[2], d = h[3], e = h[4], f = h[5], g = h[6], k = h[7];
+  for (int i = 0; i < 64; ++i) {
+    const std::uint32_t t1 = k + (rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25)) + ((e & f) ^ (~e & g)) +
+                             kRoundConstants[i] + w[i];
+    const std::uint32_t t2 =
+        (rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22)) + ((a & b) ^ (a & c) ^ (b & c));
+    k = g;
+    g = f;
+    f = e;
+    e = d + t1;
+    d = c;
+    c = b;
+    b = a;
+    a = t1 + t2;
+  }
+  h[0] += a, h[1] += b, h[2] += c, h[3] += d, h[4] += e, h[5] += f, h[6] += g, h[7] += k;
+}
+
+}  // namespace
+
+std::string sha256Hex(std::string_view data) {
+  std::array<std::uint32_t, 8> h = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
+                                    0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
+  const auto* bytes = reinterpret_cast<const unsigned char*>(data.data());
+  std::size_t full = data.size() / 64;
+  for (std::size_t i = 0; i < full; ++i) compress(h, bytes + 64 * i);
+  // The tail, the 0x80 marker and the bit length, in one or two blocks.
+  std::array<unsigned char, 128> tail{};
+  const std::size_t rest = data.size() % 64;
+  if (rest) std::memcpy(tail.data(), bytes + 64 * full, rest);
+  tail[rest] = 0x80;
+  const std::size_t blocks = rest < 56 ? 1 : 2;
+  const std::uint64_t bits = static_cast<std::uint64_t>(data.size()) * 8;
+  for (int i = 0; i < 8; ++i)
+    tail[blocks * 64 - 1 - i] = static_cast<unsigned char>(bits >> (8 * i));
+  for (std::size_t i = 0; i < blocks; ++i) compress(h, tail.data() + 64 * i);
+  std::string out;
+  out.reserve(64);
+  for (std::uint32_t v : h) out += fmt::format("{:08x}", v);
+  return out;
+}
+
+// ------------------------------------------------------------------ manifest JSON
+
+namespace {
+
+using nlohmann::json;
+constexpr const char* kManifestFile = "manifest.json";
+
+json fieldsJson(const std::vector<BundleField>& fields) {
+  json out = json::array();
+  for (const BundleField& f : fields) {
+    json j = {{"name", f.name}, {"type", typeName(f.type)}};
+    if (!f.opaque_type.empty()) j["opaque_type"] = f.opaque_type;
+    out.push_back(std::move(j));
+  }
+  return out;
+}
+
+json treeJson(const std::string& path) {
+  return path.empty() ? json(nullptr) : json(path);
+}
+
+/// Reads the manifest's fields with errors that say which key is wrong.
+class ManifestReader {
+ public:
+  [[noreturn]] static void fail(const std::string& problem) {
+    throw BundleError(kManifestFile, problem);
+  }
+
+  static const json& at(const json& j, const char* key, const std::string& where) {
+    if (!j.is_object() || !j.contains(key)) fail(fmt::format("{} has no `{}`", where, key));
+    return j.at(key);
+  }
+  static std::string text(const json& j, const char* key, const std::string& where) {
+    const json& v = at(j, key, where);
+    if (!v.is_string()) fail(fmt::format("{}: `{}` must be a string", where, key));
+    return v.get<std::string>();
+  }
+  static std::string optionalText(const json& j, const char* key, const std::string& where) {
+    const json& v = at(j, key, where);
+    if (v.is_null()) return {};
+    if (!v.is_string()) fail(fmt::format("{}: `{}` must be a string or null", where, key));
+    return v.get<std::string>();
+  }
+  static std::int64_t integer(const json& j, const char* key, const std::string& where) {
+    const json& v = at(j, key, where);
+    if (!v.is_number_integer()) fail(fmt::format("{}: `{}` must be an integer", where, key));
+    return v.get<std::int64_t>();
+  }
+  static bool boolean(const json& j, const char* key, const std::string& where) {
+    const json& v = at(j, key, where);
+    if (!v.is_boolean()) fail(fmt::format("{}: `{}` must be true or false", where, key));
+    return v.get<bool>();
+  }
+  static const json& array(const json& j, const char* key, const std::string& where) {
+    const json& v = at(j, key, where);
+    if (!v.is_array()) fail(fmt::format("{}: `{}` must be an array", where, key));
+    return v;
+  }
+
+  static std::vector<BundleField> fields(const json& j, const char* key, const std::string& where) {
+    std::vector<BundleField> out;
+    for (const json& f : array(j, key, where)) {
+      BundleField field;
+      const std::string at_field = fmt::format("{} {} field", where, key);
+      field.name = text(f, "name", at_field);
+      const std::string type = text(f, "type", at_field + " `" + field.name + "`");
+      const std::optional<ValueType> t = typeFromName(type);
+      if (!t) fail(fmt::format("{} `{}` has unknown type `{}`", at_field, field.name, type));
+      field.type = *t;
+      if (f.contains("opaque_type")) field.opaque_type = text(f, "opaque_type", at_field);
+      out.push_back(std::move(field));
+    }
+    return out;
+  }
+};
+
+}  // namespace
+
+std::string writeManifest(const BundleManifest& m) {
+  json sources = json::array();
+  for (const BundleSource& s : m.sources)
+    sources.push_back({{"path", s.path}, {"sha256", s.sha256}});
+  json hosts = json::array();
+  for (const BundleHost& h : m.hosts) {
+    json j = {{"name", h.name},
+              {"kind", h.kind},
+              {"tick_ns", h.tick_period.count()},
+              {"tree", treeJson(h.tree)},
+              {"tree_sha256", treeJson(h.tree_sha256)}};
+    if (!h.robot_type.empty()) j["robot_type"] = h.robot_type;
+    hosts.push_back(std::move(j));
+  }
+  json types = json::array();
+  for (const BundleRobotType& t : m.robot_types) {
+    types.push_back({{"name", t.name},
+                     {"tick_ns", t.tick_period.count()},
+                     {"recovery", treeJson(t.recovery)},
+                     {"open", t.open},
+                     {"tree", treeJson(t.tree)},
+                     {"tree_sha256", treeJson(t.tree_sha256)}});
+  }
+  json channels = json::array();
+  for (const BundleChannel& c : m.channels) {
+    channels.push_back(
+        {{"index", c.index},
+         {"name", c.name},
+         {"client", c.client},
+         {"server", c.server},
+         {"topics",
+          {{"command", c.command_topic}, {"state", c.state_topic}, {"status", c.status_topic}}},
+         {"command", fieldsJson(c.command)},
+         {"state", fieldsJson(c.state)},
+         {"qos",
+          {{"reliability", c.qos.reliable ? "reliable" : "best_effort"},
+           {"history", "keep_last"},
+           {"depth", c.qos.keep_last},
+           {"durability", c.qos.transient_local ? "transient_local" : "volatile"},
+           {"liveliness_lease_ns", c.qos.liveliness_lease.count()}}}});
+  }
+  json root = {{"canopy_bundle", m.format}, {"compiler", m.compiler},
+               {"sources", sources},        {"hosts", hosts},
+               {"robot_types", types},      {"channels", channels}};
+  return root.dump(2) + "\n";
+}
+
+BundleManifest readManifest(std::string_view text) {
+  using R = ManifestReader;
+  json root = json::parse(text, nullptr, false);
+  if (root.is_discarded()) R::fail("not valid JSON (truncated or corrupted?)");
+  BundleManifest m;
+  const std::int64_t version = R::integer(root, "canopy_bundle", "the manifest");
+  if (version != kBundleFormatVersion) {
+    R::fail(fmt::format("bundle format version {} is not supported (this runtime reads {})",
+                        version, kBundleFormatVersion));
+  }
+  m.format = static_cast<std::uint32_t>(version);
+  m.compiler = R::text(root, "compiler", "the manifest");
+  for (const json& s : R::array(root, "sources", "the manifest")) {
+    m.sources.push_back({R::text(s, "path", "a source"), R::text(s, "sha256", "a source")});
+  }
+  for (const json& h : R::array(root, "hosts", "the manifest")) {
+    BundleHost host;
+    host.name = R::text(h, "name", "a host");
+    const std::string where = "host `" + host.name + "`";
+    host.kind = R::text(h, "kind", where);
+    if (host.kind != "planner" && host.kind != "robot") {
+      R::fail(fmt::format("{}: kind `{}` is neither planner nor robot", where, host.kind));
+    }
+    if (h.contains("robot_type")) host.robot_type = R::text(h, "robot_type", where);
+    host.tick_period = Duration{R::integer(h, "tick_ns", where)};
+    host.tree = R::optionalText(h, "tree", where);
+    host.tree_sha256 = R::optionalText(h, "tree_sha256", where);
+    m.hosts.push_back(std::move(host));
+  }
+  for (const json& t : R::array(root, "robot_types", "the manifest")) {
+    BundleRobotType type;
+    type.name = R::text(t, "name", "a robot type");
+    const std::string where = "robot type `" + type.name + "`";
+    type.tick_period = Duration{R::integer(t, "tick_ns", where)};
+    type.recovery = R::optionalText(t, "recovery", where);
+    type.open = R::boolean(t, "open", where);
+    type.tree = R::optionalText(t, "tree", where);
+    type.tree_sha256 = R::optionalText(t, "tree_sha256", where);
+    m.robot_types.push_back(std::move(type));
+  }
+  for (const json& c : R::array(root, "channels", "the manifest")) {
+    BundleChannel ch;
+    ch.index = static_cast<std::uint32_t>(R::integer(c, "index", "a channel"));
+    const std::string where = fmt::format("channel {}", ch.index);
+    ch.name = R::text(c, "name", where);
+    ch.client = R::text(c, "client", where);
+    ch.server = R::text(c, "server", where);
+    const json& topics = R::at(c, "topics", where);
+    ch.command_topic = R::text(topics, "command", where + " topics");
+    ch.state_topic = R::text(topics, "state", where + " topics");
+    ch.status_topic = R::text(topics, "status", where + " topics");
+    ch.command = R::fields(c, "command", where);
+    ch.state = R::fields(c, "state", where);
+    const json& qos = R::at(c, "qos", where);
+    const std::string at_qos = where + " qos";
+    ch.qos.reliable = R::text(qos, "reliability", at_qos) == "reliable";
+    ch.qos.keep_last = static_cast<std::uint32_t>(R::integer(qos, "depth", at_qos));
+    ch.qos.transient_local = R::text(qos, "durability", at_qos) == "transient_local";
+    ch.qos.liveliness_lease = Duration{R::integer(qos, "liveliness_lease_ns", at_qos)};
+    m.channels.push_back(std::move(ch));
+  }
+  return m;
+}
+
+// ------------------------------------------------------------------ loading
+
+namespace {
+
+std::string readFile(const std::filesystem::path& dir, const std::string& file) {
+  std::ifstream in(dir / file, std::ios::binary);
+  if (!in) throw BundleError(file, "cannot be read (missing?)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return std::move(text).str();
+}
+
+/// Whether the tree's channel slots have the manifest's field types, in order.
+void checkFields(const std::string& file, const TreeSpec& tree, const ChannelSpec& ch,
+                 const char* what, const std::vector<std::int32_t>& slots,
+                 const std::vector<BundleField>& fields) {
+  if (slots.size() != fields.size()) {
+    throw BundleError(file, fmt::format("channel `{}` has {} {} values, the manifest {}", ch.name,
+                                        slots.size(), what, fields.size()));
+  }
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    const SlotSpec& s = tree.blackboard.slots[static_cast<std::size_t>(slots[i])];
+    if (s.type != fields[i].type || s.opaque_type != fields[i].opaque_type) {
+      throw BundleError(file, fmt::format("channel `{}` {} value {} (`{}`) is {}, the manifest "
+                                          "says `{}` is {}",
+                                          ch.name, what, i + 1, s.name, typeName(s.type),
+                                          fields[i].name, typeName(fields[i].type)));
+    }
+  }
+}
+
+/// The tree file's channels must be exactly the manifest's channels of `host`.
+void checkChannels(const std::string& file, const TreeSpec& tree, const BundleManifest& m,
+                   std::string_view host) {
+  std::size_t expected = 0;
+  for (const BundleChannel& c : m.channels) {
+    const bool client = c.client == host;
+    if (!client && c.server != host) continue;
+    ++expected;
+    const ChannelSpec* found = nullptr;
+    for (const ChannelSpec& ch : tree.channels) {
+      if (ch.name == c.name) found = &ch;
+    }
+    if (!found) {
+      throw BundleError(file,
+                        fmt::format("has no channel `{}` (manifest channel {})", c.name, c.index));
+    }
+    const ChannelRole role = client ? ChannelRole::Client : ChannelRole::Server;
+    if (found->role != role) {
+      throw BundleError(file, fmt::format("channel `{}` is a {} here, the manifest says {}", c.name,
+                                          found->role == ChannelRole::Client ? "client" : "server",
+                                          client ? "client" : "server"));
+    }
+    for (const auto& [topic, suffix] :
+         {std::pair{&c.command_topic, "/command"}, std::pair{&c.state_topic, "/state"},
+          std::pair{&c.status_topic, "/status"}}) {
+      if (*topic != c.name + suffix) {
+        throw BundleError(kManifestFile,
+                          fmt::format("channel {} topic `{}` does not match the channel `{}` of {}",
+                                      c.index, *topic, c.name, file));
+      }
+    }
+    checkFields(file, tree, *found, "command", found->command_slots, c.command);
+    checkFields(file, tree, *found, "state", found->state_slots, c.state);
+  }
+  if (tree.channels.size() != expected) {
+    throw BundleError(file, fmt::format("has {} channels, the manifest gives this host {}",
+                                        tree.channels.size(), expected));
+  }
+}
+
+TreeSpec loadTree(const std::filesystem::path& dir, const std::string& file,
+                  const std::string& sha256) {
+  const std::string text = readFile(dir, file);
+  if (sha256Hex(text) != sha256) {
+    throw BundleError(file, "SHA-256 does not match the manifest (edited, truncated or corrupted)");
+  }
+  try {
+    return readTree(text);
+  } catch (const SpecError& e) {
+    throw BundleError(file, e.what());
+  }
+}
+
+void checkHost(const std::string& file, const TreeSpec& tree, std::string_view host,
+               Duration period) {
+  if (tree.host != host) {
+    throw BundleError(file, fmt::format("is the tree of host `{}`, not `{}`", tree.host, host));
+  }
+  if (tree.tick_period != period) {
+    throw BundleError(file, fmt::format("ticks every {} ns, the manifest says {} ns",
+                                        tree.tick_period.count(), period.count()));
+  }
+}
+
+}  // namespace
+
+BundleManifest loadManifest(const std::filesystem::path& dir) {
+  return readManifest(readFile(dir, kManifestFile));
+}
+
+LoadedBundle loadBundle(const std::filesystem::path& dir, std::string_view host) {
+  LoadedBundle out{loadManifest(dir), {}};
+  const BundleHost* h = nullptr;
+  for (const BundleHost& candidate : out.manifest.hosts) {
+    if (candidate.name == host) h = &candidate;
+  }
+  if (!h) throw BundleError(kManifestFile, fmt::format("has no host `{}`", host));
+  if (h->tree.empty()) {
+    throw BundleError(kManifestFile,
+                      fmt::format("host `{}` runs no tree (it serves no channel)", host));
+  }
+  out.tree = loadTree(dir, h->tree, h->tree_sha256);
+  checkHost(h->tree, out.tree, host, h->tick_period);
+  checkChannels(h->tree, out.tree, out.manifest, host);
+  return out;
+}
+
+LoadedBundle loadBundleForRobot(const std::filesystem::path& dir, std::string_view robot_type,
+                                std::string_view robot_name) {
+  LoadedBundle out{loadManifest(dir), {}};
+  const BundleRobotType* t = nullptr;
+  for (const BundleRobotType& candidate : out.manifest.robot_types) {
+    if (candidate.name == robot_type) t = &candidate;
+  }
+  if (!t) throw BundleError(kManifestFile, fmt::format("has no robot type `{}`", robot_type));
+  if (t->tree.empty()) {
+    throw BundleError(kManifestFile,
+                      fmt::format("robot type `{}` has no tree for robots that join", robot_type));
+  }
+  out.tree = loadTree(dir, t->tree, t->tree_sha256);
+  const std::string each = "each_" + std::string(robot_type);
+  checkHost(t->tree, out.tree, each, t->tick_period);
+  checkChannels(t->tree, out.tree, out.manifest, each);
+  out.tree.host = std::string(robot_name);
+  const std::string prefix = "/" + std::string(robot_name);
+  for (ChannelSpec& ch : out.tree.channels) {
+    if (ch.name.starts_with('~')) ch.name = prefix + ch.name.substr(1);
+  }
+  return out;
+}
+
+}  // namespace canopy::runtime
