@@ -83,7 +83,9 @@ std::ostream* openOutput(const std::string& path, std::ofstream& file) {
 int writeBtcppXml(const split::SplitProgram& program, const std::string& dir) {
   std::vector<btcpp::HostDocument> docs = btcpp::exportBtcppXml(program);
   if (dir.empty()) {
-    for (const btcpp::HostDocument& d : docs) std::cout << "<!-- host: " << d.host << " -->\n" << d.xml;
+    for (const btcpp::HostDocument& d : docs) {
+      std::cout << "<!-- host: " << d.host << " -->\n" << d.xml;
+    }
     return 0;
   }
   std::error_code error;

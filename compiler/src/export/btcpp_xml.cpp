@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <optional>
@@ -553,6 +554,7 @@ class HostExporter {
     Scope scope;
     scope.ownInstance = h.kind == split::HostKind::Planner ? root.instance : UINT32_MAX;
     Element body = withLocals(emit(root, scope), scope.ownInstance, scope);
+    if (h.kind == split::HostKind::Planner) body = withGlobals(std::move(body), root, scope);
     Element mainTree{"BehaviorTree", {{"ID", mainId}}, {std::move(body)}, {}};
 
     std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
@@ -1089,6 +1091,73 @@ class HostExporter {
     if (inits.empty()) return body;
     Element seq{"Sequence", {{"_description", "canopy: initialises the tree's variables"}}, {}, {}};
     for (Element& e : inits) seq.children.push_back(std::move(e));
+    seq.children.push_back(std::move(body));
+    return seq;
+  }
+
+  static void globalsIn(const ast::Expr& e, std::vector<const Symbol*>& out) {
+    using ast::ExprKind;
+    switch (e.kind) {
+      case ExprKind::Name: {
+        const Symbol* s = e.as<ast::NameExpr>().symbol;
+        if (s && s->kind == SymbolKind::GlobalVar &&
+            std::find(out.begin(), out.end(), s) == out.end()) {
+          out.push_back(s);
+        }
+        return;
+      }
+      case ExprKind::Member:
+        return globalsIn(*e.as<ast::MemberExpr>().base, out);
+      case ExprKind::Index:
+        globalsIn(*e.as<ast::IndexExpr>().base, out);
+        return globalsIn(*e.as<ast::IndexExpr>().index, out);
+      case ExprKind::Call:
+        for (const ast::Arg& a : e.as<ast::CallExpr>().args) globalsIn(*a.value, out);
+        return;
+      case ExprKind::Unary:
+        return globalsIn(*e.as<ast::UnaryExpr>().operand, out);
+      case ExprKind::Binary:
+        globalsIn(*e.as<ast::BinaryExpr>().lhs, out);
+        return globalsIn(*e.as<ast::BinaryExpr>().rhs, out);
+      case ExprKind::Array:
+        for (const ast::ExprPtr& el : e.as<ast::ArrayLit>().elements) globalsIn(*el, out);
+        return;
+      default:
+        return;
+    }
+  }
+
+  /// The planner's globals the tree uses, initialised when it starts. The
+  /// split IR lists no globals, so the ones the tree names are found here,
+  /// in preorder.
+  Element withGlobals(Element body, const Node& root, const Scope& scope) {
+    std::vector<const Symbol*> globals;
+    split::forEachNode(root, [&](const Node& n) {
+      for (const PortBinding& a : n.args) {
+        if (a.value) globalsIn(*a.value, globals);
+      }
+      if (n.expr) globalsIn(*n.expr, globals);
+      if (n.assignTarget) globalsIn(*n.assignTarget, globals);
+      if (n.channel >= 0) {
+        const split::Channel& c = program_.channels.at(static_cast<size_t>(n.channel));
+        for (const split::Field& f : c.command) {
+          if (f.source) globalsIn(*f.source, globals);
+        }
+        for (const split::Field& f : c.state) {
+          if (f.source) globalsIn(*f.source, globals);
+        }
+      }
+    });
+    Element seq{
+        "Sequence", {{"_description", "canopy: initialises the planner's globals"}}, {}, {}};
+    for (const Symbol* g : globals) {
+      if (!g->var || !g->var->init) continue;
+      ast::NameExpr target;
+      target.name = g->name;
+      target.symbol = g;
+      seq.children.push_back(assignment(target, *g->var->init, Context{0, scope}));
+    }
+    if (seq.children.empty()) return body;
     seq.children.push_back(std::move(body));
     return seq;
   }
