@@ -361,7 +361,8 @@ std::string join(const std::vector<std::string>& lines) {
 // ------------------------------------------------------------ the programs
 
 /// `examples/*/*.task` (as tests/examples checks them; programs further down
-/// need node manifests built with them) and `tests/golden/split/*.task`.
+/// need node manifests built with them), `tests/golden/split/*.task`, and
+/// the exporter's own goldens, whose expressions need escaping.
 std::vector<std::filesystem::path> programs() {
   namespace fs = std::filesystem;
   std::vector<fs::path> out;
@@ -375,6 +376,7 @@ std::vector<std::filesystem::path> programs() {
     if (e.is_directory()) tasksIn(e.path());
   }
   tasksIn(source / "tests" / "golden" / "split");
+  tasksIn(source / "tests" / "golden" / "btcpp-xml");
   std::sort(out.begin(), out.end());
   return out;
 }
