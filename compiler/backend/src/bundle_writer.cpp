@@ -14,10 +14,14 @@ namespace canopy::backend {
 namespace {
 
 runtime::BundleField field(const split::Field& f, SourceRange at) {
+  if (f.type.kind == TypeKind::Opaque) {
+    throw LoweringError(at, fmt::format("unsupported in this version: `{}: {}` would cross hosts, "
+                                        "but the runtime's channels cannot carry opaque values",
+                                        f.name, f.type.str()));
+  }
   runtime::BundleField out;
   out.name = f.name;
   out.type = runtimeType(f.type, at);
-  if (f.type.kind == TypeKind::Opaque) out.opaque_type = f.type.name;
   return out;
 }
 

@@ -30,6 +30,8 @@ const split::PortBinding* findArg(const Node& n, const char* port) {
   for (const split::PortBinding& a : n.args) {
     if (a.port == port && a.value) return &a;
   }
+  // A control node's one argument may be written positionally: `timeout(2min)`, `retry(3)`.
+  if (n.args.size() == 1 && n.args[0].port.empty() && n.args[0].value) return &n.args[0];
   return nullptr;
 }
 

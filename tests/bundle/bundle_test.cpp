@@ -1,0 +1,322 @@
+// The bundle end to end: every example and split golden case compiles to a bundle whose hosts
+// load, instantiate and tick; bundles round-trip and are deterministic; corrupted bundles are
+// rejected with an error naming the file and the problem.
+
+#include "canopy/runtime/bundle.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "canopy/backend/bundle_writer.h"
+#include "canopy/compiler/sema.h"
+#include "canopy/runtime/clock.h"
+#include "canopy/runtime/registry.h"
+#include "canopy/runtime/remote_channel.h"
+#include "canopy/runtime/tree.h"
+#include "canopy/runtime/tree_format.h"
+
+namespace canopy {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace canopy::runtime;
+
+/// Programs that use what this version cannot lower, and the reason reported.
+std::string unsupportedReason(const std::string& name) {
+  if (name == "for_each" || name == "fleet-join") return "unsupported in this version: `for each`";
+  if (name == "eq1_whole_subtree") return "the runtime's channels cannot carry opaque values";
+  return {};
+}
+bool isUnsupported(const std::string& name) {
+  return !unsupportedReason(name).empty();
+}
+
+std::vector<fs::path> programs() {
+  std::vector<fs::path> out;
+  const fs::path root = CANOPY_SOURCE_DIR;
+  for (const auto& dir : fs::directory_iterator(root / "examples")) {
+    for (const auto& f : fs::directory_iterator(dir.path())) {
+      if (f.path().extension() == ".task") out.push_back(f.path());
+    }
+  }
+  for (const auto& f : fs::directory_iterator(root / "tests/golden/split")) {
+    if (f.path().extension() == ".task") out.push_back(f.path());
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
+struct Compiled {
+  std::unique_ptr<Compilation> compilation;
+  backend::Bundle bundle;
+};
+
+Compiled compile(const fs::path& path) {
+  Compiled c{std::make_unique<Compilation>(), {}};
+  EXPECT_TRUE(c.compilation->parseFile(path.string()));
+  c.compilation->check();
+  const split::SplitProgram* program = c.compilation->split();
+  EXPECT_TRUE(program) << path;
+  if (program) c.bundle = backend::buildBundle(*c.compilation, *program);
+  return c;
+}
+
+fs::path tempDir(const std::string& name) {
+  fs::path dir = fs::temp_directory_path() / ("canopy_bundle_test_" + name);
+  fs::remove_all(dir);
+  return dir;
+}
+
+std::string readAll(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// Test doubles for every action and condition the program declares (std.nav's among them),
+/// with the declared ports: actions run one tick then succeed, conditions are false.
+class DoubleAction final : public StatefulActionNode {
+ public:
+  explicit DoubleAction(const NodeContext&) {}
+  NodeStatus onStart() override { return NodeStatus::Running; }
+  NodeStatus onRunning() override { return NodeStatus::Success; }
+  void onHalted() override {}
+};
+class DoubleCondition final : public ConditionNode {
+ public:
+  explicit DoubleCondition(const NodeContext&) {}
+  bool check() override { return false; }
+};
+
+/// The doubles' ports are read off the tree (a slot's type, or a constant's), so the registry
+/// accepts exactly the bindings the compiler made; the role comes from the declaration.
+void registerDoubles(const Program& program, const TreeSpec& tree, NodeRegistry& registry) {
+  for (const NodeSpec& n : tree.nodes) {
+    if (n.kind != NodeKind::UserNode || registry.find(n.user_type)) continue;
+    auto symbol = program.globals.find(n.user_type);
+    ASSERT_NE(symbol, program.globals.end()) << n.user_type;
+    NodeTypeInfo info;
+    info.name = n.user_type;
+    info.role =
+        symbol->second->kind == SymbolKind::Condition ? NodeRole::Condition : NodeRole::Action;
+    info.stateful = info.role == NodeRole::Action;
+    for (const runtime::PortBinding& b : n.ports) {
+      PortInfo port;
+      port.name = b.port;
+      if (b.slot >= 0) {
+        const SlotSpec& slot = tree.blackboard.slots[static_cast<size_t>(b.slot)];
+        port.direction = PortDirection::InOut;
+        port.type = slot.type;
+        port.opaque_type = slot.opaque_type;
+      } else {
+        port.type = *b.constant.type();
+      }
+      info.ports.push_back(std::move(port));
+    }
+    if (info.role == NodeRole::Condition) {
+      info.factory = [](const NodeContext& ctx) { return std::make_unique<DoubleCondition>(ctx); };
+    } else {
+      info.factory = [](const NodeContext& ctx) { return std::make_unique<DoubleAction>(ctx); };
+    }
+    registry.add(std::move(info));
+  }
+}
+
+std::string writeAndLoadError(const fs::path& dir, const std::string& host) {
+  try {
+    loadBundle(dir, host);
+  } catch (const BundleError& e) {
+    return e.what();
+  }
+  return "loaded";
+}
+
+class EveryProgram : public ::testing::TestWithParam<fs::path> {};
+
+TEST_P(EveryProgram, CompilesLoadsAndTicks) {
+  const fs::path path = GetParam();
+  const std::string name = path.stem().string();
+  Compiled c = compile(path);
+  if (isUnsupported(name)) {
+    ASSERT_FALSE(c.bundle.problems.empty());
+    EXPECT_NE(std::string(c.bundle.problems[0].what()).find(unsupportedReason(name)),
+              std::string::npos)
+        << c.bundle.problems[0].what();
+    EXPECT_TRUE(c.bundle.files.empty());
+    return;
+  }
+  ASSERT_TRUE(c.bundle.problems.empty())
+      << backend::describeProblems(c.bundle, c.compilation->sources());
+  const fs::path dir = tempDir(name);
+  ASSERT_EQ(backend::writeBundle(c.bundle, dir.string()), "");
+
+  const BundleManifest manifest = loadManifest(dir);
+  EXPECT_EQ(writeManifest(manifest), readAll(dir / "manifest.json")) << "manifest round trip";
+  std::vector<std::unique_ptr<InProcessActionChannel>> channels;
+  ChannelDirectory directory;
+  for (const BundleChannel& ch : manifest.channels) {
+    channels.push_back(std::make_unique<InProcessActionChannel>());
+    directory.addClient(ch.name, channels.back()->client());
+    directory.addServer(ch.name, channels.back()->server());
+  }
+  int loaded = 0;
+  for (const BundleHost& h : manifest.hosts) {
+    if (h.tree.empty()) continue;
+    ++loaded;
+    LoadedBundle b = loadBundle(dir, h.name);
+    EXPECT_EQ(writeTree(b.tree), readAll(dir / h.tree)) << h.tree << " round trip";
+    NodeRegistry registry;
+    registerDoubles(*c.compilation->program(), b.tree, registry);
+    MockClock clock;
+    TreeOptions options;
+    options.registry = &registry;
+    options.clock = &clock;
+    options.channels = &directory;
+    options.on_diagnostic = [&](const RuntimeDiagnostic& d) {
+      ADD_FAILURE() << h.name << " " << d.path << ": " << d.message;
+    };
+    Tree tree(b.tree, options);
+    for (int i = 0; i < 5; ++i) {
+      tree.tickOnce();
+      clock.advance(b.tree.tick_period);
+    }
+    EXPECT_EQ(tree.tickCount(), 5u);
+  }
+  EXPECT_GT(loaded, 0);
+}
+
+INSTANTIATE_TEST_SUITE_P(Bundle, EveryProgram, ::testing::ValuesIn(programs()),
+                         [](const auto& param) {
+                           std::string n = param.param.parent_path().filename().string() + "_" +
+                                           param.param.stem().string();
+                           for (char& ch : n) {
+                             if (!std::isalnum(static_cast<unsigned char>(ch))) ch = '_';
+                           }
+                           return n;
+                         });
+
+TEST(Bundle, CompilingTwiceGivesTheSameBytes) {
+  for (const fs::path& p : programs()) {
+    if (isUnsupported(p.stem().string())) continue;
+    EXPECT_EQ(compile(p).bundle.files, compile(p).bundle.files) << p;
+  }
+}
+
+TEST(Bundle, PatrolHasTheExpectedLayout) {
+  Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task");
+  std::vector<std::string> files;
+  for (const auto& [f, text] : c.bundle.files) files.push_back(f);
+  EXPECT_EQ(files, (std::vector<std::string>{"hosts/r1.tree", "hosts/r2.tree", "hosts/r3.tree",
+                                             "hosts/tpu.tree", "manifest.json"}));
+  const BundleManifest m = readManifest(c.bundle.files.at("manifest.json"));
+  ASSERT_EQ(m.channels.size(), 3u);
+  EXPECT_EQ(m.channels[0].command_topic, "/r1/navigate/command");
+  EXPECT_EQ(m.channels[0].client, "tpu");
+  EXPECT_EQ(m.channels[0].server, "r1");
+  ASSERT_EQ(m.channels[0].command.size(), 1u);
+  EXPECT_EQ(m.channels[0].command[0].type, (ValueType{BaseType::Pose2D, false}));
+  EXPECT_EQ(m.channels[0].qos.liveliness_lease, std::chrono::seconds(2));
+  ASSERT_EQ(m.hosts.size(), 4u);
+  EXPECT_EQ(m.hosts[1].tick_period, std::chrono::milliseconds(50));
+  EXPECT_EQ(m.hosts[0].tick_period, std::chrono::milliseconds(100));
+  ASSERT_EQ(m.robot_types.size(), 1u);
+  EXPECT_EQ(m.robot_types[0].recovery, "Recover");
+  const std::string root = (fs::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task").string();
+  auto source = std::find_if(m.sources.begin(), m.sources.end(),
+                             [&](const BundleSource& s) { return s.path == root; });
+  ASSERT_NE(source, m.sources.end());
+  EXPECT_EQ(m.sources.size(), 3u);  // std.core, std.nav and the program
+  EXPECT_EQ(source->sha256,
+            sha256Hex(readAll(fs::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task")));
+}
+
+TEST(Bundle, Sha256MatchesTheStandardVectors) {
+  EXPECT_EQ(sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(sha256Hex(std::string(1000, 'a')),
+            "41edece42d63e8d9bf515a9ba6932e1c20cbc9f5a5d134645adb5db1b9737ea3");
+}
+
+class Corruption : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task");
+    dir_ = tempDir("corrupt");
+    ASSERT_EQ(backend::writeBundle(c.bundle, dir_.string()), "");
+    ASSERT_EQ(writeAndLoadError(dir_, "r1"), "loaded");
+  }
+  void edit(const std::string& file, const std::string& from, const std::string& to) {
+    std::string text = readAll(dir_ / file);
+    const size_t at = text.find(from);
+    ASSERT_NE(at, std::string::npos);
+    text.replace(at, from.size(), to);
+    std::ofstream(dir_ / file, std::ios::binary) << text;
+  }
+  fs::path dir_;
+};
+
+TEST_F(Corruption, TruncatedTreeFile) {
+  const std::string text = readAll(dir_ / "hosts/r1.tree");
+  std::ofstream(dir_ / "hosts/r1.tree", std::ios::binary) << text.substr(0, text.size() / 2);
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "hosts/r1.tree: SHA-256 does not match the manifest (edited, truncated or corrupted)");
+}
+
+TEST_F(Corruption, TruncatedManifest) {
+  const std::string text = readAll(dir_ / "manifest.json");
+  std::ofstream(dir_ / "manifest.json", std::ios::binary) << text.substr(0, text.size() / 2);
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "manifest.json: not valid JSON (truncated or corrupted?)");
+}
+
+TEST_F(Corruption, FlippedByte) {
+  std::string text = readAll(dir_ / "hosts/r1.tree");
+  text[text.size() / 3] ^= 0x20;
+  std::ofstream(dir_ / "hosts/r1.tree", std::ios::binary) << text;
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "hosts/r1.tree: SHA-256 does not match the manifest (edited, truncated or corrupted)");
+}
+
+TEST_F(Corruption, BumpedVersion) {
+  edit("manifest.json", "\"canopy_bundle\": 1", "\"canopy_bundle\": 2");
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "manifest.json: bundle format version 2 is not supported (this runtime reads 1)");
+}
+
+TEST_F(Corruption, TopicEditedInTheManifestOnly) {
+  edit("manifest.json", "\"command\": \"/r1/navigate/command\"",
+       "\"command\": \"/r1/navigate2/command\"");
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "manifest.json: channel 1 topic `/r1/navigate2/command` does not match the channel "
+            "`/r1/navigate` of hosts/r1.tree");
+}
+
+TEST_F(Corruption, ChannelRenamedInTheManifestOnly) {
+  edit("manifest.json", "\"name\": \"/r1/navigate\"", "\"name\": \"/r1/go\"");
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "hosts/r1.tree: has no channel `/r1/go` (manifest channel 1)");
+}
+
+TEST_F(Corruption, FieldTypeEditedInTheManifestOnly) {
+  edit("manifest.json", "\"type\": \"pose\"", "\"type\": \"float\"");
+  EXPECT_EQ(writeAndLoadError(dir_, "tpu"),
+            "hosts/tpu.tree: channel `/r1/navigate` command value 1 (`a1.goal`) is pose, the "
+            "manifest says `goal` is float");
+}
+
+TEST_F(Corruption, DeletedHostFile) {
+  fs::remove(dir_ / "hosts/r2.tree");
+  EXPECT_EQ(writeAndLoadError(dir_, "r2"), "hosts/r2.tree: cannot be read (missing?)");
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"), "loaded");
+}
+
+TEST_F(Corruption, UnknownHost) {
+  EXPECT_EQ(writeAndLoadError(dir_, "r9"), "manifest.json: has no host `r9`");
+}
+
+}  // namespace
+}  // namespace canopy
