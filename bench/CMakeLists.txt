@@ -1,4 +1,4 @@
-foreach(dir frontend engine)
+foreach(dir frontend engine compile)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

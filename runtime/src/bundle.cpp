@@ -6,7 +6,6 @@
 #include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 
 #include "canopy/runtime/tree_format.h"
 
@@ -280,11 +279,15 @@ BundleManifest readManifest(std::string_view text) {
 namespace {
 
 std::string readFile(const std::filesystem::path& dir, const std::string& file) {
-  std::ifstream in(dir / file, std::ios::binary);
+  std::ifstream in(dir / file, std::ios::binary | std::ios::ate);
   if (!in) throw BundleError(file, "cannot be read (missing?)");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return std::move(text).str();
+  // One read into a buffer of the file's size: a stringstream copies a tree file twice.
+  std::string text(static_cast<std::size_t>(in.tellg()), '\0');
+  in.seekg(0);
+  if (!in.read(text.data(), static_cast<std::streamsize>(text.size()))) {
+    throw BundleError(file, "cannot be read");
+  }
+  return text;
 }
 
 /// Whether the tree's channel slots have the manifest's field types, in order.

@@ -1,0 +1,171 @@
+// Compile-to-bundle benchmark: a fleet of 100 robots whose planner tree has about 10,000
+// nodes. Each measurement runs in a fresh process (this program re-executes itself), so
+// allocator and cache state do not carry over; the median of the runs is reported.
+//
+//   compile_bench [RUNS]                      generate, then RUNS compiles and RUNS loads
+//   compile_bench --compile FILE DIR          one compile to a bundle: "<ns> <peak RSS KiB>"
+//   compile_bench --load DIR HOST             one process: "<first ns> <warm median ns> <nodes>"
+
+#include <fmt/format.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "canopy/backend/bundle_writer.h"
+#include "canopy/runtime/bundle.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr int kRobots = 100;
+constexpr int kTalliesPerRobot = 14;  // 7 planner nodes each: ~10,000 nodes in all
+
+std::string generate() {
+  std::string out =
+      "import std.nav;\n\nfleet {\n  planner tpu { tick = 100ms; }\n"
+      "  robot type Turtle { tick = 50ms; }\n  robot ";
+  for (int r = 1; r <= kRobots; ++r) out += fmt::format("{}r{}", r > 1 ? ", " : "", r);
+  out +=
+      ": Turtle;\n}\n\nvar count: int = 0;\n\n"
+      "/// Planner-side bookkeeping between two robot actions.\n"
+      "tree Tally(k: int) {\n  sequence {\n    check count >= 0;\n"
+      "    count = (count + k) % 1000;\n    fallback {\n      check count < 500;\n"
+      "      AlwaysSuccess();\n    }\n  }\n}\n\n"
+      "tree main() {\n  parallel all {\n";
+  for (int r = 1; r <= kRobots; ++r) {
+    out += "    sequence {\n";
+    for (int t = 0; t < kTalliesPerRobot; ++t) out += fmt::format("      Tally(k = {});\n", r + t);
+    out += fmt::format("      r{}.Spin(angle = 0.5);\n    }}\n", r);
+  }
+  out += "  }\n}\n";
+  return out;
+}
+
+long peakRssKiB() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return u.ru_maxrss;
+}
+
+int compileOnce(const std::string& file, const std::string& dir) {
+  const auto start = Clock::now();
+  canopy::Compilation c;
+  if (!c.parseFile(file)) return 2;
+  c.check();
+  const canopy::split::SplitProgram* program = c.split();
+  if (!program) return 1;
+  canopy::backend::Bundle bundle = canopy::backend::buildBundle(c, *program);
+  if (!bundle.problems.empty()) {
+    std::fputs(canopy::backend::describeProblems(bundle, c.sources()).c_str(), stderr);
+    return 1;
+  }
+  if (!canopy::backend::writeBundle(bundle, dir).empty()) return 2;
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start);
+  std::printf("%lld %ld\n", static_cast<long long>(ns.count()), peakRssKiB());
+  return 0;
+}
+
+int loadOnce(const std::string& dir, const std::string& host) {
+  auto time = [&] {
+    const auto start = Clock::now();
+    canopy::runtime::LoadedBundle b = canopy::runtime::loadBundle(dir, host);
+    const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start);
+    return std::pair{ns.count(), b.tree.nodes.size()};
+  };
+  const auto [first, nodes] = time();
+  std::vector<long long> warm;
+  for (int i = 0; i < 20; ++i) warm.push_back(time().first);
+  std::sort(warm.begin(), warm.end());
+  std::printf("%lld %lld %zu\n", static_cast<long long>(first), warm[warm.size() / 2], nodes);
+  return 0;
+}
+
+/// Runs this program with `args` in a fresh process and returns its standard output.
+std::string runChild(const std::vector<std::string>& args) {
+  int fds[2];
+  if (pipe(fds) != 0) return {};
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(fds[1], 1);
+    close(fds[0]);
+    close(fds[1]);
+    std::vector<char*> argv;
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv("/proc/self/exe", argv.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  std::string out;
+  char buffer[256];
+  ssize_t n = 0;
+  while ((n = read(fds[0], buffer, sizeof buffer)) > 0) out.append(buffer, static_cast<size_t>(n));
+  close(fds[0]);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return out;
+}
+
+template <class T>
+T median(std::vector<T> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc == 4 && std::string(argv[1]) == "--compile") return compileOnce(argv[2], argv[3]);
+  if (argc == 4 && std::string(argv[1]) == "--load") return loadOnce(argv[2], argv[3]);
+  const int runs = argc > 1 ? std::max(5, std::atoi(argv[1])) : 7;
+  const fs::path work = fs::temp_directory_path() / "canopy_compile_bench";
+  fs::remove_all(work);
+  fs::create_directories(work);
+  const std::string file = (work / "fleet.task").string();
+  const std::string text = generate();
+  std::ofstream(file) << text;
+  const std::string dir = (work / "bundle").string();
+  std::vector<double> ms, rss;
+  for (int i = 0; i < runs; ++i) {
+    long long ns = 0;
+    long kib = 0;
+    if (std::sscanf(runChild({argv[0], "--compile", file, dir}).c_str(), "%lld %ld", &ns, &kib) !=
+        2) {
+      std::fprintf(stderr, "compile failed\n");
+      return 1;
+    }
+    ms.push_back(static_cast<double>(ns) / 1e6);
+    rss.push_back(static_cast<double>(kib) / 1024.0);
+  }
+  std::vector<double> first, warm;
+  size_t nodes = 0;
+  for (int i = 0; i < runs; ++i) {
+    long long f = 0, w = 0;
+    if (std::sscanf(runChild({argv[0], "--load", dir, "tpu"}).c_str(), "%lld %lld %zu", &f, &w,
+                    &nodes) != 3) {
+      std::fprintf(stderr, "load failed\n");
+      return 1;
+    }
+    first.push_back(static_cast<double>(f) / 1e6);
+    warm.push_back(static_cast<double>(w) / 1e6);
+  }
+  const auto treeBytes = fs::file_size(work / "bundle/hosts/tpu.tree");
+  std::printf("program: %d robots, %zu lines; planner tree: %zu nodes, %ju bytes\n", kRobots,
+              static_cast<size_t>(std::count(text.begin(), text.end(), '\n')), nodes,
+              static_cast<uintmax_t>(treeBytes));
+  std::printf("compile to bundle (median of %d fresh processes): %.1f ms, peak RSS %.1f MiB\n",
+              runs, median(ms), median(rss));
+  std::printf("load planner tree: first in process %.2f ms, warm %.2f ms (medians of %d)\n",
+              median(first), median(warm), runs);
+  return 0;
+}
