@@ -30,7 +30,7 @@ target_link_libraries(canopy_runtime
 target_compile_features(canopy_runtime PUBLIC cxx_std_20)
 # A shared library's calls between its own functions would otherwise go through the PLT (ELF
 # interposition), which blocks inlining on the tick path: measured 24 -> see
-# docs/performance-engine.md.
+# docs/performance.md.
 target_compile_options(canopy_runtime PRIVATE -fno-semantic-interposition)
 
 # Scripted leaves for the engine's own tests and the conformance suite; not installed.

@@ -1,4 +1,4 @@
-// Engine benchmarks: the shapes BehaviorTree.CPP 4.10.0 was measured on (docs/performance-engine.md
+// Engine benchmarks: the shapes BehaviorTree.CPP 4.10.0 was measured on (docs/performance.md
 // has the comparison). Run on demand, in Release:
 //   canopy_engine_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 // "per_node" counters are seconds per child / node / leaf tick (printed with an n prefix for ns).
