@@ -988,6 +988,10 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
           s == NodeStatus::Success ? ReplyKind::Succeeded : ReplyKind::Failed, stateValues()});
       n.cursor = 0;
       resetNode(child);
+      // The finished goal's status is the server's for this tick, so that a
+      // robot's Fallback(task_server, recovery) runs its recovery when the task
+      // fails (the paper's eq. 3). Waiting for a goal is RUNNING.
+      return s == NodeStatus::Success ? NodeStatus::Success : NodeStatus::Failure;
     }
   }
   return NodeStatus::Running;

@@ -139,7 +139,7 @@ TEST(RemoteChannel, ClientAndServerTreesRunAGoalToCompletion) {
   EXPECT_EQ(server.tickOnce(), S::Running);    // accepted, drive running
   EXPECT_EQ(server.blackboard().get<Pose2D>("target"), (Pose2D{5, 0, 0}));
   EXPECT_EQ(client.tickOnce(), S::Running);  // accepted
-  EXPECT_EQ(server.tickOnce(), S::Running);  // drive done, arrive done, replied
+  EXPECT_EQ(server.tickOnce(), S::Success);  // drive done, arrive done, replied: the goal's result
   EXPECT_EQ(client.tickOnce(), S::Success);
   EXPECT_EQ(client.blackboard().get<Pose2D>("reached"), (Pose2D{5, 0, 0}));
 
@@ -150,6 +150,41 @@ TEST(RemoteChannel, ClientAndServerTreesRunAGoalToCompletion) {
   server.tickOnce();
   EXPECT_EQ(countersOf(server, "serve/navigate/drive").halts, 1);
   EXPECT_EQ(server.status(server.find("serve/navigate")), S::Idle);
+}
+
+// The paper's eq. 3: a robot's root is Fallback(task_server, recovery), so a
+// failed goal, reported to the client, also runs the robot's recovery.
+TEST(RemoteChannel, AFailedGoalRunsTheRobotsRecovery) {
+  EngineFixture f;
+  InProcessActionChannel channel;
+  ChannelDirectory directory;
+  directory.addClient("/r1/nav", channel.client());
+  directory.addServer("/r1/nav", channel.server());
+  TreeBuilder planner("planner");
+  planner.channel("/r1/nav", ChannelRole::Client, {}, {});
+  planner.actionClient("root", "/r1/nav");
+  TreeBuilder robot("robot1");
+  robot.channel("/r1/nav", ChannelRole::Server, {}, {});
+  robot.fallback("root")
+      .serverRoot("serve", "/r1/nav")
+      .user("drive", "ScriptedAction", {{"script", "\"RF\""}})
+      .user("recover", "ScriptedAction", {{"script", "\"RS\""}})
+      .end();
+  TreeOptions options;
+  options.registry = &f.registry;
+  options.clock = &f.clock;
+  options.channels = &directory;
+  Tree client(planner.build(), options);
+  Tree server(robot.build(), options);
+
+  EXPECT_EQ(client.tickOnce(), S::Running);  // goal sent
+  EXPECT_EQ(server.tickOnce(), S::Running);  // accepted, drive running
+  EXPECT_EQ(countersOf(server, "root/recover").ticks, 0);
+  EXPECT_EQ(server.tickOnce(), S::Running);  // drive failed: Failed sent, recovery started
+  EXPECT_EQ(countersOf(server, "root/recover").ticks, 1);
+  EXPECT_EQ(client.tickOnce(), S::Failure);  // the planner sees the failure at once
+  EXPECT_EQ(server.tickOnce(), S::Success);  // recovery done
+  EXPECT_EQ(server.tickOnce(), S::Running);  // serving again, waiting for a goal
 }
 
 TEST(RemoteChannel, MalformedGoalsAreRejectedAndReported) {

@@ -259,10 +259,20 @@ void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
     case split::NodeKind::ActionServer:
       return lowerServer(n, siblings);
     case split::NodeKind::ServerSet: {
-      // Every server always returns RUNNING, so ParallelAll keeps ticking all of them.
-      const std::uint32_t i = open(NodeKind::ParallelAll, "servers", siblings, n.doc);
-      spec_.nodes[i].count = 1;
-      lowerChildren(n);
+      // A server returns its goal's result for one tick, then waits again
+      // (RUNNING). KeepRunningUntilFailure turns a success back into serving,
+      // and the first failed goal fails the Parallel, halting the others, so
+      // the robot's recovery runs as it does for a single server (eq. 3).
+      const std::uint32_t i = open(NodeKind::Parallel, "servers", siblings, n.doc);
+      spec_.nodes[i].count = -1;
+      spec_.nodes[i].count2 = 1;
+      std::set<std::string> servers;
+      for (const split::NodePtr& c : n.children) {
+        const std::uint32_t keep = open(NodeKind::KeepRunningUntilFailure, "serve", servers, {});
+        std::set<std::string> inner;
+        lower(*c, inner);
+        close(keep);
+      }
       return close(i);
     }
   }
