@@ -50,14 +50,18 @@ fi
 echo "fuzz: ${#regressions[@]} regression inputs replayed under the sanitizers"
 cp "${regressions[@]}" "$seeds/"
 
+# libFuzzer prints a line per new input; keep it in a log, show its end.
 status=0
 "$build/tests/fuzz/frontend_fuzzer" "$corpus" "$seeds" \
   -dict="$root/tests/fuzz/task.dict" -max_total_time="$seconds" -max_len=65536 -timeout=5 \
-  -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/" || status=$?
+  -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/" \
+  >"$build/fuzz.log" 2>&1 || status=$?
+grep -E '^stat::(number_of_executed_units|peak_rss_mb|new_units_added)' "$build/fuzz.log" || true
 
 found=$(find "$artifacts" -type f)
 if [[ $status -ne 0 || -n $found ]]; then
-  echo "fuzz: FAILED (libFuzzer exit status $status)" >&2
+  tail -n 60 "$build/fuzz.log" >&2
+  echo "fuzz: FAILED (libFuzzer exit status $status; full log: $build/fuzz.log)" >&2
   for f in $found; do echo "fuzz: reproducer: $f" >&2; done
   exit 1
 fi
