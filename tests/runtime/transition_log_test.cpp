@@ -108,12 +108,25 @@ TEST(TransitionLog, MergesHostsByTimeAndRejectsDamagedFiles) {
   std::filesystem::remove(pb);
 }
 
-TEST(RemoteChannel, ClientAndServerTreesRunAGoalToCompletion) {
-  EngineFixture f;
+/// Two trees in one process joined by the in-process channel `/r1/nav`.
+struct LinkedTrees : EngineFixture {
   InProcessActionChannel channel;
   ChannelDirectory directory;
-  directory.addClient("/r1/nav", channel.client());
-  directory.addServer("/r1/nav", channel.server());
+  LinkedTrees() {
+    directory.addClient("/r1/nav", channel.client());
+    directory.addServer("/r1/nav", channel.server());
+  }
+  TreeOptions options() {
+    TreeOptions o;
+    o.registry = &registry;
+    o.clock = &clock;
+    o.channels = &directory;
+    return o;
+  }
+};
+
+TEST(RemoteChannel, ClientAndServerTreesRunAGoalToCompletion) {
+  LinkedTrees f;
 
   TreeBuilder planner("planner");
   planner.slot("goal", Pose2D{5, 0, 0}).slot("reached", Pose2D{});
@@ -127,12 +140,8 @@ TEST(RemoteChannel, ClientAndServerTreesRunAGoalToCompletion) {
       .user("drive", "ScriptedAction", {{"script", "\"RS\""}})
       .script("arrive", "load target; store pose")
       .end();
-  TreeOptions options;
-  options.registry = &f.registry;
-  options.clock = &f.clock;
-  options.channels = &directory;
-  Tree client(planner.build(), options);
-  Tree server(robot.build(), options);
+  Tree client(planner.build(), f.options());
+  Tree server(robot.build(), f.options());
 
   EXPECT_EQ(client.tickOnce(), S::Running);    // goal sent
   EXPECT_TRUE(server.wakeSignal().consume());  // the arrival woke the server
@@ -155,11 +164,7 @@ TEST(RemoteChannel, ClientAndServerTreesRunAGoalToCompletion) {
 // The paper's eq. 3: a robot's root is Fallback(task_server, recovery), so a
 // failed goal, reported to the client, also runs the robot's recovery.
 TEST(RemoteChannel, AFailedGoalRunsTheRobotsRecovery) {
-  EngineFixture f;
-  InProcessActionChannel channel;
-  ChannelDirectory directory;
-  directory.addClient("/r1/nav", channel.client());
-  directory.addServer("/r1/nav", channel.server());
+  LinkedTrees f;
   TreeBuilder planner("planner");
   planner.channel("/r1/nav", ChannelRole::Client, {}, {});
   planner.actionClient("root", "/r1/nav");
@@ -170,12 +175,8 @@ TEST(RemoteChannel, AFailedGoalRunsTheRobotsRecovery) {
       .user("drive", "ScriptedAction", {{"script", "\"RF\""}})
       .user("recover", "ScriptedAction", {{"script", "\"RS\""}})
       .end();
-  TreeOptions options;
-  options.registry = &f.registry;
-  options.clock = &f.clock;
-  options.channels = &directory;
-  Tree client(planner.build(), options);
-  Tree server(robot.build(), options);
+  Tree client(planner.build(), f.options());
+  Tree server(robot.build(), f.options());
 
   EXPECT_EQ(client.tickOnce(), S::Running);  // goal sent
   EXPECT_EQ(server.tickOnce(), S::Running);  // accepted, drive running
