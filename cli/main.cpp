@@ -15,9 +15,11 @@ trees they run — into one executable tree per host, split at every place
 where a subtree runs on another host, and runs them over DDS.
 
 Start here:
-  canopy check examples/patrol/patrol.task        report every error
-  canopy compile --emit=ast examples/patrol/patrol.task
-  canopy help SUBCOMMAND                          what a subcommand does)";
+  canopy check examples/patrol/patrol.task                 report every error
+  canopy compile --emit=split examples/patrol/patrol.task  one tree per host
+  canopy graph examples/patrol/patrol.task -o patrol.svg   the same as a picture
+  canopy compile examples/patrol/patrol.task -o patrol/    the bundle agents run
+  canopy help SUBCOMMAND                                   what a subcommand does)";
 
 struct Args {
   int argc;
