@@ -108,6 +108,20 @@ TEST(DdsProtocol, GoalIsAcceptedAndSucceedsWithTheServersState) {
   for (ReplyKind k : seen) EXPECT_NE(k, ReplyKind::Failed);
 }
 
+// Every goal is a new instance of the keyed status topic: a channel must keep
+// serving past Fast DDS's default limit of 10 instances.
+TEST(DdsProtocol, AChannelServesManyGoalsInARow) {
+  auto peer = server(110, "S");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(110);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  for (std::uint64_t goal = 1; goal <= 40; ++goal) {
+    c.start(goal);
+    ASSERT_TRUE(endsWith(c.until(goal, ReplyKind::Succeeded), ReplyKind::Succeeded))
+        << "goal " << goal;
+  }
+}
+
 TEST(DdsProtocol, AGoalOfTheWrongTypeIsRejected) {
   auto peer = server(102, "S");
   ASSERT_TRUE(peer.waitForLine("ready", kMatch));

@@ -41,8 +41,16 @@ eprosima::fastrtps::Duration_t toDds(std::chrono::milliseconds ms) {
   return eprosima::fastrtps::Duration_t(static_cast<double>(ms.count()) / 1000.0);
 }
 
+/// Every goal is an instance of the keyed status topic: Fast DDS's default of
+/// 10 instances per reader and writer stalled a channel at its 11th goal.
+void unlimitedInstances(fdds::ResourceLimitsQosPolicy& limits) {
+  limits.max_instances = 0;  // 0: unlimited
+  limits.max_samples = 0;
+}
+
 fdds::DataWriterQos writerQos(std::chrono::milliseconds lease) {
   fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
+  unlimitedInstances(q.resource_limits());
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
@@ -56,6 +64,7 @@ fdds::DataWriterQos writerQos(std::chrono::milliseconds lease) {
 // A reader's requested lease must be at least the writers' offered one for them to match.
 fdds::DataReaderQos readerQos(std::chrono::milliseconds lease) {
   fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
+  unlimitedInstances(q.resource_limits());
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
@@ -196,7 +205,10 @@ void DdsActionClient::send(GoalMessage message) {
     ++impl_->sent.messages;
     impl_->sent.bytes += serializedSize(impl_->participant->command_type, sample);
   }
-  impl_->command_writer->write(&sample);
+  if (!impl_->command_writer->write(&sample)) {
+    runtime::logDroppedMessage(
+        impl_->channel, fmt::format("could not write the command of goal {}", message.goal_id));
+  }
 }
 
 bool DdsActionClient::poll(ReplyMessage& out) {
@@ -304,7 +316,10 @@ void DdsActionServer::send(ReplyMessage message) {
   impl_->latch(message.goal_id);
   ++impl_->sent.messages;
   impl_->sent.bytes += serializedSize(impl_->participant->status_type, sample);
-  impl_->status_writer->write(&sample);
+  if (!impl_->status_writer->write(&sample)) {
+    runtime::logDroppedMessage(
+        impl_->channel, fmt::format("could not write the status of goal {}", message.goal_id));
+  }
 }
 
 bool DdsActionServer::poll(GoalMessage& out) {
