@@ -52,6 +52,7 @@
 #include <vector>
 
 #include "canopy/dds/participant.h"
+#include "canopy/dds/qos.h"
 #include "canopy/runtime/clock.h"
 #include "canopy/runtime/remote_channel.h"
 #include "canopy_actionPubSubTypes.h"
@@ -88,29 +89,6 @@ fdds::DomainParticipantQos rawParticipantQos() {
   return qos;
 }
 
-fdds::DataWriterQos rawWriterQos() {
-  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 1;
-  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(1.0);
-  q.liveliness().announcement_period = eprosima::fastrtps::Duration_t(0.25);
-  return q;
-}
-
-fdds::DataReaderQos rawReaderQos() {
-  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 1;
-  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  q.liveliness().lease_duration = eprosima::fastrtps::Duration_t(1.0);
-  return q;
-}
-
 /// What canopy puts on the wire for a command of one Pose2D (wire_values.cpp: base 5, x y yaw).
 canopy_wire::CommandSample rawSample(std::uint64_t seq) {
   canopy_wire::WireValue v;
@@ -142,9 +120,11 @@ class RawLink final : public fdds::DataReaderListener {
     if (!out_topic || !in_topic || !publisher_ || !subscriber_) {
       throw std::runtime_error("raw: no topic, publisher or subscriber");
     }
-    writer_ = publisher_->create_datawriter(out_topic, rawWriterQos());
-    reader_ = subscriber_->create_datareader(in_topic, rawReaderQos(), this,
-                                             fdds::StatusMask::data_available());
+    writer_ = publisher_->create_datawriter(out_topic,
+                                            canopy::dds::actionWriterQos(std::chrono::seconds(1)));
+    reader_ = subscriber_->create_datareader(in_topic,
+                                             canopy::dds::actionReaderQos(std::chrono::seconds(1)),
+                                             this, fdds::StatusMask::data_available());
     if (!writer_ || !reader_) throw std::runtime_error("raw: no writer or reader");
   }
   ~RawLink() override {
@@ -457,7 +437,7 @@ struct Options {
   /// A new DdsActionClient/DdsActionServer pair on /bench/act every this many goals: the
   /// endpoints stop delivering after about 10 goals (Fast DDS's default max_instances, see
   /// docs/performance.md). 0: one pair for the whole run.
-  int goals_per_pair = 8;
+  int goals_per_pair = 0;
   double seconds = 2.0;
 };
 

@@ -29,6 +29,7 @@ set_target_properties(canopy_dds_wire PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(canopy_dds STATIC
   src/participant.cpp
   src/action_endpoints.cpp
+  src/qos.cpp
   src/wire_values.cpp)
 add_library(canopy::dds ALIAS canopy_dds)
 target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

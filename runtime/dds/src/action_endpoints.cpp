@@ -15,6 +15,7 @@
 #include <optional>
 #include <random>
 
+#include "canopy/dds/qos.h"
 #include "canopy_actionPubSubTypes.h"
 #include "participant_impl.h"
 #include "wire_values.h"
@@ -36,43 +37,6 @@ constexpr std::uint8_t kStart = 0, kCancel = 1;
 constexpr std::uint8_t kStatusCount = 6;
 // Status instances of finished goals the server keeps latched for late joiners.
 constexpr std::size_t kLatchedGoals = 8;
-
-eprosima::fastrtps::Duration_t toDds(std::chrono::milliseconds ms) {
-  return eprosima::fastrtps::Duration_t(static_cast<double>(ms.count()) / 1000.0);
-}
-
-/// Every goal is an instance of the keyed status topic: Fast DDS's default of
-/// 10 instances per reader and writer stalled a channel at its 11th goal.
-void unlimitedInstances(fdds::ResourceLimitsQosPolicy& limits) {
-  limits.max_instances = 0;  // 0: unlimited
-  limits.max_samples = 0;
-}
-
-fdds::DataWriterQos writerQos(std::chrono::milliseconds lease) {
-  fdds::DataWriterQos q = fdds::DATAWRITER_QOS_DEFAULT;
-  unlimitedInstances(q.resource_limits());
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 1;
-  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  q.liveliness().lease_duration = toDds(lease);
-  q.liveliness().announcement_period = toDds(lease / 4);
-  return q;
-}
-
-// A reader's requested lease must be at least the writers' offered one for them to match.
-fdds::DataReaderQos readerQos(std::chrono::milliseconds lease) {
-  fdds::DataReaderQos q = fdds::DATAREADER_QOS_DEFAULT;
-  unlimitedInstances(q.resource_limits());
-  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
-  q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
-  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  q.history().depth = 1;
-  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
-  q.liveliness().lease_duration = toDds(lease);
-  return q;
-}
 
 bool isTerminal(ReplyKind k) {
   return k != ReplyKind::Accepted && k != ReplyKind::Running;
@@ -367,10 +331,10 @@ std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& c
   impl->session = session;
   auto* command = impl_->topic(channel + "/command", kCommandType);
   auto* status = impl_->topic(channel + "/status", kStatusType);
-  impl->command_writer =
-      impl_->publisher->create_datawriter(command, writerQos(impl_->lease), &impl->writer_listener);
+  impl->command_writer = impl_->publisher->create_datawriter(command, actionWriterQos(impl_->lease),
+                                                             &impl->writer_listener);
   impl->status_reader =
-      impl_->subscriber->create_datareader(status, readerQos(impl_->lease), impl.get());
+      impl_->subscriber->create_datareader(status, actionReaderQos(impl_->lease), impl.get());
   if (!impl->command_writer || !impl->status_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS client of '{}'", channel));
   }
@@ -383,10 +347,10 @@ std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& c
   impl->participant = impl_.get();
   auto* command = impl_->topic(channel + "/command", kCommandType);
   auto* status = impl_->topic(channel + "/status", kStatusType);
-  impl->status_writer =
-      impl_->publisher->create_datawriter(status, writerQos(impl_->lease), &impl->writer_listener);
+  impl->status_writer = impl_->publisher->create_datawriter(status, actionWriterQos(impl_->lease),
+                                                            &impl->writer_listener);
   impl->command_reader =
-      impl_->subscriber->create_datareader(command, readerQos(impl_->lease), impl.get());
+      impl_->subscriber->create_datareader(command, actionReaderQos(impl_->lease), impl.get());
   if (!impl->status_writer || !impl->command_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS server of '{}'", channel));
   }

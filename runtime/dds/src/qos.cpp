@@ -1,0 +1,41 @@
+#include "canopy/dds/qos.h"
+
+namespace canopy::dds {
+
+namespace fdds = eprosima::fastdds::dds;
+
+namespace {
+
+eprosima::fastrtps::Duration_t toDds(std::chrono::milliseconds ms) {
+  return eprosima::fastrtps::Duration_t(static_cast<double>(ms.count()) / 1000.0);
+}
+
+/// The policies writers and readers share.
+template <class Qos>
+Qos channelQos(Qos q, std::chrono::milliseconds lease) {
+  // Every goal is an instance of the keyed status topic: Fast DDS's default
+  // of 10 instances stalled a channel at its 11th goal. 0 means unlimited.
+  q.resource_limits().max_instances = 0;
+  q.resource_limits().max_samples = 0;
+  q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
+  q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
+  q.history().depth = 1;
+  q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
+  q.liveliness().lease_duration = toDds(lease);
+  return q;
+}
+
+}  // namespace
+
+fdds::DataWriterQos actionWriterQos(std::chrono::milliseconds lease) {
+  fdds::DataWriterQos q = channelQos(fdds::DATAWRITER_QOS_DEFAULT, lease);
+  q.liveliness().announcement_period = toDds(lease / 4);
+  return q;
+}
+
+fdds::DataReaderQos actionReaderQos(std::chrono::milliseconds lease) {
+  return channelQos(fdds::DATAREADER_QOS_DEFAULT, lease);
+}
+
+}  // namespace canopy::dds
