@@ -16,7 +16,7 @@ packages=(
   cmake ninja-build g++ make pkg-config
   antlr4 libantlr4-runtime-dev uuid-dev          # the .task parser (ANTLR 4.7.2 tool, 4.9 runtime)
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools  # DDS between agents
-  libompl-dev libeigen3-dev                      # the simulated fleet
+  libompl-dev libeigen3-dev libyaml-cpp-dev      # the simulated fleet (maps in map_server YAML)
   libfmt-dev nlohmann-json3-dev libcli11-dev     # formatting, JSON, command line
   libgtest-dev libbenchmark-dev                  # tests and benchmarks
   clang libclang-rt-14-dev clang-format          # the libFuzzer target, formatting

@@ -9,6 +9,7 @@ add_library(canopy_runtime SHARED
   src/bundle.cpp
   src/clock.cpp
   src/expression.cpp
+  src/host_context.cpp
   src/node_kind.cpp
   src/registry.cpp
   src/remote_channel.cpp

@@ -34,6 +34,21 @@ bool SteadyClock::sleepUntil(Duration deadline, WakeSignal& wake) {
   return wake.waitUntil(origin_ + deadline);
 }
 
+ScaledClock::ScaledClock(std::chrono::steady_clock::time_point origin, double speed)
+    : origin_(origin), speed_(speed > 0 ? speed : 1.0) {}
+
+Duration ScaledClock::now() const {
+  const auto real = std::chrono::steady_clock::now() - origin_;
+  return Duration{static_cast<Duration::rep>(static_cast<double>(Duration(real).count()) * speed_)};
+}
+
+bool ScaledClock::sleepUntil(Duration deadline, WakeSignal& wake) {
+  if (deadline == Duration::max()) deadline = now() + std::chrono::hours(24);
+  const auto real = std::chrono::nanoseconds(
+      static_cast<std::chrono::nanoseconds::rep>(static_cast<double>(deadline.count()) / speed_));
+  return wake.waitUntil(origin_ + real);
+}
+
 void MockClock::set(Duration t) {
   // Events run in time order, each seeing the clock at its own time.
   while (!events_.empty() && events_.begin()->first <= t) {

@@ -7,6 +7,7 @@ add_executable(canopy_runtime_tests
   blackboard_test.cpp
   tick_loop_test.cpp
   transition_log_test.cpp
+  clock_test.cpp
 )
 target_link_libraries(canopy_runtime_tests PRIVATE
   canopy::runtime canopy::runtime_testing GTest::gtest_main canopy::warnings)

@@ -47,6 +47,21 @@ class SteadyClock final : public Clock {
   std::chrono::steady_clock::time_point origin_;
 };
 
+/// std::chrono::steady_clock run `speed` times faster, origin at a given steady_clock instant.
+/// Every agent of one simulation gets the same origin and speed (CLOCK_MONOTONIC is shared by
+/// the processes of a machine), so their clocks agree and a 2 s Wait lasts 2 s of simulated time.
+class ScaledClock final : public Clock {
+ public:
+  ScaledClock(std::chrono::steady_clock::time_point origin, double speed);
+  Duration now() const override;
+  bool sleepUntil(Duration deadline, WakeSignal& wake) override;
+  double speed() const { return speed_; }
+
+ private:
+  std::chrono::steady_clock::time_point origin_;
+  double speed_;
+};
+
 /// A clock tests drive by hand: time moves only through advance()/set() or while a tick loop
 /// "sleeps", which jumps straight to the deadline. Events scheduled with at() run when time
 /// reaches them, so a test can say "a message arrives at t = 30 ms" without any real waiting.
