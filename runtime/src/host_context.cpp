@@ -11,8 +11,12 @@ HostContext& storage() {
 }
 }  // namespace
 
-const HostContext& hostContext() { return storage(); }
+const HostContext& hostContext() {
+  return storage();
+}
 
-void setHostContext(HostContext context) { storage() = std::move(context); }
+void setHostContext(HostContext context) {
+  storage() = std::move(context);
+}
 
 }  // namespace canopy::runtime
