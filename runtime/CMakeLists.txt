@@ -13,6 +13,7 @@ add_library(canopy_runtime SHARED
   src/node_kind.cpp
   src/registry.cpp
   src/remote_channel.cpp
+  src/robot_directory.cpp
   src/status.cpp
   src/text_util.cpp
   src/transition_log.cpp
