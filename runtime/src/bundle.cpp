@@ -375,6 +375,16 @@ void checkHost(const std::string& file, const TreeSpec& tree, std::string_view h
 
 }  // namespace
 
+std::string robotChannelName(std::string_view name, std::string_view robot) {
+  if (!name.starts_with('~')) return std::string(name);
+  std::string out;
+  out.reserve(name.size() + robot.size());
+  out.push_back('/');
+  out.append(robot);
+  out.append(name.substr(1));
+  return out;
+}
+
 BundleManifest loadManifest(const std::filesystem::path& dir) {
   return readManifest(readFile(dir, kManifestFile));
 }
@@ -413,10 +423,7 @@ LoadedBundle loadBundleForRobot(const std::filesystem::path& dir, std::string_vi
   checkHost(t->tree, out.tree, each, t->tick_period);
   checkChannels(t->tree, out.tree, out.manifest, each);
   out.tree.host = std::string(robot_name);
-  const std::string prefix = "/" + std::string(robot_name);
-  for (ChannelSpec& ch : out.tree.channels) {
-    if (ch.name.starts_with('~')) ch.name = prefix + ch.name.substr(1);
-  }
+  for (ChannelSpec& ch : out.tree.channels) ch.name = robotChannelName(ch.name, robot_name);
   return out;
 }
 
