@@ -1,0 +1,153 @@
+#pragma once
+
+/// One simulated robot in its world: the robot's base, battery and costmaps, the scenario's
+/// obstacles, and the other robots as last published. Time advances only through advanceTo(t),
+/// in fixed steps of the world's `step` of simulated time, so the outcome depends on simulated
+/// time alone, not on how fast the machine runs it. Navigation nodes start motions (follow a
+/// path, spin) and poll their result; planning runs outside the simulator's lock.
+///
+/// Thread-safe: a stepping thread, the ticking thread, planner workers and the DDS listener may
+/// call it at once.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "canopy/sim/battery.h"
+#include "canopy/sim/costmap.h"
+#include "canopy/sim/diff_drive.h"
+#include "canopy/sim/global_planner.h"
+#include "canopy/sim/path_follower.h"
+#include "canopy/sim/robot_state.h"
+#include "canopy/sim/world.h"
+
+namespace canopy::sim {
+
+using SimDuration = std::chrono::nanoseconds;
+
+enum class CostmapKind { Global, Local, All };
+
+/// A motion's outcome as the node polling it sees it.
+struct MotionResult {
+  enum class Status { Running, Succeeded, Failed, Unknown };
+  Status status = Status::Unknown;
+  std::string reason;  ///< Failed: "blocked", "off path", "halted", ...
+};
+
+/// How long FollowPath tolerates trouble before it fails.
+struct FollowLimits {
+  double blocked_timeout = 3.0;    ///< Simulated seconds stopped in front of an obstacle.
+  double off_path_distance = 0.5;  ///< Metres.
+  double off_path_timeout = 3.0;   ///< Simulated seconds.
+  double check_ahead = 0.6;        ///< Metres of path ahead checked against the local costmap.
+};
+
+class Simulator {
+ public:
+  /// `robot` must be one of the world's robots (throws WorldError). The robot starts at its
+  /// start pose at time `start` and applies the scenario's events up to then.
+  Simulator(WorldConfig world, const std::string& robot, SimDuration start = SimDuration{0});
+
+  const WorldConfig& world() const { return world_; }
+  const RobotConfig& config() const { return config_; }
+
+  SimDuration now() const;
+  /// Steps until simulated time reaches `t` (no-op if already there).
+  void advanceTo(SimDuration t);
+
+  RobotState state() const;
+  /// Called (outside the lock) with the state every telemetry period and after every event.
+  void setStateSink(std::function<void(const RobotState&)> sink);
+
+  /// Plans from the robot's position to `goal` on a snapshot of the global costmap; records the
+  /// goal and emits a plan event. Blocking: call from a worker thread.
+  PlanResult plan(const Pose& goal);
+  /// Whether `goal` differs from the goal last planned for (no goal yet: false).
+  bool goalDiffers(const Pose& goal) const;
+
+  /// Starts following `path` (replacing any motion); returns the motion's id.
+  std::uint64_t follow(std::vector<Eigen::Vector2d> path, bool to_dock = false);
+  /// Starts turning in place by `angle` radians.
+  std::uint64_t spin(double angle);
+  /// Stops motion `id` if it is still the current one (the robot decelerates).
+  void halt(std::uint64_t id);
+  MotionResult motion(std::uint64_t id) const;
+
+  /// Forgets the observed obstacles of the given costmaps. Returns false on no such map.
+  static std::optional<CostmapKind> costmapKind(std::string_view name);
+  void clearCostmap(CostmapKind which);
+
+  /// Another robot's latest state (from telemetry); ignored for this robot's own name.
+  void updateOther(const RobotState& other);
+
+  double battery() const;
+  bool docked() const;
+  Pose pose() const;
+
+  /// Copies of the costmaps as they are now (tests, tools).
+  Costmap globalCostmap() const;
+  Costmap localCostmap() const;
+
+  FollowLimits follow_limits;
+
+ private:
+  struct Motion {
+    enum class Kind { None, Follow, Spin };
+    Kind kind = Kind::None;
+    std::uint64_t id = 0;
+    std::optional<PathFollower> follower;
+    bool to_dock = false;
+    double spin_target = 0.0;  ///< Remaining angle (signed).
+    double blocked_for = 0.0;
+    double off_path_for = 0.0;
+    MotionResult result;
+  };
+
+  void stepLocked();
+  void applyEventsLocked();
+  void observeLocked();
+  void rebuildCostmapsLocked();
+  Eigen::Vector2d commandLocked(double dt);
+  bool wouldCollideLocked(const Eigen::Vector3d& pose) const;
+  void finishMotionLocked(MotionResult::Status status, std::string reason);
+  void eventLocked(std::string text);
+  RobotState stateLocked() const;
+  void flushSink(std::unique_lock<std::mutex>& lock);
+
+  WorldConfig world_;
+  RobotConfig config_;
+  DiffDrive drive_;
+  mutable std::mutex mutex_;
+  std::int64_t steps_ = 0;
+  SimDuration start_{0};
+  std::int64_t step_ns_ = 10'000'000;
+  DriveState state_;
+  Battery battery_;
+  double distance_ = 0.0;
+  std::uint32_t goals_reached_ = 0;
+  std::uint32_t event_seq_ = 0;
+  std::string last_event_;
+  std::optional<Pose> goal_;
+  bool planning_ = false;
+  Motion motion_;
+  std::uint64_t next_motion_id_ = 1;
+  std::size_t next_event_ = 0;
+  std::vector<Obstacle> present_;      ///< Scenario obstacles in the world now.
+  std::vector<Obstacle> seen_global_;  ///< Observed and not yet cleared.
+  std::vector<Obstacle> seen_local_;
+  std::vector<RobotState> others_;
+  Costmap static_costmap_;  ///< The map inflated by the radius; never changes.
+  Costmap global_;
+  Costmap local_;
+  bool costmaps_dirty_ = true;
+  std::int64_t next_telemetry_step_ = 0;
+  std::int64_t telemetry_steps_ = 10;
+  bool sink_pending_ = false;
+  std::function<void(const RobotState&)> sink_;
+};
+
+}  // namespace canopy::sim
