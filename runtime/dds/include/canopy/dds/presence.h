@@ -1,0 +1,70 @@
+#pragma once
+
+/// The presence topic (docs/agents.md): every agent announces the host it runs, its kind and
+/// robot type, the digest of its bundle and the hash of every source the bundle was compiled
+/// from, a random instance id and its start time. The topic is keyed by host, reliable,
+/// transient-local and asserts liveliness with the participant's lease, so an agent that joins
+/// late sees everyone already there, and one that dies (even by SIGKILL) is reported gone
+/// within the lease. Agents use it to refuse a second agent for the same host and robots whose
+/// bundle differs from the planner's. Fast DDS headers stay in src/.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace canopy::dds {
+
+class DdsParticipant;
+
+struct PresenceSource {
+  std::string path;
+  std::string sha256;
+  friend bool operator==(const PresenceSource&, const PresenceSource&) = default;
+};
+
+struct PresenceInfo {
+  std::string host;
+  std::string kind;  ///< "planner" or "robot".
+  std::string robot_type;
+  std::string digest;  ///< SHA-256 of the bundle's manifest.json.
+  std::vector<PresenceSource> sources;
+  std::uint64_t instance = 0;   ///< Random per agent process; tells two agents of one host apart.
+  std::int64_t start_time = 0;  ///< Nanoseconds since the Unix epoch.
+  std::uint32_t pid = 0;
+  friend bool operator==(const PresenceInfo&, const PresenceInfo&) = default;
+};
+
+struct PresenceEvent {
+  enum class Kind : std::uint8_t { Joined, Left };
+  Kind kind = Kind::Joined;
+  PresenceInfo info;
+};
+
+/// Announces `self` on the participant's domain and partition and reports the other agents.
+/// Events come on a DDS thread; the agent's own announcement is never reported.
+class Presence {
+ public:
+  using Handler = std::function<void(const PresenceEvent&)>;
+  /// Throws std::runtime_error if Fast DDS refuses an entity.
+  Presence(DdsParticipant& participant, PresenceInfo self, Handler handler);
+  ~Presence();
+  Presence(const Presence&) = delete;
+  Presence& operator=(const Presence&) = delete;
+
+  const PresenceInfo& self() const { return self_; }
+  /// The agents alive now, other than this one.
+  std::vector<PresenceInfo> live() const;
+
+  struct Impl;
+
+ private:
+  PresenceInfo self_;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// A random, non-zero instance id.
+std::uint64_t newInstanceId();
+
+}  // namespace canopy::dds
