@@ -19,6 +19,21 @@ add_custom_command(
   COMMENT "fastddsgen canopy_action.idl"
   VERBATIM)
 
+# The presence topic's types (presence.h), generated the same way.
+list(APPEND CANOPY_DDS_GEN_SOURCES
+  ${CANOPY_DDS_GEN_DIR}/canopy_presence.cxx
+  ${CANOPY_DDS_GEN_DIR}/canopy_presencePubSubTypes.cxx)
+add_custom_command(
+  OUTPUT ${CANOPY_DDS_GEN_DIR}/canopy_presence.cxx
+         ${CANOPY_DDS_GEN_DIR}/canopy_presencePubSubTypes.cxx
+         ${CANOPY_DDS_GEN_DIR}/canopy_presence.h
+         ${CANOPY_DDS_GEN_DIR}/canopy_presencePubSubTypes.h
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${CANOPY_DDS_GEN_DIR}
+  COMMAND ${FASTDDSGEN} -replace -d ${CANOPY_DDS_GEN_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/idl/canopy_presence.idl
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/idl/canopy_presence.idl
+  COMMENT "fastddsgen canopy_presence.idl"
+  VERBATIM)
+
 # Generated code is not ours to make warning-free: its own target, compiled with -w.
 add_library(canopy_dds_wire STATIC ${CANOPY_DDS_GEN_SOURCES})
 target_include_directories(canopy_dds_wire SYSTEM PUBLIC ${CANOPY_DDS_GEN_DIR})
@@ -28,6 +43,7 @@ set_target_properties(canopy_dds_wire PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
 add_library(canopy_dds STATIC
   src/participant.cpp
+  src/presence.cpp
   src/action_endpoints.cpp
   src/qos.cpp
   src/wire_values.cpp)
