@@ -1,0 +1,44 @@
+#pragma once
+
+/// One run of `canopy sim` after the program is compiled: the robots' agents and then the
+/// planner's start over DDS on one shared simulated clock; their telemetry feeds the progress
+/// view; the scenario's power_off / power_on events kill and restart robot agents; the run stops
+/// after N laps, a duration, the planner's end or SIGINT/SIGTERM; then every agent is stopped
+/// with SIGINT and the report is written (run_report.h).
+///
+/// Report folder layout: bundle/ (the compiled program), logs/<host>[.<life>].{stdout,stderr},
+/// <host>[.<life>].trace (transition logs), trajectories.svg, events.log, summary.json,
+/// summary.txt.
+
+#include <chrono>
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace canopy::sim_launcher {
+
+struct SimulationOptions {
+  std::string canopy;                ///< The `canopy` executable the agents run.
+  std::string bundle;                ///< The compiled bundle folder.
+  std::string program;               ///< The .task file, for the report.
+  std::string world;                 ///< The world file.
+  std::string scenario;              ///< Overrides the world's scenario when not empty.
+  std::vector<std::string> plugins;  ///< Node plugins for the robots (canopy_nav_sim first).
+  std::string report_dir;            ///< Exists; the report is written here.
+  int laps = 0;         ///< Stop when every robot completed this many laps (0: no limit).
+  double duration = 0;  ///< Stop after this many simulated seconds (0: no limit).
+  double speed = 1;     ///< Simulated seconds per wall second.
+  std::uint32_t domain = 0;
+  std::string partition;
+  std::chrono::milliseconds ready_timeout{60'000};  ///< Per agent, wall clock.
+  bool terminal = false;        ///< Draw the progress view in place with ANSI escapes.
+  std::ostream* out = nullptr;  ///< Progress and messages; std::cout when null.
+};
+
+/// Runs the simulation and writes the report. Returns the exit status of `canopy sim`: 0 when
+/// it stopped as asked (laps, duration, Ctrl-C, the planner's end), 1 when an agent failed, 2 on
+/// bad input (world, scenario, bundle). Installs SIGINT/SIGTERM handlers for its duration.
+int runSimulation(const SimulationOptions& options);
+
+}  // namespace canopy::sim_launcher

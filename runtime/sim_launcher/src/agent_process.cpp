@@ -1,0 +1,160 @@
+#include "canopy/sim_launcher/agent_process.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <deque>
+#include <fstream>
+#include <stdexcept>
+#include <thread>
+
+extern char** environ;
+
+namespace canopy::sim_launcher {
+namespace {
+
+ExitStatus fromWaitStatus(int status) {
+  ExitStatus e;
+  if (WIFEXITED(status)) e.code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) e.signal = WTERMSIG(status);
+  return e;
+}
+
+/// posix_spawn's file actions and attributes, released on every path.
+struct SpawnSetup {
+  posix_spawn_file_actions_t actions;
+  posix_spawnattr_t attributes;
+  SpawnSetup() {
+    posix_spawn_file_actions_init(&actions);
+    posix_spawnattr_init(&attributes);
+  }
+  ~SpawnSetup() {
+    posix_spawn_file_actions_destroy(&actions);
+    posix_spawnattr_destroy(&attributes);
+  }
+};
+
+}  // namespace
+
+std::string ExitStatus::describe() const {
+  if (signal != 0) return std::string("killed by ") + ::strsignal(signal);
+  return "exit status " + std::to_string(code);
+}
+
+AgentProcess::AgentProcess(std::string host, AgentCommand command)
+    : host_(std::move(host)), command_(std::move(command)) {}
+
+AgentProcess::~AgentProcess() {
+  if (running()) kill();
+}
+
+void AgentProcess::start() {
+  if (running()) throw std::runtime_error("agent " + host_ + " is already running");
+  SpawnSetup setup;
+  const int flags = O_WRONLY | O_CREAT | O_TRUNC;
+  posix_spawn_file_actions_addopen(&setup.actions, 0, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&setup.actions, 1, command_.stdout_path.c_str(), flags, 0644);
+  posix_spawn_file_actions_addopen(&setup.actions, 2, command_.stderr_path.c_str(), flags, 0644);
+  // Its own process group: the terminal's SIGINT goes to `canopy sim` only, and a power cut
+  // kills whatever the agent may have started.
+  posix_spawnattr_setpgroup(&setup.attributes, 0);
+  sigset_t defaults;
+  sigemptyset(&defaults);
+  sigaddset(&defaults, SIGINT);
+  sigaddset(&defaults, SIGTERM);
+  sigaddset(&defaults, SIGPIPE);
+  posix_spawnattr_setsigdefault(&setup.attributes, &defaults);
+  sigset_t none;
+  sigemptyset(&none);
+  posix_spawnattr_setsigmask(&setup.attributes, &none);
+  posix_spawnattr_setflags(&setup.attributes,
+                           POSIX_SPAWN_SETPGROUP | POSIX_SPAWN_SETSIGDEF | POSIX_SPAWN_SETSIGMASK);
+
+  std::vector<char*> argv;
+  argv.push_back(command_.executable.data());
+  for (std::string& a : command_.args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = -1;
+  const int error = ::posix_spawn(&pid, command_.executable.c_str(), &setup.actions,
+                                  &setup.attributes, argv.data(), environ);
+  if (error != 0) {
+    throw std::runtime_error("cannot start the agent for " + host_ + " (" + command_.executable +
+                             "): " + std::strerror(error));
+  }
+  pid_ = pid;
+  ready_ = false;
+}
+
+bool AgentProcess::ready() {
+  if (ready_) return true;
+  std::ifstream out(command_.stdout_path);
+  const std::string expected = "canopy-agent: ready host=" + host_;
+  for (std::string line; std::getline(out, line);) {
+    if (line == expected) return ready_ = true;
+  }
+  return false;
+}
+
+bool AgentProcess::waitReady(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!ready()) {
+    if (poll() || std::chrono::steady_clock::now() >= deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
+void AgentProcess::signal(int signal) {
+  if (running()) ::kill(-pid_, signal);
+}
+
+std::optional<ExitStatus> AgentProcess::poll() {
+  if (!running()) return std::nullopt;
+  int status = 0;
+  const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+  if (r != pid_) return std::nullopt;
+  pid_ = -1;
+  last_exit_ = fromWaitStatus(status);
+  return last_exit_;
+}
+
+std::optional<ExitStatus> AgentProcess::wait(std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (running()) {
+    if (auto e = poll()) return e;
+    if (std::chrono::steady_clock::now() >= deadline) return std::nullopt;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return last_exit_;
+}
+
+ExitStatus AgentProcess::kill() {
+  if (!running()) return last_exit_.value_or(ExitStatus{});
+  const pid_t pid = pid_;
+  ::kill(-pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  pid_ = -1;
+  last_exit_ = fromWaitStatus(status);
+  return *last_exit_;
+}
+
+std::string AgentProcess::stderrTail(std::size_t max_lines) const {
+  std::ifstream in(command_.stderr_path);
+  std::deque<std::string> lines;
+  for (std::string line; std::getline(in, line);) {
+    lines.push_back(line);
+    if (lines.size() > max_lines) lines.pop_front();
+  }
+  std::string text;
+  for (const std::string& l : lines) text += "  " + l + '\n';
+  return text;
+}
+
+}  // namespace canopy::sim_launcher

@@ -1,0 +1,426 @@
+#include "canopy/sim_launcher/simulation.h"
+
+#include <fmt/format.h>
+#include <signal.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <thread>
+
+#include "canopy/runtime/bundle.h"
+#include "canopy/sim/scenario.h"
+#include "canopy/sim/telemetry.h"
+#include "canopy/sim/world.h"
+#include "canopy/sim_launcher/agent_process.h"
+#include "canopy/sim_launcher/fleet_monitor.h"
+#include "canopy/sim_launcher/progress_view.h"
+#include "canopy/sim_launcher/run_report.h"
+#include "canopy/sim_launcher/trace_analysis.h"
+
+namespace canopy::sim_launcher {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<int> g_stop_signal{0};
+
+extern "C" void onStopSignal(int signal) {
+  g_stop_signal.store(signal);
+}
+
+/// SIGINT and SIGTERM set a flag for the run loop while the simulation runs.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop_signal.store(0);
+    struct sigaction action = {};
+    action.sa_handler = onStopSignal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ = {};
+  struct sigaction old_term_ = {};
+};
+
+TelemetrySample toSample(const sim::RobotState& s) {
+  TelemetrySample t;
+  t.robot = s.robot;
+  t.sim_time_ns = s.sim_time_ns;
+  t.x = s.x, t.y = s.y, t.yaw = s.yaw;
+  t.radius = s.radius;
+  t.battery = s.battery;
+  t.charging = s.charging;
+  t.has_goal = s.has_goal;
+  t.goal_x = s.goal_x, t.goal_y = s.goal_y;
+  t.nav_state = sim::toString(s.nav_state);
+  t.distance = s.distance;
+  t.event_seq = s.event_seq;
+  t.last_event = s.last_event;
+  return t;
+}
+
+ReportMap toReportMap(const sim::OccupancyGrid& grid) {
+  ReportMap m;
+  m.width = grid.width();
+  m.height = grid.height();
+  m.resolution = grid.resolution();
+  m.origin_x = grid.origin().x();
+  m.origin_y = grid.origin().y();
+  m.blocked.reserve(grid.values().size());
+  for (std::int8_t v : grid.values()) m.blocked.push_back(v != sim::kFree);
+  return m;
+}
+
+std::vector<ReportObstacle> toReportObstacles(const sim::Scenario& scenario) {
+  std::vector<ReportObstacle> out;
+  for (const sim::ScenarioEvent& e : scenario.events) {
+    if (e.type != sim::ScenarioEvent::Type::ObstacleAdd) continue;
+    const sim::Obstacle& o = e.obstacle;
+    ReportObstacle r;
+    r.id = o.id;
+    r.disc = o.shape == sim::Obstacle::Shape::Disc;
+    r.min_x = o.min.x(), r.min_y = o.min.y(), r.max_x = o.max.x(), r.max_y = o.max.y();
+    r.cx = o.center.x(), r.cy = o.center.y(), r.radius = o.radius;
+    out.push_back(r);
+  }
+  return out;
+}
+
+/// The patrol's goals: the planner's `goals` constant (a Pose2D[] slot of its blackboard).
+std::vector<runtime::Pose2D> patrolGoals(const runtime::TreeSpec& planner) {
+  for (const runtime::SlotSpec& slot : planner.blackboard.slots) {
+    if (slot.name != "goals") continue;
+    if (const auto* poses = slot.initial.get<std::vector<runtime::Pose2D>>()) return *poses;
+  }
+  return {};
+}
+
+struct Host {
+  std::string name;
+  bool planner = false;
+  std::unique_ptr<AgentProcess> process;
+  int life = 1;
+  std::vector<std::string> logs;  ///< Transition logs, one per life.
+};
+
+class Run {
+ public:
+  explicit Run(const SimulationOptions& o) : o_(o), out_(o.out ? *o.out : std::cout) {}
+  int execute();
+
+ private:
+  int prepare();
+  AgentCommand commandFor(Host& host);
+  bool startHost(Host& host, bool wait);
+  double simNow() const {
+    return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
+  }
+  void applyPowerEvents(double now);
+  std::string checkStop(double now);
+  void stopAll();
+  void writeReport(const std::string& reason, double sim_seconds);
+
+  const SimulationOptions& o_;
+  std::ostream& out_;
+  sim::WorldConfig world_;
+  runtime::BundleManifest manifest_;
+  runtime::TreeSpec planner_tree_;
+  std::map<std::string, runtime::TreeSpec> robot_trees_;
+  std::vector<runtime::Pose2D> goals_;
+  std::vector<Host> hosts_;  ///< Robots first, the planner last.
+  std::vector<const sim::ScenarioEvent*> power_events_;
+  std::size_t next_power_event_ = 0;
+  std::unique_ptr<FleetMonitor> monitor_;
+  Clock::time_point epoch_;
+  Clock::time_point wall_start_;
+  bool failed_ = false;
+};
+
+int Run::prepare() {
+  try {
+    world_ = sim::loadWorld(o_.world, o_.scenario);
+    manifest_ = runtime::loadManifest(o_.bundle);
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return 2;
+  }
+  std::vector<std::string> robots;
+  for (const runtime::BundleHost& h : manifest_.hosts) {
+    Host host;
+    host.name = h.name;
+    host.planner = h.kind == "planner";
+    try {
+      runtime::LoadedBundle loaded = runtime::loadBundle(o_.bundle, h.name);
+      if (host.planner) {
+        planner_tree_ = std::move(loaded.tree);
+      } else {
+        robot_trees_[h.name] = std::move(loaded.tree);
+      }
+    } catch (const std::exception& e) {
+      out_ << "canopy: error: " << e.what() << '\n';
+      return 2;
+    }
+    if (!host.planner) {
+      if (!world_.robots.contains(h.name)) {
+        out_ << fmt::format("canopy: error: {}: the program's robot `{}` is not in the world\n",
+                            o_.world, h.name);
+        return 2;
+      }
+      robots.push_back(h.name);
+    }
+    hosts_.push_back(std::move(host));
+  }
+  std::stable_partition(hosts_.begin(), hosts_.end(), [](const Host& h) { return !h.planner; });
+  if (hosts_.empty() || !hosts_.back().planner) {
+    out_ << "canopy: error: the bundle has no planner\n";
+    return 2;
+  }
+  goals_ = patrolGoals(planner_tree_);
+  if (o_.laps > 0 && goals_.empty()) {
+    out_ << "canopy: error: --laps counts visits of the program's `const goals: Pose2D[]`, and "
+            "this program has none; use --duration\n";
+    return 2;
+  }
+  for (const sim::ScenarioEvent& e : world_.scenario.events) {
+    if (e.type == sim::ScenarioEvent::Type::PowerOff ||
+        e.type == sim::ScenarioEvent::Type::PowerOn) {
+      power_events_.push_back(&e);
+    }
+  }
+  monitor_ = std::make_unique<FleetMonitor>(robots, goals_);
+  std::error_code ignored;
+  fs::create_directories(fs::path(o_.report_dir) / "logs", ignored);
+  return 0;
+}
+
+AgentCommand Run::commandFor(Host& host) {
+  const std::string stem = host.life == 1 ? host.name : fmt::format("{}.{}", host.name, host.life);
+  const std::string log = (fs::path(o_.report_dir) / (stem + ".trace")).string();
+  host.logs.push_back(log);
+  AgentCommand c;
+  c.executable = o_.canopy;
+  c.args = {
+      "agent",
+      o_.bundle,
+      "--host",
+      host.name,
+      "--domain",
+      std::to_string(o_.domain),
+      "--speed",
+      fmt::format("{}", o_.speed),
+      "--epoch",
+      std::to_string(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
+      "--log",
+      log};
+  if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
+  if (!host.planner) {
+    for (const std::string& p : o_.plugins) c.args.insert(c.args.end(), {"--plugin", p});
+    c.args.insert(c.args.end(), {"--set", "sim.world=" + o_.world});
+    if (!o_.scenario.empty()) c.args.insert(c.args.end(), {"--set", "sim.scenario=" + o_.scenario});
+  }
+  c.stdout_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stdout")).string();
+  c.stderr_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stderr")).string();
+  return c;
+}
+
+bool Run::startHost(Host& host, bool wait) {
+  AgentCommand command = commandFor(host);
+  if (!host.process) {
+    host.process = std::make_unique<AgentProcess>(host.name, std::move(command));
+  } else {
+    host.process->setCommand(std::move(command));
+  }
+  try {
+    host.process->start();
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return false;
+  }
+  if (!wait || host.process->waitReady(o_.ready_timeout)) return true;
+  const auto exit = host.process->poll();
+  out_ << fmt::format("canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}",
+                      host.name, exit ? exit->describe() : "timed out", host.process->stderrTail());
+  return false;
+}
+
+void Run::applyPowerEvents(double now) {
+  while (next_power_event_ < power_events_.size()) {
+    const sim::ScenarioEvent& e = *power_events_[next_power_event_];
+    const double at = std::chrono::duration<double>(e.at).count();
+    if (at > now) return;
+    ++next_power_event_;
+    auto host = std::find_if(hosts_.begin(), hosts_.end(),
+                             [&](const Host& h) { return h.name == e.robot && !h.planner; });
+    if (host == hosts_.end()) continue;
+    if (e.type == sim::ScenarioEvent::Type::PowerOff && host->process->running()) {
+      host->process->kill();
+      monitor_->setPowered(host->name, false, simNow());
+    } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->process->running()) {
+      ++host->life;
+      monitor_->setPowered(host->name, true, simNow());
+      if (!startHost(*host, false)) failed_ = true;
+    }
+  }
+}
+
+/// Why the run should stop now, or empty.
+std::string Run::checkStop(double now) {
+  if (g_stop_signal.load() != 0) return "interrupted";
+  if (failed_) return "error";
+  if (o_.laps > 0 && monitor_->minLaps() >= o_.laps) return "laps";
+  if (o_.duration > 0 && now >= o_.duration) return "duration";
+  for (Host& h : hosts_) {
+    const auto exit = h.process->poll();
+    if (!exit) continue;
+    if (h.planner) {
+      monitor_->note(h.name, now, "planner finished: " + exit->describe());
+      return exit->code == 0 && exit->signal == 0 ? "planner finished" : "planner failed";
+    }
+    monitor_->note(h.name, now, "agent ended unexpectedly: " + exit->describe());
+    out_ << fmt::format("canopy: error: the agent of `{}` ended ({}); its stderr:\n{}", h.name,
+                        exit->describe(), h.process->stderrTail());
+    failed_ = true;
+    return "error";
+  }
+  return {};
+}
+
+void Run::stopAll() {
+  // The planner first, so it cancels its goals while the robots still listen; then the robots.
+  for (bool planner : {true, false}) {
+    for (Host& h : hosts_) {
+      if (h.planner == planner && h.process && h.process->running()) h.process->signal(SIGINT);
+    }
+    for (Host& h : hosts_) {
+      if (h.planner != planner || !h.process || !h.process->running()) continue;
+      if (!h.process->wait(std::chrono::seconds(10))) {
+        out_ << fmt::format("canopy: warning: `{}` did not stop on SIGINT; killed\n", h.name);
+        h.process->kill();
+      }
+    }
+  }
+}
+
+void Run::writeReport(const std::string& reason, double sim_seconds) {
+  RunReportInput in;
+  in.program = o_.program;
+  in.world = o_.world;
+  in.scenario = world_.scenario_path;
+  in.bundle = o_.bundle;
+  in.speed = o_.speed;
+  in.laps_target = o_.laps;
+  in.stop_reason = reason;
+  in.sim_seconds = sim_seconds;
+  in.wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start_).count();
+  in.goals = goals_;
+  in.map = toReportMap(world_.map);
+  in.obstacles = toReportObstacles(world_.scenario);
+  in.records = monitor_->snapshot();
+  in.events = monitor_->events();
+  for (const RobotRecord& r : in.records) {
+    const sim::RobotConfig& config = world_.robot(r.name);
+    in.robots.push_back({r.name, config.radius, {config.dock.x, config.dock.y, config.dock.yaw}});
+  }
+  for (const Host& h : hosts_) {
+    ProcessOutcome p{h.name, "not started", h.logs};
+    if (h.process) {
+      p.exit = h.process->running()    ? "running"
+               : h.process->lastExit() ? h.process->lastExit()->describe()
+                                       : "not started";
+    }
+    in.processes.push_back(std::move(p));
+    std::vector<std::string> logs;
+    for (const std::string& l : h.logs) {
+      if (fs::exists(l)) logs.push_back(l);
+    }
+    try {
+      if (h.planner && !logs.empty()) {
+        in.client_failures = analyzeClientFailures(planner_tree_, logs.front());
+      } else if (!h.planner) {
+        std::vector<RecoveryRun> runs =
+            analyzeRobotRecoveries(h.name, robot_trees_.at(h.name), logs);
+        in.recoveries.insert(in.recoveries.end(), runs.begin(), runs.end());
+      }
+    } catch (const std::exception& e) {
+      out_ << "canopy: warning: " << e.what() << '\n';
+    }
+  }
+  std::stable_sort(in.recoveries.begin(), in.recoveries.end(),
+                   [](const RecoveryRun& a, const RecoveryRun& b) { return a.start < b.start; });
+  writeRunReport(o_.report_dir, in);
+}
+
+int Run::execute() {
+  if (int status = prepare(); status != 0) return status;
+  StopSignals signals;
+  wall_start_ = Clock::now();
+  epoch_ = wall_start_;
+  std::vector<std::string> robots;
+  for (const Host& h : hosts_) {
+    if (!h.planner) robots.push_back(h.name);
+  }
+  std::unique_ptr<sim::TelemetryListener> telemetry;
+  try {
+    telemetry = std::make_unique<sim::TelemetryListener>(
+        sim::TelemetryOptions{o_.domain, o_.partition}, robots,
+        [this](const sim::RobotState& s) { monitor_->add(toSample(s)); });
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return 1;
+  }
+  out_ << fmt::format("canopy sim: {} robots, speed {}, report in {}\n", robots.size(), o_.speed,
+                      o_.report_dir);
+  bool started = true;
+  for (Host& h : hosts_) {
+    if (!h.planner) started = started && startHost(h, true);
+  }
+  if (started) started = startHost(hosts_.back(), true);
+  std::string reason = started ? "" : "error";
+  ProgressView view(out_, o_.terminal, o_.laps);
+  auto last_draw = Clock::now() - std::chrono::seconds(1);
+  while (reason.empty()) {
+    const double now = simNow();
+    applyPowerEvents(now);
+    reason = checkStop(now);
+    if (Clock::now() - last_draw >= std::chrono::milliseconds(o_.terminal ? 200 : 100)) {
+      view.update(monitor_->snapshot(), now);
+      last_draw = Clock::now();
+    }
+    if (reason.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const double sim_seconds = simNow();
+  monitor_->note("-", sim_seconds, "stop: " + reason);
+  view.finish(monitor_->snapshot(), sim_seconds);
+  stopAll();
+  telemetry.reset();
+  writeReport(reason, sim_seconds);
+  out_ << fmt::format("canopy sim: stopped ({}) after {:.1f} s simulated; report: {}\n", reason,
+                      sim_seconds, o_.report_dir);
+  out_ << fmt::format("  summary: {}/summary.txt\n  picture: {}/trajectories.svg\n", o_.report_dir,
+                      o_.report_dir);
+  return reason == "error" || reason == "planner failed" ? 1 : 0;
+}
+
+}  // namespace
+
+int runSimulation(const SimulationOptions& options) {
+  Run run(options);
+  return run.execute();
+}
+
+}  // namespace canopy::sim_launcher
