@@ -21,6 +21,7 @@ add_library(canopy_runtime SHARED
   src/tree.cpp
   src/tree_format.cpp
   src/tree_spec.cpp
+  src/tree_view.cpp
   src/user_node.cpp
   src/value.cpp
 )
@@ -44,3 +45,7 @@ target_link_libraries(canopy_runtime_testing PUBLIC canopy::runtime PRIVATE cano
 add_subdirectory(examples)
 
 add_subdirectory(dds)
+add_subdirectory(sim)
+
+# `canopy agent`: one host of a bundle as its own process (docs/agents.md).
+add_subdirectory(agent)
