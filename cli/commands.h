@@ -24,5 +24,6 @@ Command addGraph(CLI::App& app);
 Command addFmt(CLI::App& app);
 Command addTrace(CLI::App& app);
 Command addNodes(CLI::App& app);
+Command addAgent(CLI::App& app);
 
 }  // namespace canopy::cli

@@ -38,6 +38,7 @@ int run(int argc, char** argv) {
   commands["fmt"] = canopy::cli::addFmt(app);
   commands["trace"] = canopy::cli::addTrace(app);
   commands["nodes"] = canopy::cli::addNodes(app);
+  commands["agent"] = canopy::cli::addAgent(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");
   std::string topic;
