@@ -101,52 +101,66 @@ class Simulator {
     std::uint64_t id = 0;
     std::optional<PathFollower> follower;
     bool to_dock = false;
-    double spin_target = 0.0;  ///< Remaining angle (signed).
+    double spin_left = 0.0;  ///< Remaining angle (signed).
     double blocked_for = 0.0;
     double off_path_for = 0.0;
+    bool blocked = false;
     MotionResult result;
   };
 
+  SimDuration nowLocked() const { return start_ + SimDuration(steps_ * step_ns_); }
   void stepLocked();
-  void applyEventsLocked();
+  void applyEventsLocked(SimDuration until);
   void observeLocked();
   void rebuildCostmapsLocked();
-  Eigen::Vector2d commandLocked(double dt);
-  bool wouldCollideLocked(const Eigen::Vector3d& pose) const;
+  bool dockedLocked() const;
+  Eigen::Vector2d motionCommandLocked(double dt);
+  Eigen::Vector2d followCommandLocked(double dt);
+  bool robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) const;
+  bool pathAheadBlockedLocked(const std::vector<Eigen::Vector2d>& ahead) const;
+  /// True when moving from the current pose to `next` makes an overlap (with the map, an
+  /// obstacle or a robot) appear or grow.
+  bool worsensOverlapLocked(const Eigen::Vector2d& next) const;
+  double mapClearance(const Eigen::Vector2d& p) const;
+  bool stale(const RobotState& other) const;
+  std::uint64_t startMotionLocked(Motion motion);
   void finishMotionLocked(MotionResult::Status status, std::string reason);
   void eventLocked(std::string text);
   RobotState stateLocked() const;
-  void flushSink(std::unique_lock<std::mutex>& lock);
+  /// Publishes what the steps queued, in order, outside the state lock.
+  void flush(std::unique_lock<std::mutex>& lock);
 
   WorldConfig world_;
   RobotConfig config_;
   DiffDrive drive_;
   mutable std::mutex mutex_;
-  std::int64_t steps_ = 0;
+  std::mutex sink_mutex_;  ///< Taken after mutex_, so samples leave in step order.
   SimDuration start_{0};
   std::int64_t step_ns_ = 10'000'000;
+  std::int64_t steps_ = 0;
   DriveState state_;
   Battery battery_;
   double distance_ = 0.0;
   std::uint32_t goals_reached_ = 0;
   std::uint32_t event_seq_ = 0;
+  std::uint32_t plans_ = 0;
   std::string last_event_;
   std::optional<Pose> goal_;
   bool planning_ = false;
   Motion motion_;
   std::uint64_t next_motion_id_ = 1;
+  std::vector<std::pair<std::uint64_t, MotionResult>> finished_;  ///< Recent, newest last.
   std::size_t next_event_ = 0;
   std::vector<Obstacle> present_;      ///< Scenario obstacles in the world now.
   std::vector<Obstacle> seen_global_;  ///< Observed and not yet cleared.
   std::vector<Obstacle> seen_local_;
   std::vector<RobotState> others_;
-  Costmap static_costmap_;  ///< The map inflated by the radius; never changes.
+  Costmap static_costmap_;  ///< The map inflated by radius + clearance; never changes.
   Costmap global_;
   Costmap local_;
   bool costmaps_dirty_ = true;
-  std::int64_t next_telemetry_step_ = 0;
   std::int64_t telemetry_steps_ = 10;
-  bool sink_pending_ = false;
+  std::vector<RobotState> outbox_;
   std::function<void(const RobotState&)> sink_;
 };
 

@@ -61,6 +61,10 @@ struct WorldConfig {
   double telemetry_period = 0.1;  ///< Simulated seconds.
   double sensor_range = 2.0;      ///< Metres.
   double planning_time = 1.0;     ///< Wall-clock seconds per plan.
+  /// Metres kept free beyond the radius when planning, so a follower cutting a corner of its
+  /// path does not touch the obstacle the path goes round.
+  double clearance = 0.05;
+  double stale_after = 2.0;  ///< Simulated seconds after which a silent robot is forgotten.
   std::map<std::string, RobotConfig, std::less<>> robots;
 
   const RobotConfig& robot(std::string_view name) const;  ///< Throws WorldError.

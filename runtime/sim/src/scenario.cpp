@@ -1,0 +1,149 @@
+#include "canopy/sim/scenario.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "yaml_util.h"
+
+namespace canopy::sim {
+
+namespace {
+
+using Reader = detail::YamlReader<ScenarioError>;
+
+struct TypeName {
+  ScenarioEvent::Type type;
+  const char* name;
+};
+constexpr TypeName kTypes[] = {{ScenarioEvent::Type::ObstacleAdd, "obstacle_add"},
+                               {ScenarioEvent::Type::ObstacleRemove, "obstacle_remove"},
+                               {ScenarioEvent::Type::Battery, "battery"},
+                               {ScenarioEvent::Type::PowerOff, "power_off"},
+                               {ScenarioEvent::Type::PowerOn, "power_on"}};
+
+Obstacle readObstacle(const Reader& r, const YAML::Node& e, const std::string& key) {
+  Obstacle o;
+  if (!e["id"]) r.fail(key + ".id", "missing");
+  o.id = r.text(e["id"], key + ".id");
+  if (!e["shape"]) r.fail(key + ".shape", "missing (rect or disc)");
+  const std::string shape = r.text(e["shape"], key + ".shape");
+  if (shape == "rect") {
+    r.onlyKeys(e, key, {"at", "type", "id", "shape", "min", "max"});
+    if (!e["min"] || !e["max"]) r.fail(key, "a rect needs min and max");
+    o.shape = Obstacle::Shape::Rect;
+    o.min = r.numbers(e["min"], key + ".min", 2);
+    o.max = r.numbers(e["max"], key + ".max", 2);
+    if (!(o.min.array() < o.max.array()).all()) r.fail(key + ".max", "must be above min");
+  } else if (shape == "disc") {
+    r.onlyKeys(e, key, {"at", "type", "id", "shape", "center", "radius"});
+    if (!e["center"] || !e["radius"]) r.fail(key, "a disc needs center and radius");
+    o.shape = Obstacle::Shape::Disc;
+    o.center = r.numbers(e["center"], key + ".center", 2);
+    o.radius = r.number(e["radius"], key + ".radius");
+    if (!(o.radius > 0.0)) r.fail(key + ".radius", "must be > 0");
+  } else {
+    r.fail(key + ".shape", fmt::format("'{}' is not a shape (rect or disc)", shape));
+  }
+  return o;
+}
+
+ScenarioEvent readEvent(const Reader& r, const YAML::Node& e, const std::string& key) {
+  r.requireMap(e, key);
+  if (!e["at"]) r.fail(key + ".at", "missing");
+  if (!e["type"]) r.fail(key + ".type", "missing");
+  ScenarioEvent event;
+  const double at = r.number(e["at"], key + ".at");
+  if (!(at >= 0.0) || !std::isfinite(at)) r.fail(key + ".at", "must be a time >= 0 (seconds)");
+  event.at = std::chrono::nanoseconds(std::llround(at * 1e9));
+  const std::string type = r.text(e["type"], key + ".type");
+  const auto* found = std::find_if(std::begin(kTypes), std::end(kTypes),
+                                   [&](const TypeName& t) { return type == t.name; });
+  if (found == std::end(kTypes)) {
+    r.fail(key + ".type", fmt::format("unknown event type '{}' (obstacle_add, obstacle_remove, "
+                                      "battery, power_off, power_on)",
+                                      type));
+  }
+  event.type = found->type;
+  const auto robot = [&] {
+    if (!e["robot"]) r.fail(key + ".robot", "missing");
+    return r.text(e["robot"], key + ".robot");
+  };
+  switch (event.type) {
+    case ScenarioEvent::Type::ObstacleAdd:
+      event.obstacle = readObstacle(r, e, key);
+      break;
+    case ScenarioEvent::Type::ObstacleRemove:
+      r.onlyKeys(e, key, {"at", "type", "id"});
+      if (!e["id"]) r.fail(key + ".id", "missing");
+      event.obstacle.id = r.text(e["id"], key + ".id");
+      break;
+    case ScenarioEvent::Type::Battery:
+      r.onlyKeys(e, key, {"at", "type", "robot", "level"});
+      event.robot = robot();
+      if (!e["level"]) r.fail(key + ".level", "missing");
+      event.level = r.number(e["level"], key + ".level");
+      if (!(event.level >= 0.0 && event.level <= 1.0)) {
+        r.fail(key + ".level", "must be between 0 and 1");
+      }
+      break;
+    case ScenarioEvent::Type::PowerOff:
+    case ScenarioEvent::Type::PowerOn:
+      r.onlyKeys(e, key, {"at", "type", "robot"});
+      event.robot = robot();
+      break;
+  }
+  return event;
+}
+
+Scenario readScenario(const Reader& r, const YAML::Node& root) {
+  Scenario scenario;
+  scenario.path = r.file();
+  if (!root || root.IsNull()) return scenario;
+  r.requireMap(root, "");
+  r.onlyKeys(root, "", {"events"});
+  const YAML::Node events = root["events"];
+  if (!events || events.IsNull()) return scenario;
+  if (!events.IsSequence()) r.fail("events", "must be a list");
+  for (std::size_t i = 0; i < events.size(); ++i) {
+    scenario.events.push_back(readEvent(r, events[i], fmt::format("events[{}]", i)));
+  }
+  std::stable_sort(scenario.events.begin(), scenario.events.end(),
+                   [](const ScenarioEvent& a, const ScenarioEvent& b) { return a.at < b.at; });
+  return scenario;
+}
+
+}  // namespace
+
+const char* toString(ScenarioEvent::Type type) {
+  for (const auto& t : kTypes) {
+    if (t.type == type) return t.name;
+  }
+  return "?";
+}
+
+std::vector<Obstacle> Scenario::obstaclesAt(std::chrono::nanoseconds t) const {
+  std::vector<Obstacle> present;
+  for (const ScenarioEvent& e : events) {
+    if (e.at > t) break;
+    const auto same = [&](const Obstacle& o) { return o.id == e.obstacle.id; };
+    if (e.type == ScenarioEvent::Type::ObstacleAdd) {
+      std::erase_if(present, same);
+      present.push_back(e.obstacle);
+    } else if (e.type == ScenarioEvent::Type::ObstacleRemove) {
+      std::erase_if(present, same);
+    }
+  }
+  return present;
+}
+
+Scenario loadScenario(const std::string& path) {
+  const Reader r(path);
+  return readScenario(r, r.loadFile());
+}
+
+Scenario parseScenario(const std::string& text, const std::string& name) {
+  const Reader r(name);
+  return readScenario(r, r.loadText(text));
+}
+
+}  // namespace canopy::sim
