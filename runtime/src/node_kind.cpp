@@ -216,6 +216,16 @@ constexpr std::array<KindInfo, kNodeKindCount> kKinds = {{
      true,
      {},
      "Runs its child for each goal arriving on a channel and replies with the result."},
+    {NodeKind::ForEach,
+     "ForEach",
+     C,
+     1,
+     1,
+     false,
+     false,
+     {},
+     "Runs one instance of its child per live robot of `type`, like ParallelAll over them; "
+     "RUNNING while there are none."},
 }};
 
 }  // namespace

@@ -7,7 +7,9 @@
 #include <cstring>
 #include <limits>
 
+#include "canopy/runtime/bundle.h"
 #include "canopy/runtime/registry.h"
+#include "canopy/runtime/robot_directory.h"
 #include "canopy/runtime/transition_log.h"
 #include "canopy/runtime/user_node.h"
 #include "expression_detail.h"
@@ -49,6 +51,31 @@ struct Tree::ServerState {
   GoalMessage goal;
 };
 
+/// One robot's instance of a ForEach body.
+struct Tree::Instance {
+  std::string robot;
+  std::vector<std::unique_ptr<ActionClientEndpoint>> endpoints;
+  ChannelDirectory channels;
+  std::unique_ptr<Tree> tree;
+  NodeStatus result = NodeStatus::Idle;  ///< SUCCESS/FAILURE once the instance finished.
+};
+
+struct Tree::ForEachState {
+  std::string type;
+  TreeSpec body;  ///< The body as a tree of its own: every slot and expression, its channels.
+  RobotSet* set = nullptr;
+  std::uint64_t wake_id = 0;
+  std::uint64_t seen = ~std::uint64_t{0};            ///< The set's version the instances reflect.
+  std::vector<std::unique_ptr<Instance>> instances;  ///< Sorted by robot.
+  std::vector<std::string> names;                    ///< Scratch for RobotSet::take.
+  ForEachState() = default;
+  ForEachState(const ForEachState&) = delete;
+  ForEachState& operator=(const ForEachState&) = delete;
+  ~ForEachState() {
+    if (set && wake_id) set->removeWakeCallback(wake_id);
+  }
+};
+
 Tree::Tree(const TreeSpec& spec, TreeOptions options) {
   try {
     build(spec, options);
@@ -57,7 +84,27 @@ Tree::Tree(const TreeSpec& spec, TreeOptions options) {
   }
 }
 
+Tree::Tree(const TreeSpec& spec, const TreeOptions& options, Tree& parent,
+           std::uint32_t log_offset) {
+  log_ = parent.log_;
+  goal_ids_ = parent.goal_ids_;
+  wake_ = parent.wake_;
+  log_offset_ = log_offset;
+  try {
+    build(spec, options);
+  } catch (const SpecError& e) {
+    throw LoadError(e.what());
+  }
+}
+
 Tree::~Tree() = default;
+
+void Tree::setTransitionLog(TransitionLog* log) {
+  log_ = log;
+  for (const auto& fs : foreach_) {
+    for (const auto& inst : fs->instances) inst->tree->setTransitionLog(log);
+  }
+}
 
 void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
   detail::checkStructure(spec, false);
@@ -69,8 +116,11 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
     own_clock_ = std::make_unique<SteadyClock>();
     clock_ = own_clock_.get();
   }
-  wake_ = std::make_shared<WakeSignal>();
+  if (!wake_) wake_ = std::make_shared<WakeSignal>();
   on_diagnostic_ = options.on_diagnostic;
+  registry_ = options.registry;
+  robots_ = options.robots;
+  channel_factory_ = options.channel_factory;
 
   blackboard_ = std::make_unique<Blackboard>(spec.blackboard);
   arena_ = blackboard_->base();
@@ -144,11 +194,164 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
   name_offsets_[n] = static_cast<std::uint32_t>(names_.size());
   if (stack_.empty()) stack_.resize(1);
 
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (spec.nodes[i].kind == NodeKind::ForEach && !inForEachBody(i)) {
+      templates_.emplace_back(i + 1, spec.nodes[i].end);
+      prepareForEach(spec, i, options);
+    }
+  }
   const NodeRegistry& registry = options.registry ? *options.registry : NodeRegistry::global();
   for (std::uint32_t i = 0; i < n; ++i) {
-    if (spec.nodes[i].kind == NodeKind::UserNode) createUserNode(spec, i, registry);
+    if (spec.nodes[i].kind == NodeKind::UserNode && !inForEachBody(i))
+      createUserNode(spec, i, registry);
   }
   connectChannels(spec, options);
+}
+
+bool Tree::inForEachBody(std::uint32_t i) const {
+  for (const auto& [first, end] : templates_) {
+    if (i >= first && i < end) return true;
+  }
+  return false;
+}
+
+void Tree::prepareForEach(const TreeSpec& spec, std::uint32_t i, const TreeOptions& options) {
+  auto fs = std::make_unique<ForEachState>();
+  const NodeSpec& self = spec.nodes[i];
+  fs->type = self.user_type;
+  TreeSpec& body = fs->body;
+  body.host = spec.host;
+  body.tick_period = spec.tick_period;
+  body.blackboard = spec.blackboard;
+  body.expressions = spec.expressions;
+  std::vector<std::int32_t> remap(spec.channels.size(), -1);
+  const std::uint32_t first = i + 1;
+  body.nodes.reserve(self.end - first);
+  for (std::uint32_t j = first; j < self.end; ++j) {
+    NodeSpec ns = spec.nodes[j];
+    ns.end -= first;
+    if (kindInfo(ns.kind).uses_channel) {
+      auto& to = remap[static_cast<std::size_t>(ns.channel)];
+      if (to < 0) {
+        const ChannelSpec& ch = spec.channels[static_cast<std::size_t>(ns.channel)];
+        if (ch.role != ChannelRole::Client || !ch.name.starts_with('~')) {
+          throw LoadError(
+              fmt::format("{}: channel '{}' inside `for each` must be a client of "
+                          "the robot's own channel (`~/...`)",
+                          path(j), ch.name));
+        }
+        to = static_cast<std::int32_t>(body.channels.size());
+        body.channels.push_back(ch);
+      }
+      ns.channel = to;
+    }
+    body.nodes.push_back(std::move(ns));
+  }
+  if (options.robots) {
+    if (!body.channels.empty() && !options.channel_factory) {
+      throw LoadError(
+          fmt::format("{}: `for each` needs TreeOptions::channel_factory for its "
+                      "robots' channels",
+                      path(i)));
+    }
+    fs->set = &options.robots->robots(fs->type);
+    fs->wake_id = fs->set->addWakeCallback([signal = wake_] { signal->notify(); });
+  }
+  nodes_[i].a = static_cast<std::int32_t>(foreach_.size());
+  foreach_.push_back(std::move(fs));
+}
+
+std::unique_ptr<Tree::Instance> Tree::startInstance(std::uint32_t i, ForEachState& fs,
+                                                    const std::string& robot) {
+  auto inst = std::make_unique<Instance>();
+  inst->robot = robot;
+  for (const ChannelSpec& ch : fs.body.channels) {
+    inst->endpoints.push_back(channel_factory_->makeClient(robotChannelName(ch.name, robot)));
+    inst->channels.addClient(ch.name, *inst->endpoints.back());
+  }
+  TreeOptions o;
+  o.registry = registry_;
+  o.clock = clock_;
+  o.channels = &inst->channels;
+  o.robots = robots_;
+  o.channel_factory = channel_factory_;
+  o.on_diagnostic = [this, i, robot](const RuntimeDiagnostic& d) {
+    RuntimeDiagnostic p{i + 1 + d.node, fmt::format("{}[{}]/{}", path(i), robot, d.path),
+                        d.message};
+    if (on_diagnostic_) {
+      on_diagnostic_(p);
+    } else {
+      fmt::print(stderr, "canopy: {}: {}: {}\n", host_, p.path, p.message);
+    }
+    diagnostics_.push_back(std::move(p));
+  };
+  inst->tree.reset(new Tree(fs.body, o, *this, log_offset_ + i + 1));
+  for (const auto& cs : inst->tree->clients_) cs->name = robotChannelName(cs->name, robot);
+  return inst;
+}
+
+void Tree::syncInstances(std::uint32_t i, ForEachState& fs) {
+  fs.seen = fs.set->take(fs.names);
+  std::vector<std::unique_ptr<Instance>> next;
+  next.reserve(fs.names.size());
+  std::size_t k = 0;
+  auto stop = [&](Instance& inst) { inst.tree->halt(); };
+  for (const std::string& robot : fs.names) {
+    while (k < fs.instances.size() && fs.instances[k]->robot < robot) stop(*fs.instances[k++]);
+    if (k < fs.instances.size() && fs.instances[k]->robot == robot) {
+      next.push_back(std::move(fs.instances[k++]));
+      continue;
+    }
+    try {
+      next.push_back(startInstance(i, fs, robot));
+    } catch (const std::exception& e) {
+      // Not retried until the set changes again; the other robots carry on.
+      nodes_[i].flags &= static_cast<std::uint8_t>(~kReported);
+      reportOnce(i, fmt::format("robot '{}' not started: {}", robot, e.what()));
+    }
+  }
+  while (k < fs.instances.size()) stop(*fs.instances[k++]);
+  fs.instances = std::move(next);
+}
+
+NodeStatus Tree::tickForEach(std::uint32_t i, Node& n) {
+  ForEachState& fs = *foreach_[static_cast<std::size_t>(n.a)];
+  if (fs.set && fs.set->changed(fs.seen)) [[unlikely]]
+    syncInstances(i, fs);
+  if (fs.instances.empty()) return NodeStatus::Running;
+  bool running = false;
+  bool failed = false;
+  for (const auto& inst : fs.instances) {
+    if (inst->result != NodeStatus::Success && inst->result != NodeStatus::Failure) {
+      const NodeStatus s = inst->tree->tickOnce();
+      noteDeadline(inst->tree->nextDeadline().count());
+      inst->result = s == NodeStatus::Skipped ? NodeStatus::Success : s;
+      running |= s == NodeStatus::Running;
+    }
+    failed |= inst->result == NodeStatus::Failure;
+  }
+  if (running) return NodeStatus::Running;
+  for (const auto& inst : fs.instances) {
+    inst->tree->halt();
+    inst->result = NodeStatus::Idle;
+  }
+  return failed ? NodeStatus::Failure : NodeStatus::Success;
+}
+
+std::vector<std::string> Tree::instanceRobots(std::uint32_t node) const {
+  std::vector<std::string> out;
+  if (nodes_[node].kind != NodeKind::ForEach) return out;
+  for (const auto& inst : foreach_[static_cast<std::size_t>(nodes_[node].a)]->instances)
+    out.push_back(inst->robot);
+  return out;
+}
+
+const Tree* Tree::instance(std::uint32_t node, std::string_view robot) const {
+  if (nodes_[node].kind != NodeKind::ForEach) return nullptr;
+  for (const auto& inst : foreach_[static_cast<std::size_t>(nodes_[node].a)]->instances) {
+    if (inst->robot == robot) return inst->tree.get();
+  }
+  return nullptr;
 }
 
 void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node) {
@@ -231,7 +434,7 @@ void Tree::createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeR
 void Tree::connectChannels(const TreeSpec& spec, const TreeOptions& options) {
   for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
     const NodeSpec& ns = spec.nodes[i];
-    if (!kindInfo(ns.kind).uses_channel) continue;
+    if (!kindInfo(ns.kind).uses_channel || inForEachBody(i)) continue;
     const ChannelSpec& ch = spec.channels[static_cast<std::size_t>(ns.channel)];
     auto wake = [signal = wake_] { signal->notify(); };
     if (ns.kind == NodeKind::ActionClient) {
@@ -319,7 +522,7 @@ void Tree::setStatus(std::uint32_t i, NodeStatus s) {
   Node& n = nodes_[i];
   if (n.status == s) return;
   if (log_) [[unlikely]]
-    log_->append(now(), i, n.status, s);
+    log_->append(now(), i + log_offset_, n.status, s);
   n.status = s;
 }
 
@@ -350,6 +553,12 @@ void Tree::haltRunning(std::uint32_t i) {
           GoalMessage{static_cast<std::uint64_t>(n.time), GoalMessageKind::Cancel, {}});
       break;
     }
+    case NodeKind::ForEach:
+      for (const auto& inst : foreach_[static_cast<std::size_t>(n.a)]->instances) {
+        inst->tree->halt();
+        inst->result = NodeStatus::Idle;
+      }
+      break;
     case NodeKind::ServerRoot: {
       resetChildren(i);
       if (n.cursor) {
@@ -471,6 +680,9 @@ NodeStatus Tree::tickNode(std::uint32_t i) {
       break;
     case NodeKind::ServerRoot:
       s = tickServerRoot(i, n);
+      break;
+    case NodeKind::ForEach:
+      s = tickForEach(i, n);
       break;
   }
   if (observer_) [[unlikely]]
@@ -889,7 +1101,7 @@ NodeStatus Tree::tickUser(std::uint32_t i, Node& n) {
 
 void Tree::sendGoal(Node& n) {
   ClientState& cs = *clients_[static_cast<std::size_t>(n.a)];
-  GoalMessage goal{next_goal_id_++, GoalMessageKind::Goal, {}};
+  GoalMessage goal{(*goal_ids_)++, GoalMessageKind::Goal, {}};
   goal.command.reserve(cs.command_slots.size());
   for (std::int32_t slot : cs.command_slots) goal.command.push_back(blackboard_->value(slot));
   n.time = static_cast<std::int64_t>(goal.goal_id);

@@ -56,7 +56,7 @@ void writeNode(std::string& out, const TreeSpec& spec, const NodeSpec& n, int de
       out += fmt::format(" {}={}", p.key, v);
     }
   }
-  if (n.kind == NodeKind::UserNode) out += " type=" + n.user_type;
+  if (n.kind == NodeKind::UserNode || n.kind == NodeKind::ForEach) out += " type=" + n.user_type;
   if (k.uses_channel) out += " channel=" + spec.channels[static_cast<std::size_t>(n.channel)].name;
   for (const PortBinding& b : n.ports) {
     out += " ." + b.port + "=";

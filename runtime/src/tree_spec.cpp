@@ -134,6 +134,11 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::vector<int>& channel_
         }
       }
       break;
+    case NodeKind::ForEach:
+      if (n.user_type.empty()) {
+        throw SpecError(fmt::format("{} names no robot type", describeNode(spec, i)));
+      }
+      break;
     default:
       break;
   }
@@ -490,6 +495,11 @@ TreeBuilder& TreeBuilder::actionClient(std::string name, std::string_view channe
 TreeBuilder& TreeBuilder::serverRoot(std::string name, std::string_view channel) {
   const std::int32_t index = channelIndex(channel);
   open(NodeKind::ServerRoot, std::move(name)).channel = index;
+  return *this;
+}
+
+TreeBuilder& TreeBuilder::forEach(std::string name, std::string robot_type) {
+  open(NodeKind::ForEach, std::move(name)).user_type = std::move(robot_type);
   return *this;
 }
 

@@ -1,5 +1,12 @@
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <cstdio>
+#include <filesystem>
+#include <map>
+
+#include "canopy/runtime/robot_directory.h"
+#include "canopy/runtime/transition_log.h"
 #include "canopy/runtime/tree.h"
 #include "test_support.h"
 
@@ -412,6 +419,214 @@ TEST(Engine, NodeStateIsFortyBytesAndTheTreeIsSmall) {
   b.end();
   auto tree = f.make(b);
   EXPECT_LT(tree->footprint() / tree->size(), 100u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// ForEach: one instance of the body per live robot (robot_directory.h).
+
+/// The planner of `for each r: Turtle { r.Go(); }`: the body is a client of each robot's `~/go`.
+TreeSpec forEachPlanner() {
+  TreeBuilder b("tpu");
+  b.slot("a1.n", std::int64_t{7});
+  b.channel("~/go", ChannelRole::Client, {"a1.n"}, {});
+  b.forEach("each", "Turtle").actionClient("go", "~/go").end();
+  return b.build();
+}
+
+/// A robot serving `/<name>/go` with an action that runs `script`.
+TreeSpec forEachRobot(const std::string& name, const std::string& script) {
+  TreeBuilder b(name);
+  b.slot("a1.n", std::int64_t{0});
+  b.channel("/" + name + "/go", ChannelRole::Server, {"a1.n"}, {});
+  b.serverRoot("serve", "/" + name + "/go")
+      .user("work", "ScriptedAction", {{"script", "\"" + script + "\""}});
+  return b.build();
+}
+
+struct FleetFixture : EngineFixture {
+  InProcessFleet fleet;
+  std::unique_ptr<Tree> planner;
+  std::map<std::string, ChannelDirectory> robot_channels;
+  std::map<std::string, std::unique_ptr<Tree>> robots;
+
+  void makePlanner(const TreeSpec& spec = forEachPlanner()) {
+    TreeOptions o;
+    o.registry = &registry;
+    o.clock = &clock;
+    o.robots = &fleet.directory();
+    o.channel_factory = &fleet;
+    o.on_diagnostic = [this](const RuntimeDiagnostic& d) { diagnostics.push_back(d); };
+    planner = std::make_unique<Tree>(spec, std::move(o));
+  }
+  Tree& startRobot(const std::string& name, const std::string& script) {
+    robot_channels[name] = fleet.serverDirectory({"/" + name + "/go"});
+    TreeOptions o;
+    o.registry = &registry;
+    o.clock = &clock;
+    o.channels = &robot_channels[name];
+    robots[name] = std::make_unique<Tree>(forEachRobot(name, script), std::move(o));
+    return *robots[name];
+  }
+  /// One round: the planner ticks, then every robot.
+  NodeStatus round() {
+    const NodeStatus s = planner->tickOnce();
+    for (auto& [name, tree] : robots) tree->tickOnce();
+    clock.advance(10ms);
+    return s;
+  }
+  std::vector<std::string> live() const { return planner->instanceRobots(0); }
+};
+
+TEST(ForEach, WithoutRobotsItIsRunningAndBuildsNothing) {
+  FleetFixture f;
+  f.makePlanner();
+  EXPECT_EQ(f.round(), S::Running);
+  EXPECT_EQ(f.round(), S::Running);
+  EXPECT_TRUE(f.live().empty());
+  EXPECT_EQ(f.fleet.clientsMade(), 0u);
+  // The template itself is never ticked.
+  EXPECT_EQ(statusOf(*f.planner, "each/go"), S::Idle);
+}
+
+TEST(ForEach, WithoutADirectoryItStaysRunning) {
+  EngineFixture f;
+  auto tree = f.make(forEachPlanner());
+  EXPECT_EQ(tree->tickOnce(), S::Running);
+  EXPECT_TRUE(tree->instanceRobots(0).empty());
+}
+
+TEST(ForEach, AJoiningRobotGetsAnInstanceAndItsChannelTheSameTick) {
+  FleetFixture f;
+  f.makePlanner();
+  EXPECT_EQ(f.round(), S::Running);
+  f.planner->wakeSignal().consume();
+  Tree& t1 = f.startRobot("t1", "RRS");
+  f.fleet.join("Turtle", "t1");
+  EXPECT_TRUE(f.planner->wakeSignal().consume()) << "a join wakes the tick loop";
+  EXPECT_EQ(f.round(), S::Running);
+  EXPECT_EQ(f.live(), std::vector<std::string>{"t1"});
+  EXPECT_EQ(f.fleet.clientsMade(), 1u);
+  const Tree* inst = f.planner->instance(0, "t1");
+  ASSERT_NE(inst, nullptr);
+  EXPECT_EQ(inst->status(0), S::Running);
+  // The goal reached t1's server in that round, with the command value.
+  EXPECT_EQ(statusOf(t1, "serve/work"), S::Running);
+  EXPECT_EQ(t1.blackboard().value(0), Value(std::int64_t{7}));
+  f.round();                         // work: R
+  EXPECT_EQ(f.round(), S::Running);  // work: S, reply on its way
+  EXPECT_EQ(f.round(), S::Success) << "every live instance succeeded";
+  EXPECT_EQ(countersOf(t1, "serve/work").starts, 1);
+}
+
+TEST(ForEach, StatusIsParallelAllOverTheLiveInstances) {
+  FleetFixture f;
+  f.makePlanner();
+  f.startRobot("t1", "S");
+  f.startRobot("t2", "RRRRF");
+  f.fleet.join("Turtle", "t1");
+  f.fleet.join("Turtle", "t2");
+  NodeStatus s = S::Running;
+  int rounds = 0;
+  for (; s == S::Running && rounds < 20; ++rounds) {
+    s = f.round();
+    if (s == S::Running && rounds >= 2) {
+      // t1 finished long ago; it waits for t2 and is not restarted.
+      EXPECT_EQ(countersOf(*f.robots["t1"], "serve/work").starts, 1);
+    }
+  }
+  EXPECT_EQ(s, S::Failure) << "one instance failed, after all finished";
+  EXPECT_GT(rounds, 4);
+  // The next tick starts every instance again.
+  EXPECT_EQ(f.round(), S::Running);
+  f.round();
+  EXPECT_EQ(countersOf(*f.robots["t1"], "serve/work").starts, 2);
+}
+
+TEST(ForEach, ARobotThatLeavesHasItsInstanceHaltedAndOneThatRejoinsStartsAfresh) {
+  FleetFixture f;
+  f.makePlanner();
+  Tree& t1 = f.startRobot("t1", "R");
+  f.startRobot("t2", "R");
+  f.fleet.join("Turtle", "t1");
+  f.fleet.join("Turtle", "t2");
+  f.round();
+  f.round();
+  EXPECT_EQ(f.live(), (std::vector<std::string>{"t1", "t2"}));
+  EXPECT_EQ(statusOf(t1, "serve/work"), S::Running);
+
+  f.fleet.leave("Turtle", "t1");
+  EXPECT_EQ(f.round(), S::Running);
+  EXPECT_EQ(f.live(), std::vector<std::string>{"t2"});
+  EXPECT_EQ(f.planner->instance(0, "t1"), nullptr);
+  // The halted instance cancelled its goal: t1's server halted the action.
+  EXPECT_EQ(statusOf(t1, "serve/work"), S::Idle);
+  EXPECT_EQ(countersOf(t1, "serve/work").halts, 1);
+  EXPECT_EQ(statusOf(*f.robots["t2"], "serve/work"), S::Running);
+
+  f.fleet.join("Turtle", "t1");
+  f.round();
+  EXPECT_EQ(f.live(), (std::vector<std::string>{"t1", "t2"}));
+  EXPECT_EQ(statusOf(t1, "serve/work"), S::Running) << "a fresh goal, not dropped as a duplicate";
+  EXPECT_EQ(countersOf(t1, "serve/work").starts, 2);
+  EXPECT_EQ(f.fleet.clientsMade(), 3u);
+}
+
+TEST(ForEach, HaltingTheTreeHaltsEveryInstance) {
+  FleetFixture f;
+  f.makePlanner();
+  Tree& t1 = f.startRobot("t1", "R");
+  f.fleet.join("Turtle", "t1");
+  f.round();
+  f.planner->halt();
+  EXPECT_EQ(f.planner->status(), S::Idle);
+  EXPECT_EQ(f.planner->instance(0, "t1")->status(0), S::Idle);
+  t1.tickOnce();
+  EXPECT_EQ(countersOf(t1, "serve/work").halts, 1);
+  // Still a live robot: the next tick starts its instance again.
+  f.round();
+  EXPECT_EQ(f.planner->instance(0, "t1")->status(0), S::Running);
+}
+
+TEST(ForEach, NeedsAChannelFactoryWhenItHasRobotsAndChannels) {
+  EngineFixture f;
+  InProcessFleet fleet;
+  TreeOptions o;
+  o.registry = &f.registry;
+  o.robots = &fleet.directory();
+  EXPECT_THROW(std::make_unique<Tree>(forEachPlanner(), std::move(o)), LoadError);
+}
+
+TEST(ForEach, TheTransitionLogShowsInstancesStartAndHaltUnderTheTemplatesIds) {
+  FleetFixture f;
+  f.makePlanner();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("canopy_foreach_" + std::to_string(getpid())))
+          .string();
+  {
+    TransitionLog log(path, *f.planner);
+    f.planner->setTransitionLog(&log);
+    f.startRobot("t1", "R");
+    f.round();  // t=0: no robots
+    f.fleet.join("Turtle", "t1");
+    f.round();  // t=10ms: t1's instance starts
+    f.round();
+    f.fleet.leave("Turtle", "t1");
+    f.round();  // t=30ms: halted
+  }
+  const TraceSet trace = TraceSet::load({path});
+  std::remove(path.c_str());
+  const std::int32_t go = f.planner->find("each/go");
+  ASSERT_GE(go, 0);
+  std::vector<std::pair<std::int64_t, std::string>> seen;
+  for (const TraceRecord& r : trace.records()) {
+    if (r.node == static_cast<std::uint32_t>(go)) {
+      seen.emplace_back(r.time.count() / 1'000'000,
+                        std::string(toString(r.from)) + ">" + std::string(toString(r.to)));
+    }
+  }
+  const std::vector<std::pair<std::int64_t, std::string>> expected{{10, "IDLE>RUNNING"},
+                                                                   {30, "RUNNING>IDLE"}};
+  EXPECT_EQ(seen, expected);
 }
 
 }  // namespace

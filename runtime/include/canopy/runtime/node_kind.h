@@ -44,9 +44,12 @@ enum class NodeKind : std::uint8_t {
   ActionClient = 28,
   // The root of the subtree that serves a remote ActionClient: one child.
   ServerRoot = 29,
+  // `for each r: Type { body }`: one instance of its one child per live robot of the type named
+  // by NodeSpec::user_type (robot_directory.h; status rule in docs/semantics.md).
+  ForEach = 30,
 };
 
-inline constexpr int kNodeKindCount = 30;
+inline constexpr int kNodeKindCount = 31;
 
 enum class KindCategory : std::uint8_t { Control, Decorator, Leaf };
 

@@ -24,7 +24,9 @@
 
 namespace canopy::runtime {
 
+class ChannelFactory;
 class NodeRegistry;
+class RobotDirectory;
 class TransitionLog;
 class UserNode;
 struct PortConstantBase;
@@ -59,6 +61,12 @@ struct TreeOptions {
   std::vector<std::pair<std::string, Value>> parameters;
   /// Receives runtime diagnostics; empty: they are written to stderr.
   std::function<void(const RuntimeDiagnostic&)> on_diagnostic;
+  /// The live robots for ForEach nodes (robot_directory.h); nullptr: a ForEach sees no robots
+  /// and stays RUNNING.
+  RobotDirectory* robots = nullptr;
+  /// Makes the client endpoints of a ForEach body's `~/...` channels for each robot; required
+  /// when `robots` is set and a ForEach body uses channels.
+  ChannelFactory* channel_factory = nullptr;
 };
 
 /// Thrown when a spec cannot be instantiated (bad structure, unknown user node type, port type
@@ -96,6 +104,10 @@ class Tree {
   const std::string& host() const { return host_; }
   Duration tickPeriod() const { return tick_period_; }
   Blackboard& blackboard() { return *blackboard_; }
+  /// ForEach node `node`'s instances: the robots (sorted) and, per robot, its instance tree
+  /// (node 0 is the body's root). Tools and tests.
+  std::vector<std::string> instanceRobots(std::uint32_t node) const;
+  const Tree* instance(std::uint32_t node, std::string_view robot) const;
   Clock& clock() { return *clock_; }
   /// Notified by asynchronous nodes and channel arrivals; the tick loop waits on it.
   WakeSignal& wakeSignal() { return *wake_; }
@@ -106,7 +118,8 @@ class Tree {
   const std::vector<RuntimeDiagnostic>& diagnostics() const { return diagnostics_; }
 
   void setObserver(ExecutionObserver* observer) { observer_ = observer; }
-  void setTransitionLog(TransitionLog* log) { log_ = log; }
+  /// Also used by the instances of ForEach nodes (under the template's node ids).
+  void setTransitionLog(TransitionLog* log);
 
   /// Bytes owned by the instantiated tree (nodes, names, blackboard, linked code), user node
   /// objects excluded.
@@ -143,11 +156,23 @@ class Tree {
   };
   struct ClientState;
   struct ServerState;
+  struct ForEachState;
+  struct Instance;
 
+  /// A ForEach instance: shares the parent's clock, wake signal, goal ids and log.
+  Tree(const TreeSpec& spec, const TreeOptions& options, Tree& parent, std::uint32_t log_offset);
   void build(const TreeSpec& spec, const TreeOptions& options);
   void linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node);
   void createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeRegistry& registry);
   void connectChannels(const TreeSpec& spec, const TreeOptions& options);
+  void prepareForEach(const TreeSpec& spec, std::uint32_t i, const TreeOptions& options);
+  /// Brings node i's instances in line with its robot set: starts joined robots' instances,
+  /// halts and drops those of robots that left.
+  void syncInstances(std::uint32_t i, ForEachState& fs);
+  std::unique_ptr<Instance> startInstance(std::uint32_t i, ForEachState& fs,
+                                          const std::string& robot);
+  /// Whether node i lies inside a ForEach body (a template, never ticked in this tree).
+  bool inForEachBody(std::uint32_t i) const;
 
   NodeStatus tickNode(std::uint32_t i);
   NodeStatus tickSequence(std::uint32_t i, Node& n, bool memory);
@@ -171,6 +196,7 @@ class Tree {
   NodeStatus tickUser(std::uint32_t i, Node& n);
   NodeStatus tickActionClient(std::uint32_t i, Node& n);
   NodeStatus tickServerRoot(std::uint32_t i, Node& n);
+  NodeStatus tickForEach(std::uint32_t i, Node& n);
 
   void setStatus(std::uint32_t i, NodeStatus s);
   /// Halts node i if it is RUNNING, then makes it IDLE.
@@ -204,6 +230,11 @@ class Tree {
   std::vector<std::unique_ptr<PortConstantBase>> constants_;
   std::vector<std::unique_ptr<ClientState>> clients_;
   std::vector<std::unique_ptr<ServerState>> servers_;
+  std::vector<std::unique_ptr<ForEachState>> foreach_;
+  const NodeRegistry* registry_ = nullptr;
+  /// A ForEach instance logs its transitions under the template's node ids: its node j is
+  /// this + j in the parent tree's log.
+  std::uint32_t log_offset_ = 0;
 
   std::unique_ptr<Clock> own_clock_;
   Clock* clock_ = nullptr;
@@ -227,6 +258,13 @@ class Tree {
   Duration next_deadline_ = Duration::max();
   std::uint64_t tick_count_ = 0;
   std::uint64_t next_goal_id_ = 1;
+  /// The root tree's next_goal_id_: ForEach instances draw from it, so a robot that rejoins
+  /// never reuses a goal id its server remembers.
+  std::uint64_t* goal_ids_ = &next_goal_id_;
+  RobotDirectory* robots_ = nullptr;
+  ChannelFactory* channel_factory_ = nullptr;
+  /// Node ranges [first, end) of ForEach bodies: templates, not instantiated here.
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> templates_;
 };
 
 }  // namespace canopy::runtime

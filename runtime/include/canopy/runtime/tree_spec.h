@@ -61,9 +61,9 @@ struct NodeSpec {
   std::int64_t count2 = 0;
   bool flag = false;
   Duration duration{0};
-  std::int32_t expression = -1;    ///< Script / Condition: index into TreeSpec::expressions.
-  std::int32_t channel = -1;       ///< ActionClient / ServerRoot: index into TreeSpec::channels.
-  std::string user_type;           ///< UserNode: the registered node type name.
+  std::int32_t expression = -1;  ///< Script / Condition: index into TreeSpec::expressions.
+  std::int32_t channel = -1;     ///< ActionClient / ServerRoot: index into TreeSpec::channels.
+  std::string user_type;  ///< UserNode: the registered node type name; ForEach: the robot type.
   std::vector<PortBinding> ports;  ///< UserNode: port bindings, any order.
   friend bool operator==(const NodeSpec&, const NodeSpec&) = default;
 };
@@ -166,6 +166,9 @@ class TreeBuilder {
                     const std::vector<std::pair<std::string, std::string>>& bindings = {});
   TreeBuilder& actionClient(std::string name, std::string_view channel);
   TreeBuilder& serverRoot(std::string name, std::string_view channel);
+  /// `for each` over the live robots of `robot_type`: its one child is the body, closed with
+  /// end(). Channels the body uses are named with `~` (`~/go_to`), one endpoint per robot.
+  TreeBuilder& forEach(std::string name, std::string robot_type);
 
   /// Closes what is still open, validates and returns the spec.
   TreeSpec build();
