@@ -93,6 +93,7 @@ NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) 
     case SymbolKind::GlobalVar:
     case SymbolKind::LocalVar: {
       const uint32_t owner = sym->kind == SymbolKind::GlobalVar ? 0 : instance;
+      checkInstanceLocal(name, owner);
       if (auto it = vars_.find({owner, sym}); it != vars_.end()) return {it->second, {}};
       if (sym->kind == SymbolKind::GlobalVar && host_ != split::kPlannerHost) {
         internal(name.range, fmt::format("planner variable `{}` is read on host `{}` outside a "
@@ -121,7 +122,10 @@ NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) 
     }
     case SymbolKind::Param: {
       const ParamKey key{instance, sym->name};
-      if (auto it = paramSlots_.find(key); it != paramSlots_.end()) return {it->second, {}};
+      if (auto it = paramSlots_.find(key); it != paramSlots_.end()) {
+        checkInstanceLocal(name, instance);
+        return {it->second, {}};
+      }
       if (auto it = paramValues_.find(key); it != paramValues_.end()) {
         std::optional<runtime::Value> v = expressions_.fold(*it->second.expr, it->second.instance);
         return {-1, convertValue(std::move(*v), sym->type)};
@@ -136,6 +140,15 @@ NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) 
     default:
       internal(name.range, fmt::format("`{}` ({}) is not a value", sym->name, describe(sym->kind)));
   }
+}
+
+void TreeLowering::checkInstanceLocal(const ast::NameExpr& name, uint32_t owner) const {
+  if (forEachDepth_ == 0 || bodyInstances_.count(owner)) return;
+  unsupported(name.range,
+              fmt::format("`{}` is declared outside the `for each` body that uses it (each robot's "
+                          "instance has a blackboard of its own; declare it inside a tree the "
+                          "body calls, or pass a constant)",
+                          name.name));
 }
 
 std::int32_t TreeLowering::slotOf(const ast::NameExpr& name, uint32_t instance) {
@@ -232,10 +245,15 @@ void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
       lowerChildren(n);
       return close(i);
     }
-    case split::NodeKind::ForEach:
-      unsupported(n.range,
-                  "`for each` (the runtime has no node kind that instantiates a "
-                  "subtree per live robot)");
+    case split::NodeKind::ForEach: {
+      if (forEachDepth_ > 0) unsupported(n.range, "`for each` inside a `for each` body");
+      const std::uint32_t i = open(NodeKind::ForEach, "ForEach", siblings, n.doc);
+      spec_.nodes[i].user_type = program_.hosts.at(n.robot).robotType;
+      ++forEachDepth_;
+      lowerChildren(n);
+      --forEachDepth_;
+      return close(i);
+    }
     case split::NodeKind::Subtree:
       return lowerSubtree(n, siblings);
     case split::NodeKind::Action:
@@ -453,6 +471,7 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
   const uint32_t body = n.bodyInstance;
   const std::string label = fmt::format("{}#{}", n.name, ++instanceCounts_[n.name]);
   instanceNames_[body] = label;
+  if (forEachDepth_ > 0) bodyInstances_.insert(body);
   runtime::Expression enter;
   auto note = [&](const std::string& text) {
     enter.source += (enter.source.empty() ? "" : "; ") + text;

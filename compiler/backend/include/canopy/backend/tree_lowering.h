@@ -8,7 +8,10 @@
 ///         copied parameters on every entry; locals are slots `Tree#k.name`. Parameters bound
 ///         to a variable alias its slot, to a constant are folded. Channel fields are slots
 ///         `a<i>.<field>` unless the value is already a slot of the right type.
-/// Throws LoweringError for what the runtime cannot run (`for each`, arrays of arrays...).
+///         `for each` becomes a ForEach node (type = the robot type) whose body uses only its
+///         own instances' variables: each robot's instance has a blackboard of its own.
+/// Throws LoweringError for what the runtime cannot run (arrays of arrays, a `for each` body
+/// sharing variables with the enclosing tree...).
 
 #include <map>
 #include <set>
@@ -59,6 +62,8 @@ class TreeLowering final : NameResolver {
   std::int64_t countArg(const split::Node& n, const char* port, std::int64_t fallback);
   runtime::Duration durationArg(const split::Node& n, const char* port);
   std::string channelSlotName(int channel, const std::string& field) const;
+  /// Inside a `for each` body, a variable of an instance outside it is an error.
+  void checkInstanceLocal(const ast::NameExpr& name, uint32_t owner) const;
 
   const split::SplitProgram& program_;
   split::HostId host_;
@@ -70,6 +75,8 @@ class TreeLowering final : NameResolver {
   std::map<ParamKey, ParamValue> paramValues_;
   std::map<uint32_t, std::string> instanceNames_;
   std::map<std::string, int> instanceCounts_;
+  int forEachDepth_ = 0;
+  std::set<uint32_t> bodyInstances_;  ///< tree instances entered inside a `for each` body
 };
 
 }  // namespace canopy::backend
