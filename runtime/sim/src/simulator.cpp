@@ -318,13 +318,13 @@ void Simulator::eventLocked(std::string text) {
   outbox_.push_back(stateLocked());
 }
 
-PlanResult Simulator::plan(const Pose& goal) {
+PlanResult Simulator::plan(const Pose& goal, bool record_goal) {
   Costmap costmap;
   Eigen::Vector2d from;
   PlanOptions options;
   {
     std::unique_lock lock(mutex_);
-    goal_ = goal;
+    if (record_goal) goal_ = goal;
     planning_ = true;
     costmap = global_;
     from = state_.pose.head<2>();

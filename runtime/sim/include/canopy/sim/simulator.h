@@ -63,9 +63,10 @@ class Simulator {
   /// Called (outside the lock) with the state every telemetry period and after every event.
   void setStateSink(std::function<void(const RobotState&)> sink);
 
-  /// Plans from the robot's position to `goal` on a snapshot of the global costmap; records the
-  /// goal and emits a plan event. Blocking: call from a worker thread.
-  PlanResult plan(const Pose& goal);
+  /// Plans from the robot's position to `goal` on a snapshot of the global costmap and emits a
+  /// plan event; `record_goal` makes it the robot's current goal (BackUp's plan to the dock does
+  /// not). Blocking: call from a worker thread.
+  PlanResult plan(const Pose& goal, bool record_goal = true);
   /// Whether `goal` differs from the goal last planned for (no goal yet: false).
   bool goalDiffers(const Pose& goal) const;
 

@@ -1,0 +1,93 @@
+#include "nav_host.h"
+
+#include <fmt/format.h>
+
+#include <mutex>
+#include <stdexcept>
+
+#include "canopy/runtime/host_context.h"
+
+namespace canopy::nav {
+
+namespace {
+
+/// Simulated time between two wake-ups of the stepping thread (the physics still steps at the
+/// world's fixed `step`; this only sets how often commands and telemetry are exchanged).
+constexpr runtime::Duration kStepperPeriod = std::chrono::milliseconds(20);
+
+std::string requiredSetting(std::string_view key) {
+  const auto value = runtime::hostContext().setting(key);
+  if (!value || value->empty()) {
+    throw std::invalid_argument(fmt::format(
+        "canopy_nav_sim: the setting '{}' is missing (pass --set {}=FILE to the agent)", key, key));
+  }
+  return std::string(*value);
+}
+
+}  // namespace
+
+NavHost::NavHost(const runtime::Clock& tree_clock) : clock_(tree_clock) {
+  const runtime::HostContext& host = runtime::hostContext();
+  if (host.host.empty()) {
+    throw std::invalid_argument("canopy_nav_sim: the host context names no robot");
+  }
+  const std::string world_path = requiredSetting("sim.world");
+  const std::string scenario(host.setting("sim.scenario").value_or(""));
+  sim::WorldConfig world = sim::loadWorld(world_path, scenario);
+  if (const auto seed = host.setting("sim.seed")) {
+    world.seed = static_cast<std::uint32_t>(std::stoul(std::string(*seed)));
+  }
+  std::vector<std::string> others;
+  for (const auto& [name, robot] : world.robots) {
+    if (name != host.host) others.push_back(name);
+  }
+  simulator_ = std::make_unique<sim::Simulator>(std::move(world), host.host, clock_.now());
+
+  if (host.setting("sim.telemetry").value_or("on") != "off") {
+    const sim::TelemetryOptions options{host.domain_id, host.partition};
+    publisher_ = std::make_unique<sim::TelemetryPublisher>(options, host.host);
+    simulator_->setStateSink([this](const sim::RobotState& s) { publisher_->publish(s); });
+    if (!others.empty()) {
+      listener_ = std::make_unique<sim::TelemetryListener>(
+          options, others, [this](const sim::RobotState& s) { simulator_->updateOther(s); });
+    }
+  }
+  // The agent's clock steps the world even while no navigation node runs (Wait, a lost
+  // planner), so battery, telemetry and events keep going.
+  if (host.clock != nullptr) {
+    // sleepUntil is not const, but a clock's sleep changes nothing the ticking thread reads.
+    stepper_ =
+        std::thread([this, clock = const_cast<runtime::Clock*>(host.clock)] { stepLoop(*clock); });
+  }
+}
+
+NavHost::~NavHost() {
+  stop_ = true;
+  stop_signal_.notify();
+  if (stepper_.joinable()) stepper_.join();
+  listener_.reset();
+  simulator_->setStateSink({});
+  publisher_.reset();
+}
+
+void NavHost::stepLoop(runtime::Clock& clock) {
+  runtime::Duration next = clock.now();
+  while (!stop_) {
+    simulator_->advanceTo(clock.now());
+    next += kStepperPeriod;
+    if (next < clock.now()) next = clock.now();
+    clock.sleepUntil(next, stop_signal_);
+  }
+}
+
+std::shared_ptr<NavHost> NavHost::acquire(const runtime::Clock& tree_clock) {
+  static std::mutex mutex;
+  static std::weak_ptr<NavHost> current;
+  std::lock_guard lock(mutex);
+  if (auto host = current.lock()) return host;
+  auto host = std::make_shared<NavHost>(tree_clock);
+  current = host;
+  return host;
+}
+
+}  // namespace canopy::nav
