@@ -223,6 +223,67 @@ TEST(DdsProtocol, ALateJoiningClientSeesTheLatchedStatus) {
   EXPECT_EQ(watcher.wait(), 0);
 }
 
+// Planner restart (docs/protocol.md): the planner process is killed while the robot's action
+// runs; the robot keeps running it (a client's lost liveliness cancels nothing), and a restarted
+// planner, whose first goal has the same command, resumes that goal: the action starts once.
+TEST(DdsProtocol, ARestartedPlannerResumesTheRunningGoalInsteadOfRestartingIt) {
+  // 250 ticks of RUNNING, 5 s at the server's 20 ms period at most: long enough for a kill and a
+  // restart, even if the restarted planner's discovery takes its 3 s worst case.
+  auto peer = server(111, (std::string(250, 'R') + "S").c_str());
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  {
+    PeerProcess first({"planner", "111", kChannel, "3", "4"});
+    ASSERT_TRUE(first.waitForLine("ready", kMatch));
+    ASSERT_TRUE(peer.waitForLine("start 1", 5s));
+    first.killHard();
+  }
+  // The planner's writers lose their liveliness after its 1 s lease: nothing may halt.
+  EXPECT_FALSE(peer.waitForLine("halt 1", 1500ms)) << "the robot canceled the planner's goal";
+  PeerProcess second({"planner", "111", kChannel, "3", "4"});
+  ASSERT_TRUE(second.waitForLine("ready", kMatch));
+  EXPECT_TRUE(second.waitForLine("done success 3 4", 15s));
+  EXPECT_EQ(second.wait(), 0);
+  for (const auto& line : peer.lines()) {
+    EXPECT_NE(line, "start 2") << "the restarted planner started the action again";
+    EXPECT_NE(line, "halt 1");
+  }
+}
+
+// A restarted planner whose first goal differs gets it run: resync adopts equal commands only.
+TEST(DdsProtocol, ARestartedPlannerWithAnotherCommandPreemptsTheRunningGoal) {
+  auto peer = server(112, "R");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  {
+    PeerProcess first({"planner", "112", kChannel, "3", "4"});
+    ASSERT_TRUE(first.waitForLine("ready", kMatch));
+    ASSERT_TRUE(peer.waitForLine("start 1", 5s));
+    first.killHard();
+  }
+  Client c(112);
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1, Pose2D{5, 6, 0});
+  EXPECT_TRUE(peer.waitForLine("halt 1", 5s));
+  EXPECT_TRUE(peer.sawLine("start 2", 5s));
+  EXPECT_TRUE(endsWith(c.until(1, ReplyKind::Running), ReplyKind::Running));
+}
+
+// A goal that already succeeded is not run again by a restarted planner: it gets SUCCEEDED and
+// the server's state at once.
+TEST(DdsProtocol, ARestartedPlannerAdoptsAGoalThatAlreadySucceeded) {
+  auto peer = server(113, "RS");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  {
+    Client first(113);
+    ASSERT_TRUE(first.endpoint->waitForServer(kMatch));
+    first.start(1, Pose2D{7, 8, 0});
+    ASSERT_TRUE(endsWith(first.until(1, ReplyKind::Succeeded), ReplyKind::Succeeded));
+  }
+  PeerProcess second({"planner", "113", kChannel, "7", "8"});
+  EXPECT_TRUE(second.waitForLine("done success 7 8", 15s));
+  EXPECT_EQ(second.wait(), 0);
+  for (const auto& line : peer.lines()) EXPECT_NE(line, "start 2");
+}
+
 TEST(DdsProtocol, MalformedAndUnknownMessagesAreDroppedAndTheServerKeepsRunning) {
   auto peer = server(109, "S");
   ASSERT_TRUE(peer.waitForLine("ready", kMatch));

@@ -145,6 +145,74 @@ TEST(InProcessProtocol, LosingTheServerFailsTheOutstandingGoalOnly) {
   EXPECT_TRUE(s.replies(1).empty());
 }
 
+// Planner restart resync (docs/protocol.md): the same cases as the DDS tests, in microseconds.
+TEST(InProcessProtocol, ARestartedClientResumesTheRunningGoalWithTheSameCommand) {
+  ServerSide s("RRRS");
+  s.start(1);
+  s.tree->tickOnce();
+  s.channel.restartClient();
+  s.start(1);  // the restarted planner's engine counts from 1 again, in a new session
+  s.tree->tickOnce();
+  EXPECT_EQ(s.replies(1), (std::vector<K>{K::Running}));
+  for (int i = 0; i < 3; ++i) s.tree->tickOnce();
+  EXPECT_EQ(s.replies(1), (std::vector<K>{K::Succeeded}));
+  EXPECT_EQ(s.last_state, (std::vector<Value>{Value(Pose2D{3, 4, 0})}));
+  EXPECT_EQ(s.drive().starts, 1);
+  EXPECT_EQ(s.drive().halts, 0);
+}
+
+TEST(InProcessProtocol, ARestartedClientGetsTheResultOfAGoalThatAlreadySucceeded) {
+  ServerSide s("S");
+  s.start(1);
+  s.tree->tickOnce();
+  EXPECT_EQ(s.replies(1), (std::vector<K>{K::Accepted, K::Succeeded}));
+  s.channel.restartClient();
+  s.start(1);
+  s.tree->tickOnce();
+  EXPECT_EQ(s.replies(1), (std::vector<K>{K::Succeeded}));
+  EXPECT_EQ(s.last_state, (std::vector<Value>{Value(Pose2D{3, 4, 0})}));
+  EXPECT_EQ(s.drive().starts, 1);
+  s.start(2);  // only the first goal of a session is adopted: the same command runs again
+  s.tree->tickOnce();
+  EXPECT_EQ(s.replies(2), (std::vector<K>{K::Accepted, K::Succeeded}));
+  EXPECT_EQ(s.drive().starts, 2);
+}
+
+TEST(InProcessProtocol, ARestartedClientWithAnotherCommandPreempts) {
+  ServerSide s("R");
+  s.start(1);
+  s.tree->tickOnce();
+  s.channel.restartClient();
+  s.start(1, Pose2D{5, 6, 0});
+  s.tree->tickOnce();
+  EXPECT_EQ(s.drive().halts, 1);
+  EXPECT_EQ(s.drive().starts, 2);
+  EXPECT_EQ(s.replies(1), (std::vector<K>{K::Accepted, K::Running}));
+}
+
+TEST(InProcessProtocol, ResyncCanBeTurnedOff) {
+  ServerSide s("R");
+  s.start(1);
+  s.tree->tickOnce();
+  s.channel.restartClient(/*resync=*/false);
+  s.start(1);
+  s.tree->tickOnce();
+  EXPECT_EQ(s.drive().starts, 2);
+}
+
+TEST(InProcessProtocol, CancelingAnAdoptedGoalHaltsTheServersSubtree) {
+  ServerSide s("R");
+  s.start(1);
+  s.tree->tickOnce();
+  s.channel.restartClient();
+  s.start(1);
+  s.tree->tickOnce();
+  s.cancel(1);
+  s.tree->tickOnce();
+  EXPECT_EQ(s.drive().halts, 1);
+  EXPECT_EQ(s.replies(1), (std::vector<K>{K::Running, K::Canceled}));
+}
+
 TEST(InProcessProtocol, AClientTreeFailsWhenItsServerIsLost) {
   NodeRegistry registry;
   MockClock clock;

@@ -4,6 +4,10 @@
 //       Runs a server tree (ServerRoot > Sequence(ScriptedAction SCRIPT, store target in pose))
 //       on CHANNEL and prints "ready", then "start N" / "halt N" whenever the scripted action is
 //       started or halted (N counts them), until it is killed.
+//   canopy_dds_peer planner DOMAIN CHANNEL X Y
+//       A planner tree whose root is an ActionClient on CHANNEL with the command Pose2D{X, Y, 0}:
+//       prints "ready" once the server is matched, ticks until the root ends, prints
+//       "done success X Y" / "done failure" (X Y: the pose the server returned) and exits 0.
 //   canopy_dds_peer watch DOMAIN CHANNEL SESSION GOAL
 //       A client that joins late with session SESSION: prints the first status it gets for GOAL
 //       ("status K", K a ReplyKind number) and exits 0, or exits 1 after 10 s.
@@ -67,6 +71,38 @@ int serve(const char* domain, const std::string& channel, const std::string& scr
   }
 }
 
+int plan(const char* domain, const std::string& channel, const char* x, const char* y) {
+  dds::DdsParticipant participant(participantOptions(domain));
+  auto endpoint = participant.makeClient(channel);
+  runtime::ChannelDirectory directory;
+  directory.addClient(channel, *endpoint);
+  runtime::NodeRegistry registry;
+  runtime::TreeBuilder b("planner");
+  b.slot("goal", runtime::Pose2D{std::stod(x), std::stod(y), 0}).slot("pose", runtime::Pose2D{});
+  b.channel(channel, runtime::ChannelRole::Client, {"goal"}, {"pose"});
+  b.actionClient("go", channel);
+  runtime::TreeOptions options;
+  options.registry = &registry;
+  options.channels = &directory;
+  runtime::Tree tree(b.build(), options);
+  if (!endpoint->waitForServer(10s)) return 1;
+  fmt::print("ready\n");
+  std::fflush(stdout);
+  for (;;) {
+    const runtime::NodeStatus s = tree.tickOnce();
+    if (s == runtime::NodeStatus::Success) {
+      const auto& pose = tree.blackboard().get<runtime::Pose2D>("pose");
+      fmt::print("done success {} {}\n", pose.x, pose.y);
+      return 0;
+    }
+    if (s != runtime::NodeStatus::Running) {
+      fmt::print("done failure\n");
+      return 0;
+    }
+    tree.wakeSignal().waitUntil(std::chrono::steady_clock::now() + 20ms);
+  }
+}
+
 int watch(const char* domain, const std::string& channel, const char* session, const char* goal) {
   dds::DdsParticipant participant(participantOptions(domain));
   dds::ClientOptions co;
@@ -94,6 +130,7 @@ int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   try {
     if (mode == "server" && argc == 5) return serve(argv[2], argv[3], argv[4]);
+    if (mode == "planner" && argc == 6) return plan(argv[2], argv[3], argv[4], argv[5]);
     if (mode == "watch" && argc == 6) return watch(argv[2], argv[3], argv[4], argv[5]);
   } catch (const std::exception& e) {
     fmt::print(stderr, "canopy_dds_peer: {}\n", e.what());
@@ -101,6 +138,7 @@ int main(int argc, char** argv) {
   }
   fmt::print(stderr,
              "usage: canopy_dds_peer server DOMAIN CHANNEL SCRIPT\n"
+             "       canopy_dds_peer planner DOMAIN CHANNEL X Y\n"
              "       canopy_dds_peer watch DOMAIN CHANNEL SESSION GOAL\n");
   return 2;
 }

@@ -14,6 +14,8 @@
 #include <mutex>
 #include <optional>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "canopy/dds/qos.h"
 #include "canopy_actionPubSubTypes.h"
@@ -33,6 +35,7 @@ namespace {
 constexpr const char* kCommandType = "canopy_wire::CommandSample";
 constexpr const char* kStatusType = "canopy_wire::StatusSample";
 constexpr std::uint8_t kStart = 0, kCancel = 1;
+constexpr std::uint8_t kFlagResync = 1;
 // Wire status codes; ServerLost is local to the client and never sent.
 constexpr std::uint8_t kStatusCount = 6;
 // Status instances of finished goals the server keeps latched for late joiners.
@@ -92,6 +95,7 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
   std::deque<ReplyMessage> replies;
   std::function<void()> wake;
   std::optional<std::uint64_t> outstanding;  // the engine's id of the goal awaiting its end
+  bool resync_next = false;                  // the next START may be adopted (the first one)
   TrafficCounters sent;
 
   void deliver(ReplyMessage reply) {
@@ -163,6 +167,7 @@ void DdsActionClient::send(GoalMessage message) {
     std::lock_guard lock(impl_->mutex);
     if (message.kind == GoalMessageKind::Goal) {
       impl_->outstanding = message.goal_id;
+      if (std::exchange(impl_->resync_next, false)) sample.flags(kFlagResync);
     } else if (impl_->outstanding == message.goal_id) {
       impl_->outstanding.reset();
     }
@@ -207,10 +212,15 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
   MatchState match;
   WriterMatch writer_listener{match};
 
+  struct Arrived {
+    GoalMessage message;
+    bool may_adopt = false;
+  };
   std::mutex mutex;  // guards everything below
-  std::deque<GoalMessage> goals;
+  std::deque<Arrived> goals;
   std::function<void()> wake;
   runtime::ServerGoalFilter filter;
+  runtime::ServerResync resync;
   std::deque<std::uint64_t> latched;  // status instances still registered, oldest first
   TrafficCounters sent;
 
@@ -235,7 +245,7 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
       goal.goal_id = sample.goal_id();
       goal.kind = sample.kind() == kStart ? GoalMessageKind::Goal : GoalMessageKind::Cancel;
       std::lock_guard lock(mutex);
-      goals.push_back(std::move(goal));
+      goals.push_back(Arrived{std::move(goal), (sample.flags() & kFlagResync) != 0});
       any = true;
     }
     std::function<void()> w;
@@ -250,6 +260,9 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
                                const fdds::SubscriptionMatchedStatus& s) override {
     match.set(match.reader_matched, s.current_count);
   }
+
+  /// Writes one status sample; called with `mutex` held.
+  void write(const ReplyMessage& message);
 
   // Keeps the status of the newest kLatchedGoals goals; older instances are unregistered so a
   // long-running server's writer history stays bounded.
@@ -271,36 +284,52 @@ DdsActionServer::~DdsActionServer() {
   impl_->participant->subscriber->delete_datareader(impl_->command_reader);
 }
 
-void DdsActionServer::send(ReplyMessage message) {
+void DdsActionServer::Impl::write(const ReplyMessage& message) {
   canopy_wire::StatusSample sample;
   sample.goal_id(message.goal_id);
   sample.status(static_cast<std::uint8_t>(message.kind));
   sample.state(detail::toWire(message.state));
-  std::lock_guard lock(impl_->mutex);
-  impl_->latch(message.goal_id);
-  ++impl_->sent.messages;
-  impl_->sent.bytes += serializedSize(impl_->participant->status_type, sample);
-  if (!impl_->status_writer->write(&sample)) {
+  latch(message.goal_id);
+  ++sent.messages;
+  sent.bytes += serializedSize(participant->status_type, sample);
+  if (!status_writer->write(&sample)) {
     runtime::logDroppedMessage(
-        impl_->channel, fmt::format("could not write the status of goal {}", message.goal_id));
+        channel, fmt::format("could not write the status of goal {}", message.goal_id));
   }
+}
+
+void DdsActionServer::send(ReplyMessage message) {
+  std::lock_guard lock(impl_->mutex);
+  std::vector<ReplyMessage> mirrors;
+  impl_->resync.replied(message, mirrors);
+  impl_->write(message);
+  for (const auto& m : mirrors) impl_->write(m);
 }
 
 bool DdsActionServer::poll(GoalMessage& out) {
   for (;;) {
     std::string reason;
     runtime::ServerGoalFilter::Verdict verdict;
-    {
-      std::lock_guard lock(impl_->mutex);
-      if (impl_->goals.empty()) return false;
-      out = std::move(impl_->goals.front());
-      impl_->goals.pop_front();
-      verdict = impl_->filter.admit(out, reason);
+    std::lock_guard lock(impl_->mutex);
+    if (impl_->goals.empty()) return false;
+    out = std::move(impl_->goals.front().message);
+    const bool may_adopt = impl_->goals.front().may_adopt;
+    impl_->goals.pop_front();
+    verdict = impl_->filter.admit(out, reason);
+    if (verdict == runtime::ServerGoalFilter::Verdict::Deliver) {
+      if (out.kind == GoalMessageKind::Cancel) {
+        impl_->resync.translateCancel(out);
+        return true;
+      }
+      ReplyMessage mirror;
+      if (!impl_->resync.adopt(out, may_adopt, mirror, reason)) return true;
+      runtime::logChannelNote(impl_->channel, reason);
+      impl_->write(mirror);
+      continue;
     }
-    if (verdict == runtime::ServerGoalFilter::Verdict::Deliver) return true;
     runtime::logDroppedMessage(impl_->channel, reason);
     if (verdict == runtime::ServerGoalFilter::Verdict::AnswerCanceled) {
-      send(ReplyMessage{out.goal_id, ReplyKind::Canceled, {}});
+      impl_->write(ReplyMessage{out.goal_id, ReplyKind::Canceled, {}});
     }
   }
 }
@@ -329,6 +358,7 @@ std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& c
   std::uint32_t session = options.session;
   while (session == 0) session = std::random_device{}();
   impl->session = session;
+  impl->resync_next = options.resync;
   auto* command = impl_->topic(channel + "/command", kCommandType);
   auto* status = impl_->topic(channel + "/status", kStatusType);
   impl->command_writer = impl_->publisher->create_datawriter(command, actionWriterQos(impl_->lease),

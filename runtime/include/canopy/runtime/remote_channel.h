@@ -95,10 +95,53 @@ class ServerGoalFilter {
   std::deque<std::uint64_t> seen_order_, canceled_order_;
 };
 
+/// The session of a goal id as servers see it: its upper 32 bits (docs/protocol.md).
+constexpr std::uint32_t goalSession(std::uint64_t wire_goal_id) {
+  return static_cast<std::uint32_t>(wire_goal_id >> 32);
+}
+
+/// 64-bit FNV-1a over the types and contents of `values`: equal values, equal digest. The key of
+/// a restarted client's resync.
+std::uint64_t valuesDigest(const std::vector<Value>& values);
+
+/// Planner restart resync, on the server side (docs/protocol.md, "Planner restart"). The server
+/// endpoint remembers its current goal (the newest one the engine accepted), that goal's command
+/// digest and its latest reply. The first Goal of a client session that allows resync
+/// (`may_adopt`), from another session than the current goal's, whose command digest equals the
+/// current goal's while that goal is ACCEPTED, RUNNING or SUCCEEDED, is *adopted*: it never
+/// reaches the engine; it is answered with the current goal's latest reply and from then on
+/// mirrors every reply of that goal, and a Cancel of it cancels that goal. The server's work is
+/// neither restarted nor preempted by a planner that comes back.
+class ServerResync {
+ public:
+  /// For a Goal the filter delivers: true if it is adopted, with `mirror` the reply to send for
+  /// it now and `reason` the line to log; false: the engine gets it.
+  bool adopt(const GoalMessage& goal, bool may_adopt, ReplyMessage& mirror, std::string& reason);
+  /// A Cancel of an adopted id becomes a Cancel of the goal it mirrors.
+  void translateCancel(GoalMessage& cancel) const;
+  /// Every reply the engine sends; appends the copies to send for the ids that mirror its goal.
+  void replied(const ReplyMessage& reply, std::vector<ReplyMessage>& mirrors);
+
+ private:
+  struct Current {
+    std::uint64_t goal_id = 0;
+    std::uint64_t digest = 0;
+    ReplyMessage last;
+  };
+  static constexpr std::size_t kRemembered = 8;
+  std::optional<Current> current_;
+  std::deque<std::pair<std::uint64_t, std::uint64_t>> delivered_;  // goal id, digest
+  std::deque<std::pair<std::uint64_t, std::uint64_t>> aliases_;    // adopted id, goal id
+};
+
 /// Writes a dropped message's reason to stderr, prefixed with the channel name.
 void logDroppedMessage(std::string_view channel, std::string_view reason);
+/// Writes a protocol event worth a line (a resync) to stderr, prefixed with the channel name.
+void logChannelNote(std::string_view channel, std::string_view note);
 
-/// Two mutex-protected queues; both endpoints live as long as the channel.
+/// Two mutex-protected queues; both endpoints live as long as the channel. Goal ids on the
+/// server side carry the client's session in their upper 32 bits, as on DDS; the first client's
+/// session is 0, so its ids pass unchanged.
 class InProcessActionChannel {
  public:
   explicit InProcessActionChannel(std::string name = "in-process");
@@ -106,6 +149,10 @@ class InProcessActionChannel {
   /// What the DDS client does when the server's liveliness lease expires: the client's
   /// outstanding goal (if any) gets ServerLost. Stands in for a robot process dying.
   void loseServer();
+  /// What a planner process killed and started again does: the client endpoint forgets its
+  /// goals and undelivered replies and takes a new session; its next Goal may be adopted by the
+  /// server (ServerResync) when `resync`. The server side keeps running.
+  void restartClient(bool resync = true);
   ActionServerEndpoint& server() { return server_; }
 
  private:
@@ -119,7 +166,10 @@ class InProcessActionChannel {
    private:
     friend class InProcessActionChannel;
     InProcessActionChannel& c_;
-    std::optional<std::uint64_t> outstanding_;  // guarded by to_server_.mutex
+    // guarded by to_server_.mutex:
+    std::optional<std::uint64_t> outstanding_;
+    std::uint32_t session_ = 0;
+    bool resync_next_ = true;  // the session's first Goal may be adopted
   };
   class Server final : public ActionServerEndpoint {
    public:
@@ -135,11 +185,17 @@ class InProcessActionChannel {
     std::mutex mutex;
     std::function<void()> wake;
   };
+  struct QueuedGoal {
+    GoalMessage message;
+    bool may_adopt = false;
+  };
   void deliverToClient(ReplyMessage message);
+  void serverSend(ReplyMessage message);
   std::string name_;
   Queue to_server_, to_client_;
   ServerGoalFilter filter_;  // guarded by to_server_.mutex
-  std::deque<GoalMessage> goals_;
+  ServerResync resync_;      // the server's thread only
+  std::deque<QueuedGoal> goals_;
   std::deque<ReplyMessage> replies_;
   Client client_;
   Server server_;

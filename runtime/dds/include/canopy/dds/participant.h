@@ -34,6 +34,11 @@ struct ClientOptions {
   /// The upper 32 bits of every wire goal id, so that two clients (or a restarted planner) never
   /// reuse an id the server remembers. 0: a random value.
   std::uint32_t session = 0;
+  /// Planner restart resync (docs/protocol.md): the first goal this client sends may be adopted
+  /// by a server that runs (or has just succeeded in) a goal with the same command values from
+  /// another session, instead of restarting that work. On by default: a client's session is new
+  /// in every process, so only a restarted planner's first goal can match another session's.
+  bool resync = true;
 };
 
 class DdsActionClient;
