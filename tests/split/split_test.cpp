@@ -181,11 +181,46 @@ tree main() {
   ASSERT_TRUE(c->split);
   const auto& ch = c->split->channels;
   ASSERT_EQ(ch.size(), 1u);  // the whole main body runs on r1
-  ASSERT_EQ(ch[0].command.size(), 2u);
+  // `plan` is opaque and used on r1 only: it lives there and travels in no channel.
+  ASSERT_EQ(ch[0].command.size(), 1u);
   EXPECT_EQ(ch[0].command[0].name, "target");
-  EXPECT_EQ(ch[0].command[1].name, "plan");
+  EXPECT_TRUE(ch[0].state.empty());
+}
+
+TEST(Split, ScalarOutsideVariablesTravelInCommandAndState) {
+  auto c = compile(R"(
+action Measure(in target: Pose2D, out range: float) on robot;
+var target: Pose2D = Pose2D(1.0, 0.0, 0.0);
+var range: float = 0.0;
+tree main() {
+  sequence {
+    r1.Measure(target = target, range -> range);
+    r1.Spin();
+  }
+}
+)");
+  ASSERT_TRUE(c->split);
+  const auto& ch = c->split->channels;
+  ASSERT_EQ(ch.size(), 1u);
+  ASSERT_EQ(ch[0].command.size(), 1u);
+  EXPECT_EQ(ch[0].command[0].name, "target");
   ASSERT_EQ(ch[0].state.size(), 1u);
-  EXPECT_EQ(ch[0].state[0].name, "plan");
+  EXPECT_EQ(ch[0].state[0].name, "range");
+}
+
+TEST(Split, AnOpaqueValueUsedOnTwoHostsIsE0402) {
+  Compilation c;
+  c.parseText("t.task", std::string(kFleet) + R"(
+var plan: Path;
+tree main() {
+  r1.ComputePathToPose(goal = Pose2D(1.0, 0.0, 0.0), path -> plan);
+  r2.FollowPath(path = plan);
+}
+)");
+  EXPECT_FALSE(c.check());
+  std::vector<std::string> codes;
+  for (const Diagnostic& d : c.diags().sorted()) codes.push_back(info(d.code).code);
+  EXPECT_EQ(codes, std::vector<std::string>{"E0402"});
 }
 
 TEST(Split, OutputIsDeterministic) {

@@ -95,7 +95,9 @@ NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) 
       const uint32_t owner = sym->kind == SymbolKind::GlobalVar ? 0 : instance;
       checkInstanceLocal(name, owner);
       if (auto it = vars_.find({owner, sym}); it != vars_.end()) return {it->second, {}};
-      if (sym->kind == SymbolKind::GlobalVar && host_ != split::kPlannerHost) {
+      // An opaque planner variable used on one robot only lives on that robot (E0402).
+      if (sym->kind == SymbolKind::GlobalVar && host_ != split::kPlannerHost &&
+          sym->type.kind != TypeKind::Opaque) {
         internal(name.range, fmt::format("planner variable `{}` is read on host `{}` outside a "
                                          "channel",
                                          sym->name, program_.hosts[host_].name));
@@ -432,9 +434,9 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
     if (!a.value || a.type.kind == TypeKind::Robot) continue;
     runtime::PortBinding b;
     b.port = a.port;
-    if (n.portsFromChannel >= 0) {
+    if (n.portsFromChannel >= 0 && a.type.kind != TypeKind::Opaque) {
       b.slot = addSlot(channelSlotName(n.portsFromChannel, a.port), a.type, a.value->range);
-    } else if (a.output) {
+    } else if (a.output || a.type.kind == TypeKind::Opaque) {
       b.slot = directSlot(*a.value, a.type, n.instance);
       if (b.slot < 0) {
         unsupported(a.value->range, fmt::format("output `{}` bound to `{}` (bind outputs to a "
@@ -479,7 +481,7 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
   for (const split::PortBinding& a : n.args) {
     if (!a.value || a.type.kind == TypeKind::Robot) continue;
     const ParamKey key{body, a.port};
-    if (n.portsFromChannel >= 0) {
+    if (n.portsFromChannel >= 0 && a.type.kind != TypeKind::Opaque) {
       paramSlots_[key] =
           addSlot(channelSlotName(n.portsFromChannel, a.port), a.type, a.value->range);
       continue;

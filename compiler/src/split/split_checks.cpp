@@ -1,6 +1,7 @@
 #include "canopy/compiler/split/split_checks.h"
 
 #include <map>
+#include <set>
 
 #include "canopy/compiler/split/blackboard_access.h"
 
@@ -11,6 +12,40 @@ void SplitChecks::run() {
   if (program_.instantiated) visit(*program_.instantiated, kPlannerHost);
   for (const NodePtr& r : program_.recoveries) {
     if (r) visit(*r, hosts_.host(*r));
+  }
+  checkOpaqueHosts();
+}
+
+void SplitChecks::checkOpaqueHosts() {
+  struct FirstUse {
+    HostId host;
+    const Access* access;
+  };
+  std::vector<Access> accesses;
+  if (program_.instantiated) accesses = blackboardAccesses(*program_.instantiated);
+  for (const NodePtr& r : program_.recoveries) {
+    if (!r) continue;
+    std::vector<Access> more = blackboardAccesses(*r);
+    accesses.insert(accesses.end(), more.begin(), more.end());
+  }
+  std::map<VarRef, FirstUse> first;
+  std::set<VarRef> reported;
+  for (const Access& a : accesses) {
+    if (a.var.symbol->type.kind != TypeKind::Opaque || !a.node) continue;
+    const HostId h = hosts_.host(*a.node);
+    auto [it, inserted] = first.try_emplace(a.var, FirstUse{h, &a});
+    if (inserted || it->second.host == h || !reported.insert(a.var).second) continue;
+    const std::string& name = a.var.symbol->name;
+    auto& d = diags_.report(DiagCode::E0402, a.at->range,
+                            "`{}` holds a `{}`, an opaque value, and is used on {} and on {}: "
+                            "opaque values never leave the host that made them",
+                            name, a.var.symbol->type.str(), hostName(it->second.host), hostName(h));
+    d.notes.push_back({it->second.access->at->range,
+                       fmt::format("first used here, on {}", hostName(it->second.host))});
+    d.notes.push_back({{},
+                       "keep every use on one host, e.g. declare the variable in a tree that "
+                       "runs on the robot (`tree GoTo(goal: Pose2D) on Turtle { var path: Path; "
+                       "... }`) and call that tree"});
   }
 }
 

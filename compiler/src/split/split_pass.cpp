@@ -84,7 +84,7 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
   // A call's arguments are evaluated by the client and travel as its ports.
   if (isCall(cut)) {
     for (const PortBinding& a : cut.args) {
-      if (!a.value || a.type.kind == TypeKind::Robot) continue;
+      if (!a.value || a.type.kind == TypeKind::Robot || a.type.kind == TypeKind::Opaque) continue;
       addField(a.output ? ch.state : ch.command, Field{a.port, a.type, a.value, cut.instance});
     }
   }
@@ -103,6 +103,9 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
   }
   for (const Access& a : accesses) {
     if (a.var.instance != 0 && inside.count(a.var.instance)) continue;
+    // SplitChecks (E0402) made sure an opaque variable is used on one host only: it lives on
+    // the server, whichever scope declares it, and never travels.
+    if (a.var.symbol->type.kind == TypeKind::Opaque) continue;
     Field f{a.var.symbol->name, a.var.symbol->type, a.at, a.var.instance};
     addField(a.write ? ch.state : ch.command, std::move(f));
   }

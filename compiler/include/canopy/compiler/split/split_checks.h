@@ -10,6 +10,9 @@
 ///   W0004  a reactive sequence/fallback re-ticks its earlier children and a
 ///          `while` its condition on every tick; when such a child runs on
 ///          another host, every tick waits for a round trip.
+///   E0402  a variable of an opaque type (`Path`) used on two hosts: opaque values are C++
+///          objects of one process and never travel. Used on one host only, the variable
+///          lives there (the split sends it in no channel), wherever it is declared.
 ///
 /// Before: HostAssignment ran.
 /// After:  diagnostics reported; the program is unchanged.
@@ -31,6 +34,7 @@ class SplitChecks {
   void checkSplitName(const Node& n, HostId server);
   void checkParallel(const Node& n);
   void checkReactive(const Node& n);
+  void checkOpaqueHosts();
   std::string hostName(HostId h) const;
 
   const SplitProgram& program_;
