@@ -7,5 +7,6 @@ add_library(canopy_backend STATIC
 )
 add_library(canopy::backend ALIAS canopy_backend)
 target_include_directories(canopy_backend PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(canopy_backend PUBLIC canopy::compiler canopy::runtime PRIVATE canopy::warnings)
+target_link_libraries(canopy_backend PUBLIC canopy::compiler canopy::runtime
+  PRIVATE canopy::warnings canopy::stdlib_modules)
 target_compile_definitions(canopy_backend PRIVATE CANOPY_VERSION="${PROJECT_VERSION}")

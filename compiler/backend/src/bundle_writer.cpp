@@ -8,6 +8,7 @@
 #include "canopy/backend/tree_lowering.h"
 #include "canopy/runtime/bundle.h"
 #include "canopy/runtime/tree_format.h"
+#include "canopy/stdlib/modules.h"
 
 namespace canopy::backend {
 
@@ -25,6 +26,28 @@ runtime::BundleField field(const split::Field& f, SourceRange at) {
   return out;
 }
 
+/// Whether `f` is an embedded standard module (`std/nav.task` holding std.nav's text).
+bool isStdModule(const SourceFile& f) {
+  if (!f.path().starts_with("std/") || !f.path().ends_with(".task")) return false;
+  std::string name = f.path().substr(0, f.path().size() - 5);
+  for (char& c : name) {
+    if (c == '/') c = '.';
+  }
+  const stdlib::Module* m = stdlib::findModule(name);
+  return m && m->source == f.text();
+}
+
+/// A source's path as the manifest records it: relative to the root file's directory, with
+/// `/` separators, so the bundle's bytes do not depend on where it was compiled from. Standard
+/// modules keep their `std/<name>.task`.
+std::string manifestPath(const SourceFile& f, const std::filesystem::path& rootDir) {
+  if (isStdModule(f)) return f.path();
+  std::error_code ec;
+  const std::filesystem::path rel = std::filesystem::relative(f.path(), rootDir, ec);
+  if (ec || rel.empty()) return std::filesystem::path(f.path()).filename().generic_string();
+  return rel.generic_string();
+}
+
 runtime::Duration tickOf(int64_t ns) {
   return ns > 0 ? runtime::Duration{ns} : runtime::TreeSpec{}.tick_period;
 }
@@ -35,9 +58,13 @@ Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program)
   Bundle bundle;
   runtime::BundleManifest m;
   m.compiler = std::string("canopy ") + CANOPY_VERSION;
+  std::filesystem::path rootDir =
+      std::filesystem::path(compilation.sources().file(compilation.root().file).path())
+          .parent_path();
+  if (rootDir.empty()) rootDir = ".";
   for (const ast::Module* mod : compilation.modules()) {
     const SourceFile& f = compilation.sources().file(mod->file);
-    m.sources.push_back({f.path(), runtime::sha256Hex(f.text())});
+    m.sources.push_back({manifestPath(f, rootDir), runtime::sha256Hex(f.text())});
   }
   const Program& checked = *compilation.program();
   std::map<std::string, std::pair<std::string, std::string>> typeTrees;  // type -> file, hash
