@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "canopy/backend/bundle_writer.h"
@@ -15,6 +17,7 @@
 #include "canopy/runtime/clock.h"
 #include "canopy/runtime/registry.h"
 #include "canopy/runtime/remote_channel.h"
+#include "canopy/runtime/robot_directory.h"
 #include "canopy/runtime/tree.h"
 #include "canopy/runtime/tree_format.h"
 
@@ -25,9 +28,7 @@ namespace fs = std::filesystem;
 using namespace canopy::runtime;
 
 /// Programs that use what this version cannot lower, and the reason reported.
-std::string unsupportedReason(const std::string& name) {
-  if (name == "for_each" || name == "fleet-join") return "unsupported in this version: `for each`";
-  if (name == "eq1_whole_subtree") return "the runtime's channels cannot carry opaque values";
+std::string unsupportedReason(const std::string&) {
   return {};
 }
 bool isUnsupported(const std::string& name) {
@@ -163,12 +164,30 @@ TEST_P(EveryProgram, CompilesLoadsAndTicks) {
     directory.addClient(ch.name, channels.back()->client());
     directory.addServer(ch.name, channels.back()->server());
   }
-  int loaded = 0;
+  // Robots of open types join as `<type>_1`; the planner's ForEach reaches them in process.
+  InProcessFleet fleet;
+  std::vector<std::pair<std::string, LoadedBundle>> trees;
   for (const BundleHost& h : manifest.hosts) {
     if (h.tree.empty()) continue;
-    ++loaded;
-    LoadedBundle b = loadBundle(dir, h.name);
-    EXPECT_EQ(writeTree(b.tree), readAll(dir / h.tree)) << h.tree << " round trip";
+    trees.emplace_back(h.name, loadBundle(dir, h.name));
+    EXPECT_EQ(writeTree(trees.back().second.tree), readAll(dir / h.tree))
+        << h.tree << " round trip";
+  }
+  for (const BundleRobotType& t : manifest.robot_types) {
+    if (t.tree.empty()) continue;
+    EXPECT_TRUE(t.open) << t.name;
+    const std::string text = readAll(dir / t.tree);
+    EXPECT_EQ(writeTree(readTree(text)), text) << t.tree << " round trip";
+    const std::string robot = t.name + "_1";
+    trees.emplace_back(robot, loadBundleForRobot(dir, t.name, robot));
+    EXPECT_EQ(trees.back().second.tree.host, robot);
+    for (const ChannelSpec& ch : trees.back().second.tree.channels) {
+      EXPECT_TRUE(ch.name.starts_with("/" + robot + "/")) << ch.name;
+      directory.addServer(ch.name, fleet.channel(ch.name).server());
+    }
+    fleet.join(t.name, robot);
+  }
+  for (auto& [host, b] : trees) {
     NodeRegistry registry;
     registerDoubles(*c.compilation->program(), b.tree, registry);
     MockClock clock;
@@ -176,8 +195,10 @@ TEST_P(EveryProgram, CompilesLoadsAndTicks) {
     options.registry = &registry;
     options.clock = &clock;
     options.channels = &directory;
+    options.robots = &fleet.directory();
+    options.channel_factory = &fleet;
     options.on_diagnostic = [&](const RuntimeDiagnostic& d) {
-      ADD_FAILURE() << h.name << " " << d.path << ": " << d.message;
+      ADD_FAILURE() << host << " " << d.path << ": " << d.message;
     };
     Tree tree(b.tree, options);
     for (int i = 0; i < 5; ++i) {
@@ -186,7 +207,7 @@ TEST_P(EveryProgram, CompilesLoadsAndTicks) {
     }
     EXPECT_EQ(tree.tickCount(), 5u);
   }
-  EXPECT_GT(loaded, 0);
+  EXPECT_GT(trees.size(), 0u);
 }
 
 INSTANTIATE_TEST_SUITE_P(Bundle, EveryProgram, ::testing::ValuesIn(programs()),
@@ -225,9 +246,8 @@ TEST(Bundle, PatrolHasTheExpectedLayout) {
   EXPECT_EQ(m.hosts[0].tick_period, std::chrono::milliseconds(100));
   ASSERT_EQ(m.robot_types.size(), 1u);
   EXPECT_EQ(m.robot_types[0].recovery, "Recover");
-  const std::string root = (fs::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task").string();
   auto source = std::find_if(m.sources.begin(), m.sources.end(),
-                             [&](const BundleSource& s) { return s.path == root; });
+                             [&](const BundleSource& s) { return s.path == "patrol.task"; });
   ASSERT_NE(source, m.sources.end());
   EXPECT_EQ(m.sources.size(), 3u);  // std.core, std.nav and the program
   EXPECT_EQ(source->sha256,
@@ -239,6 +259,183 @@ TEST(Bundle, Sha256MatchesTheStandardVectors) {
   EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   EXPECT_EQ(sha256Hex(std::string(1000, 'a')),
             "41edece42d63e8d9bf515a9ba6932e1c20cbc9f5a5d134645adb5db1b9737ea3");
+}
+
+/// Compiles `path` (as given) with the working directory set to `cwd`.
+std::map<std::string, std::string> compileFrom(const fs::path& cwd, const fs::path& path) {
+  const fs::path before = fs::current_path();
+  fs::current_path(cwd);
+  Compiled c = compile(path);
+  fs::current_path(before);
+  EXPECT_TRUE(c.bundle.problems.empty());
+  return c.bundle.files;
+}
+
+TEST(Bundle, SourcePathsAreRelativeToTheRootFileSoBytesDoNotDependOnTheWorkingDirectory) {
+  const fs::path root = CANOPY_SOURCE_DIR;
+  const auto fromRoot = compileFrom(root, "examples/fleet-join/fleet-join.task");
+  const auto fromExample = compileFrom(root / "examples/fleet-join", "fleet-join.task");
+  const auto fromTests = compileFrom(root / "tests", "../examples/fleet-join/fleet-join.task");
+  const auto absolute =
+      compileFrom(fs::temp_directory_path(), root / "examples/fleet-join/fleet-join.task");
+  EXPECT_EQ(fromRoot, fromExample);
+  EXPECT_EQ(fromRoot, fromTests);
+  EXPECT_EQ(fromRoot, absolute);
+  const BundleManifest m = readManifest(fromRoot.at("manifest.json"));
+  std::vector<std::string> paths;
+  for (const BundleSource& s : m.sources) paths.push_back(s.path);
+  EXPECT_EQ(paths, (std::vector<std::string>{"std/core.task", "fleet-join.task", "std/nav.task"}));
+}
+
+TEST(Bundle, ImportsAreRecordedRelativeToTheRootFile) {
+  const fs::path dir = tempDir("imports");
+  fs::create_directories(dir / "app");
+  fs::create_directories(dir / "lib");
+  std::ofstream(dir / "lib/shared.task") << "action Beep2();\n";
+  std::ofstream(dir / "app/main.task")
+      << "import \"../lib/shared.task\";\nfleet { planner tpu; }\ntree main() { Beep2(); }\n";
+  const auto a = compileFrom(dir, "app/main.task");
+  const auto b = compileFrom(dir / "app", "main.task");
+  EXPECT_EQ(a, b);
+  const BundleManifest m = readManifest(a.at("manifest.json"));
+  std::vector<std::string> paths;
+  for (const BundleSource& s : m.sources) paths.push_back(s.path);
+  EXPECT_EQ(paths, (std::vector<std::string>{"std/core.task", "main.task", "../lib/shared.task"}));
+}
+
+/// The bundle of examples/fleet-join, byte for byte (tests/bundle/golden/fleet-join/; rewrite
+/// with CANOPY_UPDATE_GOLDEN=1 and review the diff).
+TEST(Bundle, FleetJoinMatchesItsGoldenFiles) {
+  Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/fleet-join/fleet-join.task");
+  ASSERT_TRUE(c.bundle.problems.empty())
+      << backend::describeProblems(c.bundle, c.compilation->sources());
+  const fs::path golden = fs::path(CANOPY_SOURCE_DIR) / "tests/bundle/golden/fleet-join";
+  const char* update = std::getenv("CANOPY_UPDATE_GOLDEN");
+  if (update && std::string(update) == "1")
+    ASSERT_EQ(backend::writeBundle(c.bundle, golden.string()), "");
+  std::vector<std::string> files;
+  for (const auto& [file, text] : c.bundle.files) {
+    files.push_back(file);
+    EXPECT_EQ(text, readAll(golden / file)) << file;
+  }
+  EXPECT_EQ(files,
+            (std::vector<std::string>{"hosts/tpu.tree", "manifest.json", "types/Turtle.tree"}));
+  const BundleManifest m = readManifest(c.bundle.files.at("manifest.json"));
+  ASSERT_EQ(m.channels.size(), 1u);
+  EXPECT_EQ(m.channels[0].name, "~/go_to");
+  EXPECT_EQ(m.channels[0].client, "tpu");
+  EXPECT_EQ(m.channels[0].server, "each_Turtle");
+  ASSERT_EQ(m.robot_types.size(), 1u);
+  EXPECT_TRUE(m.robot_types[0].open);
+  EXPECT_EQ(m.robot_types[0].tree, "types/Turtle.tree");
+}
+
+/// The fleet-join bundle running: the planner from hosts/tpu.tree, robots that join from
+/// types/Turtle.tree, all in one process. Each joining robot gets its own shuttle, which sends
+/// it the stations in turn; a robot that leaves stops being sent goals.
+TEST(Bundle, FleetJoinRunsWithRobotsJoiningAndLeaving) {
+  Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/fleet-join/fleet-join.task");
+  const fs::path dir = tempDir("fleet_join_run");
+  ASSERT_EQ(backend::writeBundle(c.bundle, dir.string()), "");
+  InProcessFleet fleet;
+  MockClock clock;
+  NodeRegistry registry;
+  LoadedBundle planner = loadBundle(dir, "tpu");
+  registerDoubles(*c.compilation->program(), planner.tree, registry);
+  TreeOptions po;
+  po.registry = &registry;
+  po.clock = &clock;
+  po.robots = &fleet.directory();
+  po.channel_factory = &fleet;
+  Tree tpu(planner.tree, po);
+
+  struct Robot {
+    LoadedBundle bundle;
+    ChannelDirectory channels;
+    std::unique_ptr<Tree> tree;
+  };
+  std::map<std::string, Robot> robots;
+  auto start = [&](const std::string& name) {
+    Robot& r = robots[name];
+    r.bundle = loadBundleForRobot(dir, "Turtle", name);
+    registerDoubles(*c.compilation->program(), r.bundle.tree, registry);
+    for (const ChannelSpec& ch : r.bundle.tree.channels)
+      r.channels.addServer(ch.name, fleet.channel(ch.name).server());
+    TreeOptions o;
+    o.registry = &registry;
+    o.clock = &clock;
+    o.channels = &r.channels;
+    r.tree = std::make_unique<Tree>(r.bundle.tree, o);
+    fleet.join("Turtle", name);
+  };
+  auto goalOf = [&](const std::string& name) {
+    Robot& r = robots.at(name);
+    return r.tree->blackboard().value(r.bundle.tree.blackboard.find("a1.goal"));
+  };
+  auto round = [&] {
+    EXPECT_EQ(tpu.tickOnce(), NodeStatus::Running);
+    for (auto& [name, r] : robots) r.tree->tickOnce();
+    clock.advance(std::chrono::milliseconds(50));
+  };
+  const std::int32_t each = tpu.find("ForEach");
+  ASSERT_EQ(each, 0);
+  round();
+  EXPECT_TRUE(tpu.instanceRobots(0).empty());
+  start("t7");
+  std::vector<Value> goals;
+  for (int i = 0; i < 12; ++i) {
+    round();
+    if (goals.empty() || !(goals.back() == goalOf("t7"))) goals.push_back(goalOf("t7"));
+  }
+  // The shuttle alternates between the two stations.
+  ASSERT_GE(goals.size(), 3u);
+  EXPECT_EQ(goals[0], Value(Pose2D{0.0, 0.0, 0.0}));
+  EXPECT_EQ(goals[1], Value(Pose2D{4.0, 0.0, 3.14}));
+  EXPECT_EQ(goals[2], Value(Pose2D{0.0, 0.0, 0.0}));
+  start("t8");
+  round();
+  EXPECT_EQ(tpu.instanceRobots(0), (std::vector<std::string>{"t7", "t8"}));
+  fleet.leave("Turtle", "t7");
+  round();
+  EXPECT_EQ(tpu.instanceRobots(0), std::vector<std::string>{"t8"});
+  const std::int32_t server = robots.at("t7").tree->find("go_to");
+  ASSERT_GE(server, 0);
+  robots.at("t7").tree->tickOnce();
+  EXPECT_EQ(robots.at("t7").tree->status(0), NodeStatus::Running);  // idle server: waits
+  EXPECT_EQ(robots.at("t7").tree->status(1), NodeStatus::Idle) << "its goal was cancelled";
+}
+
+TEST(Bundle, AnOpaqueVariableUsedOnOneRobotLivesThereAcrossTwoCuts) {
+  const fs::path dir = tempDir("opaque");
+  fs::create_directories(dir);
+  std::ofstream(dir / "p.task") << R"(import std.nav;
+fleet { planner tpu; robot type Turtle; robot r1: Turtle; }
+var plan: Path;
+tree main() {
+  r1.ComputePathToPose(goal = Pose2D(1.0, 0.0, 0.0), path -> plan);
+  Wait(1s);
+  r1.FollowPath(path = plan);
+}
+)";
+  Compiled c = compile(dir / "p.task");
+  ASSERT_TRUE(c.bundle.problems.empty())
+      << backend::describeProblems(c.bundle, c.compilation->sources());
+  const TreeSpec r1 = readTree(c.bundle.files.at("hosts/r1.tree"));
+  const std::int32_t plan = r1.blackboard.find("plan");
+  ASSERT_GE(plan, 0);
+  EXPECT_EQ(r1.blackboard.slots[static_cast<size_t>(plan)].opaque_type, "Path");
+  int bound = 0;
+  for (const NodeSpec& n : r1.nodes) {
+    for (const runtime::PortBinding& b : n.ports) bound += b.port == "path" && b.slot == plan;
+  }
+  EXPECT_EQ(bound, 2) << "both calls share the robot's slot";
+  const BundleManifest m = readManifest(c.bundle.files.at("manifest.json"));
+  ASSERT_EQ(m.channels.size(), 2u);
+  for (const BundleChannel& ch : m.channels) {
+    for (const BundleField& f : ch.command) EXPECT_NE(f.type.base, BaseType::Opaque) << f.name;
+    for (const BundleField& f : ch.state) EXPECT_NE(f.type.base, BaseType::Opaque) << f.name;
+  }
+  EXPECT_EQ(readTree(c.bundle.files.at("hosts/tpu.tree")).blackboard.find("plan"), -1);
 }
 
 class Corruption : public ::testing::Test {
