@@ -1,0 +1,171 @@
+// Telemetry over Fast DDS on this test's own domains (170, 171).
+
+#include "canopy/sim/telemetry.h"
+
+#include <gtest/gtest.h>
+
+#include <condition_variable>
+#include <mutex>
+#include <thread>
+
+#include "canopy/runtime/host_context.h"
+#include "canopy/runtime/registry.h"
+#include "canopy/runtime/tree.h"
+#include "canopy/runtime/tree_spec.h"
+#include "sim_test_support.h"
+
+namespace canopy::sim {
+namespace {
+
+using namespace std::chrono_literals;
+
+/// Collects samples and lets the test wait for a condition on them.
+struct Inbox {
+  std::mutex mutex;
+  std::condition_variable cv;
+  std::vector<RobotState> samples;
+  void add(const RobotState& s) {
+    std::lock_guard lock(mutex);
+    samples.push_back(s);
+    cv.notify_all();
+  }
+  template <class Pred>
+  bool waitFor(Pred pred, std::chrono::seconds timeout = 30s) {
+    std::unique_lock lock(mutex);
+    return cv.wait_for(lock, timeout, [&] { return pred(samples); });
+  }
+};
+
+template <class F>
+bool eventually(F f, std::chrono::seconds timeout = 30s) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < end) {
+    if (f()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return f();
+}
+
+TEST(Telemetry, EveryFieldArrivesOnTheRobotsTopic) {
+  EXPECT_EQ(telemetryTopic("r1"), "/r1/sim_state");
+  const TelemetryOptions options{170, "telemetry_test"};
+  Inbox inbox;
+  TelemetryListener listener(options, {"r1", "r2"}, [&](const RobotState& s) { inbox.add(s); });
+  TelemetryPublisher r1(options, "r1");
+  ASSERT_TRUE(eventually([&] { return r1.matchedReaders() == 1; }));
+  RobotState s;
+  s.robot = "r1";
+  s.sim_time_ns = 123456789;
+  s.x = 1.5;
+  s.y = -2.25;
+  s.yaw = 0.5;
+  s.v = 0.3;
+  s.w = -0.1;
+  s.radius = 0.2;
+  s.battery = 0.75;
+  s.charging = true;
+  s.has_goal = true;
+  s.goal_x = 9;
+  s.goal_y = 5;
+  s.goal_yaw = 3.14;
+  s.nav_state = NavState::BackingUp;
+  s.distance = 12.5;
+  s.goals_reached = 3;
+  s.event_seq = 7;
+  s.last_event = "docked";
+  r1.publish(s);
+  ASSERT_TRUE(inbox.waitFor([](const auto& v) { return !v.empty(); }));
+  const RobotState got = inbox.samples.front();
+  EXPECT_EQ(got.robot, "r1");
+  EXPECT_EQ(got.sim_time_ns, 123456789);
+  EXPECT_EQ(got.x, 1.5);
+  EXPECT_EQ(got.y, -2.25);
+  EXPECT_EQ(got.yaw, 0.5);
+  EXPECT_EQ(got.v, 0.3);
+  EXPECT_EQ(got.w, -0.1);
+  EXPECT_EQ(got.radius, 0.2);
+  EXPECT_EQ(got.battery, 0.75);
+  EXPECT_TRUE(got.charging);
+  EXPECT_TRUE(got.has_goal);
+  EXPECT_EQ(got.goal_x, 9);
+  EXPECT_EQ(got.goal_y, 5);
+  EXPECT_EQ(got.goal_yaw, 3.14);
+  EXPECT_EQ(got.nav_state, NavState::BackingUp);
+  EXPECT_EQ(got.distance, 12.5);
+  EXPECT_EQ(got.goals_reached, 3u);
+  EXPECT_EQ(got.event_seq, 7u);
+  EXPECT_EQ(got.last_event, "docked");
+  // Another partition does not hear it.
+  Inbox other;
+  TelemetryListener elsewhere({170, "another"}, {"r1"}, [&](const RobotState& x) { other.add(x); });
+  r1.publish(s);
+  ASSERT_TRUE(inbox.waitFor([](const auto& v) { return v.size() >= 2; }));
+  std::this_thread::sleep_for(200ms);
+  EXPECT_TRUE(other.samples.empty());
+}
+
+TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
+  // r1's agent-like process: the plugin's host with telemetry on and the stepping thread on a
+  // fast scaled clock; r2 is a bare publisher parked on r1's path.
+  runtime::ScaledClock clock(std::chrono::steady_clock::now(), 10.0);
+  runtime::HostContext context;
+  context.host = "r1";
+  context.kind = "robot";
+  context.domain_id = 171;
+  context.partition = "plugin_test";
+  context.clock = &clock;
+  context.settings["sim.world"] = test::sourcePath("examples/maps/lab.world.yaml");
+  runtime::setHostContext(context);
+  runtime::NodeRegistry registry;
+  registry.loadPlugin(CANOPY_NAV_SIM_PLUGIN);
+
+  const TelemetryOptions options{171, "plugin_test"};
+  Inbox inbox;
+  TelemetryListener listener(options, {"r1"}, [&](const RobotState& s) { inbox.add(s); });
+  TelemetryPublisher r2(options, "r2");
+
+  runtime::TreeBuilder b("r1");
+  b.opaqueSlot("path", "Path");
+  b.sequence("root")
+      .user("plan", "ComputePathToPose", {{"goal", "(9.0, 1.0, 0.0)"}, {"path", "$path"}})
+      .user("follow", "FollowPath", {{"path", "$path"}})
+      .end();
+  runtime::TreeOptions tree_options;
+  tree_options.registry = &registry;
+  tree_options.clock = &clock;
+  runtime::Tree tree(b.build(), tree_options);
+  ASSERT_TRUE(eventually([&] { return r2.matchedReaders() == 1; }));
+  // Telemetry flows with no node ticked: the stepping thread runs the world.
+  ASSERT_TRUE(inbox.waitFor([](const auto& v) { return v.size() >= 3; }));
+  EXPECT_EQ(inbox.samples.back().robot, "r1");
+
+  RobotState parked;
+  parked.robot = "r2";
+  parked.radius = 0.2;
+  parked.x = 3.0;
+  parked.y = 1.0;
+  runtime::NodeStatus status = runtime::NodeStatus::Running;
+  const auto end = std::chrono::steady_clock::now() + 30s;
+  while (status == runtime::NodeStatus::Running && std::chrono::steady_clock::now() < end) {
+    parked.sim_time_ns = clock.now().count();
+    r2.publish(parked);
+    status = tree.tickOnce();
+    std::this_thread::sleep_for(5ms);
+  }
+  EXPECT_EQ(status, runtime::NodeStatus::Failure);  // blocked by r2 for 3 s
+  std::lock_guard lock(inbox.mutex);
+  double closest = 1e9;
+  bool blocked_seen = false;
+  for (const RobotState& s : inbox.samples) {
+    closest = std::min(closest, std::hypot(s.x - 3.0, s.y - 1.0));
+    blocked_seen = blocked_seen || s.nav_state == NavState::Blocked;
+  }
+  EXPECT_GE(closest, 0.4);
+  EXPECT_TRUE(blocked_seen);
+  EXPECT_EQ(inbox.samples.back().last_event, "follow_failed blocked");
+  tree.halt();
+  runtime::setHostContext({});
+}
+
+}  // namespace
+}  // namespace canopy::sim
