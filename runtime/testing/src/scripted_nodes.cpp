@@ -10,16 +10,27 @@ namespace canopy::runtime::testing {
 
 namespace {
 
-std::string checkedScript(const NodeContext& ctx, std::string_view allowed) {
-  const std::string script = ctx.input<std::string>("script").get();
-  if (script.empty()) throw std::invalid_argument(fmt::format("{}: empty script", ctx.path()));
+/// Checks a script; `empty_ok` while it may still arrive through a channel slot.
+std::string checkedScript(const std::string& script, const std::string& path,
+                          std::string_view allowed, bool empty_ok) {
+  if (script.empty() && !empty_ok)
+    throw std::invalid_argument(fmt::format("{}: empty script", path));
   for (char c : script) {
     if (allowed.find(c) == std::string_view::npos) {
       throw std::invalid_argument(
-          fmt::format("{}: script letter '{}' is not one of {}", ctx.path(), c, allowed));
+          fmt::format("{}: script letter '{}' is not one of {}", path, c, allowed));
     }
   }
   return script;
+}
+
+/// The port's current script; the sync nodes restart it when a new one arrives.
+void refresh(const InputPort<std::string>& port, const std::string& path, std::string_view allowed,
+             std::string& script, std::size_t& position) {
+  const std::string& now = port.get();
+  if (now == script) return;
+  script = checkedScript(now, path, allowed, false);
+  position = 0;
 }
 
 NodeStatus letterAt(const std::string& script, std::size_t& position) {
@@ -34,7 +45,10 @@ PortList ScriptedAction::providedPorts() {
   return {inputPort<std::string>(kScript, "status letters, one per tick (R S F K)")};
 }
 
-ScriptedAction::ScriptedAction(const NodeContext& ctx) : script_(checkedScript(ctx, "RSFK")) {}
+ScriptedAction::ScriptedAction(const NodeContext& ctx)
+    : port_(ctx.input<std::string>(kScript)),
+      path_(ctx.path()),
+      script_(checkedScript(port_.get(), path_, "RSFK", true)) {}
 
 NodeStatus ScriptedAction::next() {
   ++counters_.ticks;
@@ -43,6 +57,7 @@ NodeStatus ScriptedAction::next() {
 
 NodeStatus ScriptedAction::onStart() {
   ++counters_.starts;
+  script_ = checkedScript(port_.get(), path_, "RSFK", false);
   position_ = 0;
   return next();
 }
@@ -60,9 +75,12 @@ PortList ScriptedSyncAction::providedPorts() {
 }
 
 ScriptedSyncAction::ScriptedSyncAction(const NodeContext& ctx)
-    : script_(checkedScript(ctx, "SFK")) {}
+    : port_(ctx.input<std::string>(kScript)),
+      path_(ctx.path()),
+      script_(checkedScript(port_.get(), path_, "SFK", true)) {}
 
 NodeStatus ScriptedSyncAction::tick() {
+  refresh(port_, path_, "SFK", script_, position_);
   ++counters_.ticks;
   ++counters_.starts;
   return letterAt(script_, position_);
@@ -72,9 +90,13 @@ PortList ScriptedCondition::providedPorts() {
   return {inputPort<std::string>(kScript, "results, one per call (S true, F false)")};
 }
 
-ScriptedCondition::ScriptedCondition(const NodeContext& ctx) : script_(checkedScript(ctx, "SF")) {}
+ScriptedCondition::ScriptedCondition(const NodeContext& ctx)
+    : port_(ctx.input<std::string>(kScript)),
+      path_(ctx.path()),
+      script_(checkedScript(port_.get(), path_, "SF", true)) {}
 
 bool ScriptedCondition::check() {
+  refresh(port_, path_, "SF", script_, position_);
   ++counters_.ticks;
   ++counters_.starts;
   return letterAt(script_, position_) == NodeStatus::Success;
@@ -84,6 +106,12 @@ void registerScriptedNodes(NodeRegistry& registry) {
   registry.add<ScriptedAction>("ScriptedAction", Placement::Any);
   registry.add<ScriptedSyncAction>("ScriptedSyncAction", Placement::Any);
   registry.add<ScriptedCondition>("ScriptedCondition", Placement::Any);
+}
+
+std::string scriptedNodesManifest() {
+  NodeRegistry registry;
+  registerScriptedNodes(registry);
+  return registry.manifestJson();
 }
 
 const ScriptCounters* scriptCounters(const Tree& tree, std::uint32_t node) {

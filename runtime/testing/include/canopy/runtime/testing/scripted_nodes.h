@@ -10,12 +10,15 @@
 ///   ScriptedSyncAction synchronous: walks the script across all calls, never restarting.
 ///   ScriptedCondition  a condition: walks the script across all calls ("SSF": true twice, then
 ///                      false); only S and F are allowed.
-/// All count their calls (ticks), starts and halts.
+/// All count their calls (ticks), starts and halts. The script is read from the port when it
+/// is needed (at every start; the sync nodes when it changes), so it may come from a slot a
+/// remote goal fills, as on a robot serving a split program's channel.
 
 #include <cstdint>
 #include <string>
 
 #include "canopy/runtime/registry.h"
+#include "canopy/runtime/user_node.h"
 
 namespace canopy::runtime {
 class Tree;
@@ -43,6 +46,8 @@ class ScriptedAction final : public StatefulActionNode {
 
  private:
   NodeStatus next();
+  InputPort<std::string> port_;
+  std::string path_;
   std::string script_;
   std::size_t position_ = 0;
   ScriptCounters counters_;
@@ -51,12 +56,16 @@ class ScriptedAction final : public StatefulActionNode {
 class ScriptedSyncAction final : public SyncActionNode {
  public:
   static constexpr std::string_view kScript = "script";
+  static constexpr std::string_view kDescription =
+      "Returns the next status of its script on every call (S F K).";
   static PortList providedPorts();
   explicit ScriptedSyncAction(const NodeContext& ctx);
   NodeStatus tick() override;
   const ScriptCounters& counters() const { return counters_; }
 
  private:
+  InputPort<std::string> port_;
+  std::string path_;
   std::string script_;
   std::size_t position_ = 0;
   ScriptCounters counters_;
@@ -65,12 +74,16 @@ class ScriptedSyncAction final : public SyncActionNode {
 class ScriptedCondition final : public ConditionNode {
  public:
   static constexpr std::string_view kScript = "script";
+  static constexpr std::string_view kDescription =
+      "True (S) or false (F) as the next letter of its script says.";
   static PortList providedPorts();
   explicit ScriptedCondition(const NodeContext& ctx);
   bool check() override;
   const ScriptCounters& counters() const { return counters_; }
 
  private:
+  InputPort<std::string> port_;
+  std::string path_;
   std::string script_;
   std::size_t position_ = 0;
   ScriptCounters counters_;
@@ -78,6 +91,10 @@ class ScriptedCondition final : public ConditionNode {
 
 /// Adds the three types under their class names.
 void registerScriptedNodes(NodeRegistry& registry);
+
+/// The node manifest (registry.h's JSON) of the three types, for `canopy check --nodes` and
+/// CompileOptions::nodeManifests, so `.task` programs call them like any user node.
+std::string scriptedNodesManifest();
 
 /// Counters of the scripted node at `node` of `tree`; nullptr if it is not one.
 const ScriptCounters* scriptCounters(const Tree& tree, std::uint32_t node);

@@ -1,0 +1,363 @@
+#include "differential.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <limits>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <stdexcept>
+
+#include "canopy/backend/bundle_writer.h"
+#include "canopy/compiler/compilation.h"
+#include "canopy/runtime/clock.h"
+#include "canopy/runtime/registry.h"
+#include "canopy/runtime/remote_channel.h"
+#include "canopy/runtime/testing/scripted_nodes.h"
+#include "canopy/runtime/tree.h"
+#include "canopy/runtime/tree_format.h"
+
+namespace canopy::differential {
+
+namespace rt = canopy::runtime;
+
+std::string NodeEvent::text() const {
+  std::string s;
+  for (const std::string& l : identity) s += (s.empty() ? "" : "/") + l;
+  return s + ":" + what;
+}
+
+std::vector<rt::TreeSpec> compileToTrees(const std::string& source,
+                                         const std::string& manifest_path) {
+  CompileOptions options;
+  options.nodeManifests.push_back(manifest_path);
+  Compilation c(options);
+  c.parseText("generated.task", source);
+  c.check();
+  const split::SplitProgram* program = c.split();
+  if (!program || c.diags().hasErrors() || !c.ioError().empty()) {
+    std::ostringstream out;
+    c.diags().printText(out, {});
+    throw std::runtime_error("the compiler rejected the program:\n" + c.ioError() + out.str());
+  }
+  backend::Bundle bundle = backend::buildBundle(c, *program);
+  if (!bundle.problems.empty()) {
+    throw std::runtime_error("the backend could not lower the program:\n" +
+                             backend::describeProblems(bundle, c.sources()));
+  }
+  std::vector<rt::TreeSpec> trees;
+  for (const split::Host& h : program->hosts) {
+    auto file = bundle.files.find("hosts/" + h.name + ".tree");
+    if (file != bundle.files.end()) trees.push_back(rt::readTree(file->second));
+  }
+  if (trees.empty() || trees[0].host != program->hosts[0].name) {
+    throw std::runtime_error("the bundle has no planner tree");
+  }
+  return trees;
+}
+
+std::vector<std::vector<std::vector<std::string>>> identities(
+    const std::vector<rt::TreeSpec>& trees) {
+  using Path = std::vector<std::string>;
+  std::vector<std::vector<Path>> out(trees.size());
+  std::map<std::string, Path> clientPrefix;  // channel name -> path above the client
+  for (std::size_t t = 0; t < trees.size(); ++t) {
+    const rt::TreeSpec& spec = trees[t];
+    out[t].resize(spec.nodes.size());
+    std::vector<std::pair<std::uint32_t, Path>> open;  // (end, path) of the ancestors
+    for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
+      const rt::NodeSpec& n = spec.nodes[i];
+      while (!open.empty() && open.back().first <= i) open.pop_back();
+      Path path = open.empty() ? Path{} : open.back().second;
+      if (n.kind == rt::NodeKind::ActionClient) {
+        clientPrefix[spec.channels.at(static_cast<std::size_t>(n.channel)).name] = path;
+      } else if (n.kind == rt::NodeKind::ServerRoot) {
+        auto c = clientPrefix.find(spec.channels.at(static_cast<std::size_t>(n.channel)).name);
+        if (c == clientPrefix.end()) throw std::runtime_error("a server without a client");
+        path = c->second;
+      } else if (!n.doc.empty()) {
+        path.push_back(n.doc);
+        out[t][i] = path;
+      }
+      open.emplace_back(n.end, std::move(path));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+/// Turns one tree's ticks and halts into NodeEvents of its labelled nodes.
+class Recorder final : public rt::ExecutionObserver {
+ public:
+  Recorder(std::vector<std::vector<std::string>> ids, std::vector<NodeEvent>& log)
+      : ids_(std::move(ids)), running_(ids_.size(), false), log_(log) {}
+  /// Called before each tick of the tree.
+  void beginTick() { tick_start_ = log_.size(); }
+  void onTicked(std::uint32_t node, rt::NodeStatus result) override {
+    if (ids_[node].empty()) return;
+    if (!running_[node]) {
+      // The node started this tick: before everything its descendants did in the tick (the
+      // observer hears of a node only when it returns).
+      const std::vector<std::string>& id = ids_[node];
+      std::size_t at = log_.size();
+      while (at > tick_start_ && below(log_[at - 1].identity, id)) --at;
+      log_.insert(log_.begin() + static_cast<std::ptrdiff_t>(at), NodeEvent{id, 'B'});
+    }
+    running_[node] = result == rt::NodeStatus::Running;
+    if (!running_[node]) log_.push_back({ids_[node], rt::statusLetter(result)});
+  }
+  void onHalted(std::uint32_t node) override {
+    if (ids_[node].empty()) return;
+    running_[node] = false;
+    log_.push_back({ids_[node], 'H'});
+  }
+
+ private:
+  static bool below(const std::vector<std::string>& node, const std::vector<std::string>& of) {
+    return node.size() > of.size() && std::equal(of.begin(), of.end(), node.begin());
+  }
+  std::vector<std::vector<std::string>> ids_;
+  std::vector<bool> running_;
+  std::size_t tick_start_ = 0;
+  std::vector<NodeEvent>& log_;
+};
+
+/// A run of a concurrent `parallel all`: its start, one class of events for the children
+/// without a cut (their order is kept) and one per child with a cut, then its end.
+struct Block;
+struct Item {
+  std::string event;
+  std::unique_ptr<Block> block;
+};
+struct Block {
+  std::string start, end;
+  std::vector<std::vector<Item>> classes;
+};
+
+void flatten(const std::vector<Item>& items, std::vector<std::string>& out) {
+  for (const Item& it : items) {
+    if (!it.block) {
+      out.push_back(it.event);
+      continue;
+    }
+    out.push_back(it.block->start);
+    for (const std::vector<Item>& c : it.block->classes) flatten(c, out);
+    if (!it.block->end.empty()) out.push_back(it.block->end);
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> canonical(const std::vector<NodeEvent>& events,
+                                   const std::map<std::string, LabelInfo>& labels) {
+  std::vector<Item> top;
+  std::map<std::vector<std::string>, Block*> open;  // identity of the parallel -> its run
+  for (const NodeEvent& e : events) {
+    // The innermost open run above the node, and the class of the child it is under.
+    std::vector<Item>* where = &top;
+    for (std::size_t len = e.identity.size(); len-- > 1;) {
+      const std::vector<std::string> prefix(e.identity.begin(),
+                                            e.identity.begin() + static_cast<std::ptrdiff_t>(len));
+      auto b = open.find(prefix);
+      if (b == open.end()) continue;
+      const LabelInfo& p = labels.at(prefix.back());
+      const auto child = std::find(p.children.begin(), p.children.end(), e.identity[len]);
+      const auto index = static_cast<std::size_t>(child - p.children.begin());
+      where =
+          &b->second
+               ->classes[child == p.children.end() || !p.remote_children[index] ? 0 : index + 1];
+      break;
+    }
+    auto label = labels.find(e.identity.back());
+    const bool concurrent = label != labels.end() && label->second.concurrent;
+    if (concurrent && e.what == 'B') {
+      auto block = std::make_unique<Block>();
+      block->start = e.text();
+      block->classes.resize(label->second.children.size() + 1);
+      open[e.identity] = block.get();
+      where->push_back({{}, std::move(block)});
+      continue;
+    }
+    if (concurrent && open.count(e.identity)) {
+      open[e.identity]->end = e.text();
+      open.erase(e.identity);
+      continue;
+    }
+    where->push_back({e.text(), nullptr});
+  }
+  std::vector<std::string> out;
+  flatten(top, out);
+  return out;
+}
+
+RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
+                   std::int64_t max_planner_ticks) {
+  RunResult result;
+  rt::NodeRegistry registry;
+  rt::testing::registerScriptedNodes(registry);
+  rt::MockClock clock;
+  std::map<std::string, std::unique_ptr<rt::InProcessActionChannel>> channels;
+  rt::ChannelDirectory directory;
+  for (const rt::TreeSpec& t : trees) {
+    for (const rt::ChannelSpec& ch : t.channels) {
+      auto& c = channels[ch.name];
+      if (!c) {
+        c = std::make_unique<rt::InProcessActionChannel>(ch.name);
+        directory.addClient(ch.name, c->client());
+        directory.addServer(ch.name, c->server());
+      }
+    }
+  }
+  const auto ids = identities(trees);
+  std::vector<std::unique_ptr<Recorder>> recorders;
+  std::vector<std::unique_ptr<rt::Tree>> hosts;
+  for (std::size_t t = 0; t < trees.size(); ++t) {
+    rt::TreeOptions options;
+    options.registry = &registry;
+    options.clock = &clock;
+    options.channels = &directory;
+    options.on_diagnostic = [&result, host = trees[t].host](const rt::RuntimeDiagnostic& d) {
+      result.diagnostics.push_back(host + " " + d.path + ": " + d.message);
+    };
+    hosts.push_back(std::make_unique<rt::Tree>(trees[t], std::move(options)));
+    recorders.push_back(std::make_unique<Recorder>(ids[t], result.events));
+    hosts.back()->setObserver(recorders.back().get());
+  }
+  // Each host ticks at multiples of its own period; at equal times the planner goes first
+  // (or last, with robots_first), then the robots in fleet order.
+  std::vector<std::int64_t> next(hosts.size(), 0);
+  std::vector<std::size_t> order(hosts.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  if (robots_first) std::rotate(order.begin(), order.begin() + 1, order.end());
+  std::int64_t stop = -1;  // after the planner finished: let robots run two more periods
+  std::int64_t longest = 0;
+  for (const rt::TreeSpec& t : trees)
+    longest = std::max<std::int64_t>(longest, t.tick_period.count());
+  for (;;) {
+    const std::int64_t now = *std::min_element(next.begin(), next.end());
+    if (stop >= 0 && now > stop) break;
+    clock.set(rt::Duration{now});
+    for (std::size_t h : order) {
+      if (next[h] != now) continue;
+      if (h == 0 && stop >= 0) {
+        next[h] = std::numeric_limits<std::int64_t>::max();
+        continue;
+      }
+      recorders[h]->beginTick();
+      const rt::NodeStatus s = hosts[h]->tickOnce();
+      next[h] += trees[h].tick_period.count();
+      if (h == 0) {
+        ++result.planner_ticks;
+        if (s != rt::NodeStatus::Running) {
+          result.root = s;
+          result.finished = true;
+          result.end_ns = now;
+          stop = now + 2 * longest;
+        } else if (result.planner_ticks >= max_planner_ticks) {
+          result.root = s;
+          result.end_ns = now;
+          return result;
+        }
+      }
+    }
+  }
+  return result;
+}
+
+namespace {
+
+std::string joined(const std::vector<std::string>& lines, std::size_t mark) {
+  std::string out;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    out += fmt::format("  {}{:>4} {}\n", i == mark ? ">>" : "  ", i, lines[i]);
+  }
+  return out;
+}
+
+std::vector<std::string> texts(const std::vector<NodeEvent>& events) {
+  std::vector<std::string> out;
+  for (const NodeEvent& e : events) out.push_back(e.text());
+  return out;
+}
+
+}  // namespace
+
+CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& manifest_path,
+                         bool verbose) {
+  CaseOutcome outcome;
+  auto fail = [&](const std::string& what) {
+    outcome.ok = false;
+    outcome.report += fmt::format(
+        "seed {}: {}\nrerun: canopy_differential --seed {} --verbose\n--- split program\n{}",
+        program.seed, what, program.seed, program.split_source);
+  };
+  std::vector<rt::TreeSpec> unsplitTrees, splitTrees;
+  try {
+    unsplitTrees = compileToTrees(program.unsplit_source, manifest_path);
+  } catch (const std::exception& e) {
+    fail(fmt::format("the unsplit program does not compile: {}\n--- unsplit program\n{}", e.what(),
+                     program.unsplit_source));
+    return outcome;
+  }
+  try {
+    splitTrees = compileToTrees(program.split_source, manifest_path);
+  } catch (const std::exception& e) {
+    fail(fmt::format("the split program does not compile: {}", e.what()));
+    return outcome;
+  }
+  if (unsplitTrees.size() != 1) {
+    fail("the unsplit program has robot trees");
+    return outcome;
+  }
+  constexpr std::int64_t kMaxTicks = 5000;
+  const RunResult reference = runHosts({unsplitTrees[0]}, false, kMaxTicks);
+  if (!reference.finished) {
+    outcome.skipped = true;
+    return outcome;
+  }
+  const bool robotsFirst = (program.seed & 1) != 0;
+  // A split run may need more planner ticks: every remote result arrives at least a tick later.
+  const RunResult split = runHosts(splitTrees, robotsFirst, 20 * reference.planner_ticks + 200);
+
+  const std::vector<std::string> want = canonical(reference.events, program.labels);
+  const std::vector<std::string> got = canonical(split.events, program.labels);
+  std::string problem;
+  if (!split.finished) {
+    problem = fmt::format("the split planner did not finish in {} ticks (the unsplit one took {})",
+                          split.planner_ticks, reference.planner_ticks);
+  } else if (split.root != reference.root) {
+    problem = fmt::format("root status {} split, {} unsplit", rt::toString(split.root),
+                          rt::toString(reference.root));
+  } else if (want != got) {
+    std::size_t i = 0;
+    while (i < want.size() && i < got.size() && want[i] == got[i]) ++i;
+    problem = fmt::format("the event sequences differ at event {}", i);
+  } else if (split.diagnostics != reference.diagnostics) {
+    problem = "the runtime diagnostics differ";
+  }
+  if (problem.empty() && !verbose) return outcome;
+  std::size_t mark = 0;
+  while (mark < want.size() && mark < got.size() && want[mark] == got[mark]) ++mark;
+  std::string detail = fmt::format(
+      "--- unsplit: {} after {} planner ticks; canonical events\n{}"
+      "--- split: {} after {} planner ticks ({} ms); canonical events\n{}"
+      "--- split events as they happened\n{}",
+      rt::toString(reference.root), reference.planner_ticks, joined(want, mark),
+      rt::toString(split.root), split.planner_ticks, split.end_ns / 1'000'000, joined(got, mark),
+      joined(texts(split.events), static_cast<std::size_t>(-1)));
+  for (const std::string& d : reference.diagnostics) detail += "  unsplit diagnostic: " + d + "\n";
+  for (const std::string& d : split.diagnostics) detail += "  split diagnostic: " + d + "\n";
+  for (const rt::TreeSpec& t : splitTrees) detail += "--- " + t.host + "\n" + rt::writeTree(t);
+  if (!problem.empty()) {
+    fail(problem);
+    outcome.report += detail;
+  } else {
+    outcome.report =
+        fmt::format("seed {}: equivalent\n{}{}", program.seed, program.split_source, detail);
+  }
+  return outcome;
+}
+
+}  // namespace canopy::differential

@@ -1,0 +1,70 @@
+#pragma once
+
+/// The differential check of one generated program (docs/semantics.md, "Split equivalence"):
+/// compile the unsplit and the split source through the real front end and backend, run the
+/// unsplit planner tree alone and the split trees joined by InProcessActionChannels on one
+/// MockClock (each host ticking at its own period), and compare the root's final status and
+/// the node events (start, end with its status, halt) of every labelled program node, up to
+/// the reordering the equivalence allows.
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "canopy/runtime/status.h"
+#include "canopy/runtime/tree_spec.h"
+#include "program_generator.h"
+
+namespace canopy::differential {
+
+/// One event of a program node: `<identity>:<what>`, what = B (started), S F K (ended with
+/// that status) or H (halted). The identity is the labels from the root down to the node.
+struct NodeEvent {
+  std::vector<std::string> identity;
+  char what = 'B';
+  std::string text() const;
+};
+
+/// Compiles `source` (the scripted nodes declared by the manifest at `manifest_path`) to a
+/// bundle and returns each host's tree; the planner's first. Throws std::runtime_error with
+/// the diagnostics when the program is rejected.
+std::vector<runtime::TreeSpec> compileToTrees(const std::string& source,
+                                              const std::string& manifest_path);
+
+/// Identity of every node of `trees` (the split hosts, planner first), empty for nodes that
+/// are not program nodes (clients, servers, unlabelled helpers). A robot's nodes continue
+/// the identity of the planner-side client of their channel.
+std::vector<std::vector<std::vector<std::string>>> identities(
+    const std::vector<runtime::TreeSpec>& trees);
+
+/// The canonical form of an event sequence: inside each run of a concurrent `parallel all`,
+/// the events of children with a cut below them are moved after the others, child by child.
+/// Two runs are split-equivalent iff their canonical forms are equal.
+std::vector<std::string> canonical(const std::vector<NodeEvent>& events,
+                                   const std::map<std::string, LabelInfo>& labels);
+
+struct RunResult {
+  std::vector<NodeEvent> events;
+  runtime::NodeStatus root = runtime::NodeStatus::Idle;
+  std::int64_t planner_ticks = 0;
+  std::int64_t end_ns = 0;
+  std::vector<std::string> diagnostics;
+  bool finished = false;
+};
+
+/// Runs the hosts' trees joined by in-process channels until the planner's root finishes.
+/// `robots_first` ticks robots before the planner when their ticks fall at the same time.
+RunResult runHosts(const std::vector<runtime::TreeSpec>& trees, bool robots_first,
+                   std::int64_t max_planner_ticks);
+
+struct CaseOutcome {
+  bool ok = true;
+  bool skipped = false;  ///< The unsplit program did not finish in the tick budget.
+  std::string report;    ///< On failure: what differed, the program, both traces.
+};
+
+CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& manifest_path,
+                         bool verbose);
+
+}  // namespace canopy::differential
