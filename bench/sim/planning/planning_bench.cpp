@@ -1,0 +1,56 @@
+// Planning time per goal: OMPL RRTConnect + the exact check + shortcutting, as
+// ComputePathToPose runs it, on the lab (the patrol's four goals in turn) and the warehouse
+// (corner to corner, through the aisles). One iteration is one plan.
+
+#include <benchmark/benchmark.h>
+
+#include "canopy/sim/costmap.h"
+#include "canopy/sim/global_planner.h"
+#include "canopy/sim/map_loader.h"
+
+namespace {
+
+using canopy::sim::Costmap;
+using canopy::sim::PlanOptions;
+
+struct Query {
+  Eigen::Vector2d from, to;
+};
+
+void plan(benchmark::State& state, const char* map_file, const std::vector<Query>& queries) {
+  const Costmap map(canopy::sim::loadMap(std::string(CANOPY_SOURCE_DIR) + "/" + map_file), 0.25);
+  PlanOptions options;
+  std::size_t i = 0;
+  std::int64_t repaired = 0, points = 0, failed = 0;
+  for (auto _ : state) {
+    const Query& q = queries[i % queries.size()];
+    options.seed = static_cast<std::uint32_t>(i++);
+    const auto result = canopy::sim::planPath(map, q.from, q.to, options);
+    failed += result.ok ? 0 : 1;
+    repaired += result.repaired_segments;
+    points += static_cast<std::int64_t>(result.points.size());
+    benchmark::DoNotOptimize(result);
+  }
+  const auto n = static_cast<double>(state.iterations());
+  state.counters["repaired_per_plan"] = static_cast<double>(repaired) / n;
+  state.counters["points_per_plan"] = static_cast<double>(points) / n;
+  state.counters["failed"] = static_cast<double>(failed);
+}
+
+void BM_PlanLab(benchmark::State& state) {
+  const std::vector<Query> edges = {{{1, 1}, {9, 1}}, {{9, 1}, {9, 5}}, {{9, 5}, {1, 5}},
+                                    {{1, 5}, {1, 1}}, {{1, 1}, {9, 5}}, {{9, 1}, {1, 5}}};
+  plan(state, "examples/maps/lab.yaml", edges);
+}
+BENCHMARK(BM_PlanLab)->Unit(benchmark::kMillisecond);
+
+void BM_PlanWarehouse(benchmark::State& state) {
+  const std::vector<Query> trips = {
+      {{1, 1}, {19, 13}}, {{19, 1}, {1, 13}}, {{1, 7.4}, {19, 9.8}}, {{9.5, 1}, {9.5, 12}}};
+  plan(state, "examples/maps/warehouse.yaml", trips);
+}
+BENCHMARK(BM_PlanWarehouse)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();
