@@ -1,4 +1,4 @@
-foreach(dir frontend engine compile dds)
+foreach(dir frontend engine compile dds sim/planning)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
