@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <spawn.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,10 +19,13 @@ extern char** environ;
 namespace canopy::sim_launcher {
 namespace {
 
-ExitStatus fromWaitStatus(int status) {
+ExitStatus fromWaitStatus(int status, const rusage& usage) {
   ExitStatus e;
   if (WIFEXITED(status)) e.code = WEXITSTATUS(status);
   if (WIFSIGNALED(status)) e.signal = WTERMSIG(status);
+  auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + t.tv_usec * 1e-6; };
+  e.cpu_seconds = seconds(usage.ru_utime) + seconds(usage.ru_stime);
+  e.max_rss_kb = usage.ru_maxrss;
   return e;
 }
 
@@ -116,10 +120,11 @@ void AgentProcess::signal(int signal) {
 std::optional<ExitStatus> AgentProcess::poll() {
   if (!running()) return std::nullopt;
   int status = 0;
-  const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+  rusage usage = {};
+  const pid_t r = ::wait4(pid_, &status, WNOHANG, &usage);
   if (r != pid_) return std::nullopt;
   pid_ = -1;
-  last_exit_ = fromWaitStatus(status);
+  last_exit_ = fromWaitStatus(status, usage);
   return last_exit_;
 }
 
@@ -138,10 +143,11 @@ ExitStatus AgentProcess::kill() {
   const pid_t pid = pid_;
   ::kill(-pid, SIGKILL);
   int status = 0;
-  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  rusage usage = {};
+  while (::wait4(pid, &status, 0, &usage) < 0 && errno == EINTR) {
   }
   pid_ = -1;
-  last_exit_ = fromWaitStatus(status);
+  last_exit_ = fromWaitStatus(status, usage);
   return *last_exit_;
 }
 

@@ -52,7 +52,7 @@ void FleetMonitor::addVisit(RobotRecord& r, double t, double x, double y) {
   }
 }
 
-void FleetMonitor::add(const TelemetrySample& s) {
+void FleetMonitor::add(const TelemetrySample& s, double received) {
   std::lock_guard lock(mutex_);
   const auto it = robots_.find(s.robot);
   if (it == robots_.end()) return;
@@ -79,6 +79,12 @@ void FleetMonitor::add(const TelemetrySample& s) {
   if (keep) r.trajectory.push_back({t, s.x, s.y, r.lives});
   r.distance = r.distance_before + s.distance;
   r.current_goal = s.has_goal ? goalAt(s.goal_x, s.goal_y) : -1;
+  if (!std::isnan(received)) {
+    const double lag = std::max(0.0, received - t);
+    ++r.samples;
+    r.lag_sum += lag;
+    r.lag_max = std::max(r.lag_max, lag);
+  }
   r.last = s;
   r.seen = true;
   r.restarted = false;

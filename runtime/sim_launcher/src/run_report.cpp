@@ -251,6 +251,10 @@ std::string summaryJson(const RunReportInput& in) {
                       {"lives", r.lives},
                       {"powered_at_end", r.powered},
                       {"recoveries", recoveries},
+                      {"telemetry",
+                       {{"samples", r.samples},
+                        {"lag_mean_s", round3(r.samples ? r.lag_sum / r.samples : 0.0)},
+                        {"lag_max_s", round3(r.lag_max)}}},
                       {"trajectory", trajectory}};
   }
   j["robots"] = robots;
@@ -289,7 +293,11 @@ std::string summaryJson(const RunReportInput& in) {
   }
   j["processes"] = nlohmann::json::array();
   for (const ProcessOutcome& p : in.processes) {
-    j["processes"].push_back({{"host", p.host}, {"exit", p.exit}, {"logs", p.logs}});
+    j["processes"].push_back({{"host", p.host},
+                              {"exit", p.exit},
+                              {"logs", p.logs},
+                              {"cpu_s", round3(p.cpu_seconds)},
+                              {"max_rss_mb", round3(static_cast<double>(p.max_rss_kb) / 1024.0)}});
   }
   return j.dump(2) + "\n";
 }
@@ -331,7 +339,10 @@ std::string summaryText(const RunReportInput& in) {
                      a.t, a.min_allowed, a.distance < a.min_allowed ? "  COLLISION" : "");
   }
   s += "\nProcesses:\n";
-  for (const ProcessOutcome& p : in.processes) s += fmt::format("  {:<6} {}\n", p.host, p.exit);
+  for (const ProcessOutcome& p : in.processes) {
+    s += fmt::format("  {:<6} {:<16} cpu {:6.2f} s  peak rss {:5.1f} MB\n", p.host, p.exit,
+                     p.cpu_seconds, static_cast<double>(p.max_rss_kb) / 1024.0);
+  }
   return s;
 }
 

@@ -115,6 +115,14 @@ struct Host {
   std::unique_ptr<AgentProcess> process;
   int life = 1;
   std::vector<std::string> logs;  ///< Transition logs, one per life.
+  double cpu_seconds = 0;         ///< Over every life.
+  long max_rss_kb = 0;
+  /// Adds the resources of the run that just ended.
+  void account() {
+    if (!process || !process->lastExit()) return;
+    cpu_seconds += process->lastExit()->cpu_seconds;
+    max_rss_kb = std::max(max_rss_kb, process->lastExit()->max_rss_kb);
+  }
 };
 
 class Run {
@@ -269,6 +277,7 @@ void Run::applyPowerEvents(double now) {
     if (host == hosts_.end()) continue;
     if (e.type == sim::ScenarioEvent::Type::PowerOff && host->process->running()) {
       host->process->kill();
+      host->account();
       monitor_->setPowered(host->name, false, simNow());
     } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->process->running()) {
       ++host->life;
@@ -287,6 +296,7 @@ std::string Run::checkStop(double now) {
   for (Host& h : hosts_) {
     const auto exit = h.process->poll();
     if (!exit) continue;
+    h.account();
     if (h.planner) {
       monitor_->note(h.name, now, "planner finished: " + exit->describe());
       return exit->code == 0 && exit->signal == 0 ? "planner finished" : "planner failed";
@@ -312,6 +322,7 @@ void Run::stopAll() {
         out_ << fmt::format("canopy: warning: `{}` did not stop on SIGINT; killed\n", h.name);
         h.process->kill();
       }
+      h.account();
     }
   }
 }
@@ -343,6 +354,8 @@ void Run::writeReport(const std::string& reason, double sim_seconds) {
                : h.process->lastExit() ? h.process->lastExit()->describe()
                                        : "not started";
     }
+    p.cpu_seconds = h.cpu_seconds;
+    p.max_rss_kb = h.max_rss_kb;
     in.processes.push_back(std::move(p));
     std::vector<std::string> logs;
     for (const std::string& l : h.logs) {
@@ -378,7 +391,7 @@ int Run::execute() {
   try {
     telemetry = std::make_unique<sim::TelemetryListener>(
         sim::TelemetryOptions{o_.domain, o_.partition}, robots,
-        [this](const sim::RobotState& s) { monitor_->add(toSample(s)); });
+        [this](const sim::RobotState& s) { monitor_->add(toSample(s), simNow()); });
   } catch (const std::exception& e) {
     out_ << "canopy: error: " << e.what() << '\n';
     return 1;

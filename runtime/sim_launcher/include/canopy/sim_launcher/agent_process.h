@@ -26,6 +26,8 @@ struct AgentCommand {
 struct ExitStatus {
   int code = 0;  ///< Valid when signal == 0.
   int signal = 0;
+  double cpu_seconds = 0;  ///< User + system time of the run (wait4's rusage).
+  long max_rss_kb = 0;     ///< Peak resident memory of the run.
   std::string describe() const;
 };
 

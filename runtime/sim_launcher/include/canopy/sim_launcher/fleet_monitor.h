@@ -7,6 +7,7 @@
 /// listener thread while the launcher reads snapshots.
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <mutex>
 #include <string>
@@ -65,6 +66,10 @@ struct RobotRecord {
   std::vector<GoalVisit> visits;
   int laps = 0;
   std::vector<int> lap_progress;  ///< Goals reached since the current lap began.
+  /// How far behind the shared clock samples arrive (simulated seconds): an agent that cannot
+  /// keep up with --speed falls behind.
+  std::uint64_t samples = 0;
+  double lag_sum = 0, lag_max = 0;
 };
 
 class FleetMonitor {
@@ -73,8 +78,10 @@ class FleetMonitor {
   FleetMonitor(std::vector<std::string> robots, std::vector<runtime::Pose2D> goals,
                double goal_tolerance = 0.3);
 
-  /// A telemetry sample arrived (any thread). Samples of robots not in the list are ignored.
-  void add(const TelemetrySample& sample);
+  /// A telemetry sample arrived (any thread) at simulated time `received` of the launcher's
+  /// clock (NaN: unknown). Samples of robots not in the list are ignored.
+  void add(const TelemetrySample& sample,
+           double received = std::numeric_limits<double>::quiet_NaN());
   /// The launcher switched a robot off or on; `t` in simulated seconds.
   void setPowered(const std::string& robot, bool powered, double t);
   /// An event of the launcher's own (a power switch, the stop) for the event log.

@@ -48,6 +48,8 @@ struct ProcessOutcome {
   std::string host;
   std::string exit;               ///< "exit status 0", "killed by Killed", "running".
   std::vector<std::string> logs;  ///< Transition logs, one per life.
+  double cpu_seconds = 0;         ///< User + system, over every life.
+  long max_rss_kb = 0;            ///< Peak resident memory of any life.
 };
 
 struct RunReportInput {

@@ -1,0 +1,188 @@
+// `canopy sim`: compile the program in-process, then run the planner and one agent per robot on
+// the simulator (canopy::sim_launcher), show their progress and write the run report.
+
+#include <unistd.h>
+
+#include <charconv>
+#include <chrono>
+#include <ctime>
+#include <filesystem>
+#include <iostream>
+
+#include "canopy/backend/bundle_writer.h"
+#include "canopy/compiler/compilation.h"
+#include "canopy/sim_launcher/simulation.h"
+#include "commands.h"
+
+namespace canopy::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr const char* kNavPlugin = "libcanopy_nav_sim.so";
+
+/// "90", "90s", "1.5min", "500ms" -> seconds; negative on a bad text.
+double parseSeconds(const std::string& text) {
+  double value = 0;
+  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (ec != std::errc() || value < 0) return -1;
+  const std::string_view unit(end, static_cast<size_t>(text.data() + text.size() - end));
+  if (unit.empty() || unit == "s") return value;
+  if (unit == "ms") return value / 1000;
+  if (unit == "min") return value * 60;
+  if (unit == "h") return value * 3600;
+  return -1;
+}
+
+/// The simulator's node plugin: beside this `canopy` in the build tree, or installed next to it.
+std::string findNavPlugin(const fs::path& exe) {
+  const fs::path dir = exe.parent_path();
+  for (const fs::path& candidate : {dir / ".." / "stdlib" / "nav" / kNavPlugin, dir / kNavPlugin,
+                                    dir / ".." / "lib" / "canopy" / kNavPlugin}) {
+    std::error_code error;
+    if (fs::is_regular_file(candidate, error)) return fs::weakly_canonical(candidate).string();
+  }
+  return {};
+}
+
+/// A new folder for the report: /tmp/canopy-sim-<program>-<date>-XXXXXX.
+std::string newReportDir(const std::string& program) {
+  char stamp[32];
+  const std::time_t now = std::time(nullptr);
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::localtime(&now));
+  const char* tmp = std::getenv("TMPDIR");
+  std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/canopy-sim-" +
+                        fs::path(program).stem().string() + "-" + stamp + "-XXXXXX";
+  if (::mkdtemp(pattern.data()) == nullptr) return {};
+  return pattern;
+}
+
+/// Compiles `file` into the bundle folder `dir`; prints diagnostics. Returns 0, 1 or 2.
+int compileBundle(const std::string& file, const FrontEndOptions& options, const std::string& dir) {
+  CompileOptions co;
+  co.nodeManifests = options.nodeManifests;
+  Compilation c(co);
+  if (!c.parseFile(file) || !c.ioError().empty()) {
+    std::cerr << "canopy: error: " << c.ioError() << '\n';
+    return 2;
+  }
+  const split::SplitProgram* program = c.split();
+  DiagnosticEngine::RenderOptions render;
+  render.color = options.color == "always" || (options.color == "auto" && ::isatty(2));
+  if (options.diagnostics == "json") {
+    c.diags().printJson(std::cout);
+  } else {
+    c.diags().printText(std::cerr, render);
+  }
+  if (c.diags().hasErrors() || program == nullptr) return 1;
+  backend::Bundle bundle = backend::buildBundle(c, *program);
+  if (!bundle.problems.empty()) {
+    std::cerr << backend::describeProblems(bundle, c.sources());
+    return 1;
+  }
+  if (std::string error = backend::writeBundle(bundle, dir); !error.empty()) {
+    std::cerr << "canopy: error: " << error << '\n';
+    return 2;
+  }
+  return 0;
+}
+
+}  // namespace
+
+Command addSim(CLI::App& app) {
+  auto* cmd = app.add_subcommand(
+      "sim", "Run a program on simulated robots: one agent per robot, live progress, a report");
+  cmd->footer(
+      "Compiles the program, starts one `canopy agent` per robot on the simulator (plugin\n"
+      "canopy_nav_sim) and then the planner, all over DDS on one simulated clock, and shows\n"
+      "each robot's goal, state, battery and laps. A lap is reaching every pose of the\n"
+      "program's `const goals: Pose2D[]` once. Stops after --laps, --duration or Ctrl-C, and\n"
+      "writes the report folder: trajectories.svg, events.log, summary.json, summary.txt,\n"
+      "the transition logs (<host>.trace, for `canopy trace`) and each agent's output.\n"
+      "The world and scenario files are described in docs/simulator.md.\n"
+      "Exit status: 0 stopped as asked, 1 the program has errors or an agent failed, 2 usage.\n"
+      "Example:\n"
+      "  canopy sim examples/patrol/patrol.task --laps 1 --speed 5");
+  struct Options {
+    std::string program, world, scenario, report, duration, partition;
+    std::vector<std::string> plugins;
+    int laps = 0;
+    double speed = 1;
+    std::uint32_t domain = 0;
+    FrontEndOptions front_end;
+  };
+  auto o = std::make_shared<Options>();
+  cmd->add_option("program", o->program, "The .task program")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--world", o->world, "The world file (default: world.yaml beside the program)");
+  cmd->add_option("--scenario", o->scenario,
+                  "A scenario file: timed events (overrides the world's)")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--laps", o->laps, "Stop when every robot has done N laps")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--duration", o->duration, "Stop after this simulated time: 90, 90s, 2min");
+  cmd->add_option("--speed", o->speed, "Simulated seconds per second")
+      ->check(CLI::Range(0.01, 1000.0))
+      ->capture_default_str();
+  cmd->add_option("--report", o->report, "The report folder (default: a new one under /tmp)");
+  cmd->add_option("--domain", o->domain, "DDS domain id of the agents")
+      ->check(CLI::Range(0, 232))
+      ->capture_default_str();
+  cmd->add_option("--partition", o->partition, "DDS partition of the agents");
+  cmd->add_option("--plugin", o->plugins, "More node plugins for the robots")
+      ->check(CLI::ExistingFile);
+  addFrontEndOptions(*cmd, o->front_end);
+  return [o] {
+    sim_launcher::SimulationOptions s;
+    std::error_code error;
+    const fs::path exe = fs::read_symlink("/proc/self/exe", error);
+    if (error) {
+      std::cerr << "canopy: error: cannot find the canopy executable: " << error.message() << '\n';
+      return 2;
+    }
+    s.canopy = exe.string();
+    const std::string plugin = findNavPlugin(exe);
+    if (plugin.empty()) {
+      std::cerr << "canopy: error: the simulator plugin " << kNavPlugin << " is neither in "
+                << (exe.parent_path() / ".." / "stdlib" / "nav").lexically_normal().string()
+                << " nor beside " << exe.string() << "; build the target canopy_nav_sim\n";
+      return 2;
+    }
+    s.plugins.push_back(plugin);
+    s.plugins.insert(s.plugins.end(), o->plugins.begin(), o->plugins.end());
+    s.program = o->program;
+    s.world =
+        o->world.empty() ? (fs::path(o->program).parent_path() / "world.yaml").string() : o->world;
+    if (!fs::is_regular_file(s.world, error)) {
+      std::cerr << "canopy: error: no world file `" << s.world << "` (give one with --world)\n";
+      return 2;
+    }
+    s.world = fs::absolute(s.world).string();
+    if (!o->scenario.empty()) s.scenario = fs::absolute(o->scenario).string();
+    if (!o->duration.empty()) {
+      s.duration = parseSeconds(o->duration);
+      if (s.duration <= 0) {
+        std::cerr << "canopy: error: `" << o->duration << "` is not a duration (try 90s or 2min)\n";
+        return 2;
+      }
+    }
+    s.report_dir = o->report.empty() ? newReportDir(o->program) : o->report;
+    fs::create_directories(s.report_dir, error);
+    if (s.report_dir.empty() || error) {
+      std::cerr << "canopy: error: cannot create the report folder `" << s.report_dir << "`\n";
+      return 2;
+    }
+    s.report_dir = fs::absolute(s.report_dir).lexically_normal().string();
+    s.bundle = s.report_dir + "/bundle";
+    if (int status = compileBundle(o->program, o->front_end, s.bundle); status != 0) {
+      return status;
+    }
+    s.laps = o->laps;
+    s.speed = o->speed;
+    s.domain = o->domain;
+    s.partition = o->partition;
+    s.terminal = ::isatty(1) != 0;
+    return sim_launcher::runSimulation(s);
+  };
+}
+
+}  // namespace canopy::cli
