@@ -49,3 +49,6 @@ add_subdirectory(sim)
 
 # `canopy agent`: one host of a bundle as its own process (docs/agents.md).
 add_subdirectory(agent)
+
+# `canopy sim`'s launcher: agent processes, progress view, run report.
+add_subdirectory(sim_launcher)
