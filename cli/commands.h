@@ -25,5 +25,6 @@ Command addFmt(CLI::App& app);
 Command addTrace(CLI::App& app);
 Command addNodes(CLI::App& app);
 Command addAgent(CLI::App& app);
+Command addSim(CLI::App& app);
 
 }  // namespace canopy::cli

@@ -39,6 +39,7 @@ int run(int argc, char** argv) {
   commands["trace"] = canopy::cli::addTrace(app);
   commands["nodes"] = canopy::cli::addNodes(app);
   commands["agent"] = canopy::cli::addAgent(app);
+  commands["sim"] = canopy::cli::addSim(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");
   std::string topic;
