@@ -5,11 +5,21 @@
 
 add_executable(canopy_conformance conformance_runner.cpp)
 target_link_libraries(canopy_conformance PRIVATE
-  canopy::runtime canopy::runtime_testing fmt::fmt canopy::warnings)
+  canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt canopy::warnings)
 
 file(GLOB conformance_cases CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.tree)
 foreach(case_file IN LISTS conformance_cases)
   get_filename_component(case_name ${case_file} NAME_WE)
   add_test(NAME conformance.${case_name} COMMAND canopy_conformance ${case_file})
   set_tests_properties(conformance.${case_name} PROPERTIES LABELS conformance)
+endforeach()
+
+# The same behaviours as .task programs compiled through the front end and backend (scripted
+# leaves declared by runtime/testing's node manifest); each is checked against NAME.trace, or
+# NAME.task.trace where the lowered tree names a node differently (an if's condition).
+file(GLOB conformance_programs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cases/*.task)
+foreach(case_file IN LISTS conformance_programs)
+  get_filename_component(case_name ${case_file} NAME_WE)
+  add_test(NAME conformance.task.${case_name} COMMAND canopy_conformance ${case_file})
+  set_tests_properties(conformance.task.${case_name} PROPERTIES LABELS conformance)
 endforeach()

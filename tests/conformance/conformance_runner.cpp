@@ -10,14 +10,21 @@
 //                                returned, H when it was halted while RUNNING, "-" for nothing.
 //                                A retry ticking a failing child three times shows "FFF".
 //
-// The trace names nodes by path only, so a `.task` program that lowers to the same tree can
-// replace NAME.tree without touching NAME.trace.
+// A case may instead be a `.task` program (NAME.task): it is compiled through the real front
+// end and backend, its scripted leaves declared by the node manifest of runtime/testing (as
+// `canopy check --nodes` would read it), and the planner's lowered tree is run. A node with a
+// doc comment (`/// move`) takes the comment as its name, so the trace can name nodes as the
+// `.tree` case does: NAME.task is checked against NAME.task.trace if it exists, else against
+// NAME.trace, the same expected run as NAME.tree.
 //
-// Usage: canopy_conformance [--update] CASE.tree...   (--update rewrites the traces; never in CI)
+// Usage: canopy_conformance [--update] CASE.tree|CASE.task...   (--update rewrites the traces;
+//        never in CI)
 
 #include <fmt/format.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <map>
@@ -25,6 +32,8 @@
 #include <string>
 #include <vector>
 
+#include "canopy/backend/bundle_writer.h"
+#include "canopy/compiler/compilation.h"
 #include "canopy/runtime/registry.h"
 #include "canopy/runtime/testing/scripted_nodes.h"
 #include "canopy/runtime/tree.h"
@@ -163,11 +172,40 @@ rt::Duration parseTime(const std::string& text, const std::string& where) {
   throw std::runtime_error(fmt::format("{}: '{}' is not a time such as 150ms", where, text));
 }
 
+/// The planner's tree of a `.task` case, its nodes named by their doc comments.
+rt::TreeSpec compileCase(const std::string& task_path, const std::string& manifest_path) {
+  canopy::CompileOptions options;
+  options.nodeManifests.push_back(manifest_path);
+  canopy::Compilation c(options);
+  if (!c.parseFile(task_path)) throw std::runtime_error(c.ioError());
+  c.check();
+  const canopy::split::SplitProgram* program = c.split();
+  if (!program || c.diags().hasErrors() || !c.ioError().empty()) {
+    std::ostringstream out;
+    c.diags().printText(out, {});
+    throw std::runtime_error("the program does not compile:\n" + c.ioError() + out.str());
+  }
+  const canopy::backend::Bundle bundle = canopy::backend::buildBundle(c, *program);
+  if (!bundle.problems.empty()) {
+    throw std::runtime_error(canopy::backend::describeProblems(bundle, c.sources()));
+  }
+  const std::string planner = program->hosts.at(0).name;
+  rt::TreeSpec spec = rt::readTree(bundle.files.at("hosts/" + planner + ".tree"));
+  for (rt::NodeSpec& n : spec.nodes) {
+    if (!n.doc.empty()) n.name = n.doc;
+  }
+  rt::validateTree(spec);  // doc names must be unique among siblings, like node names
+  return spec;
+}
+
 /// Runs one case; returns true when it matches (or was updated).
-bool runCase(const std::string& tree_path, bool update) {
-  const std::string base = tree_path.substr(0, tree_path.size() - std::string(".tree").size());
-  const std::string trace_path = base + ".trace";
-  const std::string name = base.substr(base.find_last_of('/') + 1);
+bool runCase(const std::string& case_path, bool update, const std::string& manifest_path) {
+  const bool task = case_path.ends_with(".task");
+  const std::string base = case_path.substr(0, case_path.size() - std::string(".tree").size());
+  std::string trace_path = base + ".trace";
+  if (task && (update || std::ifstream(case_path + ".trace"))) trace_path = case_path + ".trace";
+  const std::string name = base.substr(base.find_last_of('/') + 1) + (task ? " (.task)" : "");
+  const std::string& tree_path = case_path;
 
   rt::NodeRegistry registry;
   rt::testing::registerScriptedNodes(registry);
@@ -179,7 +217,8 @@ bool runCase(const std::string& tree_path, bool update) {
   options.on_diagnostic = [&](const rt::RuntimeDiagnostic& d) {
     diagnostics.push_back(d.path + ": " + d.message);
   };
-  rt::Tree tree(rt::readTree(readFile(tree_path)), std::move(options));
+  rt::Tree tree(task ? compileCase(case_path, manifest_path) : rt::readTree(readFile(case_path)),
+                std::move(options));
 
   std::ifstream probe(trace_path);
   if (!probe && !update) {
@@ -287,25 +326,30 @@ int main(int argc, char** argv) {
     const std::string arg = argv[i];
     if (arg == "--update") {
       update = true;
-    } else if (arg.ends_with(".tree")) {
+    } else if (arg.ends_with(".tree") || arg.ends_with(".task")) {
       cases.push_back(arg);
     } else {
-      std::cerr << "usage: canopy_conformance [--update] CASE.tree...\n";
+      std::cerr << "usage: canopy_conformance [--update] CASE.tree|CASE.task...\n";
       return 2;
     }
   }
   if (cases.empty()) {
-    std::cerr << "usage: canopy_conformance [--update] CASE.tree...\n";
+    std::cerr << "usage: canopy_conformance [--update] CASE.tree|CASE.task...\n";
     return 2;
   }
+  const std::filesystem::path manifest =
+      std::filesystem::temp_directory_path() /
+      fmt::format("canopy_conformance_nodes_{}.json", ::getpid());
+  std::ofstream(manifest) << rt::testing::scriptedNodesManifest();
   int failures = 0;
   for (const std::string& c : cases) {
     try {
-      if (!runCase(c, update)) ++failures;
+      if (!runCase(c, update, manifest.string())) ++failures;
     } catch (const std::exception& e) {
       fmt::print("FAIL {}: {}\n", c, e.what());
       ++failures;
     }
   }
+  std::filesystem::remove(manifest);
   return failures == 0 ? 0 : 1;
 }
