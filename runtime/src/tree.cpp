@@ -140,7 +140,20 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
   for (const NodeSpec& ns : spec.nodes) name_bytes += ns.name.size();
   names_.reserve(name_bytes);
 
+  {
+    std::size_t code = 0, strings = 0, source = 0;
+    for (const Expression& e : spec.expressions) {
+      code += e.code.size();
+      strings += e.strings.size();
+      source += e.source.size();
+    }
+    code_.reserve(code);
+    strings_.reserve(strings);
+    source_text_.reserve(source);
+    sources_.reserve(spec.expressions.size());
+  }
   std::vector<std::uint32_t> open;
+  open.reserve(64);
   for (std::uint32_t i = 0; i < n; ++i) {
     const NodeSpec& ns = spec.nodes[i];
     while (!open.empty() && spec.nodes[open.back()].end <= i) open.pop_back();
@@ -371,7 +384,11 @@ void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node) 
   node.b = static_cast<std::int32_t>(e.code.size());
   const auto string_base = static_cast<std::int32_t>(strings_.size());
   strings_.insert(strings_.end(), e.strings.begin(), e.strings.end());
-  if (!e.source.empty()) sources_.emplace_back(node.a, e.source);
+  if (!e.source.empty()) {
+    sources_.push_back({node.a, static_cast<std::uint32_t>(source_text_.size()),
+                        static_cast<std::uint32_t>(e.source.size())});
+    source_text_ += e.source;
+  }
   for (std::size_t pc = 0; pc < e.code.size(); ++pc) {
     Instr in = e.code[pc];
     switch (in.op) {
@@ -1077,8 +1094,9 @@ NodeStatus Tree::tickExpression(std::uint32_t i, Node& n, bool condition) {
                                                 "index out of range", "integer overflow"};
       const std::string_view problem = kProblems[static_cast<int>(error)];
       std::string_view source;
-      for (const auto& [start, text] : sources_) {
-        if (start == n.a) source = text;
+      for (const SourceRef& ref : sources_) {
+        if (ref.code_start == n.a)
+          source = std::string_view(source_text_).substr(ref.offset, ref.size);
       }
       reportOnce(i, source.empty() ? fmt::format("expression failed: {}", problem)
                                    : fmt::format("expression `{}` failed: {}", source, problem));

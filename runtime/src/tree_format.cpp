@@ -311,7 +311,7 @@ class TreeReader {
 
   void nodeAttributes(detail::Scanner& sc, NodeSpec& n) {
     const KindInfo& k = kindInfo(n.kind);
-    std::vector<bool> seen(k.params.size(), false);
+    std::uint32_t seen = 0;  // a bit per parameter: no allocation per node
     for (const KindParam& p : k.params) setParam(n, p, p.default_value);
     while (!sc.atEnd()) {
       if (sc.peek() == '{') {
@@ -352,8 +352,8 @@ class TreeReader {
           if (k.params[p].key == key) index = p;
         }
         if (index == k.params.size()) fail(fmt::format("{} has no parameter '{}'", k.name, key));
-        if (seen[index]) fail(fmt::format("parameter '{}' is given twice", key));
-        seen[index] = true;
+        if (seen & (1u << index)) fail(fmt::format("parameter '{}' is given twice", key));
+        seen |= 1u << index;
         paramFromText(sc, n, k.params[index]);
       }
     }

@@ -438,6 +438,22 @@ tree main() {
   EXPECT_EQ(readTree(c.bundle.files.at("hosts/tpu.tree")).blackboard.find("plan"), -1);
 }
 
+TEST(Bundle, Sha256AcceleratedAndPortableAgreeOnEveryLength) {
+  std::string data;
+  std::uint32_t x = 12345;
+  for (int i = 0; i < 2000; ++i) {
+    x = x * 1103515245u + 12345u;
+    data.push_back(static_cast<char>(x >> 16));
+  }
+  for (std::size_t n = 0; n <= data.size(); n += (n < 300 ? 1 : 97)) {
+    const std::string_view part(data.data(), n);
+    ASSERT_EQ(sha256Hex(part), sha256HexPortable(part)) << n << " bytes";
+  }
+  EXPECT_EQ(sha256HexPortable("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  std::printf("sha256: %s\n", sha256Accelerated() ? "SHA extensions" : "portable");
+}
+
 class Corruption : public ::testing::Test {
  protected:
   void SetUp() override {

@@ -223,7 +223,14 @@ class Tree {
   std::byte* arena_ = nullptr;
   std::vector<Instr> code_;           ///< All expressions, linked (slot -> arena offset).
   std::vector<std::string> strings_;  ///< All expressions' string constants.
-  std::vector<std::pair<std::int32_t, std::string>> sources_;  ///< (code start, `.task` text)
+  /// The `.task` text of each expression, for diagnostics: all in one string (no allocation
+  /// per expression at load), found by code start.
+  struct SourceRef {
+    std::int32_t code_start;
+    std::uint32_t offset, size;
+  };
+  std::vector<SourceRef> sources_;
+  std::string source_text_;
   std::vector<Cell> stack_;
 
   std::vector<std::unique_ptr<UserNode>> users_;
