@@ -4,7 +4,8 @@
 //
 //   compile_bench [RUNS]                      generate, then RUNS compiles and RUNS loads
 //   compile_bench --compile FILE DIR          one compile to a bundle: "<ns> <peak RSS KiB>"
-//   compile_bench --load DIR HOST             one process: "<first ns> <warm median ns> <nodes>"
+//   compile_bench --load DIR HOST             one process: loadBundle, then loadBundle + Tree
+//   CANOPY_SHA256_PORTABLE=1 compile_bench    the same without the SHA extensions
 
 #include <fmt/format.h>
 #include <sys/resource.h>
@@ -12,15 +13,20 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "canopy/backend/bundle_writer.h"
 #include "canopy/runtime/bundle.h"
+#include "canopy/runtime/remote_channel.h"
+#include "canopy/runtime/tree.h"
 
 namespace {
 
@@ -75,18 +81,57 @@ int compileOnce(const std::string& file, const std::string& dir) {
   return 0;
 }
 
+std::int64_t cpuNow() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
+}
+
+/// One process: the first load, then the medians of 20 warm ones, of loadBundle alone and of
+/// loadBundle + instantiating the Tree (its channels connected to in-process endpoints), in
+/// wall and thread-CPU time: "<first> <warm> <warm cpu> <tree first> <tree warm> <tree warm cpu>
+/// <nodes>" (ns).
 int loadOnce(const std::string& dir, const std::string& host) {
-  auto time = [&] {
+  using canopy::runtime::InProcessActionChannel;
+  const canopy::runtime::BundleManifest manifest = canopy::runtime::loadManifest(dir);
+  std::vector<std::unique_ptr<InProcessActionChannel>> channels;
+  canopy::runtime::ChannelDirectory directory;
+  for (const canopy::runtime::BundleChannel& ch : manifest.channels) {
+    channels.push_back(std::make_unique<InProcessActionChannel>(ch.name));
+    directory.addClient(ch.name, channels.back()->client());
+    directory.addServer(ch.name, channels.back()->server());
+  }
+  std::size_t nodes = 0;
+  auto time = [&](bool instantiate) {
+    const std::int64_t cpu = cpuNow();
     const auto start = Clock::now();
     canopy::runtime::LoadedBundle b = canopy::runtime::loadBundle(dir, host);
+    nodes = b.tree.nodes.size();
+    if (instantiate) {
+      canopy::runtime::TreeOptions options;
+      options.channels = &directory;
+      canopy::runtime::Tree tree(b.tree, options);
+      if (tree.size() != nodes) std::abort();
+    }
     const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start);
-    return std::pair{ns.count(), b.tree.nodes.size()};
+    return std::pair<long long, long long>{ns.count(), cpuNow() - cpu};
   };
-  const auto [first, nodes] = time();
-  std::vector<long long> warm;
-  for (int i = 0; i < 20; ++i) warm.push_back(time().first);
-  std::sort(warm.begin(), warm.end());
-  std::printf("%lld %lld %zu\n", static_cast<long long>(first), warm[warm.size() / 2], nodes);
+  auto run = [&](bool instantiate) {
+    const long long first = time(instantiate).first;
+    std::vector<long long> wall, cpu;
+    for (int i = 0; i < 20; ++i) {
+      const auto [w, c] = time(instantiate);
+      wall.push_back(w);
+      cpu.push_back(c);
+    }
+    std::sort(wall.begin(), wall.end());
+    std::sort(cpu.begin(), cpu.end());
+    return std::array<long long, 3>{first, wall[wall.size() / 2], cpu[cpu.size() / 2]};
+  };
+  const auto load = run(false);
+  const auto tree = run(true);
+  std::printf("%lld %lld %lld %lld %lld %lld %zu\n", load[0], load[1], load[2], tree[0], tree[1],
+              tree[2], nodes);
   return 0;
 }
 
@@ -147,17 +192,24 @@ int main(int argc, char** argv) {
     ms.push_back(static_cast<double>(ns) / 1e6);
     rss.push_back(static_cast<double>(kib) / 1024.0);
   }
-  std::vector<double> first, warm;
+  std::vector<double> first, warm, warmCpu, treeFirst, treeWarm, treeWarmCpu;
   size_t nodes = 0;
   for (int i = 0; i < runs; ++i) {
-    long long f = 0, w = 0;
-    if (std::sscanf(runChild({argv[0], "--load", dir, "tpu"}).c_str(), "%lld %lld %zu", &f, &w,
-                    &nodes) != 3) {
+    long long v[6] = {};
+    if (std::sscanf(runChild({argv[0], "--load", dir, "tpu"}).c_str(),
+                    "%lld %lld %lld %lld %lld %lld %zu", &v[0], &v[1], &v[2], &v[3], &v[4], &v[5],
+                    &nodes) != 7) {
       std::fprintf(stderr, "load failed\n");
       return 1;
     }
-    first.push_back(static_cast<double>(f) / 1e6);
-    warm.push_back(static_cast<double>(w) / 1e6);
+    for (auto [out, k] : {std::pair{&first, 0},
+                          {&warm, 1},
+                          {&warmCpu, 2},
+                          {&treeFirst, 3},
+                          {&treeWarm, 4},
+                          {&treeWarmCpu, 5}}) {
+      out->push_back(static_cast<double>(v[k]) / 1e6);
+    }
   }
   const auto treeBytes = fs::file_size(work / "bundle/hosts/tpu.tree");
   std::printf("program: %d robots, %zu lines; planner tree: %zu nodes, %ju bytes\n", kRobots,
@@ -165,7 +217,11 @@ int main(int argc, char** argv) {
               static_cast<uintmax_t>(treeBytes));
   std::printf("compile to bundle (median of %d fresh processes): %.1f ms, peak RSS %.1f MiB\n",
               runs, median(ms), median(rss));
-  std::printf("load planner tree: first in process %.2f ms, warm %.2f ms (medians of %d)\n",
-              median(first), median(warm), runs);
+  std::printf("load planner tree: first in process %.2f ms, warm %.2f ms (CPU %.2f ms)\n",
+              median(first), median(warm), median(warmCpu));
+  std::printf("load + instantiate the Tree: first %.2f ms, warm %.2f ms (CPU %.2f ms)\n",
+              median(treeFirst), median(treeWarm), median(treeWarmCpu));
+  std::printf("(medians of %d processes; sha256: %s)\n", runs,
+              canopy::runtime::sha256Accelerated() ? "SHA extensions" : "portable");
   return 0;
 }
