@@ -6,16 +6,23 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <condition_variable>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <mutex>
 #include <optional>
 #include <thread>
 
 #include "canopy/dds/participant.h"
+#include "canopy/dds/qos.h"
 #include "canopy/runtime/clock.h"
 #include "canopy_actionPubSubTypes.h"
 #include "peer_process.h"
@@ -282,6 +289,74 @@ TEST(DdsProtocol, ARestartedPlannerAdoptsAGoalThatAlreadySucceeded) {
   EXPECT_TRUE(second.waitForLine("done success 7 8", 15s));
   EXPECT_EQ(second.wait(), 0);
   for (const auto& line : peer.lines()) EXPECT_NE(line, "start 2");
+}
+
+// A raw reader of a channel's state topic x_i, with canopy's QoS: what an observer (or a
+// late-joining tool) sees.
+class StateTopicReader final : public eprosima::fastdds::dds::DataReaderListener {
+ public:
+  explicit StateTopicReader(std::uint32_t domain) {
+    namespace fdds = eprosima::fastdds::dds;
+    auto* factory = fdds::DomainParticipantFactory::get_instance();
+    participant_ = factory->create_participant(domain, fdds::PARTICIPANT_QOS_DEFAULT);
+    type_.register_type(participant_);
+    auto* topic = participant_->create_topic(std::string(kChannel) + "/state",
+                                             type_.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    auto* sub = participant_->create_subscriber(fdds::SUBSCRIBER_QOS_DEFAULT);
+    reader_ = sub->create_datareader(topic, actionReaderQos(std::chrono::milliseconds(1000)), this);
+  }
+  ~StateTopicReader() override {
+    participant_->delete_contained_entities();
+    eprosima::fastdds::dds::DomainParticipantFactory::get_instance()->delete_participant(
+        participant_);
+  }
+  void on_data_available(eprosima::fastdds::dds::DataReader* r) override {
+    canopy_wire::StateSample s;
+    eprosima::fastdds::dds::SampleInfo info;
+    while (r->take_next_sample(&s, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      std::lock_guard lock(mutex_);
+      samples_.push_back(s);
+      cv_.notify_all();
+    }
+  }
+  /// Waits until `n` samples arrived; all of them.
+  std::vector<canopy_wire::StateSample> waitFor(std::size_t n, std::chrono::milliseconds timeout) {
+    std::unique_lock lock(mutex_);
+    cv_.wait_for(lock, timeout, [&] { return samples_.size() >= n; });
+    return samples_;
+  }
+
+ private:
+  eprosima::fastdds::dds::DomainParticipant* participant_ = nullptr;
+  eprosima::fastdds::dds::TypeSupport type_{new canopy_wire::StateSamplePubSubType()};
+  eprosima::fastdds::dds::DataReader* reader_ = nullptr;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::vector<canopy_wire::StateSample> samples_;
+};
+
+// x_i on its own topic, keyed by goal id, on change only: nothing while the goal runs, the
+// server's state once when it ends, latched for a reader that joins later.
+TEST(DdsProtocol, TheStateTopicCarriesTheServersStateOnChangeOnly) {
+  auto peer = server(114, "RRRRRRRRRRS");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  StateTopicReader observer(114);
+  Client c(114, ClientOptions{14});
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1, Pose2D{3, 4, 0});
+  ASSERT_TRUE(endsWith(c.until(1, ReplyKind::Succeeded), ReplyKind::Succeeded));
+  EXPECT_EQ(c.last_state, (std::vector<Value>{Value(Pose2D{3, 4, 0})}));
+  const auto seen = observer.waitFor(1, 5s);
+  ASSERT_EQ(seen.size(), 1u) << "one state sample per goal whose state changed";
+  EXPECT_EQ(seen[0].goal_id(), (14ull << 32) | 1);
+  ASSERT_EQ(seen[0].values().size(), 1u);
+  EXPECT_EQ(seen[0].values()[0].floats(), (std::vector<double>{3, 4, 0}));
+  EXPECT_EQ(observer.waitFor(2, 300ms).size(), 1u) << "nothing more after the goal ended";
+  StateTopicReader late(114);
+  const auto latched = late.waitFor(1, 10s);
+  ASSERT_EQ(latched.size(), 1u) << "the state is latched (transient-local)";
+  EXPECT_EQ(latched[0].goal_id(), (14ull << 32) | 1);
 }
 
 TEST(DdsProtocol, MalformedAndUnknownMessagesAreDroppedAndTheServerKeepsRunning) {

@@ -34,6 +34,7 @@ namespace {
 
 constexpr const char* kCommandType = "canopy_wire::CommandSample";
 constexpr const char* kStatusType = "canopy_wire::StatusSample";
+constexpr const char* kStateType = "canopy_wire::StateSample";
 constexpr std::uint8_t kStart = 0, kCancel = 1;
 constexpr std::uint8_t kFlagResync = 1;
 // Wire status codes; ServerLost is local to the client and never sent.
@@ -45,32 +46,39 @@ bool isTerminal(ReplyKind k) {
   return k != ReplyKind::Accepted && k != ReplyKind::Running;
 }
 
-// Matched-peer counts of one endpoint's writer and reader, waited on by waitFor*().
+// Matched-peer counts of one endpoint's writers and readers, waited on by waitFor*(): every
+// one of them must have matched a peer.
 struct MatchState {
   std::mutex mutex;
   std::condition_variable cv;
-  int writer_matched = 0;
-  int reader_matched = 0;
+  int matched[3] = {0, 0, 0};
+  int used = 0;
 
-  void set(int& which, int count) {
+  void set(int which, int count) {
     {
       std::lock_guard lock(mutex);
-      which = count;
+      matched[which] = count;
     }
     cv.notify_all();
   }
   bool wait(std::chrono::milliseconds timeout) {
     std::unique_lock lock(mutex);
-    return cv.wait_for(lock, timeout, [&] { return writer_matched > 0 && reader_matched > 0; });
+    return cv.wait_for(lock, timeout, [&] {
+      for (int i = 0; i < used; ++i) {
+        if (matched[i] <= 0) return false;
+      }
+      return true;
+    });
   }
 };
 
 struct WriterMatch final : fdds::DataWriterListener {
-  explicit WriterMatch(MatchState& m) : match(m) {}
+  WriterMatch(MatchState& m, int w) : match(m), which(w) {}
   void on_publication_matched(fdds::DataWriter*, const fdds::PublicationMatchedStatus& s) override {
-    match.set(match.writer_matched, s.current_count);
+    match.set(which, s.current_count);
   }
   MatchState& match;
+  int which;
 };
 
 template <class Sample>
@@ -88,8 +96,10 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
   DdsParticipant::Impl* participant = nullptr;
   fdds::DataWriter* command_writer = nullptr;
   fdds::DataReader* status_reader = nullptr;
+  fdds::DataReader* state_reader = nullptr;
+  // matched[0] the command writer, [1] the status reader, [2] the state reader
   MatchState match;
-  WriterMatch writer_listener{match};
+  WriterMatch writer_listener{match, 0};
 
   std::mutex mutex;  // guards everything below
   std::deque<ReplyMessage> replies;
@@ -108,6 +118,19 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
     }
     if (w) w();
   }
+
+  // The state reader's own listener: its callbacks may come before create_datareader returns,
+  // so they cannot be told apart by the reader's address.
+  struct StateListener final : fdds::DataReaderListener {
+    explicit StateListener(Impl& i) : impl(i) {}
+    void on_data_available(fdds::DataReader* reader) override { impl.takeStates(reader); }
+    void on_subscription_matched(fdds::DataReader*,
+                                 const fdds::SubscriptionMatchedStatus& s) override {
+      impl.match.set(2, s.current_count);
+    }
+    Impl& impl;
+  };
+  StateListener state_listener{*this};
 
   void on_data_available(fdds::DataReader* reader) override {
     canopy_wire::StatusSample sample;
@@ -135,9 +158,33 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
     }
   }
 
+  // x_i of the goal the engine waits for is feedback: delivered as RUNNING with the state. State
+  // samples of any other goal (the final state after its status, goals of other sessions) are
+  // not: the final x_i travels with the final status.
+  void takeStates(fdds::DataReader* reader) {
+    canopy_wire::StateSample sample;
+    fdds::SampleInfo info;
+    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data || (sample.goal_id() >> 32) != session) continue;
+      const std::uint64_t id = sample.goal_id() & 0xffffffffu;
+      {
+        std::lock_guard lock(mutex);
+        if (outstanding != id) continue;
+      }
+      ReplyMessage reply{id, ReplyKind::Running, {}};
+      std::string reason;
+      if (!detail::fromWire(sample.values(), reply.state, reason)) {
+        runtime::logDroppedMessage(
+            channel, fmt::format("state of goal {:#x} carries {}", sample.goal_id(), reason));
+        continue;
+      }
+      deliver(std::move(reply));
+    }
+  }
+
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& s) override {
-    match.set(match.reader_matched, s.current_count);
+    match.set(1, s.current_count);
   }
 
   void on_liveliness_changed(fdds::DataReader*, const fdds::LivelinessChangedStatus& s) override {
@@ -156,6 +203,7 @@ DdsActionClient::DdsActionClient(std::unique_ptr<Impl> impl) : impl_(std::move(i
 DdsActionClient::~DdsActionClient() {
   impl_->participant->publisher->delete_datawriter(impl_->command_writer);
   impl_->participant->subscriber->delete_datareader(impl_->status_reader);
+  impl_->participant->subscriber->delete_datareader(impl_->state_reader);
 }
 
 void DdsActionClient::send(GoalMessage message) {
@@ -208,9 +256,12 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
   std::string channel;
   DdsParticipant::Impl* participant = nullptr;
   fdds::DataWriter* status_writer = nullptr;
+  fdds::DataWriter* state_writer = nullptr;
   fdds::DataReader* command_reader = nullptr;
+  // matched[0] the status writer, [1] the command reader, [2] the state writer
   MatchState match;
-  WriterMatch writer_listener{match};
+  WriterMatch writer_listener{match, 0};
+  WriterMatch state_listener{match, 2};
 
   struct Arrived {
     GoalMessage message;
@@ -221,7 +272,6 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
   std::function<void()> wake;
   runtime::ServerGoalFilter filter;
   runtime::ServerResync resync;
-  std::deque<std::uint64_t> latched;  // status instances still registered, oldest first
   TrafficCounters sent;
 
   void on_data_available(fdds::DataReader* reader) override {
@@ -258,43 +308,92 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
 
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& s) override {
-    match.set(match.reader_matched, s.current_count);
+    match.set(1, s.current_count);
   }
 
-  /// Writes one status sample; called with `mutex` held.
+  /// What the server last wrote for one goal, so that each topic is written on change only.
+  struct Latched {
+    std::uint64_t goal_id = 0;
+    std::optional<std::uint8_t> status;
+    std::optional<std::vector<runtime::Value>> state;
+  };
+  /// Writes the status and the state of one reply where they changed; `mutex` held.
   void write(const ReplyMessage& message);
+  void writeState(std::uint64_t goal_id, const std::vector<runtime::Value>& values);
+  Latched& latch(std::uint64_t goal_id);
 
-  // Keeps the status of the newest kLatchedGoals goals; older instances are unregistered so a
-  // long-running server's writer history stays bounded.
-  void latch(std::uint64_t goal_id) {
-    if (!latched.empty() && latched.back() == goal_id) return;
-    latched.push_back(goal_id);
-    if (latched.size() <= kLatchedGoals) return;
-    canopy_wire::StatusSample old;
-    old.goal_id(latched.front());
-    latched.pop_front();
-    status_writer->unregister_instance(&old, fdds::HANDLE_NIL);
-  }
+  std::deque<Latched> latched;  // instances still registered, oldest first
 };
+
+// Keeps the status and state of the newest kLatchedGoals goals; older instances are unregistered
+// so that a long-running server's writer histories stay bounded.
+DdsActionServer::Impl::Latched& DdsActionServer::Impl::latch(std::uint64_t goal_id) {
+  for (auto it = latched.rbegin(); it != latched.rend(); ++it) {
+    if (it->goal_id == goal_id) return *it;
+  }
+  latched.push_back(Latched{goal_id, {}, {}});
+  if (latched.size() > kLatchedGoals) {
+    const Latched& oldest = latched.front();
+    if (oldest.status) {
+      canopy_wire::StatusSample old;
+      old.goal_id(oldest.goal_id);
+      status_writer->unregister_instance(&old, fdds::HANDLE_NIL);
+    }
+    if (oldest.state) {
+      canopy_wire::StateSample old;
+      old.goal_id(oldest.goal_id);
+      state_writer->unregister_instance(&old, fdds::HANDLE_NIL);
+    }
+    latched.pop_front();
+  }
+  return latched.back();
+}
 
 DdsActionServer::DdsActionServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 DdsActionServer::~DdsActionServer() {
   impl_->participant->publisher->delete_datawriter(impl_->status_writer);
+  impl_->participant->publisher->delete_datawriter(impl_->state_writer);
   impl_->participant->subscriber->delete_datareader(impl_->command_reader);
 }
 
-void DdsActionServer::Impl::write(const ReplyMessage& message) {
-  canopy_wire::StatusSample sample;
-  sample.goal_id(message.goal_id);
-  sample.status(static_cast<std::uint8_t>(message.kind));
-  sample.state(detail::toWire(message.state));
-  latch(message.goal_id);
+void DdsActionServer::Impl::writeState(std::uint64_t goal_id,
+                                       const std::vector<runtime::Value>& values) {
+  canopy_wire::StateSample sample;
+  sample.goal_id(goal_id);
+  sample.values(detail::toWire(values));
   ++sent.messages;
-  sent.bytes += serializedSize(participant->status_type, sample);
-  if (!status_writer->write(&sample)) {
-    runtime::logDroppedMessage(
-        channel, fmt::format("could not write the status of goal {}", message.goal_id));
+  sent.bytes += serializedSize(participant->state_type, sample);
+  if (!state_writer->write(&sample)) {
+    runtime::logDroppedMessage(channel,
+                               fmt::format("could not write the state of goal {:#x}", goal_id));
+  }
+}
+
+// A RUNNING already written is not written again: a RUNNING reply with a state is feedback and
+// goes to the state topic only. The state topic gets x_i whenever it differs from what this goal
+// last had there, written after the status, so that a final status (which carries x_i itself)
+// is never delayed by it.
+void DdsActionServer::Impl::write(const ReplyMessage& message) {
+  Latched& l = latch(message.goal_id);
+  const auto status = static_cast<std::uint8_t>(message.kind);
+  const bool feedback = message.kind == ReplyKind::Running && l.status == status;
+  if (!feedback) {
+    canopy_wire::StatusSample sample;
+    sample.goal_id(message.goal_id);
+    sample.status(status);
+    if (isTerminal(message.kind)) sample.state(detail::toWire(message.state));
+    l.status = status;
+    ++sent.messages;
+    sent.bytes += serializedSize(participant->status_type, sample);
+    if (!status_writer->write(&sample)) {
+      runtime::logDroppedMessage(
+          channel, fmt::format("could not write the status of goal {:#x}", message.goal_id));
+    }
+  }
+  if (!message.state.empty() && l.state != message.state) {
+    l.state = message.state;
+    writeState(message.goal_id, message.state);
   }
 }
 
@@ -361,11 +460,15 @@ std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& c
   impl->resync_next = options.resync;
   auto* command = impl_->topic(channel + "/command", kCommandType);
   auto* status = impl_->topic(channel + "/status", kStatusType);
+  auto* state = impl_->topic(channel + "/state", kStateType);
+  impl->match.used = 3;
   impl->command_writer = impl_->publisher->create_datawriter(command, actionWriterQos(impl_->lease),
                                                              &impl->writer_listener);
   impl->status_reader =
       impl_->subscriber->create_datareader(status, actionReaderQos(impl_->lease), impl.get());
-  if (!impl->command_writer || !impl->status_reader) {
+  impl->state_reader = impl_->subscriber->create_datareader(state, actionReaderQos(impl_->lease),
+                                                            &impl->state_listener);
+  if (!impl->command_writer || !impl->status_reader || !impl->state_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS client of '{}'", channel));
   }
   return std::make_unique<DdsActionClient>(std::move(impl));
@@ -377,11 +480,15 @@ std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& c
   impl->participant = impl_.get();
   auto* command = impl_->topic(channel + "/command", kCommandType);
   auto* status = impl_->topic(channel + "/status", kStatusType);
+  auto* state = impl_->topic(channel + "/state", kStateType);
+  impl->match.used = 3;
   impl->status_writer = impl_->publisher->create_datawriter(status, actionWriterQos(impl_->lease),
                                                             &impl->writer_listener);
+  impl->state_writer = impl_->publisher->create_datawriter(state, actionWriterQos(impl_->lease),
+                                                           &impl->state_listener);
   impl->command_reader =
       impl_->subscriber->create_datareader(command, actionReaderQos(impl_->lease), impl.get());
-  if (!impl->status_writer || !impl->command_reader) {
+  if (!impl->status_writer || !impl->state_writer || !impl->command_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS server of '{}'", channel));
   }
   return std::make_unique<DdsActionServer>(std::move(impl));

@@ -76,8 +76,10 @@ DdsParticipant::DdsParticipant(ParticipantOptions options)
   if (!impl_->participant) throw std::runtime_error("Fast DDS refused to create a participant");
   impl_->command_type = fdds::TypeSupport(new canopy_wire::CommandSamplePubSubType());
   impl_->status_type = fdds::TypeSupport(new canopy_wire::StatusSamplePubSubType());
+  impl_->state_type = fdds::TypeSupport(new canopy_wire::StateSamplePubSubType());
   impl_->command_type.register_type(impl_->participant);
   impl_->status_type.register_type(impl_->participant);
+  impl_->state_type.register_type(impl_->participant);
   fdds::PublisherQos pub = fdds::PUBLISHER_QOS_DEFAULT;
   fdds::SubscriberQos sub = fdds::SUBSCRIBER_QOS_DEFAULT;
   if (!options_.partition.empty()) {

@@ -15,6 +15,7 @@ struct DdsParticipant::Impl {
   eprosima::fastdds::dds::Subscriber* subscriber = nullptr;
   eprosima::fastdds::dds::TypeSupport command_type;
   eprosima::fastdds::dds::TypeSupport status_type;
+  eprosima::fastdds::dds::TypeSupport state_type;
   std::chrono::milliseconds lease{1000};
 
   /// The topic `name`, created on first use (a process may hold both ends of one channel).
