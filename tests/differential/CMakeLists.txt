@@ -27,3 +27,9 @@ endforeach()
 add_test(NAME differential.known_bug.robot_tick_setting
   COMMAND sh -c "$<TARGET_FILE:canopy> compile ${CMAKE_CURRENT_SOURCE_DIR}/known_bugs/robot_tick_setting.task -o ${CMAKE_CURRENT_BINARY_DIR}/known_bugs/robot_tick_setting && grep -q '\"tick_ns\": 30000000' ${CMAKE_CURRENT_BINARY_DIR}/known_bugs/robot_tick_setting/manifest.json")
 set_tests_properties(differential.known_bug.robot_tick_setting PROPERTIES LABELS known-bug)
+
+add_executable(differential_canonical_test canonical_test.cpp differential.cpp)
+target_link_libraries(differential_canonical_test PRIVATE
+  canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt GTest::gtest_main
+  canopy::warnings)
+gtest_discover_tests(differential_canonical_test PROPERTIES LABELS "differential;unit")

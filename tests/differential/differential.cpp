@@ -15,6 +15,7 @@
 #include "canopy/runtime/registry.h"
 #include "canopy/runtime/remote_channel.h"
 #include "canopy/runtime/testing/scripted_nodes.h"
+#include "canopy/runtime/transition_log.h"
 #include "canopy/runtime/tree.h"
 #include "canopy/runtime/tree_format.h"
 
@@ -28,8 +29,10 @@ std::string NodeEvent::text() const {
   return s + ":" + what;
 }
 
-std::vector<rt::TreeSpec> compileToTrees(const std::string& source,
-                                         const std::string& manifest_path) {
+namespace {
+
+std::vector<rt::TreeSpec> compile(const std::string& source, const std::string& manifest_path,
+                                  const std::string* dir) {
   CompileOptions options;
   options.nodeManifests.push_back(manifest_path);
   Compilation c(options);
@@ -46,6 +49,10 @@ std::vector<rt::TreeSpec> compileToTrees(const std::string& source,
     throw std::runtime_error("the backend could not lower the program:\n" +
                              backend::describeProblems(bundle, c.sources()));
   }
+  if (dir) {
+    const std::string error = backend::writeBundle(bundle, *dir);
+    if (!error.empty()) throw std::runtime_error(error);
+  }
   std::vector<rt::TreeSpec> trees;
   for (const split::Host& h : program->hosts) {
     auto file = bundle.files.find("hosts/" + h.name + ".tree");
@@ -55,6 +62,19 @@ std::vector<rt::TreeSpec> compileToTrees(const std::string& source,
     throw std::runtime_error("the bundle has no planner tree");
   }
   return trees;
+}
+
+}  // namespace
+
+std::vector<rt::TreeSpec> compileToTrees(const std::string& source,
+                                         const std::string& manifest_path) {
+  return compile(source, manifest_path, nullptr);
+}
+
+std::vector<rt::TreeSpec> writeSplitBundle(const std::string& source,
+                                           const std::string& manifest_path,
+                                           const std::string& dir) {
+  return compile(source, manifest_path, &dir);
 }
 
 std::vector<std::vector<std::vector<std::string>>> identities(
@@ -133,8 +153,19 @@ struct Item {
 };
 struct Block {
   std::string start, end;
+  bool closed = false;
   std::vector<std::vector<Item>> classes;
 };
+
+/// An event placed next to a run of a concurrent parallel that has not ended happened during
+/// that run without being under it, so it depends on the run's end: mark it, so that no other
+/// order of the same events can give the same canonical form.
+std::string placed(const std::vector<Item>& where, std::string event) {
+  for (const Item& it : where) {
+    if (it.block && !it.block->closed) return "!" + event + " (during an unfinished parallel)";
+  }
+  return event;
+}
 
 void flatten(const std::vector<Item>& items, std::vector<std::string>& out) {
   for (const Item& it : items) {
@@ -176,20 +207,88 @@ std::vector<std::string> canonical(const std::vector<NodeEvent>& events,
       auto block = std::make_unique<Block>();
       block->start = e.text();
       block->classes.resize(label->second.children.size() + 1);
+      block->start = placed(*where, block->start);
       open[e.identity] = block.get();
       where->push_back({{}, std::move(block)});
       continue;
     }
     if (concurrent && open.count(e.identity)) {
       open[e.identity]->end = e.text();
+      open[e.identity]->closed = true;
       open.erase(e.identity);
       continue;
     }
-    where->push_back({e.text(), nullptr});
+    where->push_back({placed(*where, e.text()), nullptr});
   }
   std::vector<std::string> out;
   flatten(top, out);
   return out;
+}
+
+std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
+                                      const std::vector<rt::TreeSpec>& trees) {
+  const rt::TraceSet trace = rt::TraceSet::load(log_files);
+  const auto ids = identities(trees);
+  // Log host index -> tree index.
+  std::vector<std::size_t> tree(trace.hosts().size(), trees.size());
+  for (std::size_t h = 0; h < trace.hosts().size(); ++h) {
+    for (std::size_t t = 0; t < trees.size(); ++t) {
+      if (trees[t].host == trace.hosts()[h].name) tree[h] = t;
+    }
+    if (tree[h] == trees.size()) {
+      throw std::runtime_error("a log of host " + trace.hosts()[h].name + " the bundle lacks");
+    }
+  }
+  struct Stamped {
+    NodeEvent event;
+    std::uint16_t host;
+    std::int64_t time;
+  };
+  std::vector<Stamped> out;
+  auto below = [](const std::vector<std::string>& node, const std::vector<std::string>& of) {
+    return node.size() > of.size() && std::equal(of.begin(), of.end(), node.begin());
+  };
+  using S = rt::NodeStatus;
+  for (const rt::TraceRecord& r : trace.records()) {
+    const std::vector<std::string>& id = ids[tree[r.host]].at(r.node);
+    if (id.empty()) continue;
+    const std::int64_t time = r.time.count();
+    const bool finished = r.to == S::Success || r.to == S::Failure || r.to == S::Skipped;
+    if (r.from != S::Running && r.to != S::Idle) {
+      // Started in this tick: before what its descendants did in the same tick.
+      std::size_t at = out.size();
+      while (at > 0 && out[at - 1].host == r.host && out[at - 1].time == time &&
+             below(out[at - 1].event.identity, id)) {
+        --at;
+      }
+      out.insert(out.begin() + static_cast<std::ptrdiff_t>(at), {{id, 'B'}, r.host, time});
+    }
+    if (finished) out.push_back({{id, rt::statusLetter(r.to)}, r.host, time});
+    if (r.from == S::Running && r.to == S::Idle) out.push_back({{id, 'H'}, r.host, time});
+  }
+  std::vector<NodeEvent> events;
+  for (Stamped& s : out) events.push_back(std::move(s.event));
+  return events;
+}
+
+rt::NodeStatus runLogged(const rt::TreeSpec& spec, const std::string& log_file,
+                         std::int64_t max_ticks) {
+  rt::NodeRegistry registry;
+  rt::testing::registerScriptedNodes(registry);
+  rt::MockClock clock;
+  rt::TreeOptions options;
+  options.registry = &registry;
+  options.clock = &clock;
+  options.on_diagnostic = [](const rt::RuntimeDiagnostic&) {};
+  rt::Tree tree(spec, std::move(options));
+  rt::TransitionLog log(log_file, tree);
+  tree.setTransitionLog(&log);
+  for (std::int64_t i = 0; i < max_ticks; ++i) {
+    clock.set(rt::Duration{i * spec.tick_period.count()});
+    const rt::NodeStatus s = tree.tickOnce();
+    if (s != rt::NodeStatus::Running) return s;
+  }
+  return rt::NodeStatus::Running;
 }
 
 RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,

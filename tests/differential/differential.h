@@ -44,6 +44,24 @@ std::vector<std::vector<std::vector<std::string>>> identities(
 std::vector<std::string> canonical(const std::vector<NodeEvent>& events,
                                    const std::map<std::string, LabelInfo>& labels);
 
+/// Compiles `source` and writes its bundle to `dir`; returns the hosts' trees (planner first).
+std::vector<runtime::TreeSpec> writeSplitBundle(const std::string& source,
+                                                const std::string& manifest_path,
+                                                const std::string& dir);
+
+/// The node events of transition logs (runtime/transition_log.h) of the hosts of `trees`
+/// (planner first; each log names its host): a start when a node leaves IDLE, an end when it
+/// reaches SUCCESS / FAILURE / SKIPPED, a halt when it goes from RUNNING to IDLE. Ticks that
+/// change nothing leave no record, so this sees one event less than the observer only when a
+/// finished node is ticked again to the same status without being reset.
+std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
+                                      const std::vector<runtime::TreeSpec>& trees);
+
+/// Runs one tree alone at its period on a mock clock, writing a transition log to `log_file`.
+/// Returns the root's final status (RUNNING if it did not finish in `max_ticks`).
+runtime::NodeStatus runLogged(const runtime::TreeSpec& tree, const std::string& log_file,
+                              std::int64_t max_ticks);
+
 struct RunResult {
   std::vector<NodeEvent> events;
   runtime::NodeStatus root = runtime::NodeStatus::Idle;

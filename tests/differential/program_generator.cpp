@@ -231,7 +231,7 @@ class Generator {
     }
     if (robot.empty() && c.mode != Mode::OnRobot) {
       if (choice == 2) return leaf(chance(0.5) ? "AlwaysSuccess()" : "AlwaysFailure()", "always");
-      if (choice == 3 && c.mode == Mode::Planner) {
+      if (choice == 3 && c.mode == Mode::Planner && options_.time_nodes) {
         return leaf(fmt::format("Wait({}ms)", pick(0, 3) * 40), "Wait");
       }
       if (choice == 4) {
@@ -278,7 +278,7 @@ class Generator {
     auto isTimeBased = [](const std::string& k) {
       return k == "timeout" || k == "delay" || k == "throttle";
     };
-    if (isTimeBased(kind) && c.mode != Mode::Planner) kind = "invert";
+    if (isTimeBased(kind) && (c.mode != Mode::Planner || !options_.time_nodes)) kind = "invert";
     if (kind == "once" && !maySkip(c, {})) kind = "force success";
     const bool timeBased = isTimeBased(kind);
 

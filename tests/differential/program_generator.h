@@ -51,6 +51,9 @@ struct GeneratorOptions {
   /// default: unsplit, the input aliases the variable and sees the output's writes; split, the
   /// input is the value sent with the goal.
   bool aliased_arguments = false;
+  /// `timeout`, `delay`, `throttle` and `Wait` on the planner. Off for runs whose hosts also
+  /// tick on wake-ups (agents): a tick-counted leaf then races a deadline.
+  bool time_nodes = true;
 };
 
 struct GeneratedProgram {
