@@ -124,6 +124,14 @@ PlanResult planPath(const Costmap& map, const Eigen::Vector2d& start, const Eige
     from = *escape;
   }
 
+  if (segmentClear(map, from, goal)) {
+    // In straight sight: nothing to plan.
+    result.ok = true;
+    result.points = std::move(prefix);
+    result.points.push_back(from);
+    result.points.push_back(goal);
+    return finish(result);
+  }
   std::vector<Eigen::Vector2d> raw = omplPath(map, from, goal, options);
   std::vector<Eigen::Vector2d> checked;
   if (raw.empty()) {

@@ -131,10 +131,14 @@ std::vector<Eigen::Vector2d> shortcut(const Costmap& map,
   std::vector<Eigen::Vector2d> out{points.front()};
   std::size_t i = 0;
   while (i + 1 < points.size()) {
+    // The furthest point still in straight sight: a detour the sampler took is cut whole,
+    // even when a nearer point is out of sight.
     std::size_t next = i + 1;
-    for (std::size_t j = i + 2; j < points.size(); ++j) {
-      if (!segmentClear(map, points[i], points[j])) break;
-      next = j;
+    for (std::size_t j = points.size() - 1; j > i + 1; --j) {
+      if (segmentClear(map, points[i], points[j])) {
+        next = j;
+        break;
+      }
     }
     out.push_back(points[next]);
     i = next;

@@ -25,7 +25,8 @@ bool pathClear(const Costmap& map, const std::vector<Eigen::Vector2d>& points);
 /// side cells are free), as cell centres with a and b themselves at the ends; empty when none.
 std::vector<Eigen::Vector2d> gridSearch(const Costmap& map, const Eigen::Vector2d& a,
                                         const Eigen::Vector2d& b);
-/// Removes points while the shortcut stays clear (greedy, furthest reachable first).
+/// Removes points while the shortcut stays clear: from each point, straight to the furthest
+/// point it has a clear segment to.
 std::vector<Eigen::Vector2d> shortcut(const Costmap& map,
                                       const std::vector<Eigen::Vector2d>& points);
 
