@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <span>
 #include <stdexcept>
 
 #include "canopy/runtime/status.h"
@@ -56,20 +57,27 @@ TraceSet loadChecked(const std::string& log, const TreeSpec& tree) {
   return set;
 }
 
-/// The runs of `recovery` (a subtree): from each start until it finishes.
+/// The runs of `recovery` (a subtree): from each start until it finishes. A tick's records come
+/// deepest first (a leaf before the node that returns its status), so each tick's records are
+/// taken together: the trigger, then the start, the actions and the end.
 void collectRuns(const TreeSpec& tree, const std::vector<TraceRecord>& records,
                  std::uint32_t recovery, std::uint32_t trigger_root, RecoveryRun proto,
                  std::uint32_t retry_node, std::vector<RecoveryRun>& out) {
   RecoveryRun* open = nullptr;
   std::string last_trigger;
   std::size_t first = out.size();
-  for (const TraceRecord& r : records) {
-    const runtime::NodeSpec& n = tree.nodes[r.node];
-    if (open == nullptr) {
+  for (std::size_t begin = 0, end = 0; begin < records.size(); begin = end) {
+    while (end < records.size() && records[end].time == records[begin].time) ++end;
+    const std::span<const TraceRecord> tick(records.data() + begin, end - begin);
+    for (const TraceRecord& r : tick) {
+      const runtime::NodeSpec& n = tree.nodes[r.node];
       if (isLeaf(n) && inside(tree, trigger_root, r.node) && finished(r.to)) {
         last_trigger = leafText(n) + " " + std::string(toString(r.to));
       }
-      if (r.node == recovery && r.from == NodeStatus::Idle && r.to != NodeStatus::Idle) {
+    }
+    for (const TraceRecord& r : tick) {
+      if (open == nullptr && r.node == recovery && r.from == NodeStatus::Idle &&
+          r.to != NodeStatus::Idle) {
         out.push_back(proto);
         open = &out.back();
         open->start = seconds(r.time);
@@ -77,25 +85,44 @@ void collectRuns(const TreeSpec& tree, const std::vector<TraceRecord>& records,
       }
     }
     if (open == nullptr) continue;
-    if (isLeaf(n) && inside(tree, recovery, r.node) && r.from == NodeStatus::Idle &&
-        r.to != NodeStatus::Idle) {
-      open->actions.push_back(leafText(n));
+    for (const TraceRecord& r : tick) {
+      const runtime::NodeSpec& n = tree.nodes[r.node];
+      if (isLeaf(n) && inside(tree, recovery, r.node) && r.from == NodeStatus::Idle &&
+          r.to != NodeStatus::Idle) {
+        open->actions.push_back(leafText(n));
+      }
     }
-    if (r.node == recovery && (finished(r.to) || r.to == NodeStatus::Idle)) {
-      open->end = seconds(r.time);
-      open->result = r.to == NodeStatus::Idle ? "HALTED" : std::string(toString(r.to));
-      open = nullptr;
-      last_trigger.clear();
+    for (const TraceRecord& r : tick) {
+      if (open != nullptr && r.node == recovery && (finished(r.to) || r.to == NodeStatus::Idle) &&
+          r.from != NodeStatus::Idle) {
+        open->end = seconds(r.time);
+        open->result = r.to == NodeStatus::Idle ? "HALTED" : std::string(toString(r.to));
+        open = nullptr;
+        last_trigger.clear();
+      } else if (open != nullptr && r.node == recovery && r.from == NodeStatus::Idle &&
+                 finished(r.to)) {
+        open->end = seconds(r.time);
+        open->result = std::string(toString(r.to));
+        open = nullptr;
+        last_trigger.clear();
+      }
     }
   }
   if (open != nullptr) open->result = "RUNNING";
   if (retry_node == UINT32_MAX) return;
-  // Task recoveries: did the first child run again after the recovery, and how did it end?
+  // Task recoveries: a recovery that succeeded ticks the first child again in the same tick;
+  // how did that retry end?
   for (std::size_t i = first; i < out.size(); ++i) {
-    if (out[i].end < 0) continue;
+    if (out[i].end < 0 || out[i].result != "SUCCESS") continue;
     for (const TraceRecord& r : records) {
-      if (seconds(r.time) < out[i].end || r.node != retry_node) continue;
-      if (r.from == NodeStatus::Idle || r.from == NodeStatus::Running) out[i].retried = true;
+      const double t = seconds(r.time);
+      if (t < out[i].end || r.node != retry_node) continue;
+      if (!out[i].retried) {
+        if (t > out[i].end) break;
+        // The first child's own failure and reset share the tick; its new start follows them.
+        if (r.from != NodeStatus::Idle || r.to == NodeStatus::Idle) continue;
+      }
+      out[i].retried = true;
       if (finished(r.to)) {
         out[i].retry_result = std::string(toString(r.to));
         break;
