@@ -1,7 +1,7 @@
 #include "canopy/runtime/node_kind.h"
 
+#include <algorithm>
 #include <array>
-#include <unordered_map>
 
 namespace canopy::runtime {
 
@@ -239,14 +239,33 @@ std::span<const KindInfo> allKinds() {
 }
 
 std::optional<NodeKind> kindFromName(std::string_view name) {
-  static const std::unordered_map<std::string_view, NodeKind> by_name = [] {
-    std::unordered_map<std::string_view, NodeKind> m;
-    for (const KindInfo& info : kKinds) m.emplace(info.name, info.kind);
-    return m;
-  }();
-  const auto it = by_name.find(name);
-  if (it == by_name.end()) return std::nullopt;
-  return it->second;
+  // Called once per node when a tree file is read: bucket the kinds by name length and first
+  // letter instead of hashing the name (usually one comparison).
+  struct Table {
+    std::array<std::array<std::int8_t, 4>, 64 * 4> buckets{};  // (length, letter class) -> kinds
+    Table() {
+      for (auto& b : buckets) b.fill(-1);
+      for (const KindInfo& info : kKinds) {
+        auto& b = buckets[slot(info.name)];
+        for (auto& entry : b) {
+          if (entry < 0) {
+            entry = static_cast<std::int8_t>(info.kind);
+            break;
+          }
+        }
+      }
+    }
+    static std::size_t slot(std::string_view n) {
+      return (std::min<std::size_t>(n.size(), 63) << 2) | (static_cast<unsigned char>(n[0]) & 3u);
+    }
+  };
+  static const Table table;
+  if (name.empty()) return std::nullopt;
+  for (const std::int8_t k : table.buckets[Table::slot(name)]) {
+    if (k < 0) break;
+    if (kKinds[static_cast<std::size_t>(k)].name == name) return static_cast<NodeKind>(k);
+  }
+  return std::nullopt;
 }
 
 }  // namespace canopy::runtime
