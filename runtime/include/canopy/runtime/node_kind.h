@@ -45,7 +45,7 @@ enum class NodeKind : std::uint8_t {
   // The root of the subtree that serves a remote ActionClient: one child.
   ServerRoot = 29,
   // `for each r: Type { body }`: one instance of its one child per live robot of the type named
-  // by NodeSpec::user_type (robot_directory.h; status rule in docs/semantics.md).
+  // by NodeSpec::user_type (robot_directory.h; status rule in docs/language.md).
   ForEach = 30,
 };
 
