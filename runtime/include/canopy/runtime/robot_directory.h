@@ -20,6 +20,11 @@
 /// it and a ChannelFactory making DDS clients in TreeOptions. Tests use InProcessFleet below,
 /// which also provides the channels.
 ///
+/// The robots' side: every robot of a type whose manifest entry has a tree (`types/<T>.tree`)
+/// runs it, loaded with loadBundleForRobot(dir, T, name) — a robot that joins runs only that
+/// tree, a named robot runs it beside its own hosts/<name>.tree — so the planner's instance for
+/// robot `x` finds its servers at `/x/...`.
+///
 /// Lifetimes: the directory, its sets and the factory outlive every Tree that uses them;
 /// endpoints a factory makes are owned by the tree and destroyed when the robot's instance is.
 
