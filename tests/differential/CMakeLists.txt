@@ -18,6 +18,9 @@ endforeach()
 add_test(NAME differential.known_bug.aliased-arguments
   COMMAND canopy_differential --seed 121 --aliased-arguments)
 set_tests_properties(differential.known_bug.aliased-arguments PROPERTIES LABELS known-bug)
+add_test(NAME differential.known_bug.state-write-back
+  COMMAND canopy_differential --first 1 --count 200 --compare-variables)
+set_tests_properties(differential.known_bug.state-write-back PROPERTIES LABELS known-bug)
 foreach(program root_call_with_expression negated_call_condition)
   add_test(NAME differential.known_bug.${program}
     COMMAND canopy compile ${CMAKE_CURRENT_SOURCE_DIR}/known_bugs/${program}.task

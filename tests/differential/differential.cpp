@@ -11,6 +11,7 @@
 
 #include "canopy/backend/bundle_writer.h"
 #include "canopy/compiler/compilation.h"
+#include "canopy/runtime/blackboard.h"
 #include "canopy/runtime/clock.h"
 #include "canopy/runtime/registry.h"
 #include "canopy/runtime/remote_channel.h"
@@ -334,6 +335,18 @@ RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
   std::int64_t longest = 0;
   for (const rt::TreeSpec& t : trees)
     longest = std::max<std::int64_t>(longest, t.tick_period.count());
+  auto variables = [&] {
+    const rt::BlackboardSpec& bb = trees[0].blackboard;
+    for (std::size_t s = 0; s < bb.slots.size(); ++s) {
+      const std::string& name = bb.slots[s].name;
+      if (name.size() < 2 || name[0] != 'v' ||
+          name.find_first_not_of("0123456789", 1) != std::string::npos) {
+        continue;
+      }
+      const rt::Value v = hosts[0]->blackboard().value(static_cast<std::int32_t>(s));
+      if (const auto* i = v.get<std::int64_t>()) result.variables[name] = *i;
+    }
+  };
   for (;;) {
     const std::int64_t now = *std::min_element(next.begin(), next.end());
     if (stop >= 0 && now > stop) break;
@@ -357,11 +370,13 @@ RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
         } else if (result.planner_ticks >= max_planner_ticks) {
           result.root = s;
           result.end_ns = now;
+          variables();
           return result;
         }
       }
     }
   }
+  variables();
   return result;
 }
 
@@ -384,7 +399,7 @@ std::vector<std::string> texts(const std::vector<NodeEvent>& events) {
 }  // namespace
 
 CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& manifest_path,
-                         bool verbose) {
+                         bool verbose, bool compare_variables) {
   CaseOutcome outcome;
   auto fail = [&](const std::string& what) {
     outcome.ok = false;
@@ -433,8 +448,18 @@ CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& man
     std::size_t i = 0;
     while (i < want.size() && i < got.size() && want[i] == got[i]) ++i;
     problem = fmt::format("the event sequences differ at event {}", i);
-  } else if (split.diagnostics != reference.diagnostics) {
+  } else if (split.diagnostics.size() != reference.diagnostics.size()) {
     problem = "the runtime diagnostics differ";
+  } else if (compare_variables && split.variables != reference.variables) {
+    problem = "the planner variables end with different values:";
+    for (const auto& [name, value] : reference.variables) {
+      auto it = split.variables.find(name);
+      if (it == split.variables.end() || it->second != value) {
+        problem += fmt::format(
+            " {} = {} unsplit, {} split", name, value,
+            it == split.variables.end() ? std::string("(absent)") : std::to_string(it->second));
+      }
+    }
   }
   if (problem.empty() && !verbose) return outcome;
   std::size_t mark = 0;

@@ -69,6 +69,8 @@ struct RunResult {
   std::int64_t end_ns = 0;
   std::vector<std::string> diagnostics;
   bool finished = false;
+  /// The planner variables `v<k>` of the program at the end, as ints.
+  std::map<std::string, std::int64_t> variables;
 };
 
 /// Runs the hosts' trees joined by in-process channels until the planner's root finishes.
@@ -82,7 +84,9 @@ struct CaseOutcome {
   std::string report;    ///< On failure: what differed, the program, both traces.
 };
 
+/// `compare_variables`: also require the planner variables to end with the same values (not
+/// part of split equivalence, which observes variables only through the nodes that read them).
 CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& manifest_path,
-                         bool verbose);
+                         bool verbose, bool compare_variables = false);
 
 }  // namespace canopy::differential

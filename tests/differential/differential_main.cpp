@@ -5,6 +5,8 @@
 //   canopy_differential --first 1 --count 1000     cases with seeds 1..1000
 //   canopy_differential --seed 4711 --verbose      rerun one case and show its traces
 //   canopy_differential --seed 4711 --print        print the split and unsplit program
+//   --compare-variables                            also compare the planner variables' final
+//                                                  values (not part of split equivalence)
 //   --shared-robots --unwritten-outputs --remote-skipped --aliased-arguments
 //                                                  let the generator produce the shapes the
 //                                                  split gets wrong (see the README)
@@ -29,7 +31,7 @@ using namespace canopy::differential;
 int main(int argc, char** argv) {
   std::uint64_t first = 1;
   std::uint64_t count = 100;
-  bool verbose = false, print = false;
+  bool verbose = false, print = false, variables = false;
   GeneratorOptions options;
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
@@ -55,6 +57,8 @@ int main(int argc, char** argv) {
       options.one_robot_per_branch = false;
     } else if (arg == "--unwritten-outputs") {
       options.templates_write_outputs = false;
+    } else if (arg == "--compare-variables") {
+      variables = true;
     } else if (arg == "--remote-skipped") {
       options.remote_skipped = true;
     } else if (arg == "--aliased-arguments") {
@@ -62,7 +66,7 @@ int main(int argc, char** argv) {
     } else {
       std::cerr << "usage: canopy_differential [--seed N | --first N --count C] [--verbose] "
                    "[--print] [--shared-robots] [--unwritten-outputs] [--remote-skipped] "
-                   "[--aliased-arguments]\n";
+                   "[--aliased-arguments] [--compare-variables]\n";
       return 2;
     }
   }
@@ -79,7 +83,7 @@ int main(int argc, char** argv) {
       fmt::print("{}\n{}", program.split_source, program.unsplit_source);
       continue;
     }
-    const CaseOutcome outcome = checkProgram(program, manifest.string(), verbose);
+    const CaseOutcome outcome = checkProgram(program, manifest.string(), verbose, variables);
     if (outcome.skipped) ++skipped;
     if (!outcome.ok) ++failures;
     if (!outcome.ok || verbose) fmt::print("{}\n", outcome.report);
