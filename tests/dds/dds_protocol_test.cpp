@@ -50,8 +50,8 @@ ParticipantOptions options(std::uint32_t domain) {
 }
 
 struct Client {
-  explicit Client(std::uint32_t domain, ClientOptions co = {})
-      : participant(options(domain)), endpoint(participant.makeClient(kChannel, co)) {
+  explicit Client(std::uint32_t domain, ClientOptions co = {}, ChannelContract contract = {})
+      : participant(options(domain)), endpoint(participant.makeClient(kChannel, co, contract)) {
     endpoint->setWakeCallback([this] { wake.notify(); });
   }
   /// The next reply for `goal`, skipping others; nullopt after `timeout`.
@@ -95,8 +95,10 @@ bool endsWith(const std::vector<ReplyKind>& seen, ReplyKind kind) {
   return !seen.empty() && seen.back() == kind;
 }
 
-PeerProcess server(std::uint32_t domain, const char* script) {
-  return PeerProcess({"server", std::to_string(domain), kChannel, script});
+PeerProcess server(std::uint32_t domain, const char* script, const char* digest = nullptr) {
+  std::vector<std::string> args{"server", std::to_string(domain), kChannel, script};
+  if (digest) args.emplace_back(digest);
+  return PeerProcess(std::move(args));
 }
 
 ReplyKind kindOf(const std::optional<ReplyMessage>& r) {
@@ -216,7 +218,10 @@ TEST(DdsProtocol, AKilledServerFailsTheRunningGoalWithinTheLease) {
   RecordProperty("detected_ms", static_cast<int>(took / 1ms));
 }
 
-TEST(DdsProtocol, ALateJoiningClientSeesTheLatchedStatus) {
+// Statuses are latched (transient-local), but a client takes only those of goals it sent: a
+// client that reuses a session (never do that; leave it 0) does not mistake an old goal's status
+// for its own.
+TEST(DdsProtocol, AStatusOfAGoalTheClientNeverSentIsDropped) {
   auto peer = server(108, "S");
   ASSERT_TRUE(peer.waitForLine("ready", kMatch));
   {
@@ -224,10 +229,12 @@ TEST(DdsProtocol, ALateJoiningClientSeesTheLatchedStatus) {
     ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
     c.start(5);
     ASSERT_TRUE(endsWith(c.until(5, ReplyKind::Succeeded), ReplyKind::Succeeded));
-  }  // the client process part leaves; a restarted planner with the same session joins
-  PeerProcess watcher({"watch", "108", kChannel, "77", "5"});
-  EXPECT_TRUE(watcher.waitForLine(fmt::format("status {}", int(ReplyKind::Succeeded)), 12s));
-  EXPECT_EQ(watcher.wait(), 0);
+  }
+  Client again(108, ClientOptions{77});
+  ASSERT_TRUE(again.endpoint->waitForServer(kMatch));
+  EXPECT_FALSE(again.next(5, 1s)) << "the latched status of goal 5 was delivered";
+  again.start(6);  // and the endpoint keeps working
+  EXPECT_TRUE(endsWith(again.until(6, ReplyKind::Succeeded), ReplyKind::Succeeded));
 }
 
 // Planner restart (docs/protocol.md): the planner process is killed while the robot's action
@@ -357,6 +364,44 @@ TEST(DdsProtocol, TheStateTopicCarriesTheServersStateOnChangeOnly) {
   const auto latched = late.waitFor(1, 10s);
   ASSERT_EQ(latched.size(), 1u) << "the state is latched (transient-local)";
   EXPECT_EQ(latched[0].goal_id(), (14ull << 32) | 1);
+}
+
+ChannelContract poseContract(std::uint64_t digest) {
+  const runtime::ValueType pose{runtime::BaseType::Pose2D, false};
+  return ChannelContract{digest, {pose}, {pose}};
+}
+
+// Contracts (docs/protocol.md): a server with the contract of bundle 0xc0ffee drops commands of
+// another bundle and ill-typed goals with a logged reason, and keeps serving its own bundle.
+TEST(DdsProtocol, AServerDropsCommandsOfAnotherBundleOrOfTheWrongTypes) {
+  auto peer = server(115, "S", "0xc0ffee");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client stale(115, ClientOptions{}, poseContract(0xbad));
+  ASSERT_TRUE(stale.endpoint->waitForServer(kMatch));
+  stale.start(1);
+  EXPECT_TRUE(peer.sawLineContaining("it comes from bundle 0x0000000000000bad", 5s));
+  EXPECT_FALSE(stale.next(1, 300ms));
+  Client own(115, ClientOptions{}, poseContract(0xc0ffee));
+  ASSERT_TRUE(own.endpoint->waitForServer(kMatch));
+  own.start(1, Value(1.5));
+  EXPECT_TRUE(peer.sawLineContaining("value 0 of type float where the contract has pose", 5s));
+  EXPECT_FALSE(own.next(1, 300ms)) << "an ill-typed goal is dropped, not rejected";
+  own.start(2);
+  EXPECT_TRUE(endsWith(own.until(2, ReplyKind::Succeeded), ReplyKind::Succeeded));
+  EXPECT_EQ(own.last_state, (std::vector<Value>{Value(Pose2D{3, 4, 0})}));
+  for (const auto& line : peer.lines()) EXPECT_NE(line, "start 2") << "a dropped goal ran";
+}
+
+// The client side of a contract: statuses of another bundle (here: a server without contract,
+// digest 0) are dropped and never reach the engine.
+TEST(DdsProtocol, AClientDropsStatusesOfAnotherBundle) {
+  auto peer = server(116, "S");
+  ASSERT_TRUE(peer.waitForLine("ready", kMatch));
+  Client c(116, ClientOptions{}, poseContract(0xc0ffee));
+  ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
+  c.start(1);
+  ASSERT_TRUE(peer.waitForLine("start 1", 5s)) << "a server without contract checks nothing";
+  EXPECT_FALSE(c.next(1, 1s));
 }
 
 TEST(DdsProtocol, MalformedAndUnknownMessagesAreDroppedAndTheServerKeepsRunning) {

@@ -1,16 +1,14 @@
 // canopy_dds_peer: the robot side of the DDS protocol tests, run as its own process.
 //
-//   canopy_dds_peer server DOMAIN CHANNEL SCRIPT
+//   canopy_dds_peer server DOMAIN CHANNEL SCRIPT [DIGEST]
 //       Runs a server tree (ServerRoot > Sequence(ScriptedAction SCRIPT, store target in pose))
 //       on CHANNEL and prints "ready", then "start N" / "halt N" whenever the scripted action is
-//       started or halted (N counts them), until it is killed.
+//       started or halted (N counts them), until it is killed. With DIGEST the server has the
+//       contract {DIGEST, command (pose), state (pose)}.
 //   canopy_dds_peer planner DOMAIN CHANNEL X Y
 //       A planner tree whose root is an ActionClient on CHANNEL with the command Pose2D{X, Y, 0}:
 //       prints "ready" once the server is matched, ticks until the root ends, prints
 //       "done success X Y" / "done failure" (X Y: the pose the server returned) and exits 0.
-//   canopy_dds_peer watch DOMAIN CHANNEL SESSION GOAL
-//       A client that joins late with session SESSION: prints the first status it gets for GOAL
-//       ("status K", K a ReplyKind number) and exits 0, or exits 1 after 10 s.
 
 #include <fmt/format.h>
 
@@ -38,9 +36,15 @@ dds::ParticipantOptions participantOptions(const char* domain) {
   return o;
 }
 
-int serve(const char* domain, const std::string& channel, const std::string& script) {
+int serve(const char* domain, const std::string& channel, const std::string& script,
+          const char* digest) {
   dds::DdsParticipant participant(participantOptions(domain));
-  auto endpoint = participant.makeServer(channel);
+  dds::ChannelContract contract;
+  if (digest) {
+    const runtime::ValueType pose{runtime::BaseType::Pose2D, false};
+    contract = {std::stoull(digest, nullptr, 0), {pose}, {pose}};
+  }
+  auto endpoint = participant.makeServer(channel, contract);
   runtime::ChannelDirectory directory;
   directory.addServer(channel, *endpoint);
   runtime::NodeRegistry registry;
@@ -103,42 +107,22 @@ int plan(const char* domain, const std::string& channel, const char* x, const ch
   }
 }
 
-int watch(const char* domain, const std::string& channel, const char* session, const char* goal) {
-  dds::DdsParticipant participant(participantOptions(domain));
-  dds::ClientOptions co;
-  co.session = static_cast<std::uint32_t>(std::stoul(session));
-  auto endpoint = participant.makeClient(channel, co);
-  runtime::WakeSignal wake;
-  endpoint->setWakeCallback([&] { wake.notify(); });
-  const auto deadline = std::chrono::steady_clock::now() + 10s;
-  const std::uint64_t id = std::stoull(goal);
-  while (std::chrono::steady_clock::now() < deadline) {
-    runtime::ReplyMessage reply;
-    while (endpoint->poll(reply)) {
-      if (reply.goal_id != id) continue;
-      fmt::print("status {}\n", static_cast<int>(reply.kind));
-      return 0;
-    }
-    wake.waitUntil(deadline);
-  }
-  return 1;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
   const std::string mode = argc > 1 ? argv[1] : "";
   try {
-    if (mode == "server" && argc == 5) return serve(argv[2], argv[3], argv[4]);
+    if (mode == "server" && (argc == 5 || argc == 6)) {
+      return serve(argv[2], argv[3], argv[4], argc == 6 ? argv[5] : nullptr);
+    }
     if (mode == "planner" && argc == 6) return plan(argv[2], argv[3], argv[4], argv[5]);
-    if (mode == "watch" && argc == 6) return watch(argv[2], argv[3], argv[4], argv[5]);
+
   } catch (const std::exception& e) {
     fmt::print(stderr, "canopy_dds_peer: {}\n", e.what());
     return 2;
   }
   fmt::print(stderr,
-             "usage: canopy_dds_peer server DOMAIN CHANNEL SCRIPT\n"
-             "       canopy_dds_peer planner DOMAIN CHANNEL X Y\n"
-             "       canopy_dds_peer watch DOMAIN CHANNEL SESSION GOAL\n");
+             "usage: canopy_dds_peer server DOMAIN CHANNEL SCRIPT [DIGEST]\n"
+             "       canopy_dds_peer planner DOMAIN CHANNEL X Y\n");
   return 2;
 }

@@ -1,6 +1,7 @@
 #pragma once
 
-// A canopy_dds_peer child process whose stdout lines the test waits for, with timeouts.
+// A canopy_dds_peer child process whose output lines (stdout and stderr) the test waits for,
+// with timeouts.
 
 #include <poll.h>
 #include <signal.h>
@@ -23,6 +24,7 @@ class PeerProcess {
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
       dup2(out[1], STDOUT_FILENO);
+      dup2(out[1], STDERR_FILENO);  // logged drop reasons are lines a test may wait for
       close(out[0]);
       close(out[1]);
       std::vector<char*> argv;
@@ -45,6 +47,14 @@ class PeerProcess {
   PeerProcess(const PeerProcess&) = delete;
   PeerProcess& operator=(const PeerProcess&) = delete;
 
+  /// True if a line containing `part` was printed already or comes within `timeout`.
+  bool sawLineContaining(const std::string& part, std::chrono::milliseconds timeout) {
+    const auto has = [&](const std::string& l) { return l.find(part) != std::string::npos; };
+    for (const auto& l : lines_) {
+      if (has(l)) return true;
+    }
+    return waitUntil(has, timeout);
+  }
   /// True if a line equal to `line` was printed already or comes within `timeout`.
   bool sawLine(const std::string& line, std::chrono::milliseconds timeout) {
     for (const auto& l : lines_) {
@@ -52,26 +62,9 @@ class PeerProcess {
     }
     return waitForLine(line, timeout);
   }
-  /// Waits for a line equal to `line`; false on timeout or end of output.
+  /// Waits for a new line equal to `line`; false on timeout or end of output.
   bool waitForLine(const std::string& line, std::chrono::milliseconds timeout) {
-    const auto deadline = std::chrono::steady_clock::now() + timeout;
-    for (;;) {
-      for (auto pos = buffer_.find('\n'); pos != std::string::npos; pos = buffer_.find('\n')) {
-        std::string got = buffer_.substr(0, pos);
-        buffer_.erase(0, pos + 1);
-        lines_.push_back(got);
-        if (got == line) return true;
-      }
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
-          deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) return false;
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return false;
-      char chunk[512];
-      const ssize_t n = read(fd_, chunk, sizeof chunk);
-      if (n <= 0) return false;
-      buffer_.append(chunk, static_cast<std::size_t>(n));
-    }
+    return waitUntil([&](const std::string& l) { return l == line; }, timeout);
   }
   const std::vector<std::string>& lines() const { return lines_; }
   void killHard() {
@@ -88,6 +81,28 @@ class PeerProcess {
   }
 
  private:
+  template <class Match>
+  bool waitUntil(const Match& match, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    for (;;) {
+      for (auto pos = buffer_.find('\n'); pos != std::string::npos; pos = buffer_.find('\n')) {
+        std::string got = buffer_.substr(0, pos);
+        buffer_.erase(0, pos + 1);
+        lines_.push_back(got);
+        if (match(got)) return true;
+      }
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) return false;
+      pollfd p{fd_, POLLIN, 0};
+      if (::poll(&p, 1, static_cast<int>(left.count())) <= 0) return false;
+      char chunk[512];
+      const ssize_t n = read(fd_, chunk, sizeof chunk);
+      if (n <= 0) return false;
+      buffer_.append(chunk, static_cast<std::size_t>(n));
+    }
+  }
+
   pid_t pid_ = -1;
   int fd_ = -1;
   std::string buffer_;

@@ -81,6 +81,47 @@ struct WriterMatch final : fdds::DataWriterListener {
   int which;
 };
 
+// Why `values` break the contract's `types`; empty when they keep it.
+std::string typeMismatch(const std::vector<runtime::Value>& values,
+                         const std::vector<runtime::ValueType>& types) {
+  if (values.size() != types.size()) {
+    return fmt::format("{} values where the contract has {}", values.size(), types.size());
+  }
+  for (std::size_t k = 0; k < values.size(); ++k) {
+    const auto t = values[k].type();
+    if (!t || *t != types[k]) {
+      return fmt::format("value {} of type {} where the contract has {}", k,
+                         t ? runtime::typeName(*t) : "none", runtime::typeName(types[k]));
+    }
+  }
+  return {};
+}
+
+// Why a sample stamped `digest` is not for an endpoint whose contract has `ours`; empty if it is.
+std::string digestMismatch(std::uint64_t digest, std::uint64_t ours) {
+  if (ours == 0 || digest == ours) return {};
+  return fmt::format("it comes from bundle {:#018x}, this endpoint's is {:#018x}", digest, ours);
+}
+
+// The newest ids a client sent, so that a status of its session for any other id is unknown.
+class SentIds {
+ public:
+  void add(std::uint64_t id) {
+    if (contains(id)) return;
+    ids_.push_back(id);
+    if (ids_.size() > 256) ids_.pop_front();
+  }
+  bool contains(std::uint64_t id) const {
+    for (auto it = ids_.rbegin(); it != ids_.rend(); ++it) {
+      if (*it == id) return true;
+    }
+    return false;
+  }
+
+ private:
+  std::deque<std::uint64_t> ids_;
+};
+
 template <class Sample>
 std::uint32_t serializedSize(fdds::TypeSupport& type, Sample& sample) {
   return type.get_serialized_size_provider(&sample)();
@@ -93,6 +134,7 @@ std::uint32_t serializedSize(fdds::TypeSupport& type, Sample& sample) {
 struct DdsActionClient::Impl final : fdds::DataReaderListener {
   std::string channel;
   std::uint64_t session = 0;
+  ChannelContract contract;
   DdsParticipant::Impl* participant = nullptr;
   fdds::DataWriter* command_writer = nullptr;
   fdds::DataReader* status_reader = nullptr;
@@ -106,6 +148,7 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
   std::function<void()> wake;
   std::optional<std::uint64_t> outstanding;  // the engine's id of the goal awaiting its end
   bool resync_next = false;                  // the next START may be adopted (the first one)
+  SentIds sent_ids;                          // engine ids
   TrafficCounters sent;
 
   void deliver(ReplyMessage reply) {
@@ -144,6 +187,12 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
             channel, fmt::format("status for goal {:#x} of another client", sample.goal_id()));
         continue;
       }
+      if (reason = digestMismatch(sample.bundle_digest(), contract.bundle_digest);
+          !reason.empty()) {
+        runtime::logDroppedMessage(
+            channel, fmt::format("status for goal {:#x}: {}", sample.goal_id(), reason));
+        continue;
+      }
       if (sample.status() >= kStatusCount) {
         runtime::logDroppedMessage(channel, fmt::format("unknown status {}", sample.status()));
         continue;
@@ -154,6 +203,22 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
       }
       reply.goal_id = sample.goal_id() & 0xffffffffu;
       reply.kind = static_cast<ReplyKind>(sample.status());
+      {
+        std::lock_guard lock(mutex);
+        if (!sent_ids.contains(reply.goal_id)) {
+          reason =
+              fmt::format("status for goal {:#x}, which this client never sent", sample.goal_id());
+        }
+      }
+      if (reason.empty() && contract.bundle_digest != 0 && !reply.state.empty()) {
+        if (auto why = typeMismatch(reply.state, contract.state); !why.empty()) {
+          reason = fmt::format("status for goal {:#x} carries {}", sample.goal_id(), why);
+        }
+      }
+      if (!reason.empty()) {
+        runtime::logDroppedMessage(channel, reason);
+        continue;
+      }
       deliver(std::move(reply));
     }
   }
@@ -172,10 +237,18 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
         if (outstanding != id) continue;
       }
       ReplyMessage reply{id, ReplyKind::Running, {}};
-      std::string reason;
-      if (!detail::fromWire(sample.values(), reply.state, reason)) {
+      std::string reason = digestMismatch(sample.bundle_digest(), contract.bundle_digest);
+      if (reason.empty() && !detail::fromWire(sample.values(), reply.state, reason)) {
+        reason = "it carries " + reason;
+      }
+      if (reason.empty() && contract.bundle_digest != 0) {
+        if (auto why = typeMismatch(reply.state, contract.state); !why.empty()) {
+          reason = "it carries " + why;
+        }
+      }
+      if (!reason.empty()) {
         runtime::logDroppedMessage(
-            channel, fmt::format("state of goal {:#x} carries {}", sample.goal_id(), reason));
+            channel, fmt::format("state of goal {:#x}: {}", sample.goal_id(), reason));
         continue;
       }
       deliver(std::move(reply));
@@ -209,10 +282,12 @@ DdsActionClient::~DdsActionClient() {
 void DdsActionClient::send(GoalMessage message) {
   canopy_wire::CommandSample sample;
   sample.goal_id((impl_->session << 32) | (message.goal_id & 0xffffffffu));
+  sample.bundle_digest(impl_->contract.bundle_digest);
   sample.kind(message.kind == GoalMessageKind::Goal ? kStart : kCancel);
   sample.inputs(detail::toWire(message.command));
   {
     std::lock_guard lock(impl_->mutex);
+    impl_->sent_ids.add(message.goal_id);
     if (message.kind == GoalMessageKind::Goal) {
       impl_->outstanding = message.goal_id;
       if (std::exchange(impl_->resync_next, false)) sample.flags(kFlagResync);
@@ -254,6 +329,7 @@ TrafficCounters DdsActionClient::sent() const {
 
 struct DdsActionServer::Impl final : fdds::DataReaderListener {
   std::string channel;
+  ChannelContract contract;
   DdsParticipant::Impl* participant = nullptr;
   fdds::DataWriter* status_writer = nullptr;
   fdds::DataWriter* state_writer = nullptr;
@@ -286,10 +362,18 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
         continue;
       }
       GoalMessage goal;
-      std::string reason;
-      if (!detail::fromWire(sample.inputs(), goal.command, reason)) {
-        runtime::logDroppedMessage(channel,
-                                   fmt::format("goal {} carries {}", sample.goal_id(), reason));
+      std::string reason = digestMismatch(sample.bundle_digest(), contract.bundle_digest);
+      if (reason.empty() && !detail::fromWire(sample.inputs(), goal.command, reason)) {
+        reason = "it carries " + reason;
+      }
+      if (reason.empty() && contract.bundle_digest != 0 && sample.kind() == kStart) {
+        if (auto why = typeMismatch(goal.command, contract.command); !why.empty()) {
+          reason = "it carries " + why;
+        }
+      }
+      if (!reason.empty()) {
+        runtime::logDroppedMessage(
+            channel, fmt::format("command of goal {:#x}: {}", sample.goal_id(), reason));
         continue;
       }
       goal.goal_id = sample.goal_id();
@@ -361,6 +445,7 @@ void DdsActionServer::Impl::writeState(std::uint64_t goal_id,
                                        const std::vector<runtime::Value>& values) {
   canopy_wire::StateSample sample;
   sample.goal_id(goal_id);
+  sample.bundle_digest(contract.bundle_digest);
   sample.values(detail::toWire(values));
   ++sent.messages;
   sent.bytes += serializedSize(participant->state_type, sample);
@@ -381,6 +466,7 @@ void DdsActionServer::Impl::write(const ReplyMessage& message) {
   if (!feedback) {
     canopy_wire::StatusSample sample;
     sample.goal_id(message.goal_id);
+    sample.bundle_digest(contract.bundle_digest);
     sample.status(status);
     if (isTerminal(message.kind)) sample.state(detail::toWire(message.state));
     l.status = status;
@@ -450,9 +536,11 @@ TrafficCounters DdsActionServer::sent() const {
 // ---------------------------------------------------------------------------------------------
 
 std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& channel,
-                                                            ClientOptions options) {
+                                                            ClientOptions options,
+                                                            ChannelContract contract) {
   auto impl = std::make_unique<DdsActionClient::Impl>();
   impl->channel = channel;
+  impl->contract = std::move(contract);
   impl->participant = impl_.get();
   std::uint32_t session = options.session;
   while (session == 0) session = std::random_device{}();
@@ -474,9 +562,11 @@ std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& c
   return std::make_unique<DdsActionClient>(std::move(impl));
 }
 
-std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& channel) {
+std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& channel,
+                                                            ChannelContract contract) {
   auto impl = std::make_unique<DdsActionServer::Impl>();
   impl->channel = channel;
+  impl->contract = std::move(contract);
   impl->participant = impl_.get();
   auto* command = impl_->topic(channel + "/command", kCommandType);
   auto* status = impl_->topic(channel + "/status", kStatusType);

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "canopy/runtime/remote_channel.h"
 
@@ -41,6 +42,18 @@ struct ClientOptions {
   bool resync = true;
 };
 
+/// What both ends of a channel agree on when they come from the same compilation: the bundle's
+/// 64-bit digest and the types of the channel's command and state fields, in order (from the
+/// bundle manifest). With `bundle_digest` 0 (the default) an endpoint checks nothing. Otherwise
+/// it stamps the digest on every sample it writes and drops, with a logged reason, every sample
+/// of another digest and every value list of the wrong arity or types (docs/protocol.md,
+/// "Contracts").
+struct ChannelContract {
+  std::uint64_t bundle_digest = 0;
+  std::vector<runtime::ValueType> command;
+  std::vector<runtime::ValueType> state;
+};
+
 class DdsActionClient;
 class DdsActionServer;
 
@@ -55,8 +68,10 @@ class DdsParticipant {
   /// Endpoints for the channel named `channel` (the bundle manifest's topic prefix, e.g.
   /// "/robot1/navigate"); they must be destroyed before the participant.
   std::unique_ptr<DdsActionClient> makeClient(const std::string& channel,
-                                              ClientOptions options = {});
-  std::unique_ptr<DdsActionServer> makeServer(const std::string& channel);
+                                              ClientOptions options = {},
+                                              ChannelContract contract = {});
+  std::unique_ptr<DdsActionServer> makeServer(const std::string& channel,
+                                              ChannelContract contract = {});
 
   const ParticipantOptions& options() const { return options_; }
   struct Impl;
