@@ -454,6 +454,67 @@ TEST(Bundle, Sha256AcceleratedAndPortableAgreeOnEveryLength) {
   std::printf("sha256: %s\n", sha256Accelerated() ? "SHA extensions" : "portable");
 }
 
+TEST(Bundle, ANamedRobotOfTheTypeRunsTheTypesTreeBesideItsOwn) {
+  const fs::path dir = tempDir("named_each");
+  fs::create_directories(dir / "src");
+  std::ofstream(dir / "src/p.task") << R"(import std.nav;
+fleet { planner tpu; robot type Turtle; robot r1: Turtle; robot *: Turtle; }
+tree main() {
+  parallel all {
+    r1.Spin(angle = 1.0);
+    for each r: Turtle { r.Spin(angle = 2.0); }
+  }
+}
+)";
+  Compiled c = compile(dir / "src/p.task");
+  ASSERT_TRUE(c.bundle.problems.empty())
+      << backend::describeProblems(c.bundle, c.compilation->sources());
+  ASSERT_EQ(backend::writeBundle(c.bundle, (dir / "b").string()), "");
+  NodeRegistry registry;
+  MockClock clock;
+  InProcessFleet fleet;
+  ChannelDirectory plannerChannels;
+  plannerChannels.addClient("/r1/spin", fleet.channel("/r1/spin").client());
+  LoadedBundle tpu = loadBundle(dir / "b", "tpu");
+  TreeOptions po;
+  po.registry = &registry;
+  po.clock = &clock;
+  po.channels = &plannerChannels;
+  po.robots = &fleet.directory();
+  po.channel_factory = &fleet;
+  Tree planner(tpu.tree, po);
+  // r1: its own tree (/r1/spin) and the type's (/r1/spin_2 here); t9: the type's only.
+  LoadedBundle own = loadBundle(dir / "b", "r1");
+  LoadedBundle typeR1 = loadBundleForRobot(dir / "b", "Turtle", "r1");
+  LoadedBundle typeT9 = loadBundleForRobot(dir / "b", "Turtle", "t9");
+  ASSERT_EQ(own.tree.channels.size(), 1u);
+  ASSERT_EQ(typeR1.tree.channels.size(), 1u);
+  EXPECT_NE(own.tree.channels[0].name, typeR1.tree.channels[0].name);
+  std::vector<std::unique_ptr<Tree>> robots;
+  std::vector<ChannelDirectory> dirs(3);
+  int k = 0;
+  for (LoadedBundle* b : {&own, &typeR1, &typeT9}) {
+    registerDoubles(*c.compilation->program(), b->tree, registry);
+    for (const ChannelSpec& ch : b->tree.channels)
+      dirs[static_cast<size_t>(k)].addServer(ch.name, fleet.channel(ch.name).server());
+    TreeOptions o;
+    o.registry = &registry;
+    o.clock = &clock;
+    o.channels = &dirs[static_cast<size_t>(k++)];
+    robots.push_back(std::make_unique<Tree>(b->tree, o));
+  }
+  fleet.join("Turtle", "r1");
+  fleet.join("Turtle", "t9");
+  planner.tickOnce();
+  for (auto& r : robots) r->tickOnce();
+  const std::int32_t each = planner.find("ParallelAll/ForEach");
+  ASSERT_GE(each, 0);
+  EXPECT_EQ(planner.instanceRobots(static_cast<std::uint32_t>(each)),
+            (std::vector<std::string>{"r1", "t9"}));
+  // Every server got its goal: the robots' ServerRoots run their Spin.
+  for (auto& r : robots) EXPECT_EQ(r->status(1), NodeStatus::Running) << r->host();
+}
+
 class Corruption : public ::testing::Test {
  protected:
   void SetUp() override {

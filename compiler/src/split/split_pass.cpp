@@ -74,7 +74,19 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
   ch.range = cut.range;
   ch.label = splitLabel(cut);
   std::string token = topicToken(ch.label);
-  int uses = ++tokenUses_[{server, token}];
+  // Channel names are numbered per namespace. A `for each` over a type puts its servers in
+  // every robot's namespace (`~/` becomes `/r1/`), so a named robot of that type shares one
+  // numbering with the type's `each_` host: `/r1/spin` and `~/spin_2`, never two `/r1/spin`.
+  HostId group = server;
+  if (program_.hosts.at(server).kind == HostKind::Robot) {
+    for (HostId h = 0; h < program_.hosts.size(); ++h) {
+      if (program_.hosts[h].kind == HostKind::EachRobot &&
+          program_.hosts[h].robotType == program_.hosts[server].robotType) {
+        group = h;
+      }
+    }
+  }
+  int uses = ++tokenUses_[{group, token}];
   ch.name = uses == 1 ? token : token + "_" + std::to_string(uses);
   std::string prefix = topicPrefix(program_.hosts.at(server), ch.name);
   ch.commandTopic = prefix + "/command";
