@@ -104,7 +104,7 @@ Command addSim(CLI::App& app) {
       "Example:\n"
       "  canopy sim examples/patrol/patrol.task --laps 1 --speed 5");
   struct Options {
-    std::string program, world, scenario, report, duration, partition;
+    std::string program, world, scenario, report, duration, partition, lease;
     std::vector<std::string> plugins;
     int laps = 0;
     double speed = 1;
@@ -128,6 +128,8 @@ Command addSim(CLI::App& app) {
       ->check(CLI::Range(0, 232))
       ->capture_default_str();
   cmd->add_option("--partition", o->partition, "DDS partition of the agents");
+  cmd->add_option("--lease", o->lease,
+                  "Liveliness lease of the agents, wall clock (e.g. 1s; default: the agent's)");
   cmd->add_option("--plugin", o->plugins, "More node plugins for the robots")
       ->check(CLI::ExistingFile);
   addFrontEndOptions(*cmd, o->front_end);
@@ -180,6 +182,7 @@ Command addSim(CLI::App& app) {
     s.speed = o->speed;
     s.domain = o->domain;
     s.partition = o->partition;
+    s.lease = o->lease;
     s.terminal = ::isatty(1) != 0;
     return sim_launcher::runSimulation(s);
   };

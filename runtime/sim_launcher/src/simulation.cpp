@@ -236,6 +236,7 @@ AgentCommand Run::commandFor(Host& host) {
       "--log",
       log};
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
+  if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
   if (!host.planner) {
     for (const std::string& p : o_.plugins) c.args.insert(c.args.end(), {"--plugin", p});
     c.args.insert(c.args.end(), {"--set", "sim.world=" + o_.world});

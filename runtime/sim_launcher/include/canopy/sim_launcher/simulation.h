@@ -31,6 +31,7 @@ struct SimulationOptions {
   double speed = 1;     ///< Simulated seconds per wall second.
   std::uint32_t domain = 0;
   std::string partition;
+  std::string lease;  ///< The agents' liveliness lease (wall clock, e.g. "1s"); empty: theirs.
   std::chrono::milliseconds ready_timeout{60'000};  ///< Per agent, wall clock.
   bool terminal = false;        ///< Draw the progress view in place with ANSI escapes.
   std::ostream* out = nullptr;  ///< Progress and messages; std::cout when null.
