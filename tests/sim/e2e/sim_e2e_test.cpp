@@ -1,0 +1,242 @@
+// The paper's experiment end to end: `canopy sim` on examples/patrol with three robot agents and
+// the planner over DDS, faster than real time, asserted from the run report (summary.json) and
+// the transition logs. Each test has its own DDS domain (180-199).
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "canopy/runtime/bundle.h"
+#include "canopy/runtime/transition_log.h"
+
+extern char** environ;
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const fs::path kPatrol = fs::path(CANOPY_SOURCE_DIR) / "examples/patrol";
+// Wall-clock seconds of liveliness lease of the agents (their default) and the speed the tests
+// run at; a lost robot is detected within the lease, i.e. within lease × speed simulated seconds.
+constexpr double kLease = 2.0;
+constexpr double kSpeed = 5.0;
+
+struct SimRun {
+  int status = -1;
+  fs::path report;
+  json summary;
+  std::string output;
+};
+
+/// Runs `canopy sim PROGRAM --report DIR ARGS...`, killing it after `timeout`.
+SimRun runSim(const std::string& name, std::vector<std::string> args,
+              std::chrono::seconds timeout = std::chrono::seconds(150)) {
+  SimRun run;
+  run.report =
+      fs::temp_directory_path() / ("canopy-sim-e2e-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(run.report);
+  std::vector<std::string> argv = {CANOPY_BIN,
+                                   "sim",
+                                   (kPatrol / "patrol.task").string(),
+                                   "--report",
+                                   run.report.string(),
+                                   "--speed",
+                                   std::to_string(kSpeed)};
+  argv.insert(argv.end(), args.begin(), args.end());
+  std::vector<char*> c_argv;
+  for (std::string& a : argv) c_argv.push_back(a.data());
+  c_argv.push_back(nullptr);
+  const fs::path out = fs::temp_directory_path() / ("canopy-sim-e2e-" + name + ".out");
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  pid_t pid = -1;
+  const int error = posix_spawn(&pid, CANOPY_BIN, &actions, nullptr, c_argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (error != 0) return run;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  int wstatus = 0;
+  while (::waitpid(pid, &wstatus, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      ::kill(pid, SIGINT);  // a clean stop still writes the report
+      ::waitpid(pid, &wstatus, 0);
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  run.status = WIFEXITED(wstatus) ? WEXITSTATUS(wstatus) : 128 + WTERMSIG(wstatus);
+  std::ifstream o(out);
+  run.output.assign(std::istreambuf_iterator<char>(o), {});
+  std::ifstream s(run.report / "summary.json");
+  if (s) run.summary = json::parse(s, nullptr, false);
+  return run;
+}
+
+std::vector<int> goalsOf(const json& summary, const std::string& robot) {
+  return summary["robots"][robot]["goals_reached"].get<std::vector<int>>();
+}
+
+/// Every consecutive visit is the next goal around the rectangle, starting at `start`.
+void expectInOrderFrom(const std::vector<int>& goals, int start, const std::string& robot) {
+  ASSERT_FALSE(goals.empty()) << robot;
+  EXPECT_EQ(goals.front(), start) << robot;
+  for (std::size_t i = 1; i < goals.size(); ++i) {
+    EXPECT_EQ(goals[i], (goals[i - 1] + 1) % 4) << robot << " visit " << i << " skipped a goal";
+  }
+}
+
+void expectNoCollision(const json& summary) {
+  ASSERT_EQ(summary["closest_approach"].size(), 3u);
+  for (const json& a : summary["closest_approach"]) {
+    EXPECT_GE(a["distance"].get<double>(), a["min_allowed"].get<double>())
+        << a["a"] << " and " << a["b"] << " at " << a["t"];
+  }
+}
+
+void expectCleanStop(const json& summary) {
+  for (const json& p : summary["processes"]) {
+    EXPECT_EQ(p["exit"], "exit status 0") << p["host"];
+  }
+}
+
+const json* findRecovery(const json& summary, const std::string& robot, const std::string& kind,
+                         const std::string& action) {
+  for (const json& r : summary["recoveries"]) {
+    if (r["robot"] != robot || r["kind"] != kind) continue;
+    for (const json& a : r["actions"]) {
+      if (a.get<std::string>().find(action) != std::string::npos) return &r;
+    }
+  }
+  return nullptr;
+}
+
+TEST(SimPatrol, TwoLapsEveryRobotReachesAllFourGoalsInItsOrder) {
+  const SimRun run = runSim("laps", {"--laps", "2", "--domain", "180"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  EXPECT_EQ(s["stop_reason"], "laps");
+  const std::pair<const char*, int> robots[] = {{"r1", 0}, {"r2", 1}, {"r3", 2}};
+  for (const auto& [robot, start] : robots) {
+    const std::vector<int> goals = goalsOf(s, robot);
+    EXPECT_GE(goals.size(), 8u) << robot;
+    expectInOrderFrom(goals, start, robot);
+    EXPECT_GE(s["robots"][robot]["laps"].get<int>(), 2) << robot;
+    EXPECT_TRUE(s["robots"][robot]["in_order"].get<bool>()) << robot;
+  }
+  expectNoCollision(s);
+  expectCleanStop(s);
+  for (const char* f : {"trajectories.svg", "summary.txt", "events.log", "tpu.trace", "r1.trace"}) {
+    EXPECT_TRUE(fs::exists(run.report / f)) << f;
+  }
+  // The transition logs agree: r1's navigation server finished with success at least 8 times.
+  const auto set = canopy::runtime::TraceSet::load({(run.report / "r1.trace").string()});
+  int successes = 0;
+  for (const auto& r : set.records()) {
+    successes += set.hosts()[0].paths[r.node] == "Fallback/navigate" &&
+                 r.to == canopy::runtime::NodeStatus::Success;
+  }
+  EXPECT_GE(successes, 8);
+}
+
+TEST(SimPatrol, ABlockedGoalClearsTheGlobalCostmapRetriesAndRunsTheRecoveryTree) {
+  const SimRun run = runSim("blocked", {"--scenario", (kPatrol / "blocked-goal.yaml").string(),
+                                        "--duration", "75s", "--domain", "181"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  // Planning towards the box failed, the global costmap was cleared and planning retried.
+  const json* cleared = findRecovery(s, "r3", "task recovery", "ClearCostmap(map=global)");
+  ASSERT_NE(cleared, nullptr) << s["recoveries"].dump(1);
+  EXPECT_EQ((*cleared)["trigger"], "ComputePathToPose FAILURE");
+  EXPECT_TRUE((*cleared)["retried"].get<bool>());
+  // Then the task failed and r3's recovery tree ran.
+  EXPECT_NE(findRecovery(s, "r3", "recovery tree", "Spin"), nullptr) << s["recoveries"].dump(1);
+  // The box is gone at 40 s: r3 reaches goal 3 after that, without skipping it.
+  const std::vector<int> goals = goalsOf(s, "r3");
+  expectInOrderFrom(goals, 2, "r3");
+  bool reached_late = false;
+  for (const json& v : s["robots"]["r3"]["visits"]) {
+    reached_late |= v["goal"] == 3 && v["t"].get<double>() > 40.0;
+  }
+  EXPECT_TRUE(reached_late) << s["robots"]["r3"]["visits"].dump();
+  expectNoCollision(s);
+  expectCleanStop(s);
+}
+
+TEST(SimPatrol, ALowBatterySendsTheRobotBackToItsDock) {
+  const SimRun run = runSim("battery", {"--scenario", (kPatrol / "low-battery.yaml").string(),
+                                        "--duration", "40s", "--domain", "182"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  const json* home = findRecovery(s, "r1", "recovery tree", "BackUp");
+  ASSERT_NE(home, nullptr) << s["recoveries"].dump(1);
+  EXPECT_GE((*home)["start"].get<double>(), 8.0);
+  // r1 ended at its dock (0.5, 1.0), charging; its trajectory's last point is there.
+  const json& last = s["robots"]["r1"]["trajectory"].back();
+  EXPECT_NEAR(last[1].get<double>(), 0.5, 0.2);
+  EXPECT_NEAR(last[2].get<double>(), 1.0, 0.2);
+  bool docked = false;
+  for (const json& e : s["events"]) docked |= e["robot"] == "r1" && e["event"] == "docked";
+  EXPECT_TRUE(docked);
+  // The others were not affected.
+  EXPECT_EQ(findRecovery(s, "r2", "recovery tree", "BackUp"), nullptr);
+  expectInOrderFrom(goalsOf(s, "r2"), 1, "r2");
+  expectCleanStop(s);
+}
+
+TEST(SimPatrol, ARobotPoweredOffFailsItsClientWithinTheLeaseAndRejoinsWhenBack) {
+  const SimRun run = runSim("power", {"--scenario", (kPatrol / "power-cycle.yaml").string(),
+                                      "--duration", "70s", "--domain", "183"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  double off = -1, on = -1;
+  for (const json& e : s["events"]) {
+    if (e["robot"] != "r3") continue;
+    if (e["event"].get<std::string>().rfind("power_off", 0) == 0) off = e["t"];
+    if (e["event"].get<std::string>().rfind("power_on", 0) == 0) on = e["t"];
+  }
+  ASSERT_GE(off, 10.0);
+  ASSERT_GT(on, off);
+  // The planner's client on r3 failed after the power cut, within the lease (and some slack for
+  // a loaded machine), and not before it.
+  double failed = -1;
+  for (const json& f : s["client_failures"]) {
+    if (f["robot"] == "r3" && f["t"].get<double>() >= off) {
+      failed = f["t"];
+      break;
+    }
+  }
+  ASSERT_GE(failed, off) << s["client_failures"].dump(1);
+  EXPECT_LE(failed - off, (kLease + 1.5) * kSpeed);
+  // The mission went on: r1 and r2 reached goals while r3 was off.
+  for (const char* robot : {"r1", "r2"}) {
+    bool during = false;
+    for (const json& v : s["robots"][robot]["visits"]) {
+      during |= v["t"].get<double>() > off && v["t"].get<double>() < on;
+    }
+    EXPECT_TRUE(during) << robot;
+  }
+  // r3 came back as a second agent and reached goals again, still in its order.
+  EXPECT_EQ(s["robots"]["r3"]["lives"], 2);
+  bool rejoined = false;
+  for (const json& v : s["robots"]["r3"]["visits"]) rejoined |= v["t"].get<double>() > on;
+  EXPECT_TRUE(rejoined) << s["robots"]["r3"]["visits"].dump();
+  expectInOrderFrom(goalsOf(s, "r3"), 2, "r3");
+  EXPECT_TRUE(fs::exists(run.report / "r3.2.trace"));
+  expectCleanStop(s);
+}
+
+}  // namespace
