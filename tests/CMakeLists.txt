@@ -1,6 +1,6 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
-foreach(dir format unit parse golden examples diagnostics formatter hostile fuzz runtime conformance split dds export bundle agents sim/unit differential)
+foreach(dir format unit parse golden examples diagnostics formatter hostile fuzz runtime conformance split dds export bundle agents sim/unit differential sim/e2e)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
