@@ -5,7 +5,8 @@ add_library(canopy_agent STATIC
   src/agent.cpp
   src/agent_options.cpp
   src/bundle_identity.cpp
-  src/shutdown_signal.cpp)
+  src/shutdown_signal.cpp
+  src/supervised_client.cpp)
 add_library(canopy::agent ALIAS canopy_agent)
 target_include_directories(canopy_agent PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

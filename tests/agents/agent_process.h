@@ -44,7 +44,7 @@ class ChildProcess {
     streams_[1].fd = err[0];
   }
   ~ChildProcess() {
-    if (pid_ > 0) {
+    if (!reaped_) {
       kill(pid_, SIGKILL);
       waitpid(pid_, nullptr, 0);
     }
@@ -58,6 +58,15 @@ class ChildProcess {
   /// Waits for a stdout line equal to `line` (seen before or within `timeout`).
   bool waitForLine(const std::string& line, std::chrono::milliseconds timeout) {
     return waitFor(0, line, true, timeout);
+  }
+  /// Waits until `n` stdout lines equal `line` have been read.
+  bool waitForCount(const std::string& line, int n, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (count(line) < n) {
+      if (std::chrono::steady_clock::now() >= deadline || !streams_[0].open) return false;
+      pump(std::chrono::milliseconds(50));
+    }
+    return true;
   }
   /// Waits for a stderr line containing `text`.
   bool waitForError(const std::string& text, std::chrono::milliseconds timeout) {
@@ -79,11 +88,13 @@ class ChildProcess {
     return all + streams_[1].partial;
   }
 
-  void signal(int sig) { kill(pid_, sig); }
+  void signal(int sig) {
+    if (!reaped_) kill(pid_, sig);
+  }
   void killHard() {
     kill(pid_, SIGKILL);
     waitpid(pid_, nullptr, 0);
-    pid_ = -1;
+    reaped_ = true;
   }
   /// The exit code, -1 if a signal ended it, -2 on timeout (the child keeps running).
   int wait(std::chrono::milliseconds timeout) {
@@ -92,7 +103,7 @@ class ChildProcess {
       int status = 0;
       const pid_t r = waitpid(pid_, &status, WNOHANG);
       if (r == pid_) {
-        pid_ = -1;
+        reaped_ = true;
         pump(std::chrono::milliseconds(0));
         return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
       }
@@ -154,6 +165,7 @@ class ChildProcess {
   }
 
   pid_t pid_ = -1;
+  bool reaped_ = false;
   Stream streams_[2];
 };
 

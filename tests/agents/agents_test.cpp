@@ -51,8 +51,9 @@ class Agents : public ::testing::Test {
     ASSERT_EQ(code, 0) << p.errText();
   }
   static void compile(const fs::path& program, const fs::path& out, const fs::path& cwd = {}) {
-    run({"compile", "--nodes", (scratch_ / "nodes.json").string(), program.string(), "-o",
-         out.string()},
+    // --nodes takes every value after it: it goes last.
+    run({"compile", program.string(), "-o", out.string(), "--nodes",
+         (scratch_ / "nodes.json").string()},
         cwd);
   }
 
@@ -97,6 +98,9 @@ TEST_F(Agents, AKilledRobotFailsWithinTheLeaseAndItsReplacementGetsWork) {
   ASSERT_TRUE(r1->waitForLine("work start r1", kStart)) << r1->errText();
   ASSERT_TRUE(r2->waitForLine("work start r2", kStart)) << r2->errText();
   ASSERT_TRUE(r3->waitForLine("work start r3", kStart)) << r3->errText();
+  // The planner watches a robot through its presence once it has heard from it (a robot that
+  // dies before that is noticed only by the DDS channel, see docs/agents.md).
+  ASSERT_TRUE(tpu->waitForError("robot r2 joined", kStart)) << tpu->errText();
   r2->killHard();
   const auto killed = std::chrono::steady_clock::now();
   ASSERT_TRUE(tpu->waitForLine("note lost r2", 10s)) << tpu->errText();
@@ -109,7 +113,7 @@ TEST_F(Agents, AKilledRobotFailsWithinTheLeaseAndItsReplacementGetsWork) {
   auto again = agent(bundle, "r2", 131);
   EXPECT_TRUE(again->waitForLine("work start r2", kStart)) << again->errText();
   EXPECT_TRUE(again->waitForLine("work done r2", kStart)) << again->errText();
-  EXPECT_TRUE(tpu->waitForError("robot r2 joined", 1s)) << tpu->errText();
+  EXPECT_TRUE(tpu->waitForError("robot r2 left", 1s)) << tpu->errText();
 }
 
 TEST_F(Agents, ARestartedPlannerResyncsInsteadOfRestartingWork) {
@@ -127,10 +131,8 @@ TEST_F(Agents, ARestartedPlannerResyncsInsteadOfRestartingWork) {
   EXPECT_EQ(r1->count("work halted r1"), 0) << r1->errText();
   EXPECT_EQ(r1->count("work start r1"), 1);
   // ...and then it gets its next job from the new planner.
-  EXPECT_TRUE(r1->waitForLine("work done r1", kStart));
-  std::size_t starts = 0;
-  for (const auto& l : r1->outLines()) starts += l == "work start r1" ? 1 : 0;
-  EXPECT_GE(starts, 2u);
+  EXPECT_TRUE(r1->waitForCount("work start r1", 2, kStart)) << r1->errText();
+  EXPECT_TRUE(r1->waitForCount("work done r1", 2, kStart)) << r1->errText();
 }
 
 TEST_F(Agents, ASecondAgentForOneHostIsRefused) {

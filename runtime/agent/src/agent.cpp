@@ -5,6 +5,7 @@
 
 #include <condition_variable>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -21,6 +22,7 @@
 #include "canopy/runtime/tree.h"
 #include "canopy/runtime/tree_view.h"
 #include "shutdown_signal.h"
+#include "supervised_client.h"
 
 namespace canopy::agent {
 
@@ -45,6 +47,8 @@ struct HostPlan {
 /// The endpoints of the tree's channels, owned here and lent to the tree.
 struct Endpoints {
   std::vector<std::unique_ptr<dds::DdsActionClient>> clients;
+  std::vector<std::unique_ptr<SupervisedClient>>
+      supervised;  ///< One per client, what the tree uses.
   std::vector<std::unique_ptr<dds::DdsActionServer>> servers;
   runtime::ChannelDirectory directory;
 };
@@ -72,6 +76,7 @@ class Agent {
   Endpoints makeEndpoints(dds::DdsParticipant& participant, const runtime::TreeSpec& spec);
   void onPresence(const dds::PresenceEvent& event);
   void onPeerJoined(const dds::PresenceInfo& peer);
+  void onPeerLeft(const dds::PresenceInfo& peer);
   void requestStop(int code);
   /// A robot waits here until it has seen a planner of its bundle; false when stopped first.
   bool waitForGate();
@@ -91,6 +96,10 @@ class Agent {
   std::optional<int> stop_code_;
   bool gate_open_ = false;
   runtime::Tree* tree_ = nullptr;
+  /// The instance of each peer host this agent works with (the first live one of its bundle).
+  std::map<std::string, std::uint64_t> members_;
+  /// The tree's client endpoints, failed when their server's host leaves.
+  std::vector<SupervisedClient*> supervised_;
 };
 
 HostPlan Agent::load() {
@@ -161,7 +170,7 @@ dds::PresenceInfo Agent::announcement(const HostPlan& plan) const {
 dds::ParticipantOptions Agent::participantOptions() const {
   dds::ParticipantOptions p;
   p.domain_id = o_.domain;
-  p.partition = o_.partition;
+  p.partition = channelPartition(o_.partition, plan_.digest);
   p.transport = o_.transport == "shm" ? dds::Transport::SharedMemory : dds::Transport::UdpV4;
   p.liveliness_lease = o_.lease;
   p.discovery_server = o_.discovery_server;
@@ -174,7 +183,12 @@ Endpoints Agent::makeEndpoints(dds::DdsParticipant& participant, const runtime::
   for (const auto& channel : spec.channels) {
     if (channel.role == runtime::ChannelRole::Client) {
       e.clients.push_back(participant.makeClient(channel.name));
-      e.directory.addClient(channel.name, *e.clients.back());
+      std::string server;
+      for (const auto& c : plan_.manifest.channels) {
+        if (c.name == channel.name) server = c.server;
+      }
+      e.supervised.push_back(std::make_unique<SupervisedClient>(*e.clients.back(), server));
+      e.directory.addClient(channel.name, *e.supervised.back());
     } else {
       e.servers.push_back(participant.makeServer(channel.name));
       e.directory.addServer(channel.name, *e.servers.back());
@@ -188,8 +202,24 @@ void Agent::onPresence(const dds::PresenceEvent& event) {
   if (event.kind == dds::PresenceEvent::Kind::Joined) {
     onPeerJoined(peer);
   } else if (peer.host != host_ && (plan_.kind == "planner" || peer.kind == "planner")) {
-    note("{} {} left", peer.kind, peer.host);
+    onPeerLeft(peer);
   }
+}
+
+void Agent::onPeerLeft(const dds::PresenceInfo& peer) {
+  std::vector<SupervisedClient*> lost;
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = members_.find(peer.host);
+    // A refused agent (a duplicate, a stale bundle) leaving is no news.
+    if (it == members_.end() || it->second != peer.instance) return;
+    members_.erase(it);
+    for (auto* client : supervised_) {
+      if (client->serverHost() == peer.host) lost.push_back(client);
+    }
+  }
+  note("{} {} left", peer.kind, peer.host);
+  for (auto* client : lost) client->serverLeft();
 }
 
 void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
@@ -222,6 +252,7 @@ void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
     }
     note("planner {} found", peer.host);
     std::lock_guard lock(mutex_);
+    members_[peer.host] = peer.instance;
     gate_open_ = true;
     changed_.notify_all();
   } else if (plan_.kind == "planner" && peer.kind == "robot") {
@@ -230,6 +261,8 @@ void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
             peer.pid, describeMismatch(self, peer));
     } else {
       note("robot {} joined (pid {})", peer.host, peer.pid);
+      std::lock_guard lock(mutex_);
+      members_.try_emplace(peer.host, peer.instance);
     }
   }
 }
@@ -340,10 +373,11 @@ int Agent::run() {
     {
       std::lock_guard lock(mutex_);
       tree_ = tree.get();
+      for (auto& client : endpoints.supervised) supervised_.push_back(client.get());
     }
     self_ = announcement(plan_);
     presence_ = std::make_unique<dds::Presence>(
-        participant, self_, [this](const dds::PresenceEvent& e) { onPresence(e); });
+        participant, o_.partition, self_, [this](const dds::PresenceEvent& e) { onPresence(e); });
     fmt::print("canopy-agent: ready host={}\n", host_);
     std::fflush(stdout);
 
@@ -368,6 +402,7 @@ int Agent::run() {
     {
       std::lock_guard lock(mutex_);
       tree_ = nullptr;
+      supervised_.clear();
     }
     return code;
   } catch (const std::exception& e) {

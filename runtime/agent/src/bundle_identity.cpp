@@ -49,6 +49,11 @@ std::string bundleDigest(const std::filesystem::path& bundle_dir) {
   return runtime::sha256Hex(text);
 }
 
+std::string channelPartition(std::string_view partition, std::string_view digest) {
+  return fmt::format("{}.bundle-{}", partition.empty() ? "canopy" : partition,
+                     digest.substr(0, 16));
+}
+
 std::string describeMismatch(const dds::PresenceInfo& here, const dds::PresenceInfo& there) {
   std::map<std::string, std::string> mine, theirs;
   for (const auto& s : here.sources) mine[s.path] = s.sha256;

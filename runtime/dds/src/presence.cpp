@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <condition_variable>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -16,6 +17,7 @@
 #include <mutex>
 #include <random>
 #include <stdexcept>
+#include <thread>
 
 #include "canopy/dds/participant.h"
 #include "canopy/dds/qos.h"
@@ -62,12 +64,18 @@ canopy_wire::PresenceSample toWire(const PresenceInfo& info) {
 
 }  // namespace
 
-/// Tracks every presence writer by its publication handle: an agent is alive while its writer
-/// asserts liveliness, and gone when the lease expires or the writer is unmatched.
+/// Tracks every presence writer by its publication handle: an agent is alive while its beats
+/// arrive, and gone when none came for a lease or its writer is unmatched (a clean exit).
+///
+/// The beats are samples, not DDS liveliness: with AUTOMATIC liveliness Fast DDS 2.9 takes any
+/// live writer of a reader's remote peers as proof that all of them are alive
+/// (eProsima/Fast-DDS#4373, fixed in 2.10+), so with two robots a killed one was not reported
+/// lost before the participant lease (20 s) ran out.
 struct Presence::Impl final : fdds::DataReaderListener {
   struct Peer {
     PresenceInfo info;
     bool alive = false;
+    std::chrono::steady_clock::time_point heard;
   };
 
   std::uint64_t self_instance = 0;
@@ -79,57 +87,73 @@ struct Presence::Impl final : fdds::DataReaderListener {
   fdds::Topic* topic = nullptr;
   fdds::DataWriter* writer = nullptr;
   fdds::DataReader* reader = nullptr;
+  std::chrono::milliseconds lease{1000};
+  canopy_wire::PresenceSample sample;  ///< This agent's, written again on every beat.
 
   mutable std::mutex mutex;
-  std::map<fdds::InstanceHandle_t, Peer> peers;
+  std::map<fdds::InstanceHandle_t, Peer> peers;  // guarded by mutex
 
-  void on_data_available(fdds::DataReader* r) override {
+  std::thread heartbeat;
+  std::mutex heartbeat_mutex;
+  std::condition_variable heartbeat_stop;
+  bool stopping = false;  // guarded by heartbeat_mutex
+
+  /// Every quarter lease until stopped: announces this agent again, and reports every peer not
+  /// heard from for a lease as gone.
+  void beat() {
+    std::unique_lock lock(heartbeat_mutex);
+    while (!heartbeat_stop.wait_for(lock, lease / 4, [&] { return stopping; })) {
+      writer->write(&sample);
+      // Also take what the listener may not have been told about.
+      on_data_available(reader);
+      expire();
+    }
+  }
+
+  void expire() {
     std::vector<PresenceEvent> events;
-    canopy_wire::PresenceSample sample;
-    fdds::SampleInfo info;
     {
-      std::lock_guard lock(mutex);
-      while (r->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
-        if (info.valid_data && sample.instance() != self_instance) {
-          Peer& peer = peers[info.publication_handle];
-          const bool was_alive = peer.alive;
-          peer.info = fromWire(sample);
-          peer.alive = true;
-          if (!was_alive) events.push_back({PresenceEvent::Kind::Joined, peer.info});
+      std::lock_guard peers_lock(mutex);
+      const auto now = std::chrono::steady_clock::now();
+      for (auto& [handle, peer] : peers) {
+        if (peer.alive && now - peer.heard > lease) {
+          peer.alive = false;
+          events.push_back({PresenceEvent::Kind::Left, peer.info});
         }
       }
     }
     deliver(events);
   }
 
-  void on_liveliness_changed(fdds::DataReader*,
-                             const fdds::LivelinessChangedStatus& status) override {
-    if (status.alive_count_change > 0) {
-      setAlive(status.last_publication_handle, true);
-    } else if (status.alive_count_change < 0 || status.not_alive_count_change > 0) {
-      setAlive(status.last_publication_handle, false);
+  void on_data_available(fdds::DataReader* r) override {
+    std::vector<PresenceEvent> events;
+    canopy_wire::PresenceSample arrived;
+    fdds::SampleInfo info;
+    {
+      std::lock_guard lock(mutex);
+      while (r->take_next_sample(&arrived, &info) == ReturnCode_t::RETCODE_OK) {
+        if (!info.valid_data || arrived.instance() == self_instance) continue;
+        Peer& peer = peers[info.publication_handle];
+        peer.heard = std::chrono::steady_clock::now();
+        if (peer.alive) continue;
+        peer.info = fromWire(arrived);
+        peer.alive = true;
+        events.push_back({PresenceEvent::Kind::Joined, peer.info});
+      }
     }
+    deliver(events);
   }
 
   void on_subscription_matched(fdds::DataReader*,
                                const fdds::SubscriptionMatchedStatus& status) override {
-    if (status.current_count_change < 0) {
-      setAlive(status.last_publication_handle, false);
-      std::lock_guard lock(mutex);
-      peers.erase(status.last_publication_handle);
-    }
-  }
-
-  /// A writer whose sample arrived already came back or went away.
-  void setAlive(const fdds::InstanceHandle_t& handle, bool alive) {
+    if (status.current_count_change >= 0) return;
     std::vector<PresenceEvent> events;
     {
       std::lock_guard lock(mutex);
-      auto it = peers.find(handle);
-      if (it == peers.end() || it->second.alive == alive) return;
-      it->second.alive = alive;
-      events.push_back(
-          {alive ? PresenceEvent::Kind::Joined : PresenceEvent::Kind::Left, it->second.info});
+      const auto it = peers.find(status.last_publication_handle);
+      if (it == peers.end()) return;
+      if (it->second.alive) events.push_back({PresenceEvent::Kind::Left, it->second.info});
+      peers.erase(it);
     }
     deliver(events);
   }
@@ -139,7 +163,8 @@ struct Presence::Impl final : fdds::DataReaderListener {
   }
 };
 
-Presence::Presence(DdsParticipant& participant, PresenceInfo self, Handler handler)
+Presence::Presence(DdsParticipant& participant, const std::string& partition, PresenceInfo self,
+                   Handler handler)
     : self_(std::move(self)), impl_(std::make_unique<Impl>()) {
   Impl& d = *impl_;
   d.self_instance = self_.instance;
@@ -152,9 +177,9 @@ Presence::Presence(DdsParticipant& participant, PresenceInfo self, Handler handl
   d.type.register_type(d.participant);
   fdds::PublisherQos pub = fdds::PUBLISHER_QOS_DEFAULT;
   fdds::SubscriberQos sub = fdds::SUBSCRIBER_QOS_DEFAULT;
-  if (!participant.options().partition.empty()) {
-    pub.partition().push_back(participant.options().partition.c_str());
-    sub.partition().push_back(participant.options().partition.c_str());
+  if (!partition.empty()) {
+    pub.partition().push_back(partition.c_str());
+    sub.partition().push_back(partition.c_str());
   }
   d.publisher = d.participant->create_publisher(pub);
   d.subscriber = d.participant->create_subscriber(sub);
@@ -164,18 +189,26 @@ Presence::Presence(DdsParticipant& participant, PresenceInfo self, Handler handl
     throw std::runtime_error("presence: Fast DDS refused the presence topic");
   }
   const auto lease = participant.options().liveliness_lease;
+  d.lease = lease;
   d.reader =
       d.subscriber->create_datareader(d.topic, actionReaderQos(lease), &d, fdds::StatusMask::all());
   d.writer = d.publisher->create_datawriter(d.topic, actionWriterQos(lease));
   if (!d.reader || !d.writer) throw std::runtime_error("presence: Fast DDS refused an endpoint");
-  auto sample = toWire(self_);
-  if (!d.writer->write(&sample)) {
+  d.sample = toWire(self_);
+  if (!d.writer->write(&d.sample)) {
     throw std::runtime_error("presence: the announcement could not be written");
   }
+  d.heartbeat = std::thread([&d] { d.beat(); });
 }
 
 Presence::~Presence() {
   Impl& d = *impl_;
+  {
+    std::lock_guard lock(d.heartbeat_mutex);
+    d.stopping = true;
+  }
+  d.heartbeat_stop.notify_all();
+  d.heartbeat.join();
   d.reader->set_listener(nullptr);
   d.publisher->delete_datawriter(d.writer);
   d.subscriber->delete_datareader(d.reader);

@@ -18,6 +18,12 @@ namespace canopy::agent {
 /// SHA-256 of DIR/manifest.json; throws runtime::BundleError when it cannot be read.
 std::string bundleDigest(const std::filesystem::path& bundle_dir);
 
+/// The DDS partition of the channels of a bundle: `<partition>.bundle-<first 16 hex digits of the
+/// digest>` (`canopy` for an empty partition). Agents of different compilations therefore never
+/// match each other's channels, so a planner never sends a stale robot work; only the presence
+/// topic, in the plain partition, lets them see and explain each other.
+std::string channelPartition(std::string_view partition, std::string_view digest);
+
 /// One sentence for a refusal, e.g. "tasks.task differs (r1 3f2a9c01, tpu 77b0e4d2); the file on
 /// disk matches tpu's: r1's bundle is stale, recompile it". `here` is this agent's announcement,
 /// `there` the other's; the hosts' names come from them.

@@ -2,11 +2,12 @@
 
 /// The presence topic (docs/agents.md): every agent announces the host it runs, its kind and
 /// robot type, the digest of its bundle and the hash of every source the bundle was compiled
-/// from, a random instance id and its start time. The topic is keyed by host, reliable,
-/// transient-local and asserts liveliness with the participant's lease, so an agent that joins
-/// late sees everyone already there, and one that dies (even by SIGKILL) is reported gone
-/// within the lease. Agents use it to refuse a second agent for the same host and robots whose
-/// bundle differs from the planner's. Fast DDS headers stay in src/.
+/// from, a random instance id and its start time. The topic is keyed by host, reliable
+/// and transient-local, so an agent that joins late sees everyone already there. Each agent
+/// writes its sample again every quarter of the participant's lease; one not heard from for a
+/// lease (killed, even by SIGKILL) is reported gone, one that exits cleanly at once. Agents use it
+/// to refuse a second agent for the same host and robots whose bundle differs from the planner's.
+/// Fast DDS headers stay in src/.
 
 #include <cstdint>
 #include <functional>
@@ -42,13 +43,17 @@ struct PresenceEvent {
   PresenceInfo info;
 };
 
-/// Announces `self` on the participant's domain and partition and reports the other agents.
-/// Events come on a DDS thread; the agent's own announcement is never reported.
+/// Announces `self` on the participant's domain, in `partition` (empty: the default one), and
+/// reports the other agents. The partition is separate from the participant's own because an
+/// agent's channels live in a partition of their bundle (docs/agents.md), while agents of every
+/// bundle must see each other's presence to explain why they do not meet. Events come on a DDS
+/// thread; the agent's own announcement is never reported.
 class Presence {
  public:
   using Handler = std::function<void(const PresenceEvent&)>;
   /// Throws std::runtime_error if Fast DDS refuses an entity.
-  Presence(DdsParticipant& participant, PresenceInfo self, Handler handler);
+  Presence(DdsParticipant& participant, const std::string& partition, PresenceInfo self,
+           Handler handler);
   ~Presence();
   Presence(const Presence&) = delete;
   Presence& operator=(const Presence&) = delete;
