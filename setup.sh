@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # canopy's two set-up commands, for a fresh Debian 12 (bookworm) machine:
 #
-#   sudo ./setup.sh demo   install what is missing, build, run the main job
+#   sudo ./setup.sh demo   install what is missing, build, run the patrol on simulated robots
 #   sudo ./setup.sh test   install what is missing, build (warnings are errors), run every test
 #
 # Installing is idempotent: packages already present are skipped, and an
@@ -55,6 +55,10 @@ case "$mode" in
     build
     "$build/cli/canopy" check examples/patrol/patrol.task
     "$build/cli/canopy" compile --emit=split examples/patrol/patrol.task
+    echo "setup: the paper's experiment on three simulated robots, one lap at 5x real time"
+    report=$(mktemp -d "${TMPDIR:-/tmp}/canopy-demo-XXXXXX")
+    "$build/cli/canopy" sim examples/patrol/patrol.task --laps 1 --speed 5 --report "$report"
+    echo "setup: the run's report is $report/summary.txt; its picture is $report/trajectories.svg"
     ;;
   test)
     install_missing
