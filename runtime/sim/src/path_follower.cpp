@@ -45,6 +45,27 @@ std::vector<Eigen::Vector2d> PathFollower::ahead(const Eigen::Vector2d& from,
   return out;
 }
 
+std::vector<Eigen::Vector2d> PathFollower::beyond(const Eigen::Vector2d& from,
+                                                  double distance) const {
+  std::vector<Eigen::Vector2d> out;
+  if (path_.size() < 2) return out;
+  const Eigen::Vector2d& a = path_[segment_];
+  const Eigen::Vector2d& b = path_[segment_ + 1];
+  Eigen::Vector2d cursor = a + project(a, b, from) * (b - a);
+  double left = distance;
+  for (std::size_t i = segment_ + 1; i < path_.size(); ++i) {
+    const double len = (path_[i] - cursor).norm();
+    if (len >= left) {
+      out.push_back(cursor + (path_[i] - cursor) * (left / len));
+      out.insert(out.end(), path_.begin() + static_cast<std::ptrdiff_t>(i), path_.end());
+      return out;
+    }
+    left -= len;
+    cursor = path_[i];
+  }
+  return out;
+}
+
 FollowCommand PathFollower::command(const DriveState& state) {
   FollowCommand cmd;
   if (path_.size() < 2) {

@@ -187,7 +187,16 @@ Eigen::Vector2d Simulator::followCommandLocked(double dt) {
   }
   const Eigen::Vector2d p = state_.pose.head<2>();
   const std::vector<Eigen::Vector2d> ahead = follower.ahead(p, follow_limits.check_ahead);
-  const bool blocked = motion_.blocked || pathAheadBlockedLocked(ahead) || robotAheadLocked(ahead);
+  const RobotState* robot = robotAheadLocked(ahead);
+  motion_.robot_blocked_for = robot ? motion_.robot_blocked_for + dt : 0.0;
+  if (robot && motion_.robot_blocked_for >= follow_limits.detour_after) {
+    motion_.robot_blocked_for = 0.0;
+    if (detourLocked(*robot)) {
+      motion_.blocked_for = 0.0;
+      return {0.0, 0.0};
+    }
+  }
+  const bool blocked = motion_.blocked || pathAheadBlockedLocked(ahead) || robot != nullptr;
   motion_.blocked = false;
   motion_.blocked_for = blocked ? motion_.blocked_for + dt : 0.0;
   motion_.off_path_for =
@@ -213,7 +222,30 @@ bool Simulator::pathAheadBlockedLocked(const std::vector<Eigen::Vector2d>& ahead
   return false;
 }
 
-bool Simulator::robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) const {
+bool Simulator::detourLocked(const RobotState& blocker) {
+  PathFollower& follower = *motion_.follower;
+  const Eigen::Vector2d p = state_.pose.head<2>();
+  const Eigen::Vector2d q(blocker.x, blocker.y);
+  // Rejoin the path past the robot in the way (or at its end, when the path ends sooner).
+  const double past = (q - p).norm() + blocker.radius + config_.radius + follow_limits.detour_past;
+  std::vector<Eigen::Vector2d> rest = follower.beyond(p, past);
+  if (rest.empty()) rest = {follower.path().back()};
+  Costmap with_robots = local_;
+  for (const RobotState& o : others_) {
+    if (!stale(o)) with_robots.addDisc({o.x, o.y}, o.radius + kRobotMargin);
+  }
+  // No way round when the robot stands where we go, or when we are already too close to it.
+  if (with_robots.blockedAt(rest.front()) || with_robots.blockedAt(p)) return false;
+  std::vector<Eigen::Vector2d> detour = gridSearch(with_robots, p, rest.front());
+  if (detour.empty()) return false;
+  detour = shortcut(with_robots, detour);
+  detour.insert(detour.end(), rest.begin() + 1, rest.end());
+  motion_.follower.emplace(std::move(detour), config_.limits);
+  eventLocked(fmt::format("detour round {}", blocker.robot));
+  return true;
+}
+
+const RobotState* Simulator::robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) const {
   const Eigen::Vector2d p = state_.pose.head<2>();
   for (const RobotState& o : others_) {
     if (stale(o)) continue;
@@ -227,10 +259,10 @@ bool Simulator::robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) cons
       const double len2 = d.squaredNorm();
       const double t = len2 > 0 ? std::clamp((q - a).dot(d) / len2, 0.0, 1.0) : 0.0;
       const Eigen::Vector2d nearest = a + t * d;
-      if ((nearest - q).norm() < keep && (q - p).dot(b - p) > 0.0) return true;
+      if ((nearest - q).norm() < keep && (q - p).dot(b - p) > 0.0) return &o;
     }
   }
-  return false;
+  return nullptr;
 }
 
 double Simulator::mapClearance(const Eigen::Vector2d& p) const {

@@ -162,24 +162,41 @@ TEST(Simulator, BatteryEventsAndChargingAtTheDock) {
   EXPECT_TRUE(sim.state().charging);
 }
 
-TEST(Simulator, WaitsForAnotherRobotInFrontAndNeverOverlapsIt) {
-  Simulator sim(labWorld(), "r1");
+/// Follows to (9, 1) with r2 parked at `parked`, republished every 100 ms; returns the outcome
+/// and checks the robots never come closer than their radii.
+Status followPastParkedRobot(Simulator& sim, const Eigen::Vector2d& parked, double* closest) {
   const PlanResult plan = sim.plan({9.0, 1.0, 0.0});
-  ASSERT_TRUE(plan.ok);
+  EXPECT_TRUE(plan.ok);
   RobotState other;
   other.robot = "r2";
   other.radius = 0.2;
-  other.x = 4.0;
-  other.y = 1.0;
+  other.x = parked.x();
+  other.y = parked.y();
   const auto id = sim.follow(plan.points);
-  for (int i = 0; i < 100; ++i) {  // 10 s with r2 parked in the way
+  *closest = 1e9;
+  for (int i = 0; i < 600 && sim.motion(id).status == Status::Running; ++i) {
     other.sim_time_ns = sim.now().count();
     sim.updateOther(other);
     sim.advanceTo(sim.now() + 100ms);
-    EXPECT_GE(std::hypot(sim.pose().x - 4.0, sim.pose().y - 1.0), 0.4);
-    if (sim.motion(id).status != Status::Running) break;
+    *closest = std::min(*closest, (sim.pose().position() - parked).norm());
   }
-  EXPECT_EQ(sim.motion(id).status, Status::Failed);  // blocked for 3 s
+  return sim.motion(id).status;
+}
+
+TEST(Simulator, DrivesRoundARobotParkedOnItsPath) {
+  Simulator sim(labWorld(), "r1");
+  double closest = 0.0;
+  EXPECT_EQ(followPastParkedRobot(sim, {4.0, 1.0}, &closest), Status::Succeeded);
+  EXPECT_GE(closest, 0.4);
+  EXPECT_EQ(sim.state().goals_reached, 1u);
+}
+
+TEST(Simulator, FailsBehindARobotParkedOnItsGoal) {
+  Simulator sim(labWorld(), "r1");
+  double closest = 0.0;
+  EXPECT_EQ(followPastParkedRobot(sim, {9.0, 1.0}, &closest), Status::Failed);
+  EXPECT_GE(closest, 0.4);
+  EXPECT_EQ(sim.state().last_event, "follow_failed blocked");
   // r2 gone quiet: forgotten after stale_after, and the way is free.
   const auto again = sim.follow(sim.plan({9.0, 1.0, 0.0}).points);
   EXPECT_EQ(runMotion(sim, again, 60s), Status::Succeeded);

@@ -106,7 +106,7 @@ TEST(Telemetry, EveryFieldArrivesOnTheRobotsTopic) {
 
 TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   // r1's agent-like process: the plugin's host with telemetry on and the stepping thread on a
-  // fast scaled clock; r2 is a bare publisher parked on r1's path.
+  // fast scaled clock; r2 is a bare publisher parked on r1's goal.
   runtime::ScaledClock clock(std::chrono::steady_clock::now(), 10.0);
   runtime::HostContext context;
   context.host = "r1";
@@ -142,7 +142,7 @@ TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   RobotState parked;
   parked.robot = "r2";
   parked.radius = 0.2;
-  parked.x = 3.0;
+  parked.x = 9.0;
   parked.y = 1.0;
   runtime::NodeStatus status = runtime::NodeStatus::Running;
   const auto end = std::chrono::steady_clock::now() + 30s;
@@ -157,7 +157,7 @@ TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   double closest = 1e9;
   bool blocked_seen = false;
   for (const RobotState& s : inbox.samples) {
-    closest = std::min(closest, std::hypot(s.x - 3.0, s.y - 1.0));
+    closest = std::min(closest, std::hypot(s.x - 9.0, s.y - 1.0));
     blocked_seen = blocked_seen || s.nav_state == NavState::Blocked;
   }
   EXPECT_GE(closest, 0.4);

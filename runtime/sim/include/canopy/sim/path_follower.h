@@ -33,6 +33,9 @@ class PathFollower {
   FollowCommand command(const DriveState& state);
   /// The path's points from the robot's progress up to `distance` metres further along.
   std::vector<Eigen::Vector2d> ahead(const Eigen::Vector2d& from, double distance) const;
+  /// The rest of the path from the point `distance` metres ahead of the robot's progress; empty
+  /// when the path ends before.
+  std::vector<Eigen::Vector2d> beyond(const Eigen::Vector2d& from, double distance) const;
 
  private:
   std::vector<Eigen::Vector2d> path_;

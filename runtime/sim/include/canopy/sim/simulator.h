@@ -44,6 +44,10 @@ struct FollowLimits {
   double off_path_distance = 0.5;  ///< Metres.
   double off_path_timeout = 3.0;   ///< Simulated seconds.
   double check_ahead = 0.6;        ///< Metres of path ahead checked against the local costmap.
+  /// Simulated seconds stopped behind another robot before driving round it (when a way round
+  /// exists on the local costmap with the robots in it); tried again at this interval.
+  double detour_after = 1.0;
+  double detour_past = 1.0;  ///< Metres beyond the blocking robot where the detour rejoins.
 };
 
 class Simulator {
@@ -105,6 +109,7 @@ class Simulator {
     double spin_left = 0.0;  ///< Remaining angle (signed).
     double blocked_for = 0.0;
     double off_path_for = 0.0;
+    double robot_blocked_for = 0.0;
     bool blocked = false;
     MotionResult result;
   };
@@ -117,7 +122,10 @@ class Simulator {
   bool dockedLocked() const;
   Eigen::Vector2d motionCommandLocked(double dt);
   Eigen::Vector2d followCommandLocked(double dt);
-  bool robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) const;
+  /// The other robot in front on `ahead`, if any.
+  const RobotState* robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) const;
+  /// Replaces the path with one round the robots in the way; false when there is none.
+  bool detourLocked(const RobotState& blocker);
   bool pathAheadBlockedLocked(const std::vector<Eigen::Vector2d>& ahead) const;
   /// True when moving from the current pose to `next` makes an overlap (with the map, an
   /// obstacle or a robot) appear or grow.
