@@ -178,19 +178,31 @@ dds::ParticipantOptions Agent::participantOptions() const {
   return p;
 }
 
+/// What both ends of `channel` agree on: the bundle's digest and the manifest's field types.
+dds::ChannelContract contractOf(const runtime::BundleChannel& channel, std::string_view digest) {
+  dds::ChannelContract contract;
+  contract.bundle_digest = std::stoull(std::string(digest.substr(0, 16)), nullptr, 16);
+  for (const auto& f : channel.command) contract.command.push_back(f.type);
+  for (const auto& f : channel.state) contract.state.push_back(f.type);
+  return contract;
+}
+
 Endpoints Agent::makeEndpoints(dds::DdsParticipant& participant, const runtime::TreeSpec& spec) {
   Endpoints e;
   for (const auto& channel : spec.channels) {
+    // The manifest names an open type's channels `~/...`; this robot's are `/<name>/...`.
+    const runtime::BundleChannel* entry = nullptr;
+    for (const auto& c : plan_.manifest.channels) {
+      if (runtime::robotChannelName(c.name, host_) == channel.name) entry = &c;
+    }
+    if (!entry) throw OptionError(fmt::format("channel {} is not in the manifest", channel.name));
+    const auto contract = contractOf(*entry, plan_.digest);
     if (channel.role == runtime::ChannelRole::Client) {
-      e.clients.push_back(participant.makeClient(channel.name));
-      std::string server;
-      for (const auto& c : plan_.manifest.channels) {
-        if (c.name == channel.name) server = c.server;
-      }
-      e.supervised.push_back(std::make_unique<SupervisedClient>(*e.clients.back(), server));
+      e.clients.push_back(participant.makeClient(channel.name, {}, contract));
+      e.supervised.push_back(std::make_unique<SupervisedClient>(*e.clients.back(), entry->server));
       e.directory.addClient(channel.name, *e.supervised.back());
     } else {
-      e.servers.push_back(participant.makeServer(channel.name));
+      e.servers.push_back(participant.makeServer(channel.name, contract));
       e.directory.addServer(channel.name, *e.servers.back());
     }
   }
