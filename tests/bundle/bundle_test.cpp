@@ -311,8 +311,9 @@ TEST(Bundle, FleetJoinMatchesItsGoldenFiles) {
       << backend::describeProblems(c.bundle, c.compilation->sources());
   const fs::path golden = fs::path(CANOPY_SOURCE_DIR) / "tests/bundle/golden/fleet-join";
   const char* update = std::getenv("CANOPY_UPDATE_GOLDEN");
-  if (update && std::string(update) == "1")
+  if (update && std::string(update) == "1") {
     ASSERT_EQ(backend::writeBundle(c.bundle, golden.string()), "");
+  }
   std::vector<std::string> files;
   for (const auto& [file, text] : c.bundle.files) {
     files.push_back(file);
