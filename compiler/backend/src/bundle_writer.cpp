@@ -16,8 +16,8 @@ namespace {
 
 runtime::BundleField field(const split::Field& f, SourceRange at) {
   if (f.type.kind == TypeKind::Opaque) {
-    throw LoweringError(at, fmt::format("unsupported in this version: `{}: {}` would cross hosts, "
-                                        "but the runtime's channels cannot carry opaque values",
+    // SplitChecks (E0402) keeps opaque variables on one host; the split never sends one.
+    throw LoweringError(at, fmt::format("internal error: opaque value `{}: {}` in a channel",
                                         f.name, f.type.str()));
   }
   runtime::BundleField out;
