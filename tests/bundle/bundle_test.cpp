@@ -516,6 +516,28 @@ tree main() {
   for (auto& r : robots) EXPECT_EQ(r->status(1), NodeStatus::Running) << r->host();
 }
 
+TEST(Bundle, AForEachBodyMayNotShareAVariableWithTheEnclosingTree) {
+  const fs::path dir = tempDir("each_shared");
+  fs::create_directories(dir);
+  std::ofstream(dir / "p.task") << R"(import std.nav;
+fleet { planner tpu; robot type Turtle; robot *: Turtle; }
+var laps: int = 0;
+tree main() {
+  for each r: Turtle {
+    r.Spin(angle = 1.0);
+    laps = laps + 1;
+  }
+}
+)";
+  Compiled c = compile(dir / "p.task");
+  ASSERT_EQ(c.bundle.problems.size(), 1u);
+  EXPECT_NE(std::string(c.bundle.problems[0].what())
+                .find("`laps` is declared outside the `for each` body that uses it"),
+            std::string::npos)
+      << c.bundle.problems[0].what();
+  EXPECT_TRUE(c.bundle.files.empty());
+}
+
 class Corruption : public ::testing::Test {
  protected:
   void SetUp() override {
