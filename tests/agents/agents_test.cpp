@@ -42,6 +42,7 @@ class Agents : public ::testing::Test {
     run({"nodes", kPlugin, "-o", (scratch_ / "nodes.json").string()});
     compile(kPrograms / "fleet.task", scratch_ / "fleet");
     compile(kPrograms / "once.task", scratch_ / "once");
+    compile(kPrograms / "join.task", scratch_ / "join");
   }
   static void TearDownTestSuite() { fs::remove_all(scratch_); }
 
@@ -284,6 +285,28 @@ TEST_F(Agents, TheTransitionLogAndTheViewShowTheTree) {
   EXPECT_TRUE(client_ran);
   robot->signal(SIGTERM);
   EXPECT_EQ(robot->wait(kStart), 0);
+}
+
+TEST_F(Agents, RobotsOfAnOpenTypeJoinByNameAndGetWork) {
+  const fs::path bundle = scratch_ / "join";
+  auto tpu = agent(bundle, "tpu", 139);
+  ASSERT_TRUE(ready(*tpu, "tpu")) << tpu->errText();
+  const auto joiner = [&](const std::string& name) {
+    return std::make_unique<ChildProcess>(
+        kCanopy,
+        std::vector<std::string>{"agent", bundle.string(), "--robot-type", "Worker", "--name", name,
+                                 "--domain", "139", "--plugin", kPlugin, "--lease", "1s"});
+  };
+  auto w1 = joiner("w1");
+  auto w2 = joiner("w2");
+  EXPECT_TRUE(w1->waitForCount("work done job", 2, kStart)) << w1->errText() << tpu->errText();
+  EXPECT_TRUE(w2->waitForCount("work done job", 2, kStart)) << w2->errText();
+  // One leaves; the other keeps getting work.
+  w1->signal(SIGTERM);
+  EXPECT_EQ(w1->wait(kStart), 0) << w1->errText();
+  const int done = w2->count("work done job");
+  EXPECT_TRUE(w2->waitForCount("work done job", done + 2, kStart)) << w2->errText();
+  EXPECT_TRUE(tpu->waitForError("robot w1 left", kStart)) << tpu->errText();
 }
 
 TEST_F(Agents, AgentsMeetThroughADiscoveryServer) {

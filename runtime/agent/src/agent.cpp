@@ -17,6 +17,7 @@
 #include "canopy/runtime/clock.h"
 #include "canopy/runtime/host_context.h"
 #include "canopy/runtime/registry.h"
+#include "canopy/runtime/robot_directory.h"
 #include "canopy/runtime/tick_loop.h"
 #include "canopy/runtime/transition_log.h"
 #include "canopy/runtime/tree.h"
@@ -100,6 +101,8 @@ class Agent {
   std::map<std::string, std::uint64_t> members_;
   /// The tree's client endpoints, failed when their server's host leaves.
   std::vector<SupervisedClient*> supervised_;
+  /// The live robots of every type, for the planner's `for each` nodes; fed from presence.
+  runtime::RobotDirectory robots_;
 };
 
 HostPlan Agent::load() {
@@ -187,9 +190,32 @@ dds::ChannelContract contractOf(const runtime::BundleChannel& channel, std::stri
   return contract;
 }
 
+/// Client endpoints for the channels a `for each` body names when a robot of an open type
+/// appears: `/t7/work` is the manifest's `~/work` for robot t7.
+class DdsChannelFactory final : public runtime::ChannelFactory {
+ public:
+  DdsChannelFactory(dds::DdsParticipant& participant, const HostPlan& plan)
+      : participant_(participant), plan_(plan) {}
+  std::unique_ptr<runtime::ActionClientEndpoint> makeClient(const std::string& name) override {
+    for (const auto& c : plan_.manifest.channels) {
+      if (!c.name.starts_with('~') || !name.ends_with(c.name.substr(1))) continue;
+      const std::string robot = name.substr(1, name.size() - c.name.size());
+      if (runtime::robotChannelName(c.name, robot) != name) continue;
+      return participant_.makeClient(name, {}, contractOf(c, plan_.digest));
+    }
+    throw std::runtime_error(fmt::format("channel {} is not in the manifest", name));
+  }
+
+ private:
+  dds::DdsParticipant& participant_;
+  const HostPlan& plan_;
+};
+
 Endpoints Agent::makeEndpoints(dds::DdsParticipant& participant, const runtime::TreeSpec& spec) {
   Endpoints e;
   for (const auto& channel : spec.channels) {
+    // A `for each` body's channels are made per robot, by the DdsChannelFactory.
+    if (channel.name.starts_with('~')) continue;
     // The manifest names an open type's channels `~/...`; this robot's are `/<name>/...`.
     const runtime::BundleChannel* entry = nullptr;
     for (const auto& c : plan_.manifest.channels) {
@@ -232,6 +258,7 @@ void Agent::onPeerLeft(const dds::PresenceInfo& peer) {
   }
   note("{} {} left", peer.kind, peer.host);
   for (auto* client : lost) client->serverLeft();
+  if (peer.kind == "robot") robots_.robots(peer.robot_type).remove(peer.host);
 }
 
 void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
@@ -273,8 +300,11 @@ void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
             peer.pid, describeMismatch(self, peer));
     } else {
       note("robot {} joined (pid {})", peer.host, peer.pid);
-      std::lock_guard lock(mutex_);
-      members_.try_emplace(peer.host, peer.instance);
+      {
+        std::lock_guard lock(mutex_);
+        members_.try_emplace(peer.host, peer.instance);
+      }
+      robots_.robots(peer.robot_type).add(peer.host);
     }
   }
 }
@@ -362,11 +392,14 @@ int Agent::run() {
     dds::DdsParticipant participant(participantOptions());
     Endpoints endpoints;
     if (plan_.tree) endpoints = makeEndpoints(participant, *plan_.tree);
+    DdsChannelFactory factory(participant, plan_);
     std::unique_ptr<runtime::Tree> tree;
     if (plan_.tree) {
       runtime::TreeOptions options;
       options.clock = &clock;
       options.channels = &endpoints.directory;
+      options.robots = &robots_;
+      options.channel_factory = &factory;
       options.on_diagnostic = [this](const runtime::RuntimeDiagnostic& d) {
         error("{}: {}", d.path, d.message);
       };
