@@ -54,7 +54,6 @@ void Simulator::advanceTo(SimDuration t) {
 }
 
 void Simulator::setStateSink(std::function<void(const RobotState&)> sink) {
-  std::lock_guard lock(mutex_);
   std::lock_guard sink_lock(sink_mutex_);
   sink_ = std::move(sink);
 }
@@ -63,16 +62,16 @@ void Simulator::flush(std::unique_lock<std::mutex>& lock) {
   if (outbox_.empty()) return;
   std::vector<RobotState> out;
   out.swap(outbox_);
-  std::lock_guard sink_lock(sink_mutex_);
-  const auto sink = sink_;
   lock.unlock();
-  if (sink) {
-    for (const RobotState& s : out) sink(s);
+  std::lock_guard sink_lock(sink_mutex_);
+  if (sink_) {
+    for (const RobotState& s : out) sink_(s);
   }
 }
 
 void Simulator::stepLocked() {
   const double dt = world_.step;
+  mergeInboxLocked();
   applyEventsLocked(nowLocked() + SimDuration(step_ns_));
   observeLocked();
   if (costmaps_dirty_) rebuildCostmapsLocked();
@@ -454,13 +453,24 @@ void Simulator::clearCostmap(CostmapKind which) {
 
 void Simulator::updateOther(const RobotState& other) {
   if (other.robot == config_.name) return;
-  std::lock_guard lock(mutex_);
-  const auto it = std::find_if(others_.begin(), others_.end(),
-                               [&](const RobotState& o) { return o.robot == other.robot; });
-  if (it == others_.end()) {
-    others_.push_back(other);
-  } else if (other.sim_time_ns >= it->sim_time_ns) {
-    *it = other;
+  std::lock_guard lock(inbox_mutex_);
+  inbox_.push_back(other);
+}
+
+void Simulator::mergeInboxLocked() {
+  std::vector<RobotState> arrived;
+  {
+    std::lock_guard lock(inbox_mutex_);
+    arrived.swap(inbox_);
+  }
+  for (const RobotState& other : arrived) {
+    const auto it = std::find_if(others_.begin(), others_.end(),
+                                 [&](const RobotState& o) { return o.robot == other.robot; });
+    if (it == others_.end()) {
+      others_.push_back(other);
+    } else if (other.sim_time_ns >= it->sim_time_ns) {
+      *it = other;
+    }
   }
 }
 

@@ -82,6 +82,8 @@ struct Participant {
 
 void reliableKeepLast(fdds::DataWriterQos& w) {
   w.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
+  // A reader that stopped acknowledging (a killed launcher) must not hold up the simulation.
+  w.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(0, 10'000'000);
   w.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   w.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   w.history().depth = 16;

@@ -46,7 +46,14 @@ NavHost::NavHost(const runtime::Clock& tree_clock) : clock_(tree_clock) {
   if (host.setting("sim.telemetry").value_or("on") != "off") {
     const sim::TelemetryOptions options{host.domain_id, host.partition};
     publisher_ = std::make_unique<sim::TelemetryPublisher>(options, host.host);
-    simulator_->setStateSink([this](const sim::RobotState& s) { publisher_->publish(s); });
+    if (host.clock != nullptr) {
+      simulator_->setStateSink([this](const sim::RobotState& s) {
+        std::lock_guard lock(queue_mutex_);
+        queue_.push_back(s);
+      });
+    } else {
+      simulator_->setStateSink([this](const sim::RobotState& s) { publisher_->publish(s); });
+    }
     if (!others.empty()) {
       listener_ = std::make_unique<sim::TelemetryListener>(
           options, others, [this](const sim::RobotState& s) { simulator_->updateOther(s); });
@@ -74,10 +81,21 @@ void NavHost::stepLoop(runtime::Clock& clock) {
   runtime::Duration next = clock.now();
   while (!stop_) {
     simulator_->advanceTo(clock.now());
+    publishQueued();
     next += kStepperPeriod;
     if (next < clock.now()) next = clock.now();
     clock.sleepUntil(next, stop_signal_);
   }
+}
+
+void NavHost::publishQueued() {
+  if (!publisher_) return;
+  std::vector<sim::RobotState> batch;
+  {
+    std::lock_guard lock(queue_mutex_);
+    batch.swap(queue_);
+  }
+  for (const sim::RobotState& s : batch) publisher_->publish(s);
 }
 
 std::shared_ptr<NavHost> NavHost::acquire(const runtime::Clock& tree_clock) {

@@ -7,7 +7,9 @@
 
 #include <atomic>
 #include <memory>
+#include <mutex>
 #include <thread>
+#include <vector>
 
 #include "canopy/runtime/clock.h"
 #include "canopy/sim/simulator.h"
@@ -33,11 +35,16 @@ class NavHost {
 
  private:
   void stepLoop(runtime::Clock& clock);
+  /// Publishes what the simulator queued: only the stepping thread talks to DDS, so a tick never
+  /// waits for a write.
+  void publishQueued();
 
   const runtime::Clock& clock_;
   std::unique_ptr<sim::Simulator> simulator_;
   std::unique_ptr<sim::TelemetryPublisher> publisher_;
   std::unique_ptr<sim::TelemetryListener> listener_;
+  std::mutex queue_mutex_;
+  std::vector<sim::RobotState> queue_;
   runtime::WakeSignal stop_signal_;
   std::atomic<bool> stop_{false};
   std::thread stepper_;

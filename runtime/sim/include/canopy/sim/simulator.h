@@ -64,7 +64,9 @@ class Simulator {
   void advanceTo(SimDuration t);
 
   RobotState state() const;
-  /// Called (outside the lock) with the state every telemetry period and after every event.
+  /// Called (outside the state lock, on the thread that advanced time) with the state every
+  /// telemetry period and after every event. Two threads advancing time at once may deliver
+  /// their samples out of order: order by sim_time_ns.
   void setStateSink(std::function<void(const RobotState&)> sink);
 
   /// Plans from the robot's position to `goal` on a snapshot of the global costmap and emits a
@@ -86,7 +88,8 @@ class Simulator {
   static std::optional<CostmapKind> costmapKind(std::string_view name);
   void clearCostmap(CostmapKind which);
 
-  /// Another robot's latest state (from telemetry); ignored for this robot's own name.
+  /// Another robot's latest state (from telemetry), used from the next step on; ignored for
+  /// this robot's own name. Never blocks on a step in progress.
   void updateOther(const RobotState& other);
 
   double battery() const;
@@ -118,6 +121,7 @@ class Simulator {
   void stepLocked();
   void applyEventsLocked(SimDuration until);
   void observeLocked();
+  void mergeInboxLocked();
   void rebuildCostmapsLocked();
   bool dockedLocked() const;
   Eigen::Vector2d motionCommandLocked(double dt);
@@ -143,7 +147,7 @@ class Simulator {
   RobotConfig config_;
   DiffDrive drive_;
   mutable std::mutex mutex_;
-  std::mutex sink_mutex_;  ///< Taken after mutex_, so samples leave in step order.
+  std::mutex sink_mutex_;  ///< Serialises calls of the sink; never held with mutex_.
   SimDuration start_{0};
   std::int64_t step_ns_ = 10'000'000;
   std::int64_t steps_ = 0;
@@ -164,6 +168,10 @@ class Simulator {
   std::vector<Obstacle> seen_global_;  ///< Observed and not yet cleared.
   std::vector<Obstacle> seen_local_;
   std::vector<RobotState> others_;
+  /// updateOther's samples, merged into others_ at the next step: the DDS thread that delivers
+  /// them never waits for a step.
+  std::mutex inbox_mutex_;
+  std::vector<RobotState> inbox_;
   Costmap static_costmap_;  ///< The map inflated by radius + clearance; never changes.
   Costmap global_;
   Costmap local_;
