@@ -1,8 +1,9 @@
+#include "canopy/runtime/clock.h"
+
 #include <gtest/gtest.h>
 
 #include <chrono>
 
-#include "canopy/runtime/clock.h"
 #include "canopy/runtime/host_context.h"
 
 namespace canopy::runtime {
