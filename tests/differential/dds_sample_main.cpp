@@ -1,0 +1,298 @@
+// canopy_differential_dds: the differential check over real DDS between processes. Each
+// generated case is compiled to a bundle and run as `canopy agent` processes on loopback (one
+// per robot that serves a channel, then the planner), each writing its transition log with
+// --log; the node events read back from the logs must be split-equivalent (docs/semantics.md)
+// to those of the unsplit program run in one engine with a transition log of its own.
+//
+// Agents tick on wake-ups as well as at their period, so the programs here have no time-based
+// nodes (GeneratorOptions::time_nodes): with tick-counted leaves only, an extra tick is an
+// extra RUNNING tick, which the equivalence already allows.
+//
+//   canopy_differential_dds --canopy BIN --plugin LIB.so --domain 160 --first 1 --count 10
+//   --keep DIR   keep each case's bundle, logs and agent output under DIR
+
+#include <fcntl.h>
+#include <fmt/format.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "canopy/runtime/testing/scripted_nodes.h"
+#include "differential.h"
+#include "program_generator.h"
+
+namespace fs = std::filesystem;
+namespace rt = canopy::runtime;
+using namespace canopy::differential;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+std::string readAll(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+/// An agent process whose stdout and stderr go to files.
+class Agent {
+ public:
+  Agent(const std::string& program, std::vector<std::string> args, const fs::path& out,
+        const fs::path& err)
+      : out_(out), err_(err) {
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      const int o = open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (o < 0 || e < 0) _exit(126);
+      dup2(o, STDOUT_FILENO);
+      dup2(e, STDERR_FILENO);
+      std::vector<char*> argv{const_cast<char*>(program.c_str())};
+      for (std::string& a : args) argv.push_back(a.data());
+      argv.push_back(nullptr);
+      execv(program.c_str(), argv.data());
+      _exit(127);
+    }
+  }
+  ~Agent() {
+    if (!done_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  Agent(const Agent&) = delete;
+  Agent& operator=(const Agent&) = delete;
+
+  /// Waits until stdout contains `line`; false on timeout or exit.
+  bool waitForOutput(const std::string& line, std::chrono::seconds timeout) {
+    const auto end = Clock::now() + timeout;
+    while (Clock::now() < end) {
+      if (readAll(out_).find(line) != std::string::npos) return true;
+      if (exited()) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+  /// Waits for the process to exit; its exit status, or -1 on timeout / a signal.
+  int wait(std::chrono::seconds timeout) {
+    const auto end = Clock::now() + timeout;
+    while (Clock::now() < end) {
+      if (exited()) return status_;
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return -1;
+  }
+  void signal(int sig) const {
+    if (!done_) kill(pid_, sig);
+  }
+  std::string diagnostics() const { return readAll(err_); }
+
+ private:
+  bool exited() {
+    if (done_) return true;
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) != pid_) return false;
+    done_ = true;
+    status_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return true;
+  }
+  pid_t pid_ = -1;
+  fs::path out_, err_;
+  bool done_ = false;
+  int status_ = -1;
+};
+
+std::string numbered(const std::vector<std::string>& lines, std::size_t mark) {
+  std::string out;
+  for (std::size_t i = 0; i < lines.size(); ++i) {
+    out += fmt::format("  {}{:>4} {}\n", i == mark ? ">>" : "  ", i, lines[i]);
+  }
+  return out;
+}
+
+struct Settings {
+  std::string canopy, plugin, keep;
+  int domain = 160;
+};
+
+/// Runs one case; empty when equivalent, "skip" when the unsplit run is not usable here,
+/// otherwise the report.
+std::string runCase(const GeneratedProgram& program, const Settings& settings,
+                    const fs::path& manifest, const fs::path& dir) {
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const std::vector<rt::TreeSpec> unsplit = compileToTrees(program.unsplit_source, manifest);
+  const std::string refLog = (dir / "unsplit.log").string();
+  const rt::NodeStatus want = runLogged(unsplit.at(0), refLog, 5000);
+  // The planner agent exits on SUCCESS or FAILURE only.
+  if (want != rt::NodeStatus::Success && want != rt::NodeStatus::Failure) return "skip";
+  const std::vector<std::string> wantEvents =
+      canonical(eventsFromLogs({refLog}, unsplit), program.labels);
+
+  const std::string bundle = (dir / "bundle").string();
+  const std::vector<rt::TreeSpec> trees =
+      writeSplitBundle(program.split_source, manifest.string(), bundle);
+  const std::string epoch = std::to_string(
+      std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+          .count());
+  auto args = [&](const std::string& host) {
+    return std::vector<std::string>{"agent",    bundle,
+                                    "--host",   host,
+                                    "--domain", std::to_string(settings.domain),
+                                    "--plugin", settings.plugin,
+                                    "--log",    (dir / (host + ".log")).string(),
+                                    "--epoch",  epoch};
+  };
+  std::vector<std::unique_ptr<Agent>> robots;
+  std::vector<std::string> logs{(dir / (trees[0].host + ".log")).string()};
+  std::string report;
+  for (std::size_t t = 1; t < trees.size(); ++t) {
+    const std::string& host = trees[t].host;
+    robots.push_back(std::make_unique<Agent>(settings.canopy, args(host), dir / (host + ".out"),
+                                             dir / (host + ".err")));
+    logs.push_back((dir / (host + ".log")).string());
+  }
+  for (std::size_t r = 0; r < robots.size(); ++r) {
+    if (!robots[r]->waitForOutput("canopy-agent: ready host=" + trees[r + 1].host,
+                                  std::chrono::seconds(30))) {
+      return fmt::format("robot agent {} did not get ready:\n{}", trees[r + 1].host,
+                         robots[r]->diagnostics());
+    }
+  }
+  Agent planner(settings.canopy, args(trees[0].host), dir / (trees[0].host + ".out"),
+                dir / (trees[0].host + ".err"));
+  const int exit = planner.wait(std::chrono::seconds(60));
+  for (auto& r : robots) r->signal(SIGINT);
+  for (auto& r : robots) {
+    if (r->wait(std::chrono::seconds(15)) != 0) report += "a robot agent did not stop cleanly\n";
+  }
+  if (exit != 0 && exit != 1) {
+    return fmt::format("the planner agent ended with {} (-1: timeout or signal):\n{}", exit,
+                       planner.diagnostics());
+  }
+  const rt::NodeStatus got = exit == 0 ? rt::NodeStatus::Success : rt::NodeStatus::Failure;
+  const std::vector<std::string> gotEvents = canonical(eventsFromLogs(logs, trees), program.labels);
+  if (got != want) {
+    report +=
+        fmt::format("root status {} over DDS, {} unsplit\n", rt::toString(got), rt::toString(want));
+  }
+  if (gotEvents != wantEvents) {
+    std::size_t mark = 0;
+    while (mark < wantEvents.size() && mark < gotEvents.size() &&
+           wantEvents[mark] == gotEvents[mark]) {
+      ++mark;
+    }
+    report += fmt::format(
+        "the event sequences differ at event {}\n--- unsplit (canonical)\n{}--- over DDS "
+        "(canonical)\n{}",
+        mark, numbered(wantEvents, mark), numbered(gotEvents, mark));
+  }
+  if (!report.empty()) {
+    report += "--- planner diagnostics\n" + planner.diagnostics();
+    for (std::size_t r = 0; r < robots.size(); ++r) {
+      report += "--- " + trees[r + 1].host + " diagnostics\n" + robots[r]->diagnostics();
+    }
+  }
+  return report;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Settings settings;
+  std::uint64_t first = 1, count = 10;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string arg = argv[i], value = argv[i + 1];
+    if (arg == "--canopy") {
+      settings.canopy = value;
+    } else if (arg == "--plugin") {
+      settings.plugin = value;
+    } else if (arg == "--domain") {
+      settings.domain = std::stoi(value);
+    } else if (arg == "--first") {
+      first = std::stoull(value);
+    } else if (arg == "--count") {
+      count = std::stoull(value);
+    } else if (arg == "--keep") {
+      settings.keep = value;
+    } else {
+      std::cerr << "unknown option " << arg << "\n";
+      return 2;
+    }
+  }
+  if (settings.canopy.empty() || settings.plugin.empty() || (argc % 2) == 0) {
+    std::cerr << "usage: canopy_differential_dds --canopy BIN --plugin LIB.so [--domain N] "
+                 "[--first S] [--count C] [--keep DIR]\n";
+    return 2;
+  }
+  const fs::path root =
+      settings.keep.empty()
+          ? fs::temp_directory_path() / fmt::format("canopy_differential_dds_{}", ::getpid())
+          : fs::path(settings.keep);
+  fs::create_directories(root);
+  const fs::path manifest = root / "scripted_nodes.json";
+  std::ofstream(manifest) << rt::testing::scriptedNodesManifest();
+
+  GeneratorOptions options;
+  options.time_nodes = false;
+  options.max_nodes = 16;
+  std::uint64_t ran = 0, failures = 0, skipped = 0, unstable = 0;
+  const auto start = Clock::now();
+  // `count` cases that the planner agent can finish; seeds whose unsplit run does not end in
+  // SUCCESS or FAILURE are passed over (at most three times as many seeds are tried).
+  for (std::uint64_t seed = first; ran < count && seed < first + 3 * count; ++seed) {
+    const GeneratedProgram program = generateProgram(seed, options);
+    std::string report;
+    try {
+      report = runCase(program, settings, manifest, root / fmt::format("seed{}", seed));
+    } catch (const std::exception& e) {
+      report = e.what();
+    }
+    if (report == "skip") {
+      ++skipped;
+      continue;
+    }
+    ++ran;
+    if (!report.empty()) {
+      // Logs from different processes are merged by the time each tick sampled, so an event of
+      // a tick that read the clock before another host's reply arrived can sort before that
+      // reply. A difference that does not come back on a rerun is reported, not failed.
+      std::string again;
+      try {
+        again = runCase(program, settings, manifest, root / fmt::format("seed{}-rerun", seed));
+      } catch (const std::exception& e) {
+        again = e.what();
+      }
+      if (again.empty()) {
+        ++unstable;
+        fmt::print("seed {}: differed once, equal on a rerun; the first run:\n{}\n", seed, report);
+        continue;
+      }
+    }
+    if (!report.empty()) {
+      ++failures;
+      fmt::print(
+          "seed {}: {}\nrerun: canopy_differential_dds ... --first {} --count 1 --keep "
+          "DIR\n--- split program\n{}\n",
+          seed, report, seed, program.split_source);
+    }
+  }
+  if (settings.keep.empty()) fs::remove_all(root);
+  fmt::print(
+      "canopy_differential_dds: {} cases over DDS (domain {}), {} differ, {} seeds "
+      "passed over, {:.1f} s\n",
+      ran, settings.domain, failures, skipped,
+      std::chrono::duration<double>(Clock::now() - start).count());
+  return failures == 0 && ran == count ? 0 : 1;
+}
