@@ -361,6 +361,7 @@ class Analyzer {
   void checkFleetMember(FleetMember& m) {
     Scope empty(nullptr);
     HostSettings* host = nullptr;
+    HostSettings robotsSettings;  // a `robot a, b: T { ... }` member's, copied to each robot
     RobotTypeInfo* typeInfo = nullptr;
     switch (m.kind) {
       case FleetMemberKind::Planner:
@@ -376,6 +377,7 @@ class Analyzer {
       }
       case FleetMemberKind::Robots:
         robotTypeNamed(m.robotType);
+        host = &robotsSettings;
         break;
       case FleetMemberKind::OpenRobots:
         if (Symbol* t = robotTypeNamed(m.robotType)) program_->robotTypes[t->name].open = true;
@@ -408,6 +410,9 @@ class Analyzer {
                            isType ? "a robot type has the settings `tick` and `recovery`"
                                   : "the planner and robots have the setting `tick`"});
       }
+    }
+    if (m.kind == FleetMemberKind::Robots && robotsSettings.tickNanoseconds > 0) {
+      for (const Ident& name : m.names) program_->robotSettings[name.name] = robotsSettings;
     }
   }
 

@@ -41,8 +41,17 @@ class Builder {
     out_.hosts.push_back(planner);
     for (const Symbol* r : program_.robots) {
       robotHosts_[r] = static_cast<HostId>(out_.hosts.size());
-      out_.hosts.push_back(Host{HostKind::Robot, r->name, r->robotType, r, tickOf(r->robotType)});
+      out_.hosts.push_back(Host{HostKind::Robot, r->name, r->robotType, r, tickOfRobot(*r)});
     }
+  }
+
+  /// A named robot's own `tick`, else its type's.
+  int64_t tickOfRobot(const Symbol& robot) const {
+    auto it = program_.robotSettings.find(robot.name);
+    if (it != program_.robotSettings.end() && it->second.tickNanoseconds > 0) {
+      return it->second.tickNanoseconds;
+    }
+    return tickOf(robot.robotType);
   }
 
   int64_t tickOf(const std::string& robotType) const {
@@ -230,6 +239,18 @@ class Builder {
   NodePtr conditionNode(const Expr& cond, uint32_t instance) {
     if (cond.kind == ExprKind::Call && cond.as<CallExpr>().target) {
       return callNode(cond.as<CallExpr>(), instance);
+    }
+    // `if !Cond()`: the call's status, inverted.
+    if (cond.kind == ExprKind::Unary) {
+      const auto& u = cond.as<UnaryExpr>();
+      if (u.op == UnaryOp::Not && u.operand->kind == ExprKind::Call &&
+          u.operand->as<CallExpr>().target) {
+        auto inverter = std::make_unique<Node>(NodeKind::Decorator, cond.range);
+        inverter->instance = instance;
+        inverter->decorator = ast::DecoratorKind::Invert;
+        inverter->children.push_back(callNode(u.operand->as<CallExpr>(), instance));
+        return inverter;
+      }
     }
     auto n = std::make_unique<Node>(NodeKind::Check, cond.range);
     n->instance = instance;

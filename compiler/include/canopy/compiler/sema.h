@@ -70,6 +70,8 @@ struct Program {
   const ast::TreeDecl* mainTree = nullptr;
   std::vector<const Symbol*> robots;  ///< named robots in declaration order
   std::map<std::string, RobotTypeInfo> robotTypes;
+  /// Settings given on named robots (`robot r1: T { tick = 30ms; }`); they override the type's.
+  std::map<std::string, HostSettings> robotSettings;
   bool hasFleet = false;
 };
 
