@@ -4,9 +4,12 @@
 
 #include <benchmark/benchmark.h>
 
+#include <memory>
+
 #include "canopy/sim/costmap.h"
 #include "canopy/sim/global_planner.h"
 #include "canopy/sim/map_loader.h"
+#include "canopy/sim/simulator.h"
 
 namespace {
 
@@ -50,6 +53,27 @@ void BM_PlanWarehouse(benchmark::State& state) {
   plan(state, "examples/maps/warehouse.yaml", trips);
 }
 BENCHMARK(BM_PlanWarehouse)->Unit(benchmark::kMillisecond);
+
+/// Not planning but its context: the cost of one simulated second of a robot following a path
+/// on the lab (100 physics steps with the follower, the costmap checks and the contact test).
+void BM_SimulateOneSecondFollowing(benchmark::State& state) {
+  canopy::sim::WorldConfig world =
+      canopy::sim::loadWorld(std::string(CANOPY_SOURCE_DIR) + "/examples/maps/lab.world.yaml");
+  std::unique_ptr<canopy::sim::Simulator> sim;
+  std::chrono::nanoseconds t{0};
+  for (auto _ : state) {
+    if (!sim || sim->state().nav_state == canopy::sim::NavState::Idle) {
+      state.PauseTiming();
+      sim = std::make_unique<canopy::sim::Simulator>(world, "r1");
+      t = std::chrono::nanoseconds{0};
+      sim->follow(sim->plan({9.0, 5.0, 0.0}).points);
+      state.ResumeTiming();
+    }
+    t += std::chrono::seconds(1);
+    sim->advanceTo(t);
+  }
+}
+BENCHMARK(BM_SimulateOneSecondFollowing)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
