@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <optional>
+
 #include "canopy/compiler/sema.h"
 
 namespace canopy::backend {
@@ -457,7 +459,8 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
   }
   std::set<std::string> inner;
   std::set<std::string>& names = prelude.code.empty() ? siblings : inner;
-  std::uint32_t seq = 0;
+  // Node 0 is the root, so an index cannot stand for "no sequence".
+  std::optional<std::uint32_t> seq;
   if (!prelude.code.empty()) {
     seq = open(NodeKind::Sequence, n.name, siblings, {});
     leafScript(NodeKind::Script, "arguments", std::move(prelude), inner, {});
@@ -466,7 +469,7 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
   spec_.nodes[i].user_type = std::move(leaf.user_type);
   spec_.nodes[i].ports = std::move(leaf.ports);
   close(i);
-  if (seq) close(seq);
+  if (seq) close(*seq);
 }
 
 void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) {
@@ -563,16 +566,16 @@ void TreeLowering::lowerClient(const Node& n, std::set<std::string>& siblings) {
   const auto channel = static_cast<std::int32_t>(spec_.channels.size());
   spec_.channels.push_back(std::move(spec));
   std::set<std::string> inner;
-  std::uint32_t seq = 0;
+  // Node 0 is the root, so an index cannot stand for "no sequence".
+  std::optional<std::uint32_t> seq;
   if (!command.code.empty()) {
     seq = open(NodeKind::Sequence, ch.name, siblings, {});
     leafScript(NodeKind::Script, "command", std::move(command), inner, {});
   }
-  const std::uint32_t i =
-      open(NodeKind::ActionClient, ch.name, command.code.empty() && !seq ? siblings : inner, n.doc);
+  const std::uint32_t i = open(NodeKind::ActionClient, ch.name, seq ? inner : siblings, n.doc);
   spec_.nodes[i].channel = channel;
   close(i);
-  if (seq) close(seq);
+  if (seq) close(*seq);
 }
 
 void TreeLowering::lowerServer(const Node& n, std::set<std::string>& siblings) {
