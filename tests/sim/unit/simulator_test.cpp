@@ -198,6 +198,7 @@ TEST(Simulator, FailsBehindARobotParkedOnItsGoal) {
   EXPECT_GE(closest, 0.4);
   EXPECT_EQ(sim.state().last_event, "follow_failed blocked");
   // r2 gone quiet: forgotten after stale_after, and the way is free.
+  sim.advanceTo(sim.now() + SimDuration(std::llround(sim.world().stale_after * 1e9)));
   const auto again = sim.follow(sim.plan({9.0, 1.0, 0.0}).points);
   EXPECT_EQ(runMotion(sim, again, 60s), Status::Succeeded);
 }

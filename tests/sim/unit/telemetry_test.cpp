@@ -107,7 +107,7 @@ TEST(Telemetry, EveryFieldArrivesOnTheRobotsTopic) {
 TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   // r1's agent-like process: the plugin's host with telemetry on and the stepping thread on a
   // fast scaled clock; r2 is a bare publisher parked on r1's goal.
-  runtime::ScaledClock clock(std::chrono::steady_clock::now(), 10.0);
+  runtime::ScaledClock clock(std::chrono::steady_clock::now(), 4.0);
   runtime::HostContext context;
   context.host = "r1";
   context.kind = "robot";

@@ -64,7 +64,9 @@ struct WorldConfig {
   /// Metres kept free beyond the radius when planning, so a follower cutting a corner of its
   /// path does not touch the obstacle the path goes round.
   double clearance = 0.05;
-  double stale_after = 2.0;  ///< Simulated seconds after which a silent robot is forgotten.
+  /// Simulated seconds after which a silent robot is forgotten: long enough that a loaded machine
+  /// running many times faster than real time does not drop a live robot between two samples.
+  double stale_after = 5.0;
   std::map<std::string, RobotConfig, std::less<>> robots;
 
   const RobotConfig& robot(std::string_view name) const;  ///< Throws WorldError.
