@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cerrno>
 #include <cstring>
 #include <deque>
@@ -18,6 +19,24 @@ extern char** environ;
 
 namespace canopy::sim_launcher {
 namespace {
+
+/// The process groups of the running agents, for killAllAgents(); 0 marks a free entry.
+constexpr std::size_t kMaxAgents = 4096;
+std::atomic<pid_t> g_running[kMaxAgents];
+
+void track(pid_t pid) {
+  for (std::atomic<pid_t>& slot : g_running) {
+    pid_t free = 0;
+    if (slot.compare_exchange_strong(free, pid)) return;
+  }
+}
+
+void untrack(pid_t pid) {
+  for (std::atomic<pid_t>& slot : g_running) {
+    pid_t expected = pid;
+    if (slot.compare_exchange_strong(expected, 0)) return;
+  }
+}
 
 ExitStatus fromWaitStatus(int status, const rusage& usage) {
   ExitStatus e;
@@ -44,6 +63,13 @@ struct SpawnSetup {
 };
 
 }  // namespace
+
+void killAllAgents() noexcept {
+  for (std::atomic<pid_t>& slot : g_running) {
+    const pid_t pid = slot.load();
+    if (pid > 0) ::kill(-pid, SIGKILL);
+  }
+}
 
 std::string ExitStatus::describe() const {
   if (signal != 0) return std::string("killed by ") + ::strsignal(signal);
@@ -92,6 +118,7 @@ void AgentProcess::start() {
   }
   pid_ = pid;
   ready_ = false;
+  track(pid);
 }
 
 bool AgentProcess::ready() {
@@ -123,6 +150,7 @@ std::optional<ExitStatus> AgentProcess::poll() {
   rusage usage = {};
   const pid_t r = ::wait4(pid_, &status, WNOHANG, &usage);
   if (r != pid_) return std::nullopt;
+  untrack(pid_);
   pid_ = -1;
   last_exit_ = fromWaitStatus(status, usage);
   return last_exit_;
@@ -146,6 +174,7 @@ ExitStatus AgentProcess::kill() {
   rusage usage = {};
   while (::wait4(pid, &status, 0, &usage) < 0 && errno == EINTR) {
   }
+  untrack(pid);
   pid_ = -1;
   last_exit_ = fromWaitStatus(status, usage);
   return *last_exit_;

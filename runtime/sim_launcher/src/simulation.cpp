@@ -5,6 +5,8 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
+#include <exception>
 #include <filesystem>
 #include <iostream>
 #include <map>
@@ -31,6 +33,12 @@ std::atomic<int> g_stop_signal{0};
 
 extern "C" void onStopSignal(int signal) {
   g_stop_signal.store(signal);
+}
+
+/// An exception escaping a DDS thread (or any crash of the launcher) must not leave agents behind.
+[[noreturn]] void killAgentsAndAbort() {
+  killAllAgents();
+  std::abort();
 }
 
 /// SIGINT and SIGTERM set a flag for the run loop while the simulation runs.
@@ -133,7 +141,9 @@ class Run {
  private:
   int prepare();
   AgentCommand commandFor(Host& host);
-  bool startHost(Host& host, bool wait);
+  bool startHost(Host& host);
+  /// Waits until every one printed its ready line; false on a timeout, an exit or a stop signal.
+  bool waitReady(const std::vector<Host*>& hosts);
   double simNow() const {
     return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
   }
@@ -247,7 +257,7 @@ AgentCommand Run::commandFor(Host& host) {
   return c;
 }
 
-bool Run::startHost(Host& host, bool wait) {
+bool Run::startHost(Host& host) {
   AgentCommand command = commandFor(host);
   if (!host.process) {
     host.process = std::make_unique<AgentProcess>(host.name, std::move(command));
@@ -260,11 +270,25 @@ bool Run::startHost(Host& host, bool wait) {
     out_ << "canopy: error: " << e.what() << '\n';
     return false;
   }
-  if (!wait || host.process->waitReady(o_.ready_timeout)) return true;
-  const auto exit = host.process->poll();
-  out_ << fmt::format("canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}",
-                      host.name, exit ? exit->describe() : "timed out", host.process->stderrTail());
-  return false;
+  return true;
+}
+
+bool Run::waitReady(const std::vector<Host*>& hosts) {
+  const auto deadline = Clock::now() + o_.ready_timeout;
+  for (Host* host : hosts) {
+    while (!host->process->ready()) {
+      const auto exit = host->process->poll();
+      if (exit || Clock::now() >= deadline || g_stop_signal.load() != 0) {
+        if (g_stop_signal.load() != 0) return false;
+        out_ << fmt::format(
+            "canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}", host->name,
+            exit ? exit->describe() : "timed out", host->process->stderrTail());
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  return true;
 }
 
 void Run::applyPowerEvents(double now) {
@@ -283,7 +307,7 @@ void Run::applyPowerEvents(double now) {
     } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->process->running()) {
       ++host->life;
       monitor_->setPowered(host->name, true, simNow());
-      if (!startHost(*host, false)) failed_ = true;
+      if (!startHost(*host)) failed_ = true;
     }
   }
 }
@@ -382,6 +406,11 @@ void Run::writeReport(const std::string& reason, double sim_seconds) {
 int Run::execute() {
   if (int status = prepare(); status != 0) return status;
   StopSignals signals;
+  const std::terminate_handler previous = std::set_terminate(killAgentsAndAbort);
+  struct RestoreTerminate {
+    std::terminate_handler handler;
+    ~RestoreTerminate() { std::set_terminate(handler); }
+  } restore{previous};
   wall_start_ = Clock::now();
   epoch_ = wall_start_;
   std::vector<std::string> robots;
@@ -399,12 +428,17 @@ int Run::execute() {
   }
   out_ << fmt::format("canopy sim: {} robots, speed {}, report in {}\n", robots.size(), o_.speed,
                       o_.report_dir);
+  // The robots start together (discovery is most of an agent's start-up), then the planner.
+  std::vector<Host*> robot_hosts;
   bool started = true;
   for (Host& h : hosts_) {
-    if (!h.planner) started = started && startHost(h, true);
+    if (h.planner) continue;
+    started = started && startHost(h);
+    robot_hosts.push_back(&h);
   }
-  if (started) started = startHost(hosts_.back(), true);
-  std::string reason = started ? "" : "error";
+  started =
+      started && waitReady(robot_hosts) && startHost(hosts_.back()) && waitReady({&hosts_.back()});
+  std::string reason = !started ? (g_stop_signal.load() != 0 ? "interrupted" : "error") : "";
   ProgressView view(out_, o_.terminal, o_.laps);
   auto last_draw = Clock::now() - std::chrono::seconds(1);
   while (reason.empty()) {

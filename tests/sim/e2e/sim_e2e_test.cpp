@@ -11,6 +11,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -37,9 +38,11 @@ struct SimRun {
   std::string output;
 };
 
-/// Runs `canopy sim PROGRAM --report DIR ARGS...`, killing it after `timeout`.
+/// Runs `canopy sim PROGRAM --report DIR ARGS...`, interrupting it (SIGINT, as Ctrl-C) once
+/// `interrupt_when(report)` holds, or after `timeout`.
 SimRun runSim(const std::string& name, std::vector<std::string> args,
-              std::chrono::seconds timeout = std::chrono::seconds(150)) {
+              std::chrono::seconds timeout = std::chrono::seconds(150),
+              const std::function<bool(const fs::path&)>& interrupt_when = {}) {
   SimRun run;
   run.report =
       fs::temp_directory_path() / ("canopy-sim-e2e-" + name + "-" + std::to_string(::getpid()));
@@ -66,7 +69,12 @@ SimRun runSim(const std::string& name, std::vector<std::string> args,
   if (error != 0) return run;
   const auto deadline = std::chrono::steady_clock::now() + timeout;
   int wstatus = 0;
+  bool interrupted = false;
   while (::waitpid(pid, &wstatus, WNOHANG) == 0) {
+    if (!interrupted && interrupt_when && interrupt_when(run.report)) {
+      ::kill(pid, SIGINT);
+      interrupted = true;
+    }
     if (std::chrono::steady_clock::now() > deadline) {
       ::kill(pid, SIGINT);  // a clean stop still writes the report
       ::waitpid(pid, &wstatus, 0);
@@ -240,3 +248,20 @@ TEST(SimPatrol, ARobotPoweredOffFailsItsClientWithinTheLeaseAndRejoinsWhenBack) 
 }
 
 }  // namespace
+
+TEST(SimPatrol, CtrlCStopsEveryAgentCleanlyAndStillWritesTheReport) {
+  // No --laps or --duration: only the interrupt ends it, sent once the planner is ready.
+  const auto planner_running = [](const fs::path& report) {
+    std::error_code error;
+    return fs::file_size(report / "logs" / "tpu.stdout", error) > 0 && !error;
+  };
+  const SimRun run =
+      runSim("interrupt", {"--domain", "184"}, std::chrono::seconds(120), planner_running);
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  EXPECT_EQ(s["stop_reason"], "interrupted");
+  ASSERT_EQ(s["processes"].size(), 4u);
+  expectCleanStop(s);
+  EXPECT_TRUE(fs::exists(run.report / "trajectories.svg"));
+}

@@ -74,4 +74,9 @@ class AgentProcess {
   std::optional<ExitStatus> last_exit_;
 };
 
+/// SIGKILLs the process group of every agent still running in this process. Async-signal-safe:
+/// for a std::terminate or fatal-signal handler, so a launcher that dies does not leave its
+/// agents running (they are in their own process groups and would not notice).
+void killAllAgents() noexcept;
+
 }  // namespace canopy::sim_launcher
