@@ -23,3 +23,10 @@ foreach(case_file IN LISTS conformance_programs)
   add_test(NAME conformance.task.${case_name} COMMAND canopy_conformance ${case_file})
   set_tests_properties(conformance.task.${case_name} PROPERTIES LABELS conformance)
 endforeach()
+
+# The same programs through the command line: `canopy check --nodes` with the manifest.
+add_test(NAME conformance.task.canopy_check
+  COMMAND sh -c "\"$1\" --write-manifest \"$3/scripted_nodes.json\" && for f in \"$4\"/*.task; do \"$2\" check --nodes \"$3/scripted_nodes.json\" \"$f\" || exit 1; done"
+          sh $<TARGET_FILE:canopy_conformance> $<TARGET_FILE:canopy> ${CMAKE_CURRENT_BINARY_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/cases)
+set_tests_properties(conformance.task.canopy_check PROPERTIES LABELS conformance)

@@ -19,6 +19,8 @@
 //
 // Usage: canopy_conformance [--update] CASE.tree|CASE.task...   (--update rewrites the traces;
 //        never in CI)
+//        canopy_conformance --write-manifest FILE   the scripted nodes' manifest, for
+//        `canopy check --nodes FILE CASE.task`
 
 #include <fmt/format.h>
 #include <unistd.h>
@@ -326,6 +328,10 @@ int main(int argc, char** argv) {
     const std::string arg = argv[i];
     if (arg == "--update") {
       update = true;
+    } else if (arg == "--write-manifest" && i + 1 < argc) {
+      // The scripted nodes' manifest, for `canopy check --nodes FILE CASE.task`.
+      std::ofstream(argv[++i]) << rt::testing::scriptedNodesManifest();
+      return 0;
     } else if (arg.ends_with(".tree") || arg.ends_with(".task")) {
       cases.push_back(arg);
     } else {
