@@ -1271,10 +1271,12 @@ class HostExporter {
     Element e{"CanopyActionServer", {}, {}, {}};
     topics(e, c);
     e.set("client", program_.hosts.at(c.client).name);
+    // fmt::format rather than "{" + s + "}": GCC 12 at -O3 reports a false -Wrestrict on the
+    // inlined string concatenation.
     for (const split::Field& f : c.command)
-      e.set("c_" + f.name, "{" + channelEntry(inner, f.name) + "}");
+      e.set(fmt::format("c_{}", f.name), fmt::format("{{{}}}", channelEntry(inner, f.name)));
     for (const split::Field& f : c.state)
-      e.set("x_" + f.name, "{" + channelEntry(inner, f.name) + "}");
+      e.set(fmt::format("x_{}", f.name), fmt::format("{{{}}}", channelEntry(inner, f.name)));
     useModel("CanopyActionServer",
              {"Decorator",
               "canopy: runs its child for each command received and publishes its status and "
