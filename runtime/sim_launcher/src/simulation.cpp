@@ -341,9 +341,13 @@ void Run::stopAll() {
     for (Host& h : hosts_) {
       if (h.planner == planner && h.process && h.process->running()) h.process->signal(SIGINT);
     }
+    // One deadline for the group: agents that hang do not add up their timeouts.
+    const auto deadline = Clock::now() + std::chrono::seconds(10);
     for (Host& h : hosts_) {
       if (h.planner != planner || !h.process || !h.process->running()) continue;
-      if (!h.process->wait(std::chrono::seconds(10))) {
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      if (!h.process->wait(std::max(left, std::chrono::milliseconds(0)))) {
         out_ << fmt::format("canopy: warning: `{}` did not stop on SIGINT; killed\n", h.name);
         h.process->kill();
       }
