@@ -104,8 +104,6 @@ struct Presence::Impl final : fdds::DataReaderListener {
     std::unique_lock lock(heartbeat_mutex);
     while (!heartbeat_stop.wait_for(lock, lease / 4, [&] { return stopping; })) {
       writer->write(&sample);
-      // Also take what the listener may not have been told about.
-      on_data_available(reader);
       expire();
     }
   }
@@ -126,17 +124,23 @@ struct Presence::Impl final : fdds::DataReaderListener {
   }
 
   void on_data_available(fdds::DataReader* r) override {
-    std::vector<PresenceEvent> events;
-    canopy_wire::PresenceSample arrived;
+    // Take first, then lock: Fast DDS holds the reader's own lock while it calls listeners.
+    std::vector<std::pair<fdds::InstanceHandle_t, canopy_wire::PresenceSample>> arrived;
+    canopy_wire::PresenceSample sample_in;
     fdds::SampleInfo info;
+    while (r->take_next_sample(&sample_in, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data && sample_in.instance() != self_instance) {
+        arrived.emplace_back(info.publication_handle, sample_in);
+      }
+    }
+    std::vector<PresenceEvent> events;
     {
       std::lock_guard lock(mutex);
-      while (r->take_next_sample(&arrived, &info) == ReturnCode_t::RETCODE_OK) {
-        if (!info.valid_data || arrived.instance() == self_instance) continue;
-        Peer& peer = peers[info.publication_handle];
+      for (const auto& [handle, s] : arrived) {
+        Peer& peer = peers[handle];
         peer.heard = std::chrono::steady_clock::now();
         if (peer.alive) continue;
-        peer.info = fromWire(arrived);
+        peer.info = fromWire(s);
         peer.alive = true;
         events.push_back({PresenceEvent::Kind::Joined, peer.info});
       }
