@@ -93,11 +93,16 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
   ch.stateTopic = prefix + "/state";
   ch.statusTopic = prefix + "/status";
 
-  // A call's arguments are evaluated by the client and travel as its ports.
+  // A call's arguments are evaluated by the client and travel as its ports. An output
+  // parameter is the caller's variable (unsplit it aliases it), so its current value travels
+  // in the command too: the server's slot starts as the caller's value, and a run that reads
+  // it first, or never writes it, sees and copies back that value, not a stale one.
   if (isCall(cut)) {
     for (const PortBinding& a : cut.args) {
       if (!a.value || a.type.kind == TypeKind::Robot || a.type.kind == TypeKind::Opaque) continue;
-      addField(a.output ? ch.state : ch.command, Field{a.port, a.type, a.value, cut.instance});
+      Field f{a.port, a.type, a.value, cut.instance};
+      if (a.output) addField(ch.state, f);
+      addField(ch.command, std::move(f));
     }
   }
   std::set<uint32_t> inside;
