@@ -277,8 +277,8 @@ void drive(const fs::path& dir, int robots, std::chrono::seconds window) {
   const double ideal = robots * seconds / 0.5;
   fmt::print(
       "N={:3}: robots up in {:.1f} s; over {:.0f} s: {} jobs ({:.0f}% of back-to-back), reaction "
-      "gap median {:.0f} ms p95 {:.0f} ms max {:.0f} ms; planner CPU {:.0f}% of a core, fleet "
-      "{:.0f}% of the 2 cores\n",
+      "gap median {:.0f} ms p95 {:.0f} ms max {:.0f} ms; planner CPU {:.1f}% of a core, fleet "
+      "{:.1f}% of the 2 cores\n",
       robots, ready_s, seconds, jobs, 100.0 * jobs / ideal, percentile(gaps, 0.5),
       percentile(gaps, 0.95), gaps.empty() ? 0 : *std::max_element(gaps.begin(), gaps.end()),
       100 * planner_cpu / seconds, 100 * fleet_cpu / seconds / 2);
