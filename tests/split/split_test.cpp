@@ -202,8 +202,8 @@ tree main() {
   ASSERT_TRUE(c->split);
   const auto& ch = c->split->channels;
   ASSERT_EQ(ch.size(), 1u);
-  // The output is the caller's variable: its current value goes with the goal, so a Measure
-  // that fails before writing it gives back the caller's value, not a stale one.
+  // `range` may be written by the moved sequence: its current value goes with the goal, so a
+  // run that fails before writing it gives back the caller's value, not a stale one.
   ASSERT_EQ(ch[0].command.size(), 2u);
   EXPECT_EQ(ch[0].command[0].name, "target");
   EXPECT_EQ(ch[0].command[1].name, "range");

@@ -123,8 +123,11 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
     // SplitChecks (E0402) made sure an opaque variable is used on one host only: it lives on
     // the server, whichever scope declares it, and never travels.
     if (a.var.symbol->type.kind == TypeKind::Opaque) continue;
+    // A variable S may write comes back in the state whether or not this run wrote it, so
+    // its current value travels in the command too: an unwritten one comes back unchanged.
     Field f{a.var.symbol->name, a.var.symbol->type, a.at, a.var.instance};
-    addField(a.write ? ch.state : ch.command, std::move(f));
+    if (a.write) addField(ch.state, f);
+    addField(ch.command, std::move(f));
   }
   return ch;
 }
