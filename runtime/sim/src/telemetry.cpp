@@ -2,6 +2,7 @@
 
 #include "canopy/sim/telemetry.h"
 
+#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fmt/format.h>
 
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -13,6 +14,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <memory>
 #include <mutex>
 #include <stdexcept>
 
@@ -43,6 +45,11 @@ struct Participant {
     // A missed first announcement is otherwise repaired only by the 3 s periodic one.
     discovery.initial_announcements.count = 10;
     discovery.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 20'000'000);
+    // UDP only, like the action channels: Fast DDS's shared-memory transport aborts the process
+    // ("Interprocess mutex timeout") when dozens of agents overload the machine.
+    qos.transport().use_builtin_transports = false;
+    qos.transport().user_transports.push_back(
+        std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
     participant =
         fdds::DomainParticipantFactory::get_instance()->create_participant(options.domain_id, qos);
     if (!participant) throw std::runtime_error("Fast DDS refused to create a participant");
