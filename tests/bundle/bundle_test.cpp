@@ -439,6 +439,39 @@ tree main() {
   EXPECT_EQ(readTree(c.bundle.files.at("hosts/tpu.tree")).blackboard.find("plan"), -1);
 }
 
+TEST(Bundle, AnInputParameterIsTheArgumentsValueAtTheCall) {
+  const fs::path dir = tempDir("input_copy");
+  fs::create_directories(dir);
+  std::ofstream(dir / "p.task") << R"(fleet { planner tpu; }
+var v: int = 1;
+var seen: int = 0;
+tree T(a: int, out b: int) {
+  b = a + 10;
+  seen = a;
+}
+tree main() { T(a = v, b -> v); }
+)";
+  Compiled c = compile(dir / "p.task");
+  ASSERT_TRUE(c.bundle.problems.empty())
+      << backend::describeProblems(c.bundle, c.compilation->sources());
+  const TreeSpec spec = readTree(c.bundle.files.at("hosts/tpu.tree"));
+  NodeRegistry registry;
+  MockClock clock;
+  TreeOptions o;
+  o.registry = &registry;
+  o.clock = &clock;
+  Tree tree(spec, o);
+  for (int k = 0; k < 10 && tree.status() != NodeStatus::Success; ++k) tree.tickOnce();
+  ASSERT_EQ(tree.status(), NodeStatus::Success);
+  auto value = [&](const char* name) {
+    const std::int32_t slot = spec.blackboard.find(name);
+    EXPECT_GE(slot, 0) << name;
+    return *tree.blackboard().value(slot).get<std::int64_t>();
+  };
+  EXPECT_EQ(value("v"), 11);
+  EXPECT_EQ(value("seen"), 1) << "`a` is v's value at the call, not v after `b = a + 10`";
+}
+
 TEST(Bundle, Sha256AcceleratedAndPortableAgreeOnEveryLength) {
   std::string data;
   std::uint32_t x = 12345;

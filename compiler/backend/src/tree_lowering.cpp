@@ -494,8 +494,13 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
       paramValues_[key] = {a.value, n.instance};
       continue;
     }
-    if (std::int32_t slot = directSlot(*a.value, a.type, n.instance); slot >= 0) {
-      paramSlots_[key] = slot;
+    // An output parameter is the caller's variable. An input is its value at the call
+    // (docs/language.md), so a scalar input bound to a variable is copied on entry: the body
+    // does not see its own writes to that variable through the input, as it cannot when the
+    // call is split and the input travels in the command. An array input is shared.
+    const std::int32_t direct = directSlot(*a.value, a.type, n.instance);
+    if (direct >= 0 && (a.output || !scalar(a.type))) {
+      paramSlots_[key] = direct;
       continue;
     }
     if (a.output || !scalar(a.type)) {
