@@ -472,6 +472,93 @@ tree main() { T(a = v, b -> v); }
   EXPECT_EQ(value("seen"), 1) << "`a` is v's value at the call, not v after `b = a + 10`";
 }
 
+TEST(Bundle, OneGoalFailingOnARobotDoesNotHaltItsOtherGoal) {
+  const fs::path dir = tempDir("shared_robot");
+  fs::create_directories(dir);
+  std::ofstream(dir / "p.task") << R"(fleet {
+  planner tpu;
+  robot type Turtle { recovery = Recover; }
+  robot r1: Turtle;
+}
+tree Recover() on robot { AlwaysSuccess(); }
+action Work() on robot;
+tree Bad() on robot {
+  Work();  // RUNNING for a tick: Long's goal has arrived when Bad fails
+  AlwaysFailure();
+}
+tree Long() on robot { keep_running { AlwaysSuccess(); } }
+var started: int = 0;
+tree main() {
+  parallel all(max_failures = 2) {
+    sequence {
+      started = 1;  // keeps the parallel on the planner
+      r1.Bad();
+    }
+    r1.Long();
+  }
+}
+)";
+  Compiled c = compile(dir / "p.task");
+  ASSERT_TRUE(c.bundle.problems.empty())
+      << backend::describeProblems(c.bundle, c.compilation->sources());
+  ASSERT_EQ(backend::writeBundle(c.bundle, (dir / "b").string()), "");
+  NodeRegistry registry;
+  MockClock clock;
+  InProcessFleet fleet;
+  ChannelDirectory plannerChannels, robotChannels;
+  LoadedBundle tpu = loadBundle(dir / "b", "tpu");
+  LoadedBundle r1 = loadBundle(dir / "b", "r1");
+  for (const ChannelSpec& ch : tpu.tree.channels)
+    plannerChannels.addClient(ch.name, fleet.channel(ch.name).client());
+  for (const ChannelSpec& ch : r1.tree.channels)
+    robotChannels.addServer(ch.name, fleet.channel(ch.name).server());
+  TreeOptions po;
+  po.registry = &registry;
+  po.clock = &clock;
+  po.channels = &plannerChannels;
+  Tree planner(tpu.tree, po);
+  TreeOptions ro;
+  ro.registry = &registry;
+  ro.clock = &clock;
+  ro.channels = &robotChannels;
+  registerDoubles(*c.compilation->program(), r1.tree, registry);
+  Tree robot(r1.tree, ro);
+  struct Halts final : ExecutionObserver {
+    std::vector<std::uint32_t> nodes;
+    void onTicked(std::uint32_t, NodeStatus) override {}
+    void onHalted(std::uint32_t node) override { nodes.push_back(node); }
+  } halts;
+  robot.setObserver(&halts);
+  std::int32_t longServer = -1;
+  for (std::size_t i = 0; i < r1.tree.nodes.size(); ++i) {
+    const NodeSpec& n = r1.tree.nodes[i];
+    if (n.kind == NodeKind::ServerRoot && n.name == "long") longServer = static_cast<int>(i);
+  }
+  ASSERT_GE(longServer, 0);
+  const std::int32_t bad = planner.find("ParallelAll/Sequence");
+  const std::int32_t longClient = planner.find("ParallelAll/long");
+  ASSERT_GE(bad, 0);
+  ASSERT_GE(longClient, 0);
+  bool badFailed = false;
+  for (int k = 0; k < 20; ++k) {
+    planner.tickOnce();
+    badFailed = badFailed || planner.status(static_cast<std::uint32_t>(bad)) == NodeStatus::Failure;
+    robot.tickOnce();
+  }
+  EXPECT_TRUE(badFailed) << "Bad's failure reached the planner";
+  EXPECT_EQ(planner.status(static_cast<std::uint32_t>(bad)), NodeStatus::Failure);
+  EXPECT_EQ(planner.status(), NodeStatus::Running);
+  EXPECT_EQ(planner.status(static_cast<std::uint32_t>(longClient)), NodeStatus::Running);
+  // Long's goal is still being served: its server runs its body, never halted.
+  const auto server = static_cast<std::uint32_t>(longServer);
+  EXPECT_EQ(robot.status(server + 1), NodeStatus::Running) << "Long's body";
+  for (std::uint32_t node : halts.nodes) {
+    EXPECT_FALSE(node >= server && node < r1.tree.nodes[server].end)
+        << "Long's server was halted at " << r1.tree.nodes[node].name;
+  }
+  EXPECT_EQ(robot.status(), NodeStatus::Running);
+}
+
 TEST(Bundle, Sha256AcceleratedAndPortableAgreeOnEveryLength) {
   std::string data;
   std::uint32_t x = 12345;

@@ -280,27 +280,57 @@ void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
       return lowerClient(n, siblings);
     case split::NodeKind::ActionServer:
       return lowerServer(n, siblings);
-    case split::NodeKind::ServerSet: {
-      // A server returns its goal's result for one tick, then waits again
-      // (RUNNING). KeepRunningUntilFailure turns a success back into serving,
-      // and the first failed goal fails the Parallel, halting the others, so
-      // the robot's recovery runs as it does for a single server (eq. 3).
-      const std::uint32_t i = open(NodeKind::Parallel, "servers", siblings, n.doc);
-      spec_.nodes[i].count = -1;
-      spec_.nodes[i].count2 = 1;
-      std::set<std::string> servers;
-      for (const split::NodePtr& c : n.children) {
-        const std::uint32_t keep = open(NodeKind::KeepRunningUntilFailure, "serve", servers, {});
-        std::set<std::string> inner;
-        lower(*c, inner);
-        close(keep);
-      }
-      return close(i);
-    }
+    case split::NodeKind::ServerSet:
+      return lowerServerSet(n, nullptr, siblings);
   }
 }
 
+// A robot's servers are independent: one goal's failure must not halt another's. Each server
+// is `KeepRunningUntilFailure(ForceSuccess(server))` under a Parallel that therefore never
+// ends: a server returns its goal's result for one tick, then waits again (RUNNING). The
+// robot's `Fallback(ServerSet, R)` (eq. 3) is lowered per server as eq. 5 has it,
+// `Fallback(server_j, R_j)`: a failed goal runs an instance of R of its own, while the other
+// servers go on; its server takes its next goal when that recovery has ended.
+void TreeLowering::lowerServerSet(const Node& n, const Node* recovery,
+                                  std::set<std::string>& siblings) {
+  if (recovery) {
+    split::forEachNode(*recovery, [&](const Node& r) {
+      if (r.kind == split::NodeKind::ActionClient || r.kind == split::NodeKind::ActionServer)
+        unsupported(recovery->range,
+                    "a recovery tree that uses another host, on a robot "
+                    "serving several channels");
+    });
+  }
+  const std::uint32_t i = open(NodeKind::Parallel, "servers", siblings, n.doc);
+  spec_.nodes[i].count = -1;
+  spec_.nodes[i].count2 = 1;
+  std::set<std::string> servers;
+  for (const split::NodePtr& c : n.children) {
+    const std::uint32_t keep = open(NodeKind::KeepRunningUntilFailure, "serve", servers, {});
+    std::set<std::string> one;
+    const std::uint32_t force = open(NodeKind::ForceSuccess, "ForceSuccess", one, {});
+    std::set<std::string> inner;
+    if (recovery) {
+      const std::uint32_t fallback = open(NodeKind::Fallback, "Fallback", inner, {});
+      std::set<std::string> pair;
+      lower(*c, pair);
+      lower(*recovery, pair);
+      close(fallback);
+    } else {
+      lower(*c, inner);
+    }
+    close(force);
+    close(keep);
+  }
+  close(i);
+}
+
 void TreeLowering::lowerComposite(const Node& n, std::set<std::string>& siblings) {
+  // SplitPass makes a robot with several servers and a recovery `Fallback(ServerSet, R)`.
+  if (n.composite == ast::CompositeKind::Fallback && n.children.size() == 2 &&
+      n.children[0]->kind == split::NodeKind::ServerSet) {
+    return lowerServerSet(*n.children[0], n.children[1].get(), siblings);
+  }
   NodeKind kind = NodeKind::Sequence;
   switch (n.composite) {
     case ast::CompositeKind::Sequence:

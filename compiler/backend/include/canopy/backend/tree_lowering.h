@@ -52,6 +52,8 @@ class TreeLowering final : NameResolver {
   void lowerSubtree(const split::Node& n, std::set<std::string>& siblings);
   void lowerClient(const split::Node& n, std::set<std::string>& siblings);
   void lowerServer(const split::Node& n, std::set<std::string>& siblings);
+  void lowerServerSet(const split::Node& n, const split::Node* recovery,
+                      std::set<std::string>& siblings);
   void leafScript(runtime::NodeKind kind, std::string base, runtime::Expression e,
                   std::set<std::string>& siblings, const std::string& doc);
 
