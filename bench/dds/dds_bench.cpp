@@ -13,6 +13,7 @@
 // 2. action: N goals through DdsActionClient/DdsActionServer, from send() to the SUCCEEDED
 //    reply; both sides are driven by the endpoints' wake callbacks (a WakeSignal, as the tick
 //    loop is), then poll().
+//    Raw and action round trips alternate one by one, so that both see the same load.
 // 3. traffic: the endpoints' sent() counters per action, and per second while idle and while a
 //    goal stays RUNNING; plus the UDP datagrams the network namespace sent meanwhile.
 
@@ -71,7 +72,7 @@ const std::string kPingTopic = "canopy_bench_ping";
 const std::string kPongTopic = "canopy_bench_pong";
 const runtime::Pose2D kTarget{1.5, -2.25, 0.5};
 constexpr auto kMatchTimeout = 15s;
-constexpr auto kReplyTimeout = 2s;
+constexpr auto kReplyTimeout = 5s;  // a lost datagram waits for the next heartbeat (3 s)
 
 // ---------------------------------------------------------------------------------------------
 // Raw Fast DDS: the same participant settings and endpoint QoS as runtime/dds/src.
@@ -191,19 +192,21 @@ class RawLink final : public fdds::DataReaderListener {
   std::uint64_t last_ = ~std::uint64_t{0};
 };
 
-cdds::ParticipantOptions canopyOptions(std::uint32_t domain, const char* name) {
+cdds::ParticipantOptions canopyOptions(std::uint32_t domain, const char* name,
+                                       long coalescing_us = 2000) {
   cdds::ParticipantOptions o;
   o.domain_id = domain;
   o.name = name;
+  o.status_coalescing = std::chrono::microseconds(coalescing_us);
   return o;
 }
 
 // ---------------------------------------------------------------------------------------------
 // The peer process.
 
-int runPeer(std::uint32_t domain) {
+int runPeer(std::uint32_t domain, long coalescing_us) {
   auto raw = std::make_unique<RawLink>(domain, kPongTopic, kPingTopic, /*echo=*/true);
-  cdds::DdsParticipant participant(canopyOptions(domain, "canopy_dds_bench_peer"));
+  cdds::DdsParticipant participant(canopyOptions(domain, "canopy_dds_bench_peer", coalescing_us));
   std::mutex act_mutex;  // guards act and retired
   auto act = participant.makeServer(kActChannel);
   cdds::TrafficCounters retired;
@@ -277,7 +280,7 @@ int runPeer(std::uint32_t domain) {
 
 class Peer {
  public:
-  explicit Peer(std::uint32_t domain) {
+  Peer(std::uint32_t domain, long coalescing_us) {
     int to_child[2], from_child[2];
     if (pipe(to_child) != 0 || pipe(from_child) != 0) throw std::runtime_error("pipe failed");
     pid_ = fork();
@@ -287,9 +290,10 @@ class Peer {
       dup2(from_child[1], STDOUT_FILENO);
       for (int fd : {to_child[0], to_child[1], from_child[0], from_child[1]}) close(fd);
       std::string d = std::to_string(domain);
+      std::string c = std::to_string(coalescing_us);
       char self[] = "canopy_dds_bench";
       char mode[] = "peer";
-      char* argv[] = {self, mode, d.data(), nullptr};
+      char* argv[] = {self, mode, d.data(), c.data(), nullptr};
       execv("/proc/self/exe", argv);
       _exit(127);
     }
@@ -439,30 +443,19 @@ struct Options {
   /// docs/performance.md). 0: one pair for the whole run.
   int goals_per_pair = 0;
   double seconds = 2.0;
+  /// The peer's ParticipantOptions::status_coalescing, µs (0: every status written at once).
+  long coalescing_us = 2000;
 };
 
 int runBench(const Options& o) {
   const auto start = Clock::now();
-  Peer peer(o.domain);
+  Peer peer(o.domain, o.coalescing_us);
 
   // 1. Raw ping-pong.
   auto raw = std::make_unique<RawLink>(o.domain, kPingTopic, kPongTopic, /*echo=*/false);
   peer.expect("ready", kMatchTimeout);
   if (!raw->waitMatched(kMatchTimeout)) throw std::runtime_error("raw: peer never matched");
   const std::uint32_t raw_bytes = raw->payloadBytes();
-  std::vector<double> raw_us;
-  raw_us.reserve(static_cast<std::size_t>(o.n));
-  for (int i = 0; i < o.warmup + o.n; ++i) {
-    const auto t0 = Clock::now();
-    if (!raw->roundTrip(static_cast<std::uint64_t>(i))) {
-      throw std::runtime_error(fmt::format("raw: round trip {} timed out", i));
-    }
-    if (i >= o.warmup) raw_us.push_back(microseconds(Clock::now() - t0));
-  }
-  raw.reset();
-  peer.send("raw_done");
-  peer.expect("raw_done", 5s);
-
   // 2. Action round trip.
   cdds::DdsParticipant participant(canopyOptions(o.domain, "canopy_dds_bench"));
   auto act = participant.makeClient(kActChannel);
@@ -473,6 +466,19 @@ int runBench(const Options& o) {
   if (!act->waitForServer(kMatchTimeout) || !hold->waitForServer(kMatchTimeout)) {
     throw std::runtime_error("action: server never matched");
   }
+  // Raw and action round trips alternate (which one goes first alternates too), so that both
+  // see the same machine load: on a shared 2-core machine the load drifts within seconds.
+  std::vector<double> raw_us;
+  raw_us.reserve(static_cast<std::size_t>(o.n));
+  std::uint64_t raw_seq = 0;
+  auto rawRoundTrip = [&](bool keep) {
+    const auto t0 = Clock::now();
+    if (!raw->roundTrip(raw_seq)) {
+      throw std::runtime_error(fmt::format("raw: round trip {} timed out", raw_seq));
+    }
+    ++raw_seq;
+    if (keep) raw_us.push_back(microseconds(Clock::now() - t0));
+  };
   std::vector<double> act_us;
   act_us.reserve(static_cast<std::size_t>(o.n));
   std::vector<double> act_later_us;  // without the first goal of each endpoint pair
@@ -504,17 +510,23 @@ int runBench(const Options& o) {
       seen = {};
       wake.consume();
     }
+    if (i % 2 == 0) rawRoundTrip(i >= o.warmup);
     const auto t0 = Clock::now();
     act->send({id, runtime::GoalMessageKind::Goal, {runtime::Value(kTarget)}});
     awaitReply(*act, wake, id, runtime::ReplyKind::Succeeded, seen);
+    const auto took = Clock::now() - t0;
+    if (i % 2 == 1) rawRoundTrip(i >= o.warmup);
     if (i < o.warmup) continue;
-    act_us.push_back(microseconds(Clock::now() - t0));
+    act_us.push_back(microseconds(took));
     if (o.goals_per_pair <= 0 || i % o.goals_per_pair != 0) act_later_us.push_back(act_us.back());
   }
   auto client1 = act->sent();
   client1.messages += retired.messages;
   client1.bytes += retired.bytes;
   const auto server1 = peer.counters();
+  raw.reset();
+  peer.send("raw_done");
+  peer.expect("raw_done", 5s);
 
   // 3. Traffic per second, idle and with a goal RUNNING that does not finish.
   auto window = [&](cdds::TrafficCounters& client_msgs, Peer::ServerCounters& server_msgs,
@@ -577,7 +589,9 @@ int runBench(const Options& o) {
   fmt::print("| {:<27} | {:>5.2f}× | {:>5.2f}× | {:>5.2f}× |        |         | {:>5.2f}× |\n\n",
              "ratio action / raw", a.median / r.median, a.p90 / r.p90, a.p99 / r.p99,
              a.mean / r.mean);
-  fmt::print("(a new client/server pair every {} goals; 0: never)\n", o.goals_per_pair);
+  fmt::print(
+      "(a new client/server pair every {} goals, 0: never; server status coalescing {} µs)\n",
+      o.goals_per_pair, o.coalescing_us);
   fmt::print("per action: client {:.2f} messages / {:.1f} B, server {:.2f} messages / {:.1f} B\n",
              client_msgs, client_bytes, server_msgs, server_bytes);
   fmt::print("            total {:.2f} messages / {:.1f} B (payload, without RTPS headers)\n",
@@ -604,8 +618,8 @@ int runBench(const Options& o) {
 
 int main(int argc, char** argv) {
   try {
-    if (argc == 3 && std::string(argv[1]) == "peer") {
-      return runPeer(static_cast<std::uint32_t>(std::stoul(argv[2])));
+    if (argc == 4 && std::string(argv[1]) == "peer") {
+      return runPeer(static_cast<std::uint32_t>(std::stoul(argv[2])), std::stol(argv[3]));
     }
     Options o;
     for (int i = 1; i + 1 < argc; i += 2) {
@@ -621,6 +635,8 @@ int main(int argc, char** argv) {
         o.goals_per_pair = std::stoi(value);
       } else if (flag == "--seconds") {
         o.seconds = std::stod(value);
+      } else if (flag == "--coalesce-us") {
+        o.coalescing_us = std::stol(value);
       } else {
         throw std::invalid_argument("unknown flag " + flag);
       }
@@ -633,7 +649,7 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "canopy_dds_bench: {}\n", e.what());
     fmt::print(stderr,
                "usage: canopy_dds_bench [--domain D] [--n N] [--warmup W] [--seconds S]"
-               " [--goals-per-pair K]\n");
+               " [--goals-per-pair K] [--coalesce-us US]\n");
     return 1;
   }
 }

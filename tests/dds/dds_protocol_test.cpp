@@ -126,8 +126,13 @@ TEST(DdsProtocol, AChannelServesManyGoalsInARow) {
   ASSERT_TRUE(c.endpoint->waitForServer(kMatch));
   for (std::uint64_t goal = 1; goal <= 40; ++goal) {
     c.start(goal);
-    ASSERT_TRUE(endsWith(c.until(goal, ReplyKind::Succeeded), ReplyKind::Succeeded))
-        << "goal " << goal;
+    const auto seen = c.until(goal, ReplyKind::Succeeded);
+    if (!endsWith(seen, ReplyKind::Succeeded)) {
+      peer.sawLine("", 100ms);  // collect what the robot printed
+      std::string robot;
+      for (const auto& l : peer.lines()) robot += l + "\n";
+      FAIL() << "goal " << goal << ": " << seen.size() << " replies; the robot printed:\n" << robot;
+    }
   }
 }
 
@@ -402,6 +407,31 @@ TEST(DdsProtocol, AClientDropsStatusesOfAnotherBundle) {
   c.start(1);
   ASSERT_TRUE(peer.waitForLine("start 1", 5s)) << "a server without contract checks nothing";
   EXPECT_FALSE(c.next(1, 1s));
+}
+
+// Discovery server (docs/protocol.md): a local `fastdds discovery` server on its own loopback
+// port; a robot and a planner process that know only its address do an action round trip. Without
+// a server at that address they never meet: they do not fall back to multicast.
+TEST(DdsProtocol, AgentsThatKnowOnlyADiscoveryServerMeetThroughIt) {
+#ifndef CANOPY_FAST_DISCOVERY_SERVER
+  GTEST_SKIP() << "fast-discovery-server (Debian's fastdds-tools) is not installed";
+#else
+  const std::vector<std::string> env{"CANOPY_DDS_DISCOVERY_SERVER=127.0.0.1:21117"};
+  {
+    PeerProcess lonely(CANOPY_DDS_PEER, {"planner", "117", kChannel, "3", "4"}, env);
+    auto robot = PeerProcess(CANOPY_DDS_PEER, {"server", "117", kChannel, "RS"}, env);
+    ASSERT_TRUE(robot.waitForLine("ready", kMatch));
+    EXPECT_FALSE(lonely.waitForLine("ready", 3s)) << "they met without the discovery server";
+  }
+  PeerProcess discovery(CANOPY_FAST_DISCOVERY_SERVER, {"-i", "0", "-l", "127.0.0.1", "-p", "21117"});
+  ASSERT_TRUE(discovery.sawLineContaining("Server is running", kMatch));
+  PeerProcess robot(CANOPY_DDS_PEER, {"server", "117", kChannel, "RS"}, env);
+  ASSERT_TRUE(robot.waitForLine("ready", kMatch));
+  PeerProcess planner(CANOPY_DDS_PEER, {"planner", "117", kChannel, "3", "4"}, env);
+  ASSERT_TRUE(planner.waitForLine("ready", kMatch));
+  EXPECT_TRUE(planner.waitForLine("done success 3 4", 10s));
+  EXPECT_EQ(planner.wait(), 0);
+#endif
 }
 
 TEST(DdsProtocol, MalformedAndUnknownMessagesAreDroppedAndTheServerKeepsRunning) {

@@ -14,6 +14,7 @@
 #include <mutex>
 #include <optional>
 #include <random>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -349,6 +350,19 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
   runtime::ServerGoalFilter filter;
   runtime::ServerResync resync;
   TrafficCounters sent;
+  // Samples held for ParticipantOptions::status_coalescing: the newest non-terminal status and
+  // state of each goal.
+  struct Pending {
+    std::uint64_t goal_id = 0;
+    std::optional<std::uint8_t> status;
+    std::optional<std::vector<runtime::Value>> state;
+  };
+  std::vector<Pending> pending;
+
+  std::chrono::steady_clock::time_point flush_at;
+  std::condition_variable flush_cv;
+  bool stopping = false;
+  std::thread flusher;  // writes `pending` when its window ends
 
   void on_data_available(fdds::DataReader* reader) override {
     canopy_wire::CommandSample sample;
@@ -403,10 +417,17 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
   };
   /// Writes the status and the state of one reply where they changed; `mutex` held.
   void write(const ReplyMessage& message);
+  void writeStatus(std::uint64_t goal_id, std::uint8_t status,
+                   const std::vector<runtime::Value>& state);
   void writeState(std::uint64_t goal_id, const std::vector<runtime::Value>& values);
+  Pending& pendingOf(std::uint64_t goal_id);
+  void armFlush();
+  void flushPending();  // `mutex` held
+  void flushLoop();
   Latched& latch(std::uint64_t goal_id);
 
-  std::deque<Latched> latched;  // instances still registered, oldest first
+  std::deque<Latched> latched;   // instances still registered, oldest first
+  std::vector<Latched> retired;  // instances to unregister with the held samples
 };
 
 // Keeps the status and state of the newest kLatchedGoals goals; older instances are unregistered
@@ -417,17 +438,9 @@ DdsActionServer::Impl::Latched& DdsActionServer::Impl::latch(std::uint64_t goal_
   }
   latched.push_back(Latched{goal_id, {}, {}});
   if (latched.size() > kLatchedGoals) {
-    const Latched& oldest = latched.front();
-    if (oldest.status) {
-      canopy_wire::StatusSample old;
-      old.goal_id(oldest.goal_id);
-      status_writer->unregister_instance(&old, fdds::HANDLE_NIL);
-    }
-    if (oldest.state) {
-      canopy_wire::StateSample old;
-      old.goal_id(oldest.goal_id);
-      state_writer->unregister_instance(&old, fdds::HANDLE_NIL);
-    }
+    // Unregistering writes a sample too: done with the held samples, off the result's path.
+    if (retired.empty() && pending.empty()) armFlush();
+    retired.push_back(std::move(latched.front()));
     latched.pop_front();
   }
   return latched.back();
@@ -436,6 +449,12 @@ DdsActionServer::Impl::Latched& DdsActionServer::Impl::latch(std::uint64_t goal_
 DdsActionServer::DdsActionServer(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 
 DdsActionServer::~DdsActionServer() {
+  {
+    std::lock_guard lock(impl_->mutex);
+    impl_->stopping = true;
+  }
+  impl_->flush_cv.notify_all();
+  if (impl_->flusher.joinable()) impl_->flusher.join();
   impl_->participant->publisher->delete_datawriter(impl_->status_writer);
   impl_->participant->publisher->delete_datawriter(impl_->state_writer);
   impl_->participant->subscriber->delete_datareader(impl_->command_reader);
@@ -455,32 +474,94 @@ void DdsActionServer::Impl::writeState(std::uint64_t goal_id,
   }
 }
 
-// A RUNNING already written is not written again: a RUNNING reply with a state is feedback and
-// goes to the state topic only. The state topic gets x_i whenever it differs from what this goal
-// last had there, written after the status, so that a final status (which carries x_i itself)
-// is never delayed by it.
+void DdsActionServer::Impl::writeStatus(std::uint64_t goal_id, std::uint8_t status,
+                                        const std::vector<runtime::Value>& state) {
+  canopy_wire::StatusSample sample;
+  sample.goal_id(goal_id);
+  sample.bundle_digest(contract.bundle_digest);
+  sample.status(status);
+  if (!state.empty()) sample.state(detail::toWire(state));
+  ++sent.messages;
+  sent.bytes += serializedSize(participant->status_type, sample);
+  if (!status_writer->write(&sample)) {
+    runtime::logDroppedMessage(channel,
+                               fmt::format("could not write the status of goal {:#x}", goal_id));
+  }
+}
+
+DdsActionServer::Impl::Pending& DdsActionServer::Impl::pendingOf(std::uint64_t goal_id) {
+  for (Pending& p : pending) {
+    if (p.goal_id == goal_id) return p;
+  }
+  if (pending.empty() && retired.empty()) armFlush();
+  pending.push_back(Pending{goal_id, {}, {}});
+  return pending.back();
+}
+
+void DdsActionServer::Impl::armFlush() {
+  flush_at = std::chrono::steady_clock::now() + participant->coalescing;
+  flush_cv.notify_all();
+}
+
+void DdsActionServer::Impl::flushPending() {
+  for (const Pending& p : pending) {
+    if (p.status) writeStatus(p.goal_id, *p.status, {});
+    if (p.state) writeState(p.goal_id, *p.state);
+  }
+  pending.clear();
+  for (const Latched& old : retired) {
+    if (old.status) {
+      canopy_wire::StatusSample status;
+      status.goal_id(old.goal_id);
+      status_writer->unregister_instance(&status, fdds::HANDLE_NIL);
+    }
+    if (old.state) {
+      canopy_wire::StateSample state;
+      state.goal_id(old.goal_id);
+      state_writer->unregister_instance(&state, fdds::HANDLE_NIL);
+    }
+  }
+  retired.clear();
+}
+
+void DdsActionServer::Impl::flushLoop() {
+  std::unique_lock lock(mutex);
+  while (!stopping) {
+    if (pending.empty() && retired.empty()) {
+      flush_cv.wait(lock);
+    } else if (flush_cv.wait_until(lock, flush_at) == std::cv_status::timeout) {
+      if (std::chrono::steady_clock::now() >= flush_at) flushPending();
+    }
+  }
+  flushPending();
+}
+
+// Each topic is written on change only: a RUNNING already written is not written again (a
+// RUNNING reply with a state is feedback, for the state topic only), and the state topic gets x_i
+// when it differs from what this goal last had there. A final status (the result, with x_i) is
+// written at once and replaces the goal's held status; ACCEPTED, RUNNING and state samples are
+// held for ParticipantOptions::status_coalescing (written at once when it is 0), and only the
+// newest of each per goal is written.
 void DdsActionServer::Impl::write(const ReplyMessage& message) {
   Latched& l = latch(message.goal_id);
   const auto status = static_cast<std::uint8_t>(message.kind);
-  const bool feedback = message.kind == ReplyKind::Running && l.status == status;
-  if (!feedback) {
-    canopy_wire::StatusSample sample;
-    sample.goal_id(message.goal_id);
-    sample.bundle_digest(contract.bundle_digest);
-    sample.status(status);
-    if (isTerminal(message.kind)) sample.state(detail::toWire(message.state));
+  const bool changed = !(message.kind == ReplyKind::Running && l.status == status);
+  if (changed) {
     l.status = status;
-    ++sent.messages;
-    sent.bytes += serializedSize(participant->status_type, sample);
-    if (!status_writer->write(&sample)) {
-      runtime::logDroppedMessage(
-          channel, fmt::format("could not write the status of goal {:#x}", message.goal_id));
+    if (isTerminal(message.kind)) {
+      for (Pending& p : pending) {
+        if (p.goal_id == message.goal_id) p.status.reset();
+      }
+      writeStatus(message.goal_id, status, message.state);
+    } else {
+      pendingOf(message.goal_id).status = status;
     }
   }
   if (!message.state.empty() && l.state != message.state) {
     l.state = message.state;
-    writeState(message.goal_id, message.state);
+    pendingOf(message.goal_id).state = message.state;
   }
+  if (participant->coalescing.count() == 0) flushPending();
 }
 
 void DdsActionServer::send(ReplyMessage message) {
@@ -581,6 +662,7 @@ std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& c
   if (!impl->status_writer || !impl->state_writer || !impl->command_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS server of '{}'", channel));
   }
+  impl->flusher = std::thread([server = impl.get()] { server->flushLoop(); });
   return std::make_unique<DdsActionServer>(std::move(impl));
 }
 

@@ -71,6 +71,7 @@ DdsParticipant::DdsParticipant(ParticipantOptions options)
     throw std::runtime_error(fmt::format("DDS domain id {} is above 232", options_.domain_id));
   }
   impl_->lease = options_.liveliness_lease;
+  impl_->coalescing = options_.status_coalescing;
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   impl_->participant = factory->create_participant(options_.domain_id, participantQos(options_));
   if (!impl_->participant) throw std::runtime_error("Fast DDS refused to create a participant");

@@ -17,6 +17,7 @@ struct DdsParticipant::Impl {
   eprosima::fastdds::dds::TypeSupport status_type;
   eprosima::fastdds::dds::TypeSupport state_type;
   std::chrono::milliseconds lease{1000};
+  std::chrono::microseconds coalescing{2000};
 
   /// The topic `name`, created on first use (a process may hold both ends of one channel).
   eprosima::fastdds::dds::Topic* topic(const std::string& name, const std::string& type);

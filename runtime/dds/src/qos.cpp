@@ -23,6 +23,10 @@ Qos channelQos(Qos q, std::chrono::milliseconds lease) {
   q.history().depth = 1;
   q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
   q.liveliness().lease_duration = toDds(lease);
+  // history_memory_policy stays PREALLOCATED_WITH_REALLOC although it gives each sample a buffer
+  // of the type's maximum serialized size (a large calloc per write for our unbounded sequences;
+  // see docs/performance.md): with Fast DDS 2.9's DYNAMIC_RESERVE or DYNAMIC_REUSABLE modes a
+  // keyed writer stopped delivering right after its first unregister_instance.
   return q;
 }
 

@@ -28,6 +28,11 @@ struct ParticipantOptions {
   std::string discovery_server;
   /// The participant's name, seen by discovery tools.
   std::string name = "canopy";
+  /// How long a server holds an ACCEPTED or RUNNING status and a state sample before writing
+  /// it: what an engine sends within one tick (ACCEPTED, then RUNNING or the result) then costs
+  /// one sample, and a result is the first sample on the wire. A result (SUCCEEDED, FAILED,
+  /// CANCELED, REJECTED) is never held. 0 writes everything at once.
+  std::chrono::microseconds status_coalescing{2000};
 };
 
 /// Client-side options of one channel.
