@@ -5,6 +5,7 @@
 //       on CHANNEL and prints "ready", then "start N" / "halt N" whenever the scripted action is
 //       started or halted (N counts them), until it is killed. With DIGEST the server has the
 //       contract {DIGEST, command (pose), state (pose)}.
+// Both use the discovery server CANOPY_DDS_DISCOVERY_SERVER (ip:port) when it is set.
 //   canopy_dds_peer planner DOMAIN CHANNEL X Y
 //       A planner tree whose root is an ActionClient on CHANNEL with the command Pose2D{X, Y, 0}:
 //       prints "ready" once the server is matched, ticks until the root ends, prints
@@ -29,10 +30,13 @@ namespace {
 using namespace canopy;
 using namespace std::chrono_literals;
 
+// CANOPY_DDS_DISCOVERY_SERVER=ip:port makes the peer a client of that discovery server.
 dds::ParticipantOptions participantOptions(const char* domain) {
   dds::ParticipantOptions o;
   o.domain_id = static_cast<std::uint32_t>(std::stoul(domain));
   o.name = "canopy_dds_peer";
+  if (const char* server = std::getenv("CANOPY_DDS_DISCOVERY_SERVER")) o.discovery_server = server;
+
   return o;
 }
 

@@ -17,7 +17,11 @@ namespace canopy::dds::testing {
 
 class PeerProcess {
  public:
-  explicit PeerProcess(std::vector<std::string> args) {
+  explicit PeerProcess(std::vector<std::string> args) : PeerProcess(CANOPY_DDS_PEER, std::move(args)) {}
+  /// Runs `program` (a path) with `args`; `env` entries ("NAME=value") are added to its
+  /// environment; `prefix` (e.g. {"ip", "netns", "exec", "ns1"}) runs it through another program.
+  PeerProcess(std::string program, std::vector<std::string> args,
+              std::vector<std::string> env = {}, std::vector<std::string> prefix = {}) {
     int out[2];
     if (pipe(out) != 0) throw std::runtime_error("pipe failed");
     pid_ = fork();
@@ -27,11 +31,13 @@ class PeerProcess {
       dup2(out[1], STDERR_FILENO);  // logged drop reasons are lines a test may wait for
       close(out[0]);
       close(out[1]);
+            for (auto& e : env) putenv(e.data());
       std::vector<char*> argv;
-      argv.push_back(const_cast<char*>(CANOPY_DDS_PEER));
+      for (auto& a : prefix) argv.push_back(a.data());
+      argv.push_back(program.data());
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
-      execv(CANOPY_DDS_PEER, argv.data());
+      execvp(argv[0], argv.data());
       _exit(127);
     }
     close(out[1]);
