@@ -445,6 +445,9 @@ struct Options {
   double seconds = 2.0;
   /// The peer's ParticipantOptions::status_coalescing, µs (0: every status written at once).
   long coalescing_us = 2000;
+  /// Pause after each action, µs: longer than the coalescing window, so that no round trip
+  /// overlaps the previous action's held writes.
+  long gap_us = 3000;
 };
 
 int runBench(const Options& o) {
@@ -515,6 +518,9 @@ int runBench(const Options& o) {
     act->send({id, runtime::GoalMessageKind::Goal, {runtime::Value(kTarget)}});
     awaitReply(*act, wake, id, runtime::ReplyKind::Succeeded, seen);
     const auto took = Clock::now() - t0;
+    // The server writes its held samples (state, unregistrations) after the coalescing window:
+    // off the action's path, and kept out of the next measurement, raw or action, by a pause.
+    std::this_thread::sleep_for(std::chrono::microseconds(o.gap_us));
     if (i % 2 == 1) rawRoundTrip(i >= o.warmup);
     if (i < o.warmup) continue;
     act_us.push_back(microseconds(took));
@@ -590,8 +596,9 @@ int runBench(const Options& o) {
              "ratio action / raw", a.median / r.median, a.p90 / r.p90, a.p99 / r.p99,
              a.mean / r.mean);
   fmt::print(
-      "(a new client/server pair every {} goals, 0: never; server status coalescing {} µs)\n",
-      o.goals_per_pair, o.coalescing_us);
+      "(a new client/server pair every {} goals, 0: never; server status coalescing {} µs; "
+      "{} µs pause after each action)\n",
+      o.goals_per_pair, o.coalescing_us, o.gap_us);
   fmt::print("per action: client {:.2f} messages / {:.1f} B, server {:.2f} messages / {:.1f} B\n",
              client_msgs, client_bytes, server_msgs, server_bytes);
   fmt::print("            total {:.2f} messages / {:.1f} B (payload, without RTPS headers)\n",
@@ -637,6 +644,8 @@ int main(int argc, char** argv) {
         o.seconds = std::stod(value);
       } else if (flag == "--coalesce-us") {
         o.coalescing_us = std::stol(value);
+      } else if (flag == "--gap-us") {
+        o.gap_us = std::stol(value);
       } else {
         throw std::invalid_argument("unknown flag " + flag);
       }
@@ -649,7 +658,7 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "canopy_dds_bench: {}\n", e.what());
     fmt::print(stderr,
                "usage: canopy_dds_bench [--domain D] [--n N] [--warmup W] [--seconds S]"
-               " [--goals-per-pair K] [--coalesce-us US]\n");
+               " [--goals-per-pair K] [--coalesce-us US] [--gap-us US]\n");
     return 1;
   }
 }
