@@ -12,7 +12,7 @@ namespace {
 
 bool isTerminal(ReplyKind kind) {
   return kind == ReplyKind::Rejected || kind == ReplyKind::Succeeded || kind == ReplyKind::Failed ||
-         kind == ReplyKind::Canceled || kind == ReplyKind::ServerLost;
+         kind == ReplyKind::Canceled || kind == ReplyKind::Skipped || kind == ReplyKind::ServerLost;
 }
 
 }  // namespace

@@ -1143,6 +1143,8 @@ NodeStatus Tree::tickActionClient(std::uint32_t i, Node& n) {
       case ReplyKind::ServerLost:
         reportOnce(i, fmt::format("channel '{}': the server stopped responding", cs.name));
         return NodeStatus::Failure;
+      case ReplyKind::Skipped:  // nothing ran on the server, so there is no state to copy
+        return NodeStatus::Skipped;
       case ReplyKind::Succeeded:
       case ReplyKind::Failed: {
         if (cs.reply.state.size() != cs.state_slots.size()) {
@@ -1212,6 +1214,11 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
     if (s == NodeStatus::Running && n.cursor == 1) {  // reported once per goal, not per tick
       n.cursor = 2;
       ss.endpoint->send(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Running, {}});
+    } else if (s == NodeStatus::Skipped) {
+      ss.endpoint->send(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Skipped, {}});
+      n.cursor = 0;
+      resetNode(child);
+      return NodeStatus::Success;  // the task did not fail: the robot's recovery does not run
     } else if (s != NodeStatus::Running) {
       ss.endpoint->send(ReplyMessage{
           static_cast<std::uint64_t>(n.time),

@@ -5,31 +5,32 @@ add_executable(canopy_differential
 target_link_libraries(canopy_differential PRIVATE
   canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt canopy::warnings)
 
-add_test(NAME differential.in_process COMMAND canopy_differential --first 1 --count 1000)
+# Every shape the generator knows: robots shared by parallel branches, templates that leave
+# outputs unwritten, inputs aliased with outputs, and the planner variables' final values.
+add_test(NAME differential.in_process
+  COMMAND canopy_differential --first 1 --count 1000
+          --shared-robots --unwritten-outputs --aliased-arguments --compare-variables)
 set_tests_properties(differential.in_process PROPERTIES LABELS differential TIMEOUT 120)
+# Remote subtrees that return SKIPPED (templates then always write their outputs: see
+# docs/semantics.md for the one gap left when a skipped call has computed arguments).
+add_test(NAME differential.remote_skipped
+  COMMAND canopy_differential --first 1 --count 1000 --remote-skipped)
+set_tests_properties(differential.remote_skipped PROPERTIES LABELS differential TIMEOUT 120)
 
-# Shapes the split gets wrong today (README.md). They fail until the bug is fixed; label
-# "known-bug", so `ctest -L differential` stays about what is promised.
-foreach(shape remote-skipped shared-robots unwritten-outputs)
-  add_test(NAME differential.known_bug.${shape}
-    COMMAND canopy_differential --first 1 --count 1000 --${shape})
-  set_tests_properties(differential.known_bug.${shape} PROPERTIES LABELS known-bug TIMEOUT 120)
-endforeach()
-add_test(NAME differential.known_bug.aliased-arguments
+# Regressions: each of these once changed a program's meaning or stopped it compiling
+# (README.md, "Fixed").
+add_test(NAME differential.regression.aliased-arguments
   COMMAND canopy_differential --seed 121 --aliased-arguments)
-set_tests_properties(differential.known_bug.aliased-arguments PROPERTIES LABELS known-bug)
-add_test(NAME differential.known_bug.state-write-back
-  COMMAND canopy_differential --first 1 --count 200 --compare-variables)
-set_tests_properties(differential.known_bug.state-write-back PROPERTIES LABELS known-bug)
+set_tests_properties(differential.regression.aliased-arguments PROPERTIES LABELS differential)
 foreach(program root_call_with_expression negated_call_condition)
-  add_test(NAME differential.known_bug.${program}
-    COMMAND canopy compile ${CMAKE_CURRENT_SOURCE_DIR}/known_bugs/${program}.task
-            -o ${CMAKE_CURRENT_BINARY_DIR}/known_bugs/${program})
-  set_tests_properties(differential.known_bug.${program} PROPERTIES LABELS known-bug)
+  add_test(NAME differential.regression.${program}
+    COMMAND canopy compile ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${program}.task
+            -o ${CMAKE_CURRENT_BINARY_DIR}/regressions/${program})
+  set_tests_properties(differential.regression.${program} PROPERTIES LABELS differential)
 endforeach()
-add_test(NAME differential.known_bug.robot_tick_setting
-  COMMAND sh -c "$<TARGET_FILE:canopy> compile ${CMAKE_CURRENT_SOURCE_DIR}/known_bugs/robot_tick_setting.task -o ${CMAKE_CURRENT_BINARY_DIR}/known_bugs/robot_tick_setting && grep -q '\"tick_ns\": 30000000' ${CMAKE_CURRENT_BINARY_DIR}/known_bugs/robot_tick_setting/manifest.json")
-set_tests_properties(differential.known_bug.robot_tick_setting PROPERTIES LABELS known-bug)
+add_test(NAME differential.regression.robot_tick_setting
+  COMMAND sh -c "$<TARGET_FILE:canopy> compile ${CMAKE_CURRENT_SOURCE_DIR}/regressions/robot_tick_setting.task -o ${CMAKE_CURRENT_BINARY_DIR}/regressions/robot_tick_setting && grep -q '\"tick_ns\": 30000000' ${CMAKE_CURRENT_BINARY_DIR}/regressions/robot_tick_setting/manifest.json")
+set_tests_properties(differential.regression.robot_tick_setting PROPERTIES LABELS differential)
 
 # A smaller sample over real DDS between processes: planner and robot `canopy agent`s on
 # loopback, compared through the transition logs they write (labels differential and dds;

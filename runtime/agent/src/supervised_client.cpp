@@ -6,7 +6,7 @@ namespace {
 bool ends(runtime::ReplyKind kind) {
   using K = runtime::ReplyKind;
   return kind == K::Rejected || kind == K::Succeeded || kind == K::Failed || kind == K::Canceled ||
-         kind == K::ServerLost;
+         kind == K::Skipped || kind == K::ServerLost;
 }
 }  // namespace
 

@@ -39,7 +39,7 @@ constexpr const char* kStateType = "canopy_wire::StateSample";
 constexpr std::uint8_t kStart = 0, kCancel = 1;
 constexpr std::uint8_t kFlagResync = 1;
 // Wire status codes; ServerLost is local to the client and never sent.
-constexpr std::uint8_t kStatusCount = 6;
+constexpr std::uint8_t kStatusCount = 7;
 // Status instances of finished goals the server keeps latched for late joiners.
 constexpr std::size_t kLatchedGoals = 8;
 

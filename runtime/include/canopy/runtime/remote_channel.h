@@ -10,6 +10,7 @@
 ///   server -> client  Accepted{id} | Rejected{id}
 ///   server -> client  Running{id}                 once, when the subtree first returns RUNNING
 ///   server -> client  Succeeded | Failed | Canceled {id, state}   the server's state slots
+///   server -> client  Skipped{id}                 the subtree returned SKIPPED (nothing ran)
 ///   endpoint -> client ServerLost{id}             the server's process stopped asserting
 ///   liveliness
 /// A new goal preempts the server's current one (which ends Canceled). Messages of an old goal id
@@ -43,6 +44,7 @@ enum class ReplyKind : std::uint8_t {
   Succeeded,
   Failed,
   Canceled,
+  Skipped,  ///< the server's subtree returned SKIPPED: nothing ran, no state is written back
   ServerLost
 };
 
