@@ -5,6 +5,7 @@
 #include "canopy/runtime/bundle.h"
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -65,8 +66,11 @@ Compiled compile(const fs::path& path) {
   return c;
 }
 
+/// A fresh folder of this process: ctest runs each test as its own process, in parallel, so
+/// two tests asking for the same name must not share it.
 fs::path tempDir(const std::string& name) {
-  fs::path dir = fs::temp_directory_path() / ("canopy_bundle_test_" + name);
+  fs::path dir =
+      fs::temp_directory_path() / ("canopy_bundle_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
 }

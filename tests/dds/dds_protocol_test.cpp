@@ -423,7 +423,8 @@ TEST(DdsProtocol, AgentsThatKnowOnlyADiscoveryServerMeetThroughIt) {
     ASSERT_TRUE(robot.waitForLine("ready", kMatch));
     EXPECT_FALSE(lonely.waitForLine("ready", 3s)) << "they met without the discovery server";
   }
-  PeerProcess discovery(CANOPY_FAST_DISCOVERY_SERVER, {"-i", "0", "-l", "127.0.0.1", "-p", "21117"});
+  PeerProcess discovery(CANOPY_FAST_DISCOVERY_SERVER,
+                        {"-i", "0", "-l", "127.0.0.1", "-p", "21117"});
   ASSERT_TRUE(discovery.sawLineContaining("Server is running", kMatch));
   PeerProcess robot(CANOPY_DDS_PEER, {"server", "117", kChannel, "RS"}, env);
   ASSERT_TRUE(robot.waitForLine("ready", kMatch));

@@ -17,11 +17,12 @@ namespace canopy::dds::testing {
 
 class PeerProcess {
  public:
-  explicit PeerProcess(std::vector<std::string> args) : PeerProcess(CANOPY_DDS_PEER, std::move(args)) {}
+  explicit PeerProcess(std::vector<std::string> args)
+      : PeerProcess(CANOPY_DDS_PEER, std::move(args)) {}
   /// Runs `program` (a path) with `args`; `env` entries ("NAME=value") are added to its
   /// environment; `prefix` (e.g. {"ip", "netns", "exec", "ns1"}) runs it through another program.
-  PeerProcess(std::string program, std::vector<std::string> args,
-              std::vector<std::string> env = {}, std::vector<std::string> prefix = {}) {
+  PeerProcess(std::string program, std::vector<std::string> args, std::vector<std::string> env = {},
+              std::vector<std::string> prefix = {}) {
     int out[2];
     if (pipe(out) != 0) throw std::runtime_error("pipe failed");
     pid_ = fork();
@@ -31,7 +32,7 @@ class PeerProcess {
       dup2(out[1], STDERR_FILENO);  // logged drop reasons are lines a test may wait for
       close(out[0]);
       close(out[1]);
-            for (auto& e : env) putenv(e.data());
+      for (auto& e : env) putenv(e.data());
       std::vector<char*> argv;
       for (auto& a : prefix) argv.push_back(a.data());
       argv.push_back(program.data());

@@ -147,14 +147,18 @@ TEST(SimPatrol, TwoLapsEveryRobotReachesAllFourGoalsInItsOrder) {
   for (const char* f : {"trajectories.svg", "summary.txt", "events.log", "tpu.trace", "r1.trace"}) {
     EXPECT_TRUE(fs::exists(run.report / f)) << f;
   }
-  // The transition logs agree: r1's navigation server finished with success at least 8 times.
+  // The transition logs agree: r1's navigation server finished with success for every goal
+  // reached but, possibly, the last: the run stops on the telemetry's "goal reached", which can
+  // come a tick before the server's SUCCESS is logged.
+  const std::size_t reached = goalsOf(s, "r1").size();
   const auto set = canopy::runtime::TraceSet::load({(run.report / "r1.trace").string()});
   int successes = 0;
   for (const auto& r : set.records()) {
     successes += set.hosts()[0].paths[r.node] == "Fallback/navigate" &&
                  r.to == canopy::runtime::NodeStatus::Success;
   }
-  EXPECT_GE(successes, 8);
+  EXPECT_GE(successes + 1, static_cast<int>(reached));
+  EXPECT_GE(successes, 7);
 }
 
 TEST(SimPatrol, ABlockedGoalClearsTheGlobalCostmapRetriesAndRunsTheRecoveryTree) {
