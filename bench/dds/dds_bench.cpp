@@ -445,8 +445,8 @@ struct Options {
   double seconds = 2.0;
   /// The peer's ParticipantOptions::status_coalescing, µs (0: every status written at once).
   long coalescing_us = 2000;
-  /// Pause after each action, µs: longer than the coalescing window, so that no round trip
-  /// overlaps the previous action's held writes.
+  /// Pause before each timed round trip, raw or action, µs: longer than the coalescing window,
+  /// so that no round trip overlaps the previous action's held writes.
   long gap_us = 3000;
 };
 
@@ -513,15 +513,24 @@ int runBench(const Options& o) {
       seen = {};
       wake.consume();
     }
-    if (i % 2 == 0) rawRoundTrip(i >= o.warmup);
+    // Every timed round trip, raw or action, starts after the same pause: the server writes
+    // its held samples (state, unregistrations) after the coalescing window, off the action's
+    // path, and the pause keeps them out of the next measurement. Pausing before the raw one
+    // too keeps the two alike: both start with idle cores and sleeping threads.
+    const auto pause = [&] { std::this_thread::sleep_for(std::chrono::microseconds(o.gap_us)); };
+    if (i % 2 == 0) {
+      pause();
+      rawRoundTrip(i >= o.warmup);
+    }
+    pause();
     const auto t0 = Clock::now();
     act->send({id, runtime::GoalMessageKind::Goal, {runtime::Value(kTarget)}});
     awaitReply(*act, wake, id, runtime::ReplyKind::Succeeded, seen);
     const auto took = Clock::now() - t0;
-    // The server writes its held samples (state, unregistrations) after the coalescing window:
-    // off the action's path, and kept out of the next measurement, raw or action, by a pause.
-    std::this_thread::sleep_for(std::chrono::microseconds(o.gap_us));
-    if (i % 2 == 1) rawRoundTrip(i >= o.warmup);
+    if (i % 2 == 1) {
+      pause();
+      rawRoundTrip(i >= o.warmup);
+    }
     if (i < o.warmup) continue;
     act_us.push_back(microseconds(took));
     if (o.goals_per_pair <= 0 || i % o.goals_per_pair != 0) act_later_us.push_back(act_us.back());
@@ -597,7 +606,7 @@ int runBench(const Options& o) {
              a.mean / r.mean);
   fmt::print(
       "(a new client/server pair every {} goals, 0: never; server status coalescing {} µs; "
-      "{} µs pause after each action)\n",
+      "{} µs pause before each timed round trip)\n",
       o.goals_per_pair, o.coalescing_us, o.gap_us);
   fmt::print("per action: client {:.2f} messages / {:.1f} B, server {:.2f} messages / {:.1f} B\n",
              client_msgs, client_bytes, server_msgs, server_bytes);
