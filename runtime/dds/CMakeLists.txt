@@ -4,7 +4,9 @@
 include(CanopyFastDdsGen)
 canopy_idl_library(canopy_dds_wire idl/canopy_action.idl idl/canopy_presence.idl)
 
-add_library(canopy_dds STATIC
+# Shared, not static: the agent and the node plugins it loads must see one copy of it (one
+# process participant, canopy/dds/process_participant.h).
+add_library(canopy_dds SHARED
   src/participant.cpp
   src/presence.cpp
   src/action_endpoints.cpp

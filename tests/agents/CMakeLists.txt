@@ -2,7 +2,7 @@
 # compiled from programs/ with the node plugin work_nodes.cpp. Domain ids 130-159.
 
 add_library(canopy_agents_work_nodes MODULE work_nodes.cpp)
-target_link_libraries(canopy_agents_work_nodes PRIVATE canopy::runtime canopy::warnings)
+target_link_libraries(canopy_agents_work_nodes PRIVATE canopy::runtime canopy::dds canopy::warnings)
 
 add_executable(canopy_agents_tests agents_test.cpp)
 target_link_libraries(canopy_agents_tests PRIVATE GTest::gtest_main canopy::warnings)

@@ -82,6 +82,8 @@ TEST_F(Agents, PlannerDrivesARobotAndExitsWithItsRootsStatus) {
   ASSERT_TRUE(ready(*planner, "tpu")) << planner->errText();
   EXPECT_TRUE(robot->waitForLine("work start once", kStart)) << robot->errText();
   EXPECT_TRUE(robot->waitForLine("work done once", kStart));
+  // The plugin sees the agent's participant (one per process, shared with plugins).
+  EXPECT_TRUE(robot->waitForLine("work participant domain=130", kStart));
   EXPECT_TRUE(planner->waitForLine("note finished", kStart)) << planner->errText();
   EXPECT_EQ(planner->wait(kStart), 0) << planner->errText();
   // Exactly one ready line, then only the plugin's.

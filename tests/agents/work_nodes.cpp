@@ -4,11 +4,14 @@
 //
 //   work start LABEL | work done LABEL | work halted LABEL      (Work, on a robot)
 //   note TEXT                                                   (Note, anywhere)
+//   work participant domain=D   (once, when the first Work is built: the agent's shared
+//                                participant, canopy/dds/process_participant.h, is visible)
 
 #include <fmt/format.h>
 
 #include <cstdio>
 
+#include "canopy/dds/process_participant.h"
 #include "canopy/runtime/registry.h"
 
 namespace canopy::tests {
@@ -34,7 +37,14 @@ class Work final : public StatefulActionNode {
   explicit Work(const NodeContext& ctx)
       : label_(ctx.input<std::string>(kLabel)),
         duration_(ctx.input<Duration>(kDuration)),
-        clock_(ctx.clock()) {}
+        clock_(ctx.clock()) {
+    static const bool once = [] {
+      const auto participant = dds::processParticipant();
+      if (participant) say(fmt::format("work participant domain={}", participant->domain()));
+      return true;
+    }();
+    (void)once;
+  }
 
   NodeStatus onStart() override {
     started_ = clock_.now();

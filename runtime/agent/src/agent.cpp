@@ -13,6 +13,7 @@
 #include "canopy/agent/bundle_identity.h"
 #include "canopy/dds/participant.h"
 #include "canopy/dds/presence.h"
+#include "canopy/dds/process_participant.h"
 #include "canopy/runtime/bundle.h"
 #include "canopy/runtime/clock.h"
 #include "canopy/runtime/host_context.h"
@@ -389,10 +390,20 @@ int Agent::run() {
     requestStop(0);
   });
   try {
-    dds::DdsParticipant participant(participantOptions());
+    auto participant = std::make_shared<dds::DdsParticipant>(participantOptions());
+    // Plugins put their own topics on it (canopy/dds/process_participant.h) until the tree is
+    // gone: `shared` is destroyed after `tree`.
+    struct SharedParticipant {
+      explicit SharedParticipant(std::shared_ptr<dds::DdsParticipant> p) {
+        dds::setProcessParticipant(std::move(p));
+      }
+      ~SharedParticipant() { dds::setProcessParticipant(nullptr); }
+      SharedParticipant(const SharedParticipant&) = delete;
+      SharedParticipant& operator=(const SharedParticipant&) = delete;
+    } shared(participant);
     Endpoints endpoints;
-    if (plan_.tree) endpoints = makeEndpoints(participant, *plan_.tree);
-    DdsChannelFactory factory(participant, plan_);
+    if (plan_.tree) endpoints = makeEndpoints(*participant, *plan_.tree);
+    DdsChannelFactory factory(*participant, plan_);
     std::unique_ptr<runtime::Tree> tree;
     if (plan_.tree) {
       runtime::TreeOptions options;
@@ -422,7 +433,7 @@ int Agent::run() {
     }
     self_ = announcement(plan_);
     presence_ = std::make_unique<dds::Presence>(
-        participant, o_.partition, self_, [this](const dds::PresenceEvent& e) { onPresence(e); });
+        *participant, o_.partition, self_, [this](const dds::PresenceEvent& e) { onPresence(e); });
     fmt::print("canopy-agent: ready host={}\n", host_);
     std::fflush(stdout);
 

@@ -5,8 +5,10 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <mutex>
 #include <stdexcept>
 
+#include "canopy/dds/process_participant.h"
 #include "canopy_actionPubSubTypes.h"
 #include "participant_impl.h"
 
@@ -56,7 +58,20 @@ fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
   return qos;
 }
 
+std::mutex process_mutex;
+std::shared_ptr<DdsParticipant> process_participant;  // guarded by process_mutex
+
 }  // namespace
+
+std::shared_ptr<DdsParticipant> processParticipant() {
+  std::lock_guard lock(process_mutex);
+  return process_participant;
+}
+
+void setProcessParticipant(std::shared_ptr<DdsParticipant> participant) {
+  std::lock_guard lock(process_mutex);
+  process_participant = std::move(participant);
+}
 
 fdds::Topic* DdsParticipant::Impl::topic(const std::string& name, const std::string& type) {
   if (auto* d = participant->lookup_topicdescription(name)) return static_cast<fdds::Topic*>(d);
@@ -92,6 +107,10 @@ DdsParticipant::DdsParticipant(ParticipantOptions options)
   if (!impl_->publisher || !impl_->subscriber) {
     throw std::runtime_error("Fast DDS refused to create a publisher or subscriber");
   }
+}
+
+eprosima::fastdds::dds::DomainParticipant* DdsParticipant::native() const {
+  return impl_->participant;
 }
 
 DdsParticipant::~DdsParticipant() {

@@ -12,6 +12,10 @@
 
 #include "canopy/runtime/remote_channel.h"
 
+namespace eprosima::fastdds::dds {
+class DomainParticipant;
+}
+
 namespace canopy::dds {
 
 enum class Transport : std::uint8_t { UdpV4, SharedMemory };
@@ -79,6 +83,10 @@ class DdsParticipant {
                                               ChannelContract contract = {});
 
   const ParticipantOptions& options() const { return options_; }
+  std::uint32_t domain() const { return options_.domain_id; }
+  /// The Fast DDS participant, for code that adds entities of its own (their own publisher and
+  /// subscriber, their own types); it must delete them before this object goes.
+  eprosima::fastdds::dds::DomainParticipant* native() const;
   struct Impl;
 
  private:
