@@ -3,8 +3,11 @@
 #include "canopy/sim/telemetry.h"
 
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
+#include <fastrtps/utils/IPLocator.h>
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cmath>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
@@ -14,6 +17,7 @@
 #include <fastdds/dds/subscriber/SampleInfo.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -23,69 +27,128 @@
 namespace canopy::sim {
 
 namespace fdds = eprosima::fastdds::dds;
+namespace rtps = eprosima::fastrtps::rtps;
 
 namespace {
 
 constexpr const char* kTypeName = "canopy_sim::SimState";
+constexpr std::int32_t kDepth = 16;
 
-/// A participant with its publisher/subscriber in the options' partition, and the type.
-struct Participant {
-  fdds::DomainParticipant* participant = nullptr;
-  fdds::Publisher* publisher = nullptr;
-  fdds::Subscriber* subscriber = nullptr;
-  fdds::TypeSupport type{new canopy_sim::SimStatePubSubType()};
+// `fastdds discovery -i 0` announces this GUID prefix (as the agents' participants expect).
+constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
 
-  Participant(const TelemetryOptions& options, const std::string& name) {
-    if (options.domain_id > 232) {
-      throw std::runtime_error(fmt::format("DDS domain id {} is above 232", options.domain_id));
-    }
-    fdds::DomainParticipantQos qos;
-    qos.name(name);
-    auto& discovery = qos.wire_protocol().builtin.discovery_config;
-    // A missed first announcement is otherwise repaired only by the 3 s periodic one.
-    discovery.initial_announcements.count = 10;
-    discovery.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 20'000'000);
-    // UDP only, like the action channels: Fast DDS's shared-memory transport aborts the process
-    // ("Interprocess mutex timeout") when dozens of agents overload the machine.
-    qos.transport().use_builtin_transports = false;
-    qos.transport().user_transports.push_back(
-        std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
-    participant =
-        fdds::DomainParticipantFactory::get_instance()->create_participant(options.domain_id, qos);
-    if (!participant) throw std::runtime_error("Fast DDS refused to create a participant");
-    type.register_type(participant, kTypeName);
-    fdds::PublisherQos pub = fdds::PUBLISHER_QOS_DEFAULT;
-    fdds::SubscriberQos sub = fdds::SUBSCRIBER_QOS_DEFAULT;
-    if (!options.partition.empty()) {
-      pub.partition().push_back(options.partition.c_str());
-      sub.partition().push_back(options.partition.c_str());
-    }
-    publisher = participant->create_publisher(pub);
-    subscriber = participant->create_subscriber(sub);
-    if (!publisher || !subscriber) {
+void useDiscoveryServer(fdds::DomainParticipantQos& qos, const std::string& address) {
+  const auto colon = address.rfind(':');
+  if (colon == std::string::npos) {
+    throw std::runtime_error(fmt::format("discovery server '{}' is not ip:port", address));
+  }
+  rtps::RemoteServerAttributes server;
+  server.ReadguidPrefix(kDiscoveryServerPrefix);
+  rtps::Locator_t locator;
+  rtps::IPLocator::setIPv4(locator, address.substr(0, colon));
+  locator.port = static_cast<std::uint32_t>(std::stoul(address.substr(colon + 1)));
+  server.metatrafficUnicastLocatorList.push_back(locator);
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  discovery.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
+  discovery.m_DiscoveryServers.push_back(server);
+}
+
+fdds::DomainParticipant* createParticipant(const TelemetryOptions& options) {
+  if (options.domain_id > 232) {
+    throw std::runtime_error(fmt::format("DDS domain id {} is above 232", options.domain_id));
+  }
+  fdds::DomainParticipantQos qos;
+  qos.name("canopy-sim-telemetry");
+  auto& discovery = qos.wire_protocol().builtin.discovery_config;
+  // A missed first announcement is otherwise repaired only by the 3 s periodic one.
+  discovery.initial_announcements.count = 10;
+  discovery.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 20'000'000);
+  // UDP only, like the action channels: Fast DDS's shared-memory transport aborts the process
+  // ("Interprocess mutex timeout") when dozens of agents overload the machine.
+  qos.transport().use_builtin_transports = false;
+  qos.transport().user_transports.push_back(
+      std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+  if (!options.discovery_server.empty()) useDiscoveryServer(qos, options.discovery_server);
+  auto* participant =
+      fdds::DomainParticipantFactory::get_instance()->create_participant(options.domain_id, qos);
+  if (!participant) throw std::runtime_error("Fast DDS refused to create a participant");
+  return participant;
+}
+
+/// The process's telemetry participant and topic, shared by its publisher and listeners: the
+/// agent's participant when it set one for this domain, else one of telemetry's own.
+class Bus {
+ public:
+  static std::shared_ptr<Bus> acquire(const TelemetryOptions& options) {
+    static std::mutex mutex;
+    static std::map<std::pair<std::uint32_t, std::string>, std::weak_ptr<Bus>> buses;
+    std::lock_guard lock(mutex);
+    std::weak_ptr<Bus>& slot = buses[{options.domain_id, options.discovery_server}];
+    if (auto bus = slot.lock()) return bus;
+    auto bus = std::make_shared<Bus>(options);
+    slot = bus;
+    return bus;
+  }
+
+  explicit Bus(const TelemetryOptions& options) {
+    participant_ = createParticipant(options);
+    owned_ = true;
+    type_.register_type(participant_, kTypeName);
+    topic_ = participant_->create_topic(telemetryTopic(), kTypeName, fdds::TOPIC_QOS_DEFAULT);
+    if (!topic_) {
       close();
-      throw std::runtime_error("Fast DDS refused to create a publisher or subscriber");
+      throw std::runtime_error(fmt::format("cannot create DDS topic '{}'", telemetryTopic()));
     }
   }
-  ~Participant() { close(); }
-  Participant(const Participant&) = delete;
-  Participant& operator=(const Participant&) = delete;
+  ~Bus() { close(); }
+  Bus(const Bus&) = delete;
+  Bus& operator=(const Bus&) = delete;
 
-  fdds::Topic* topic(const std::string& robot) {
-    const std::string name = telemetryTopic(robot);
-    if (auto* d = participant->lookup_topicdescription(name)) return static_cast<fdds::Topic*>(d);
-    auto* t = participant->create_topic(name, kTypeName, fdds::TOPIC_QOS_DEFAULT);
-    if (!t) throw std::runtime_error(fmt::format("cannot create DDS topic '{}'", name));
-    return t;
-  }
+  fdds::DomainParticipant* participant() const { return participant_; }
+  fdds::Topic* topic() const { return topic_; }
 
+ private:
+  /// Publishers and subscribers are gone by now (their owners hold this bus).
   void close() {
-    if (!participant) return;
-    participant->delete_contained_entities();
-    fdds::DomainParticipantFactory::get_instance()->delete_participant(participant);
-    participant = nullptr;
+    if (!participant_) return;
+    if (topic_) participant_->delete_topic(topic_);
+    topic_ = nullptr;
+    if (owned_) {
+      participant_->delete_contained_entities();
+      fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
+    } else {
+      participant_->unregister_type(kTypeName);
+    }
+    participant_ = nullptr;
   }
+
+  fdds::DomainParticipant* participant_ = nullptr;
+  bool owned_ = false;
+  fdds::Topic* topic_ = nullptr;
+  fdds::TypeSupport type_{new canopy_sim::SimStatePubSubType()};
 };
+
+fdds::PartitionQosPolicy partitionsAround(const TelemetryOptions& options,
+                                          const TelemetryCell& centre) {
+  fdds::PartitionQosPolicy partitions;
+  for (int dy = -1; dy <= 1; ++dy) {
+    for (int dx = -1; dx <= 1; ++dx) {
+      partitions.push_back(telemetryPartition(options, {centre.x + dx, centre.y + dy}).c_str());
+    }
+  }
+  return partitions;
+}
+
+/// Every cell's partition, and the one used without regions.
+fdds::PartitionQosPolicy everyPartition(const TelemetryOptions& options) {
+  TelemetryOptions plain = options;
+  plain.cell_size = 0;
+  const std::string single = telemetryPartition(plain, {});
+  fdds::PartitionQosPolicy partitions;
+  partitions.push_back(single.c_str());
+  partitions.push_back((single + "/*").c_str());
+  return partitions;
+}
 
 void reliableKeepLast(fdds::DataWriterQos& w) {
   w.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
@@ -93,14 +156,18 @@ void reliableKeepLast(fdds::DataWriterQos& w) {
   w.reliability().max_blocking_time = eprosima::fastrtps::Duration_t(0, 10'000'000);
   w.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   w.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  w.history().depth = 16;
+  w.history().depth = kDepth;
 }
 
 void reliableKeepLast(fdds::DataReaderQos& r) {
   r.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   r.durability().kind = fdds::VOLATILE_DURABILITY_QOS;
   r.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
-  r.history().depth = 16;
+  r.history().depth = kDepth;
+  // One instance per robot: the default limit of 10 instances would drop the eleventh robot.
+  r.resource_limits().max_instances = fdds::LENGTH_UNLIMITED;
+  r.resource_limits().max_samples = fdds::LENGTH_UNLIMITED;
+  r.resource_limits().max_samples_per_instance = kDepth;
 }
 
 canopy_sim::SimState toWire(const RobotState& s) {
@@ -161,20 +228,71 @@ RobotState fromWire(const canopy_sim::SimState& w) {
 
 }  // namespace
 
-std::string telemetryTopic(const std::string& robot) {
-  return "/" + robot + "/sim_state";
+std::string telemetryTopic() {
+  return "/sim_state";
+}
+
+std::string telemetryPartition(const TelemetryOptions& options, const TelemetryCell& cell) {
+  const std::string base = options.partition.empty() ? "sim" : options.partition + "/sim";
+  if (options.cell_size <= 0) return base;
+  return fmt::format("{}/{},{}", base, cell.x, cell.y);
+}
+
+TelemetryCell telemetryCellAt(const TelemetryOptions& options, double x, double y,
+                              std::optional<TelemetryCell> current) {
+  if (options.cell_size <= 0) return {};
+  const double c = options.cell_size;
+  const double h = std::clamp(options.hysteresis, 0.0, c / 4);
+  if (current && x >= current->x * c - h && x < (current->x + 1) * c + h &&
+      y >= current->y * c - h && y < (current->y + 1) * c + h) {
+    return *current;
+  }
+  return {static_cast<int>(std::floor(x / c)), static_cast<int>(std::floor(y / c))};
 }
 
 struct TelemetryPublisher::Impl {
-  Participant participant;
+  TelemetryOptions options;
+  std::shared_ptr<Bus> bus;
+  fdds::Publisher* publisher = nullptr;
   fdds::DataWriter* writer = nullptr;
-  std::mutex mutex;
-  Impl(const TelemetryOptions& options, const std::string& robot)
-      : participant(options, "canopy-sim-" + robot) {
+  mutable std::mutex mutex;
+  std::optional<TelemetryCell> cell;
+
+  Impl(const TelemetryOptions& o, const std::string& robot) : options(o), bus(Bus::acquire(o)) {
+    // With regions, until the first sample says where the robot is, it is in a partition no
+    // one listens to.
+    fdds::PublisherQos pub = fdds::PUBLISHER_QOS_DEFAULT;
+    if (options.cell_size > 0) {
+      pub.partition().push_back((telemetryPartition(options, {}) + "-unplaced-" + robot).c_str());
+    } else {
+      cell = TelemetryCell{};
+      pub.partition().push_back(telemetryPartition(options, {}).c_str());
+    }
+    publisher = bus->participant()->create_publisher(pub);
+    if (!publisher) throw std::runtime_error("Fast DDS refused to create a publisher");
     fdds::DataWriterQos qos = fdds::DATAWRITER_QOS_DEFAULT;
     reliableKeepLast(qos);
-    writer = participant.publisher->create_datawriter(participant.topic(robot), qos);
-    if (!writer) throw std::runtime_error("Fast DDS refused to create the telemetry writer");
+    writer = publisher->create_datawriter(bus->topic(), qos);
+    if (!writer) {
+      bus->participant()->delete_publisher(publisher);
+      throw std::runtime_error("Fast DDS refused to create the telemetry writer");
+    }
+  }
+  ~Impl() {
+    publisher->delete_datawriter(writer);
+    bus->participant()->delete_publisher(publisher);
+  }
+
+  /// Called with the mutex held.
+  void moveTo(const RobotState& state) {
+    const TelemetryCell next = telemetryCellAt(options, state.x, state.y, cell);
+    if (cell && *cell == next) return;
+    cell = next;
+    fdds::PublisherQos qos;
+    publisher->get_qos(qos);
+    qos.partition().clear();
+    qos.partition().push_back(telemetryPartition(options, next).c_str());
+    publisher->set_qos(qos);
   }
 };
 
@@ -185,6 +303,7 @@ TelemetryPublisher::~TelemetryPublisher() = default;
 void TelemetryPublisher::publish(const RobotState& state) {
   canopy_sim::SimState sample = toWire(state);
   std::lock_guard lock(impl_->mutex);
+  impl_->moveTo(state);
   impl_->writer->write(&sample);
 }
 
@@ -194,19 +313,49 @@ int TelemetryPublisher::matchedReaders() const {
   return status.current_count;
 }
 
+TelemetryCell TelemetryPublisher::cell() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->cell.value_or(TelemetryCell{});
+}
+
 struct TelemetryListener::Impl final : fdds::DataReaderListener {
-  Participant participant;
+  TelemetryOptions options;
+  std::shared_ptr<Bus> bus;
   Callback callback;
-  std::mutex mutex;  ///< Serialises callbacks from the readers' threads.
-  std::vector<fdds::DataReader*> readers;
+  std::mutex mutex;  ///< Serialises callbacks from the reader's threads.
+  fdds::Subscriber* subscriber = nullptr;
+  fdds::DataReader* reader = nullptr;
+  bool everything = false;
+  std::mutex move_mutex;
+  std::optional<TelemetryCell> cell;
 
-  Impl(const TelemetryOptions& options, Callback cb)
-      : participant(options, "canopy-sim-listener"), callback(std::move(cb)) {}
+  Impl(const TelemetryOptions& o, Callback cb, std::optional<TelemetryCell> around)
+      : options(o), bus(Bus::acquire(o)), callback(std::move(cb)), everything(!around) {
+    if (around) cell = *around;
+    fdds::SubscriberQos sub = fdds::SUBSCRIBER_QOS_DEFAULT;
+    sub.partition() = everything ? everyPartition(options) : partitionsAround(options, *cell);
+    subscriber = bus->participant()->create_subscriber(sub);
+    if (!subscriber) throw std::runtime_error("Fast DDS refused to create a subscriber");
+    fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
+    reliableKeepLast(qos);
+    reader =
+        subscriber->create_datareader(bus->topic(), qos, this, fdds::StatusMask::data_available());
+    if (!reader) {
+      bus->participant()->delete_subscriber(subscriber);
+      throw std::runtime_error("Fast DDS refused to create a telemetry reader");
+    }
+  }
+  ~Impl() override {
+    // Stop callbacks before the callback's captures go away.
+    reader->set_listener(nullptr);
+    subscriber->delete_datareader(reader);
+    bus->participant()->delete_subscriber(subscriber);
+  }
 
-  void on_data_available(fdds::DataReader* reader) override {
+  void on_data_available(fdds::DataReader* r) override {
     canopy_sim::SimState sample;
     fdds::SampleInfo info;
-    while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
+    while (r->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       const RobotState state = fromWire(sample);
       std::lock_guard lock(mutex);
@@ -215,33 +364,32 @@ struct TelemetryListener::Impl final : fdds::DataReaderListener {
   }
 };
 
-TelemetryListener::TelemetryListener(const TelemetryOptions& options,
-                                     const std::vector<std::string>& robots, Callback on_sample)
-    : impl_(std::make_unique<Impl>(options, std::move(on_sample))) {
-  fdds::DataReaderQos qos = fdds::DATAREADER_QOS_DEFAULT;
-  reliableKeepLast(qos);
-  for (const std::string& robot : robots) {
-    auto* reader = impl_->participant.subscriber->create_datareader(
-        impl_->participant.topic(robot), qos, impl_.get(), fdds::StatusMask::data_available());
-    if (!reader) throw std::runtime_error("Fast DDS refused to create a telemetry reader");
-    impl_->readers.push_back(reader);
-  }
+TelemetryListener::TelemetryListener(const TelemetryOptions& options, Callback on_sample)
+    : impl_(std::make_unique<Impl>(options, std::move(on_sample), std::nullopt)) {}
+
+TelemetryListener::TelemetryListener(const TelemetryOptions& options, Callback on_sample, double x,
+                                     double y)
+    : impl_(std::make_unique<Impl>(options, std::move(on_sample), telemetryCellAt(options, x, y))) {
 }
 
-TelemetryListener::~TelemetryListener() {
-  // Stop callbacks before the callback's captures go away.
-  for (auto* reader : impl_->readers) reader->set_listener(nullptr);
-  impl_->participant.close();
+TelemetryListener::~TelemetryListener() = default;
+
+void TelemetryListener::listenAround(double x, double y) {
+  if (impl_->everything || impl_->options.cell_size <= 0) return;
+  std::lock_guard lock(impl_->move_mutex);
+  const TelemetryCell next = telemetryCellAt(impl_->options, x, y, impl_->cell);
+  if (impl_->cell && *impl_->cell == next) return;
+  impl_->cell = next;
+  fdds::SubscriberQos qos;
+  impl_->subscriber->get_qos(qos);
+  qos.partition() = partitionsAround(impl_->options, next);
+  impl_->subscriber->set_qos(qos);
 }
 
 int TelemetryListener::matchedWriters() const {
-  int total = 0;
-  for (auto* reader : impl_->readers) {
-    fdds::SubscriptionMatchedStatus status;
-    reader->get_subscription_matched_status(status);
-    total += status.current_count;
-  }
-  return total;
+  fdds::SubscriptionMatchedStatus status;
+  impl_->reader->get_subscription_matched_status(status);
+  return status.current_count;
 }
 
 }  // namespace canopy::sim

@@ -99,7 +99,7 @@ WorldConfig loadWorld(const std::string& path, const std::string& scenario_overr
   if (!root.IsMap()) r.fail("", "not a world file (expected a mapping)");
   r.onlyKeys(root, "",
              {"map", "scenario", "seed", "step", "telemetry_period", "sensor_range",
-              "planning_time", "clearance", "stale_after", "defaults", "robots"});
+              "planning_time", "clearance", "stale_after", "telemetry_cell", "defaults", "robots"});
   WorldConfig w;
   w.path = path;
   if (!root["map"]) r.fail("map", "missing");
@@ -121,6 +121,10 @@ WorldConfig loadWorld(const std::string& path, const std::string& scenario_overr
   w.planning_time = positive(r, root, "", "planning_time", w.planning_time);
   w.clearance = nonNegative(r, root, "", "clearance", w.clearance);
   w.stale_after = positive(r, root, "", "stale_after", w.stale_after);
+  w.telemetry_cell = nonNegative(r, root, "", "telemetry_cell", w.telemetry_cell);
+  // Below 2 m the regions' sure range (the cell less 1 m of hysteresis) is less than the metre
+  // a robot needs to see the others in its way.
+  if (w.telemetry_cell > 0 && w.telemetry_cell < 2.0) r.fail("telemetry_cell", "must be 0 or >= 2");
 
   RobotConfig defaults;
   if (const YAML::Node d = root["defaults"]) {

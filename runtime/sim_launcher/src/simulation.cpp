@@ -423,9 +423,12 @@ int Run::execute() {
   }
   std::unique_ptr<sim::TelemetryListener> telemetry;
   try {
+    sim::TelemetryOptions options;
+    options.domain_id = o_.domain;
+    options.partition = o_.partition;
+    options.cell_size = world_.telemetry_cell;
     telemetry = std::make_unique<sim::TelemetryListener>(
-        sim::TelemetryOptions{o_.domain, o_.partition}, robots,
-        [this](const sim::RobotState& s) { monitor_->add(toSample(s), simNow()); });
+        options, [this](const sim::RobotState& s) { monitor_->add(toSample(s), simNow()); });
   } catch (const std::exception& e) {
     out_ << "canopy: error: " << e.what() << '\n';
     return 1;

@@ -37,14 +37,15 @@ NavHost::NavHost(const runtime::Clock& tree_clock) : clock_(tree_clock) {
   if (const auto seed = host.setting("sim.seed")) {
     world.seed = static_cast<std::uint32_t>(std::stoul(std::string(*seed)));
   }
-  std::vector<std::string> others;
-  for (const auto& [name, robot] : world.robots) {
-    if (name != host.host) others.push_back(name);
-  }
+  const bool alone = world.robots.size() == 1;
+  const double cell = world.telemetry_cell;
   simulator_ = std::make_unique<sim::Simulator>(std::move(world), host.host, clock_.now());
 
   if (host.setting("sim.telemetry").value_or("on") != "off") {
-    const sim::TelemetryOptions options{host.domain_id, host.partition};
+    sim::TelemetryOptions options;
+    options.domain_id = host.domain_id;
+    options.partition = host.partition;
+    options.cell_size = cell;
     publisher_ = std::make_unique<sim::TelemetryPublisher>(options, host.host);
     if (host.clock != nullptr) {
       simulator_->setStateSink([this](const sim::RobotState& s) {
@@ -52,11 +53,13 @@ NavHost::NavHost(const runtime::Clock& tree_clock) : clock_(tree_clock) {
         queue_.push_back(s);
       });
     } else {
-      simulator_->setStateSink([this](const sim::RobotState& s) { publisher_->publish(s); });
+      simulator_->setStateSink([this](const sim::RobotState& s) { publish(s); });
     }
-    if (!others.empty()) {
+    if (!alone) {
+      const sim::Pose start = simulator_->pose();
       listener_ = std::make_unique<sim::TelemetryListener>(
-          options, others, [this](const sim::RobotState& s) { simulator_->updateOther(s); });
+          options, [this](const sim::RobotState& s) { simulator_->updateOther(s); }, start.x,
+          start.y);
     }
   }
   // The agent's clock steps the world even while no navigation node runs (Wait, a lost
@@ -95,7 +98,13 @@ void NavHost::publishQueued() {
     std::lock_guard lock(queue_mutex_);
     batch.swap(queue_);
   }
-  for (const sim::RobotState& s : batch) publisher_->publish(s);
+  for (const sim::RobotState& s : batch) publish(s);
+}
+
+void NavHost::publish(const sim::RobotState& state) {
+  publisher_->publish(state);
+  // The neighbourhood this robot hears follows it (cheap while it stays in its cell).
+  if (listener_) listener_->listenAround(state.x, state.y);
 }
 
 std::shared_ptr<NavHost> NavHost::acquire(const runtime::Clock& tree_clock) {

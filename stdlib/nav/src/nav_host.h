@@ -2,7 +2,8 @@
 
 // The simulated robot one agent process runs, shared by every navigation node of its tree:
 // the Simulator built from the world file named by the `sim.world` setting, a thread stepping it
-// on the agent's clock, and its telemetry (publishing this robot, listening to the others).
+// on the agent's clock, and its telemetry (publishing this robot, listening to the robots near
+// it).
 // The first node constructed creates it; it lives as long as some node holds it.
 
 #include <atomic>
@@ -38,6 +39,8 @@ class NavHost {
   /// Publishes what the simulator queued: only the stepping thread talks to DDS, so a tick never
   /// waits for a write.
   void publishQueued();
+  /// Publishes one of this robot's samples and moves the listened neighbourhood with it.
+  void publish(const sim::RobotState& state);
 
   const runtime::Clock& clock_;
   std::unique_ptr<sim::Simulator> simulator_;

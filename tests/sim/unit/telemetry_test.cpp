@@ -1,10 +1,11 @@
-// Telemetry over Fast DDS on this test's own domains (170, 171).
+// Telemetry over Fast DDS on this test's own domains (170-173).
 
 #include "canopy/sim/telemetry.h"
 
 #include <gtest/gtest.h>
 
 #include <condition_variable>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <mutex>
 #include <thread>
 
@@ -47,10 +48,10 @@ bool eventually(F f, std::chrono::seconds timeout = 30s) {
 }
 
 TEST(Telemetry, EveryFieldArrivesOnTheRobotsTopic) {
-  EXPECT_EQ(telemetryTopic("r1"), "/r1/sim_state");
-  const TelemetryOptions options{170, "telemetry_test"};
+  EXPECT_EQ(telemetryTopic(), "/sim_state");
+  const TelemetryOptions options{170, "telemetry_test", "", 0.0};
   Inbox inbox;
-  TelemetryListener listener(options, {"r1", "r2"}, [&](const RobotState& s) { inbox.add(s); });
+  TelemetryListener listener(options, [&](const RobotState& s) { inbox.add(s); });
   TelemetryPublisher r1(options, "r1");
   ASSERT_TRUE(eventually([&] { return r1.matchedReaders() == 1; }));
   RobotState s;
@@ -97,11 +98,99 @@ TEST(Telemetry, EveryFieldArrivesOnTheRobotsTopic) {
   EXPECT_EQ(got.last_event, "docked");
   // Another partition does not hear it.
   Inbox other;
-  TelemetryListener elsewhere({170, "another"}, {"r1"}, [&](const RobotState& x) { other.add(x); });
+  TelemetryListener elsewhere({170, "another", "", 0.0},
+                              [&](const RobotState& x) { other.add(x); });
   r1.publish(s);
   ASSERT_TRUE(inbox.waitFor([](const auto& v) { return v.size() >= 2; }));
   std::this_thread::sleep_for(200ms);
   EXPECT_TRUE(other.samples.empty());
+}
+
+TEST(Telemetry, ARobotCountsAsInItsCellUntilItIsWellPastTheEdge) {
+  TelemetryOptions o;
+  o.cell_size = 4.0;
+  o.hysteresis = 0.5;
+  EXPECT_EQ(telemetryCellAt(o, 1.0, 1.0), (TelemetryCell{0, 0}));
+  EXPECT_EQ(telemetryCellAt(o, -0.1, 9.0), (TelemetryCell{-1, 2}));
+  // Coming from cell (0, 0): 0.4 m past its edge still counts as in it, 0.6 m does not.
+  EXPECT_EQ(telemetryCellAt(o, 4.4, 1.0, TelemetryCell{0, 0}), (TelemetryCell{0, 0}));
+  EXPECT_EQ(telemetryCellAt(o, 4.6, 1.0, TelemetryCell{0, 0}), (TelemetryCell{1, 0}));
+  EXPECT_EQ(telemetryCellAt(o, 3.6, 1.0, TelemetryCell{1, 0}), (TelemetryCell{1, 0}));
+  EXPECT_EQ(telemetryPartition({0, "fleet", "", 4.0}, {-1, 2}), "fleet/sim/-1,2");
+  EXPECT_EQ(telemetryPartition({0, "", "", 0.0}, {3, 3}), "sim");
+  o.cell_size = 0;
+  EXPECT_EQ(telemetryCellAt(o, 100.0, -50.0), (TelemetryCell{0, 0}));
+}
+
+/// A robot-like sample at (x, y), stamped with a fresh time so each one is new.
+RobotState at(const std::string& robot, double x, double y) {
+  static std::int64_t t = 0;
+  RobotState s;
+  s.robot = robot;
+  s.sim_time_ns = ++t;
+  s.x = x;
+  s.y = y;
+  return s;
+}
+
+bool heard(Inbox& inbox, const std::string& robot) {
+  std::lock_guard lock(inbox.mutex);
+  return std::any_of(inbox.samples.begin(), inbox.samples.end(),
+                     [&](const RobotState& s) { return s.robot == robot; });
+}
+
+TEST(Telemetry, ARobotHearsTheRobotsInTheCellsAroundItAndTheLauncherHearsAll) {
+  TelemetryOptions options{172, "regions", "", 4.0};
+  Inbox robot, launcher;
+  // A robot at (1, 1): cell (0, 0); it hears cells -1..1 in both directions.
+  TelemetryListener near(
+      options, [&](const RobotState& s) { robot.add(s); }, 1.0, 1.0);
+  TelemetryListener all(options, [&](const RobotState& s) { launcher.add(s); });
+  TelemetryPublisher beside(options, "beside"), far(options, "far");
+  // The first sample places each publisher in its cell.
+  beside.publish(at("beside", 5.0, 1.0));  // cell (1, 0): a neighbour
+  far.publish(at("far", 10.0, 1.0));       // cell (2, 0): not a neighbour
+  EXPECT_EQ(beside.cell(), (TelemetryCell{1, 0}));
+  EXPECT_EQ(far.cell(), (TelemetryCell{2, 0}));
+  ASSERT_TRUE(eventually([&] {
+    beside.publish(at("beside", 5.0, 1.0));
+    far.publish(at("far", 10.0, 1.0));
+    return heard(robot, "beside") && heard(launcher, "beside") && heard(launcher, "far");
+  }));
+  std::this_thread::sleep_for(300ms);
+  EXPECT_FALSE(heard(robot, "far")) << "a robot two cells away is not heard";
+  EXPECT_EQ(far.matchedReaders(), 1) << "only the launcher listens to cell (2, 0)";
+
+  // `far` drives into cell (1, 0): the robot hears it from then on.
+  ASSERT_TRUE(eventually([&] {
+    far.publish(at("far", 6.0, 1.0));
+    return heard(robot, "far");
+  }));
+  // The robot drives to (13, 1), cell (3, 0): `beside` (cell (1, 0)) is out of its hearing.
+  near.listenAround(13.0, 1.0);
+  ASSERT_TRUE(eventually([&] { return beside.matchedReaders() == 1; }));
+  {
+    std::lock_guard lock(robot.mutex);
+    robot.samples.clear();
+  }
+  beside.publish(at("beside", 5.0, 1.0));
+  far.publish(at("far", 10.0, 1.0));  // back in cell (2, 0), which the robot now hears
+  ASSERT_TRUE(eventually([&] { return heard(robot, "far"); }));
+  EXPECT_FALSE(heard(robot, "beside"));
+}
+
+TEST(Telemetry, APublisherAndAListenerOfOneProcessShareOneParticipant) {
+  auto* factory = eprosima::fastdds::dds::DomainParticipantFactory::get_instance();
+  ASSERT_TRUE(factory->lookup_participants(173).empty());
+  {
+    TelemetryOptions options{173, "shared", "", 4.0};
+    TelemetryPublisher publisher(options, "r1");
+    TelemetryListener listener(
+        options, [](const RobotState&) {}, 1.0, 1.0);
+    TelemetryListener another(options, [](const RobotState&) {});
+    EXPECT_EQ(factory->lookup_participants(173).size(), 1u);
+  }
+  EXPECT_TRUE(factory->lookup_participants(173).empty()) << "deleted with its last user";
 }
 
 TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
@@ -119,9 +208,11 @@ TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   runtime::NodeRegistry registry;
   registry.loadPlugin(CANOPY_NAV_SIM_PLUGIN);
 
-  const TelemetryOptions options{171, "plugin_test"};
+  const TelemetryOptions options{171, "plugin_test", "", 4.0};
   Inbox inbox;
-  TelemetryListener listener(options, {"r1"}, [&](const RobotState& s) { inbox.add(s); });
+  TelemetryListener listener(options, [&](const RobotState& s) {
+    if (s.robot == "r1") inbox.add(s);
+  });
   TelemetryPublisher r2(options, "r2");
 
   runtime::TreeBuilder b("r1");

@@ -67,6 +67,9 @@ struct WorldConfig {
   /// Simulated seconds after which a silent robot is forgotten: long enough that a loaded machine
   /// running many times faster than real time does not drop a live robot between two samples.
   double stale_after = 5.0;
+  /// Metres: the side of the telemetry regions (telemetry.h); a robot hears the robots within
+  /// `telemetry_cell - 1` metres of it for sure. 0: no regions, every robot hears every robot.
+  double telemetry_cell = 4.0;
   std::map<std::string, RobotConfig, std::less<>> robots;
 
   const RobotConfig& robot(std::string_view name) const;  ///< Throws WorldError.
