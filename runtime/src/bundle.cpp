@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "canopy/runtime/tree_format.h"
+#include "text_util.h"
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <cpuid.h>
@@ -199,47 +200,71 @@ json treeJson(const std::string& path) {
   return path.empty() ? json(nullptr) : json(path);
 }
 
-/// Reads the manifest's fields with errors that say which key is wrong.
+/// Reads the manifest's fields with errors that say which key is wrong. A value is its index
+/// in the parsed document (detail::JsonDocument: one pass, strings viewed in the text).
 class ManifestReader {
  public:
+  using Kind = detail::JsonDocument::Kind;
+
+  explicit ManifestReader(std::string_view text) {
+    if (!doc_.parse(text)) fail("not valid JSON (truncated or corrupted?)");
+  }
+
   [[noreturn]] static void fail(const std::string& problem) {
     throw BundleError(kManifestFile, problem);
   }
 
-  static const json& at(const json& j, const char* key, const std::string& where) {
-    if (!j.is_object() || !j.contains(key)) fail(fmt::format("{} has no `{}`", where, key));
-    return j.at(key);
-  }
-  static std::string text(const json& j, const char* key, const std::string& where) {
-    const json& v = at(j, key, where);
-    if (!v.is_string()) fail(fmt::format("{}: `{}` must be a string", where, key));
-    return v.get<std::string>();
-  }
-  static std::string optionalText(const json& j, const char* key, const std::string& where) {
-    const json& v = at(j, key, where);
-    if (v.is_null()) return {};
-    if (!v.is_string()) fail(fmt::format("{}: `{}` must be a string or null", where, key));
-    return v.get<std::string>();
-  }
-  static std::int64_t integer(const json& j, const char* key, const std::string& where) {
-    const json& v = at(j, key, where);
-    if (!v.is_number_integer()) fail(fmt::format("{}: `{}` must be an integer", where, key));
-    return v.get<std::int64_t>();
-  }
-  static bool boolean(const json& j, const char* key, const std::string& where) {
-    const json& v = at(j, key, where);
-    if (!v.is_boolean()) fail(fmt::format("{}: `{}` must be true or false", where, key));
-    return v.get<bool>();
-  }
-  static const json& array(const json& j, const char* key, const std::string& where) {
-    const json& v = at(j, key, where);
-    if (!v.is_array()) fail(fmt::format("{}: `{}` must be an array", where, key));
-    return v;
+  const detail::JsonDocument::Value& value(std::uint32_t v) const { return doc_.at(v); }
+  bool has(std::uint32_t j, const char* key) const { return doc_.member(j, key) != 0; }
+
+  /// The children of array `v`, as indices.
+  std::vector<std::uint32_t> elements(std::uint32_t v) const {
+    std::vector<std::uint32_t> out;
+    for (std::uint32_t c = v + 1; c < doc_.at(v).end; c = doc_.at(c).end) out.push_back(c);
+    return out;
   }
 
-  static std::vector<BundleField> fields(const json& j, const char* key, const std::string& where) {
+  std::uint32_t at(std::uint32_t j, const char* key, const std::string& where) const {
+    const std::uint32_t v = doc_.member(j, key);
+    if (v == 0) fail(fmt::format("{} has no `{}`", where, key));
+    return v;
+  }
+  std::string text(std::uint32_t j, const char* key, const std::string& where) const {
+    const auto& v = doc_.at(at(j, key, where));
+    if (v.kind != Kind::String) fail(fmt::format("{}: `{}` must be a string", where, key));
+    return detail::JsonDocument::string(v);
+  }
+  std::string optionalText(std::uint32_t j, const char* key, const std::string& where) const {
+    const auto& v = doc_.at(at(j, key, where));
+    if (v.kind == Kind::Null) return {};
+    if (v.kind != Kind::String) {
+      fail(fmt::format("{}: `{}` must be a string or null", where, key));
+    }
+    return detail::JsonDocument::string(v);
+  }
+  std::int64_t integer(std::uint32_t j, const char* key, const std::string& where) const {
+    const auto i = detail::JsonDocument::integer(doc_.at(at(j, key, where)));
+    if (!i) fail(fmt::format("{}: `{}` must be an integer", where, key));
+    return *i;
+  }
+  bool boolean(std::uint32_t j, const char* key, const std::string& where) const {
+    const auto& v = doc_.at(at(j, key, where));
+    if (v.kind != Kind::Bool) fail(fmt::format("{}: `{}` must be true or false", where, key));
+    return v.flag;
+  }
+  std::vector<std::uint32_t> array(std::uint32_t j, const char* key,
+                                   const std::string& where) const {
+    const std::uint32_t v = at(j, key, where);
+    if (doc_.at(v).kind != Kind::Array) fail(fmt::format("{}: `{}` must be an array", where, key));
+    return elements(v);
+  }
+
+  std::vector<BundleField> fields(std::uint32_t j, const char* key,
+                                  const std::string& where) const {
     std::vector<BundleField> out;
-    for (const json& f : array(j, key, where)) {
+    const std::vector<std::uint32_t> items = array(j, key, where);
+    out.reserve(items.size());
+    for (const std::uint32_t f : items) {
       BundleField field;
       const std::string at_field = fmt::format("{} {} field", where, key);
       field.name = text(f, "name", at_field);
@@ -247,11 +272,14 @@ class ManifestReader {
       const std::optional<ValueType> t = typeFromName(type);
       if (!t) fail(fmt::format("{} `{}` has unknown type `{}`", at_field, field.name, type));
       field.type = *t;
-      if (f.contains("opaque_type")) field.opaque_type = text(f, "opaque_type", at_field);
+      if (has(f, "opaque_type")) field.opaque_type = text(f, "opaque_type", at_field);
       out.push_back(std::move(field));
     }
     return out;
   }
+
+ private:
+  detail::JsonDocument doc_;
 };
 
 }  // namespace
@@ -304,64 +332,70 @@ std::string writeManifest(const BundleManifest& m) {
 }
 
 BundleManifest readManifest(std::string_view text) {
-  using R = ManifestReader;
-  json root = json::parse(text, nullptr, false);
-  if (root.is_discarded()) R::fail("not valid JSON (truncated or corrupted?)");
+  const ManifestReader r(text);
+  constexpr std::uint32_t root = 0;
+  if (r.value(root).kind != ManifestReader::Kind::Object) {
+    ManifestReader::fail("the manifest has no `canopy_bundle`");
+  }
   BundleManifest m;
-  const std::int64_t version = R::integer(root, "canopy_bundle", "the manifest");
+  const std::int64_t version = r.integer(root, "canopy_bundle", "the manifest");
   if (version != kBundleFormatVersion) {
-    R::fail(fmt::format("bundle format version {} is not supported (this runtime reads {})",
-                        version, kBundleFormatVersion));
+    ManifestReader::fail(
+        fmt::format("bundle format version {} is not supported (this runtime reads {})", version,
+                    kBundleFormatVersion));
   }
   m.format = static_cast<std::uint32_t>(version);
-  m.compiler = R::text(root, "compiler", "the manifest");
-  for (const json& s : R::array(root, "sources", "the manifest")) {
-    m.sources.push_back({R::text(s, "path", "a source"), R::text(s, "sha256", "a source")});
+  m.compiler = r.text(root, "compiler", "the manifest");
+  for (const std::uint32_t s : r.array(root, "sources", "the manifest")) {
+    m.sources.push_back({r.text(s, "path", "a source"), r.text(s, "sha256", "a source")});
   }
-  for (const json& h : R::array(root, "hosts", "the manifest")) {
+  for (const std::uint32_t h : r.array(root, "hosts", "the manifest")) {
     BundleHost host;
-    host.name = R::text(h, "name", "a host");
+    host.name = r.text(h, "name", "a host");
     const std::string where = "host `" + host.name + "`";
-    host.kind = R::text(h, "kind", where);
+    host.kind = r.text(h, "kind", where);
     if (host.kind != "planner" && host.kind != "robot") {
-      R::fail(fmt::format("{}: kind `{}` is neither planner nor robot", where, host.kind));
+      ManifestReader::fail(
+          fmt::format("{}: kind `{}` is neither planner nor robot", where, host.kind));
     }
-    if (h.contains("robot_type")) host.robot_type = R::text(h, "robot_type", where);
-    host.tick_period = Duration{R::integer(h, "tick_ns", where)};
-    host.tree = R::optionalText(h, "tree", where);
-    host.tree_sha256 = R::optionalText(h, "tree_sha256", where);
+    if (r.has(h, "robot_type")) host.robot_type = r.text(h, "robot_type", where);
+    host.tick_period = Duration{r.integer(h, "tick_ns", where)};
+    host.tree = r.optionalText(h, "tree", where);
+    host.tree_sha256 = r.optionalText(h, "tree_sha256", where);
     m.hosts.push_back(std::move(host));
   }
-  for (const json& t : R::array(root, "robot_types", "the manifest")) {
+  for (const std::uint32_t t : r.array(root, "robot_types", "the manifest")) {
     BundleRobotType type;
-    type.name = R::text(t, "name", "a robot type");
+    type.name = r.text(t, "name", "a robot type");
     const std::string where = "robot type `" + type.name + "`";
-    type.tick_period = Duration{R::integer(t, "tick_ns", where)};
-    type.recovery = R::optionalText(t, "recovery", where);
-    type.open = R::boolean(t, "open", where);
-    type.tree = R::optionalText(t, "tree", where);
-    type.tree_sha256 = R::optionalText(t, "tree_sha256", where);
+    type.tick_period = Duration{r.integer(t, "tick_ns", where)};
+    type.recovery = r.optionalText(t, "recovery", where);
+    type.open = r.boolean(t, "open", where);
+    type.tree = r.optionalText(t, "tree", where);
+    type.tree_sha256 = r.optionalText(t, "tree_sha256", where);
     m.robot_types.push_back(std::move(type));
   }
-  for (const json& c : R::array(root, "channels", "the manifest")) {
+  const std::vector<std::uint32_t> channels = r.array(root, "channels", "the manifest");
+  m.channels.reserve(channels.size());
+  for (const std::uint32_t c : channels) {
     BundleChannel ch;
-    ch.index = static_cast<std::uint32_t>(R::integer(c, "index", "a channel"));
+    ch.index = static_cast<std::uint32_t>(r.integer(c, "index", "a channel"));
     const std::string where = fmt::format("channel {}", ch.index);
-    ch.name = R::text(c, "name", where);
-    ch.client = R::text(c, "client", where);
-    ch.server = R::text(c, "server", where);
-    const json& topics = R::at(c, "topics", where);
-    ch.command_topic = R::text(topics, "command", where + " topics");
-    ch.state_topic = R::text(topics, "state", where + " topics");
-    ch.status_topic = R::text(topics, "status", where + " topics");
-    ch.command = R::fields(c, "command", where);
-    ch.state = R::fields(c, "state", where);
-    const json& qos = R::at(c, "qos", where);
+    ch.name = r.text(c, "name", where);
+    ch.client = r.text(c, "client", where);
+    ch.server = r.text(c, "server", where);
+    const std::uint32_t topics = r.at(c, "topics", where);
+    ch.command_topic = r.text(topics, "command", where + " topics");
+    ch.state_topic = r.text(topics, "state", where + " topics");
+    ch.status_topic = r.text(topics, "status", where + " topics");
+    ch.command = r.fields(c, "command", where);
+    ch.state = r.fields(c, "state", where);
+    const std::uint32_t qos = r.at(c, "qos", where);
     const std::string at_qos = where + " qos";
-    ch.qos.reliable = R::text(qos, "reliability", at_qos) == "reliable";
-    ch.qos.keep_last = static_cast<std::uint32_t>(R::integer(qos, "depth", at_qos));
-    ch.qos.transient_local = R::text(qos, "durability", at_qos) == "transient_local";
-    ch.qos.liveliness_lease = Duration{R::integer(qos, "liveliness_lease_ns", at_qos)};
+    ch.qos.reliable = r.text(qos, "reliability", at_qos) == "reliable";
+    ch.qos.keep_last = static_cast<std::uint32_t>(r.integer(qos, "depth", at_qos));
+    ch.qos.transient_local = r.text(qos, "durability", at_qos) == "transient_local";
+    ch.qos.liveliness_lease = Duration{r.integer(qos, "liveliness_lease_ns", at_qos)};
     m.channels.push_back(std::move(ch));
   }
   return m;

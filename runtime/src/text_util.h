@@ -1,10 +1,13 @@
 #pragma once
 
-/// Shared lexical helpers of the tree format, the expression assembler and TreeBuilder.
+/// Shared lexical helpers of the tree format, the expression assembler, TreeBuilder and the
+/// bundle manifest's reader.
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "canopy/runtime/value.h"
 
@@ -44,6 +47,10 @@ class Scanner {
   /// A literal; `expected` lets "[]"-style and int-for-float literals take the right type.
   Value literal(std::optional<ValueType> expected = std::nullopt);
   std::string_view rest() const { return text_.substr(pos_); }
+  /// A plain decimal integer (`42`, `-7`) or float (`0.5`, `1e+20`) token, read without
+  /// building a Value (the assembler's hot path); false, and nothing consumed, otherwise.
+  bool plainInteger(std::int64_t& out);
+  bool plainFloat(double& out);
 
  private:
   Value scalar(std::optional<ValueType> expected);
@@ -52,6 +59,47 @@ class Scanner {
 
   std::string_view text_;
   std::size_t pos_ = 0;
+};
+
+/// A JSON text (RFC 8259, strictly: UTF-8, no trailing commas, one value) parsed into one
+/// array of values in document order; strings are views into the text, decoded only when
+/// they hold escapes. Reading the bundle manifest with nlohmann-json's DOM cost more than
+/// parsing the 10,000-node tree it describes (docs/performance.md); this parses it ~8x faster.
+/// The text must outlive the document.
+class JsonDocument {
+ public:
+  enum class Kind : std::uint8_t { Null, Bool, Number, String, Array, Object };
+  struct Value {
+    Kind kind = Kind::Null;
+    bool flag = false;      ///< Bool: its value. Number: integral (no fraction or exponent).
+    bool escaped = false;   ///< String: `text` holds escapes; read it with string().
+    std::uint32_t end = 0;  ///< One past the last value inside this one (pre-order).
+    std::string_view key;   ///< A member's key as written (escapes undecoded); empty otherwise.
+    std::string_view text;  ///< Number: the token. String: between the quotes.
+  };
+
+  /// Parses `text`; false when it is not exactly one valid JSON value.
+  bool parse(std::string_view text);
+
+  /// Value 0 is the root. The children of an array or object i are c = i+1, then
+  /// c = at(c).end, while c < at(i).end.
+  const Value& at(std::uint32_t i) const { return values_[i]; }
+  /// Member `key` of object `object` (the first if repeated), or 0: the root is no member.
+  std::uint32_t member(std::uint32_t object, std::string_view key) const;
+  /// A string value's text, decoded.
+  static std::string string(const Value& v);
+  /// An integral number that fits in 64 bits.
+  static std::optional<std::int64_t> integer(const Value& v);
+
+ private:
+  bool value(std::string_view key, int depth);
+  bool stringToken(std::string_view& out, bool& escaped);
+  bool number();
+  void skipSpaces();
+
+  std::string_view text_;
+  std::size_t pos_ = 0;
+  std::vector<Value> values_;
 };
 
 }  // namespace canopy::runtime::detail
