@@ -6,7 +6,7 @@
 #include <array>
 #include <bit>
 #include <optional>
-#include <unordered_map>
+#include <stdexcept>
 
 #include "canopy/runtime/tree_spec.h"
 #include "expression_detail.h"
@@ -109,6 +109,46 @@ static_assert(tableMatchesOps(), "kOps must list every Op in declaration order")
 const OpInfo& info(Op op) {
   const OpInfo& i = kOps[static_cast<std::size_t>(op)];
   return i;
+}
+
+/// The op of a mnemonic (the first typed variant for slot families), or nullptr. Once per
+/// instruction when a tree file is read: buckets by length and first and last letters instead
+/// of hashing the whole word.
+const OpInfo* findMnemonic(std::string_view m) {
+  struct Table {
+    std::array<std::array<std::int8_t, 6>, 256> buckets{};
+    Table() {
+      for (auto& b : buckets) b.fill(-1);
+      for (const OpInfo& i : kOps) {
+        auto& b = buckets[slot(i.mnemonic)];
+        bool placed = false;
+        for (auto& entry : b) {
+          if (entry >= 0 && kOps[static_cast<std::size_t>(entry)].mnemonic == i.mnemonic) {
+            placed = true;  // a later typed variant of the same mnemonic
+            break;
+          }
+          if (entry < 0) {
+            entry = static_cast<std::int8_t>(i.op);
+            placed = true;
+            break;
+          }
+        }
+        if (!placed) throw std::logic_error("findMnemonic: a bucket overflows");
+      }
+    }
+    static std::size_t slot(std::string_view n) {
+      return (n.size() * 37 + static_cast<unsigned char>(n.front()) * 5 +
+              static_cast<unsigned char>(n.back())) &
+             255;
+    }
+  };
+  static const Table table;
+  if (m.empty()) return nullptr;
+  for (const std::int8_t k : table.buckets[Table::slot(m)]) {
+    if (k < 0) break;
+    if (kOps[static_cast<std::size_t>(k)].mnemonic == m) return &kOps[static_cast<std::size_t>(k)];
+  }
+  return nullptr;
 }
 
 constexpr std::array<std::string_view, 3> kFields = {"x", "y", "yaw"};
@@ -457,6 +497,12 @@ int verifyExpression(const Expression& expr, const BlackboardSpec& blackboard, E
 }
 
 Expression assembleExpression(std::string_view text, const BlackboardSpec& blackboard) {
+  return detail::assembleExpression(text, blackboard, {});
+}
+
+Expression detail::assembleExpression(
+    std::string_view text, const BlackboardSpec& blackboard,
+    const std::function<std::int32_t(std::string_view)>& find_slot) {
   Expression e;
   e.code.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), ';')) + 1);
   detail::Scanner sc(text);
@@ -464,13 +510,7 @@ Expression assembleExpression(std::string_view text, const BlackboardSpec& black
   while (!sc.atEnd()) {
     const std::string_view mnemonic = sc.word();
     if (mnemonic.empty()) throw SpecError(fmt::format("expression: unexpected '{}'", sc.peek()));
-    static const std::unordered_map<std::string_view, const OpInfo*> by_mnemonic = [] {
-      std::unordered_map<std::string_view, const OpInfo*> m;
-      for (const OpInfo& i : kOps) m.emplace(i.mnemonic, &i);  // keeps the first typed variant
-      return m;
-    }();
-    const auto hit = by_mnemonic.find(mnemonic);
-    const OpInfo* found = hit == by_mnemonic.end() ? nullptr : hit->second;
+    const OpInfo* found = findMnemonic(mnemonic);
     if (!found) throw SpecError(fmt::format("expression: unknown instruction '{}'", mnemonic));
     Instr in{found->op};
     auto where = [&] { return fmt::format("expression instruction {} ({})", index, mnemonic); };
@@ -484,12 +524,17 @@ Expression assembleExpression(std::string_view text, const BlackboardSpec& black
         break;
       }
       case Operand::Int: {
+        if (sc.plainInteger(in.imm)) break;
         const Value v = sc.literal();
         if (!v.get<std::int64_t>()) throw SpecError(where() + ": expects an integer");
         in.imm = *v.get<std::int64_t>();
         break;
       }
       case Operand::Float: {
+        if (double f = 0; sc.plainFloat(f)) {
+          in.imm = std::bit_cast<std::int64_t>(f);
+          break;
+        }
         const Value v = sc.literal(ValueType{BaseType::Float, false});
         if (!v.get<double>()) throw SpecError(where() + ": expects a number");
         in.imm = std::bit_cast<std::int64_t>(*v.get<double>());
@@ -501,7 +546,7 @@ Expression assembleExpression(std::string_view text, const BlackboardSpec& black
         break;
       case Operand::Slot: {
         const std::string_view name = sc.word();
-        const std::int32_t slot = blackboard.find(name);
+        const std::int32_t slot = find_slot ? find_slot(name) : blackboard.find(name);
         if (slot < 0) throw SpecError(fmt::format("{}: no slot named '{}'", where(), name));
         in.arg = slot;
         if (found->op != Op::LenArray) {

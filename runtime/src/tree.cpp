@@ -107,7 +107,9 @@ void Tree::setTransitionLog(TransitionLog* log) {
 }
 
 void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
-  detail::checkStructure(spec, false);
+  // A spec readTree or TreeBuilder checked, unchanged since, is not checked again.
+  const bool sealed = spec.seal.covers(spec);
+  if (!sealed) detail::checkStructure(spec, false);
   host_ = spec.host;
   tick_period_ = spec.tick_period;
   if (options.clock) {
@@ -198,7 +200,8 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
         break;
       case NodeKind::Script:
       case NodeKind::Condition:
-        linkExpression(spec, ns, node);
+        linkExpression(spec, ns, node,
+                       sealed ? spec.seal.depth(static_cast<std::size_t>(ns.expression)) : -1);
         break;
       default:
         break;
@@ -367,16 +370,19 @@ const Tree* Tree::instance(std::uint32_t node, std::string_view robot) const {
   return nullptr;
 }
 
-void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node) {
+void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node,
+                          std::int32_t verified_depth) {
   const Expression& e = spec.expressions[static_cast<std::size_t>(ns.expression)];
   thread_local std::vector<std::int32_t> widths;  // scratch, reused across expressions
-  const ExpressionUse use =
-      ns.kind == NodeKind::Condition ? ExpressionUse::Condition : ExpressionUse::Script;
-  int depth = 0;
-  try {
-    depth = detail::verifyExpression(e, spec.blackboard, use, &widths);
-  } catch (const SpecError& error) {
-    throw LoadError(fmt::format("node '{}': {}", ns.name, error.what()));
+  int depth = verified_depth;
+  if (depth < 0) {
+    const ExpressionUse use =
+        ns.kind == NodeKind::Condition ? ExpressionUse::Condition : ExpressionUse::Script;
+    try {
+      depth = detail::verifyExpression(e, spec.blackboard, use, &widths);
+    } catch (const SpecError& error) {
+      throw LoadError(fmt::format("node '{}': {}", ns.name, error.what()));
+    }
   }
   if (stack_.size() < static_cast<std::size_t>(depth))
     stack_.resize(static_cast<std::size_t>(depth));

@@ -3,8 +3,10 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <functional>
 #include <unordered_map>
 
+#include "expression_detail.h"
 #include "spec_check.h"
 #include "text_util.h"
 
@@ -120,7 +122,7 @@ class TreeReader {
   explicit TreeReader(std::string_view text) : text_(text) {}
 
   TreeSpec read() {
-    spec_.nodes.reserve(static_cast<std::size_t>(std::count(text_.begin(), text_.end(), '\n')));
+    reserveFromCounts();
     bool header = false;
     bool in_tree = false;
     while (nextLine()) {
@@ -141,16 +143,30 @@ class TreeReader {
     if (!in_tree) fail("no \"tree\" section");
     closeDeeperThan(0);
     if (spec_.nodes.empty()) fail("the tree section has no nodes");
+    std::vector<std::int32_t> depths;
     try {
-      validateTree(spec_);
+      detail::validateTree(spec_, &depths);
     } catch (const SpecError& e) {
       // Point at the node's line when the message names one.
       fail(e.what(), node_lines_.empty() ? line_number_ : lineOfProblem(e.what()));
     }
+    detail::SealAccess::seal(spec_, std::move(depths));
     return std::move(spec_);
   }
 
  private:
+  /// One pass over the text: lines bound the nodes, braces the expressions.
+  void reserveFromCounts() {
+    std::size_t lines = 1, braces = 0;
+    for (const char c : text_) {
+      lines += c == '\n';
+      braces += c == '{';
+    }
+    spec_.nodes.reserve(lines);
+    spec_.expressions.reserve(braces);
+    node_lines_.reserve(lines);
+  }
+
   bool nextLine() {
     while (pos_ < text_.size()) {
       const std::size_t end = text_.find('\n', pos_);
@@ -299,14 +315,15 @@ class TreeReader {
     const std::string_view kind_name = sc.word();
     const auto kind = kindFromName(kind_name);
     if (!kind) fail(fmt::format("unknown node kind '{}'", kind_name));
-    NodeSpec n;
-    n.kind = *kind;
-    n.name = std::string(sc.word());
-    if (n.name.empty()) fail("a node needs a name after its kind");
-    guarded([&] { nodeAttributes(sc, n); });
+    const std::string_view name = sc.word();
+    if (name.empty()) fail("a node needs a name after its kind");
+    // Built in place: a NodeSpec is ~170 bytes with three strings, moving it showed in profiles.
     open_.push_back(static_cast<std::uint32_t>(spec_.nodes.size()));
     node_lines_.push_back(line_number_);
-    spec_.nodes.push_back(std::move(n));
+    NodeSpec& n = spec_.nodes.emplace_back();
+    n.kind = *kind;
+    n.name = name;
+    guarded([&] { nodeAttributes(sc, n); });
   }
 
   void nodeAttributes(detail::Scanner& sc, NodeSpec& n) {
@@ -416,9 +433,9 @@ class TreeReader {
       }
     }
     if (close == std::string_view::npos) fail("the expression's '{' is never closed");
-    Expression e = assembleExpression(rest.substr(open + 1, close - open - 1), spec_.blackboard);
     n.expression = static_cast<std::int32_t>(spec_.expressions.size());
-    spec_.expressions.push_back(std::move(e));
+    spec_.expressions.push_back(detail::assembleExpression(rest.substr(open + 1, close - open - 1),
+                                                           spec_.blackboard, find_slot_));
     sc = detail::Scanner(rest.substr(close + 1));
   }
 
@@ -428,6 +445,18 @@ class TreeReader {
   int line_number_ = 0;
   TreeSpec spec_;
   std::unordered_map<std::string_view, std::int32_t> slot_index_;
+  /// For the assembler: slots by name through slot_index_, not a linear search.
+  /// Neighbouring expressions mostly name the same slots: the last one found is tried first.
+  std::function<std::int32_t(std::string_view)> find_slot_ = [this](std::string_view name) {
+    if (last_slot_ >= 0 && name == last_slot_name_) return last_slot_;
+    const auto it = slot_index_.find(name);
+    if (it == slot_index_.end()) return -1;
+    last_slot_name_ = it->first;
+    last_slot_ = it->second;
+    return last_slot_;
+  };
+  std::string_view last_slot_name_;
+  std::int32_t last_slot_ = -1;
   std::unordered_map<std::string_view, std::int32_t> channel_index_;
   std::vector<std::uint32_t> open_;
   std::vector<int> node_lines_;

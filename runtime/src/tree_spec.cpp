@@ -210,21 +210,109 @@ void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
   }
 }
 
-}  // namespace detail
-
-void validateTree(const TreeSpec& spec) {
-  detail::checkStructure(spec, true);
+void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths) {
+  checkStructure(spec, true);
+  if (depths) depths->assign(spec.expressions.size(), -1);
   for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
     const NodeSpec& n = spec.nodes[i];
     if (!kindInfo(n.kind).uses_expression) continue;
+    const auto e = static_cast<std::size_t>(n.expression);
     try {
-      verifyExpression(
-          spec.expressions[static_cast<std::size_t>(n.expression)], spec.blackboard,
+      const int depth = verifyExpression(
+          spec.expressions[e], spec.blackboard,
           n.kind == NodeKind::Condition ? ExpressionUse::Condition : ExpressionUse::Script);
-    } catch (const SpecError& e) {
-      throw SpecError(fmt::format("node {} '{}': {}", i, n.name, e.what()));
+      if (!depths) continue;
+      const bool pops =
+          std::any_of(spec.expressions[e].code.begin(), spec.expressions[e].code.end(),
+                      [](const Instr& in) { return in.op == Op::Pop; });
+      // Two nodes sharing one expression as a condition and as a script keep it unsealed.
+      auto& d = (*depths)[e];
+      d = pops || (d >= 0 && d != depth) ? -1 : depth;
+    } catch (const SpecError& error) {
+      throw SpecError(fmt::format("node {} '{}': {}", i, n.name, error.what()));
     }
   }
+}
+
+namespace {
+
+/// Four independent multiply-xor lanes: a word costs about a cycle, so fingerprinting a 10,000
+/// node spec costs a fraction of checking it.
+class Fingerprint {
+ public:
+  void add(std::uint64_t v) {
+    std::uint64_t& h = lanes_[n_++ & 3];
+    h = (h ^ v) * 0x9E3779B97F4A7C15ull;
+    h ^= h >> 29;
+  }
+  std::uint64_t value() const {
+    std::uint64_t out = n_;
+    for (const std::uint64_t h : lanes_) out = (out ^ h) * 0xff51afd7ed558ccdull;
+    return out;
+  }
+
+ private:
+  std::uint64_t lanes_[4] = {1, 2, 3, 4};
+  std::uint64_t n_ = 0;
+};
+
+std::uint64_t pack(std::int64_t lo, std::int64_t hi) {
+  return static_cast<std::uint32_t>(lo) | (static_cast<std::uint64_t>(hi) << 32);
+}
+
+}  // namespace
+
+void SealAccess::seal(TreeSpec& spec, std::vector<std::int32_t> depths) {
+  spec.seal.depths_ = std::move(depths);
+  spec.seal.fingerprint_ = fingerprint(spec);
+  spec.seal.valid_ = true;
+}
+
+std::uint64_t SealAccess::fingerprint(const TreeSpec& spec) {
+  Fingerprint f;
+  f.add(pack(spec.version, spec.nodes.size()));
+  f.add(pack(spec.expressions.size(), spec.channels.size()));
+  f.add(spec.blackboard.slots.size());
+  for (const SlotSpec& s : spec.blackboard.slots) {
+    f.add(pack(static_cast<int>(s.type.base) | (s.type.is_array ? 256 : 0),
+               static_cast<std::int64_t>(s.initial.storage().index()) | (s.is_parameter ? 256 : 0) |
+                   (s.opaque_type.empty() ? 512 : 0)));
+  }
+  for (const ChannelSpec& ch : spec.channels) {
+    f.add(pack(static_cast<int>(ch.role), ch.command_slots.size()));
+    f.add(ch.state_slots.size());
+    for (const std::int32_t slot : ch.command_slots) f.add(static_cast<std::uint32_t>(slot));
+    for (const std::int32_t slot : ch.state_slots) f.add(static_cast<std::uint32_t>(slot));
+  }
+  for (const NodeSpec& n : spec.nodes) {
+    f.add(pack(static_cast<int>(n.kind) | (n.flag ? 256 : 0) | (n.user_type.empty() ? 512 : 0),
+               n.end));
+    f.add(static_cast<std::uint64_t>(n.count));
+    f.add(static_cast<std::uint64_t>(n.count2));
+    f.add(static_cast<std::uint64_t>(n.duration.count()));
+    f.add(pack(n.expression, n.channel));
+    f.add(n.ports.size());
+    for (const PortBinding& p : n.ports) {
+      f.add(pack(p.slot, static_cast<std::int64_t>(p.constant.storage().index())));
+    }
+  }
+  for (const Expression& e : spec.expressions) {
+    f.add(pack(e.code.size(), e.strings.size()));
+    for (const Instr& in : e.code) {
+      f.add(pack(static_cast<int>(in.op) | (in.reserved0 << 8) | (in.reserved1 << 16), in.arg));
+    }
+  }
+  return f.value();
+}
+
+}  // namespace detail
+
+bool SpecSeal::covers(const TreeSpec& spec) const {
+  return valid_ && fingerprint_ == detail::SealAccess::fingerprint(spec);
+}
+
+void validateTree(const TreeSpec& spec) {
+  detail::validateTree(spec, nullptr);
 }
 
 TreeBuilder::TreeBuilder(std::string host) {
@@ -505,7 +593,9 @@ TreeBuilder& TreeBuilder::forEach(std::string name, std::string robot_type) {
 
 TreeSpec TreeBuilder::build() {
   while (!open_.empty()) end();
-  validateTree(spec_);
+  std::vector<std::int32_t> depths;
+  detail::validateTree(spec_, &depths);
+  detail::SealAccess::seal(spec_, std::move(depths));
   return spec_;
 }
 

@@ -162,7 +162,9 @@ class Tree {
   /// A ForEach instance: shares the parent's clock, wake signal, goal ids and log.
   Tree(const TreeSpec& spec, const TreeOptions& options, Tree& parent, std::uint32_t log_offset);
   void build(const TreeSpec& spec, const TreeOptions& options);
-  void linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node);
+  /// `verified_depth` >= 0: the spec's seal vouches for the code and gives its stack depth.
+  void linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node,
+                      std::int32_t verified_depth);
   void createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeRegistry& registry);
   void connectChannels(const TreeSpec& spec, const TreeOptions& options);
   void prepareForEach(const TreeSpec& spec, std::uint32_t i, const TreeOptions& options);

@@ -70,6 +70,37 @@ struct NodeSpec {
 
 enum class ChannelRole : std::uint8_t { Client, Server };
 
+struct TreeSpec;
+namespace detail {
+struct SealAccess;
+}
+
+/// What readTree (and TreeBuilder::build) proved about a spec, so that Tree does not prove it
+/// again: validateTree accepted it, and each expression's maximum stack depth. The seal holds a
+/// fingerprint of every field the engine's memory safety rests on (kinds, subtree ends, every
+/// index, slot and value types, the bytecode), so a spec changed after it was read, or a seal
+/// copied onto another spec, is checked again in full; a spec assembled by hand has no seal
+/// and is always checked. Names, docs and sources are not covered (they are never indices).
+/// Only the runtime's own reader and builder mint seals. A seal is not part of a spec's value:
+/// specs compare equal whatever their seals.
+class SpecSeal {
+ public:
+  /// Whether `spec` still has the fingerprint this seal was made for.
+  bool covers(const TreeSpec& spec) const;
+  /// Expression i's verified maximum stack depth in cells, or -1: verify it again (code with
+  /// a `pop`, whose operand widths only the verifier knows).
+  std::int32_t depth(std::size_t expression) const {
+    return expression < depths_.size() ? depths_[expression] : -1;
+  }
+  friend bool operator==(const SpecSeal&, const SpecSeal&) { return true; }
+
+ private:
+  friend struct detail::SealAccess;
+  bool valid_ = false;
+  std::uint64_t fingerprint_ = 0;
+  std::vector<std::int32_t> depths_;
+};
+
 /// A remote action endpoint of this host. The command slots travel client -> server with each
 /// goal; the state slots travel server -> client with each reply (the paper's c and x).
 struct ChannelSpec {
@@ -88,6 +119,7 @@ struct TreeSpec {
   std::vector<NodeSpec> nodes;  ///< Pre-order; nodes[0] is the root.
   std::vector<Expression> expressions;
   std::vector<ChannelSpec> channels;
+  SpecSeal seal;  ///< Set by readTree and TreeBuilder::build; see SpecSeal.
   friend bool operator==(const TreeSpec&, const TreeSpec&) = default;
 };
 
