@@ -5,6 +5,8 @@
 //   compile_bench [RUNS]                      generate, then RUNS compiles and RUNS loads
 //   compile_bench --compile FILE DIR          one compile to a bundle: "<ns> <peak RSS KiB>"
 //   compile_bench --load DIR HOST             one process: loadBundle, then loadBundle + Tree
+//   compile_bench --phases DIR HOST [REPS]    one process: the load's phases, CPU min/median
+//   compile_bench --loop DIR HOST REPS        loadBundle + Tree REPS times (for perf record)
 //   CANOPY_SHA256_PORTABLE=1 compile_bench    the same without the SHA extensions
 
 #include <fmt/format.h>
@@ -19,6 +21,7 @@
 #include <ctime>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <string>
 #include <vector>
@@ -27,6 +30,7 @@
 #include "canopy/runtime/bundle.h"
 #include "canopy/runtime/remote_channel.h"
 #include "canopy/runtime/tree.h"
+#include "canopy/runtime/tree_format.h"
 
 namespace {
 
@@ -87,20 +91,30 @@ std::int64_t cpuNow() {
   return static_cast<std::int64_t>(t.tv_sec) * 1'000'000'000 + t.tv_nsec;
 }
 
+/// Channels of every manifest channel on in-process endpoints, for instantiating trees.
+struct InProcessChannels {
+  explicit InProcessChannels(const canopy::runtime::BundleManifest& manifest) {
+    for (const canopy::runtime::BundleChannel& ch : manifest.channels) {
+      channels.push_back(std::make_unique<canopy::runtime::InProcessActionChannel>(ch.name));
+      directory.addClient(ch.name, channels.back()->client());
+      directory.addServer(ch.name, channels.back()->server());
+    }
+  }
+  std::vector<std::unique_ptr<canopy::runtime::InProcessActionChannel>> channels;
+  canopy::runtime::ChannelDirectory directory;
+};
+
+std::string readText(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 /// One process: the first load, then the medians of 20 warm ones, of loadBundle alone and of
 /// loadBundle + instantiating the Tree (its channels connected to in-process endpoints), in
 /// wall and thread-CPU time: "<first> <warm> <warm cpu> <tree first> <tree warm> <tree warm cpu>
 /// <nodes>" (ns).
 int loadOnce(const std::string& dir, const std::string& host) {
-  using canopy::runtime::InProcessActionChannel;
-  const canopy::runtime::BundleManifest manifest = canopy::runtime::loadManifest(dir);
-  std::vector<std::unique_ptr<InProcessActionChannel>> channels;
-  canopy::runtime::ChannelDirectory directory;
-  for (const canopy::runtime::BundleChannel& ch : manifest.channels) {
-    channels.push_back(std::make_unique<InProcessActionChannel>(ch.name));
-    directory.addClient(ch.name, channels.back()->client());
-    directory.addServer(ch.name, channels.back()->server());
-  }
+  const InProcessChannels in_process(canopy::runtime::loadManifest(dir));
   std::size_t nodes = 0;
   auto time = [&](bool instantiate) {
     const std::int64_t cpu = cpuNow();
@@ -109,7 +123,7 @@ int loadOnce(const std::string& dir, const std::string& host) {
     nodes = b.tree.nodes.size();
     if (instantiate) {
       canopy::runtime::TreeOptions options;
-      options.channels = &directory;
+      options.channels = &in_process.directory;
       canopy::runtime::Tree tree(b.tree, options);
       if (tree.size() != nodes) std::abort();
     }
@@ -132,6 +146,65 @@ int loadOnce(const std::string& dir, const std::string& host) {
   const auto tree = run(true);
   std::printf("%lld %lld %lld %lld %lld %lld %zu\n", load[0], load[1], load[2], tree[0], tree[1],
               tree[2], nodes);
+  return 0;
+}
+
+/// The load's phases one by one, each repeated `reps` times in this process: thread CPU time,
+/// minimum and median, and the minor page faults of one warm loadBundle + Tree.
+int phases(const std::string& dir, const std::string& host, int reps) {
+  namespace rt = canopy::runtime;
+  const std::string manifest_text = readText(fs::path(dir) / "manifest.json");
+  const rt::BundleManifest manifest = rt::readManifest(manifest_text);
+  const std::string tree_text = readText(fs::path(dir) / ("hosts/" + host + ".tree"));
+  const InProcessChannels in_process(manifest);
+  rt::TreeOptions options;
+  options.channels = &in_process.directory;
+  auto measure = [&](const char* what, auto&& f) {
+    std::vector<long long> cpu;
+    for (int i = 0; i < reps; ++i) {
+      const std::int64_t start = cpuNow();
+      f();
+      cpu.push_back(cpuNow() - start);
+    }
+    std::sort(cpu.begin(), cpu.end());
+    std::printf("%-44s min %6.3f ms  median %6.3f ms\n", what, static_cast<double>(cpu[0]) / 1e6,
+                static_cast<double>(cpu[cpu.size() / 2]) / 1e6);
+  };
+  measure("readManifest (JSON text in memory)", [&] { (void)rt::readManifest(manifest_text); });
+  measure("sha256Hex of the tree file", [&] { (void)rt::sha256Hex(tree_text); });
+  measure("readTree (parse + validateTree)", [&] { (void)rt::readTree(tree_text); });
+  const rt::TreeSpec spec = rt::readTree(tree_text);
+  measure("validateTree alone", [&] { rt::validateTree(spec); });
+  measure("Tree from the spec read by readTree", [&] { rt::Tree tree(spec, options); });
+  rt::TreeSpec unsealed = spec;
+  unsealed.seal = {};  // as if built by hand: Tree checks it in full
+  measure("Tree from the same spec without its seal", [&] { rt::Tree tree(unsealed, options); });
+  measure("loadBundle", [&] { (void)rt::loadBundle(dir, host); });
+  measure("loadBundle + Tree", [&] {
+    const rt::LoadedBundle b = rt::loadBundle(dir, host);
+    rt::Tree tree(b.tree, options);
+  });
+  rusage before{}, after{};
+  getrusage(RUSAGE_SELF, &before);
+  {
+    const rt::LoadedBundle b = rt::loadBundle(dir, host);
+    rt::Tree tree(b.tree, options);
+  }
+  getrusage(RUSAGE_SELF, &after);
+  std::printf("minor page faults of one warm loadBundle + Tree: %ld\n",
+              after.ru_minflt - before.ru_minflt);
+  return 0;
+}
+
+int loop(const std::string& dir, const std::string& host, int reps) {
+  namespace rt = canopy::runtime;
+  const InProcessChannels in_process(rt::loadManifest(dir));
+  rt::TreeOptions options;
+  options.channels = &in_process.directory;
+  for (int i = 0; i < reps; ++i) {
+    const rt::LoadedBundle b = rt::loadBundle(dir, host);
+    rt::Tree tree(b.tree, options);
+  }
   return 0;
 }
 
@@ -172,6 +245,10 @@ T median(std::vector<T> v) {
 int main(int argc, char** argv) {
   if (argc == 4 && std::string(argv[1]) == "--compile") return compileOnce(argv[2], argv[3]);
   if (argc == 4 && std::string(argv[1]) == "--load") return loadOnce(argv[2], argv[3]);
+  if (argc >= 4 && std::string(argv[1]) == "--phases")
+    return phases(argv[2], argv[3], argc > 4 ? std::max(1, std::atoi(argv[4])) : 30);
+  if (argc == 5 && std::string(argv[1]) == "--loop")
+    return loop(argv[2], argv[3], std::max(1, std::atoi(argv[4])));
   const int runs = argc > 1 ? std::max(5, std::atoi(argv[1])) : 7;
   const fs::path work = fs::temp_directory_path() / "canopy_compile_bench";
   fs::remove_all(work);

@@ -415,7 +415,7 @@ TEST(Engine, NodeStateIsFortyBytesAndTheTreeIsSmall) {
   EngineFixture f;
   TreeBuilder b;
   b.sequence("root");
-  for (int i = 0; i < 1000; ++i) b.alwaysSuccess("n" + std::to_string(i));
+  for (int i = 0; i < 1000; ++i) b.alwaysSuccess(std::string("n").append(std::to_string(i)));
   b.end();
   auto tree = f.make(b);
   EXPECT_LT(tree->footprint() / tree->size(), 100u);

@@ -110,8 +110,8 @@ TEST(TreeFormat, ParsesATenThousandNodeTreeQuickly) {
   TreeBuilder b("big");
   b.sequence("root");
   for (int i = 0; i < 100; ++i) {
-    b.fallback("f" + std::to_string(i));
-    for (int j = 0; j < 99; ++j) b.alwaysFailure("leaf" + std::to_string(j));
+    b.fallback(std::string("f").append(std::to_string(i)));
+    for (int j = 0; j < 99; ++j) b.alwaysFailure(std::string("leaf").append(std::to_string(j)));
     b.end();
   }
   b.end();
