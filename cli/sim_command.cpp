@@ -45,6 +45,19 @@ std::string findNavPlugin(const fs::path& exe) {
   return {};
 }
 
+/// `name` in one of $PATH's folders, or empty.
+std::string findInPath(const std::string& name) {
+  const char* path = std::getenv("PATH");
+  std::string_view rest = path ? path : "/usr/bin:/bin";
+  while (!rest.empty()) {
+    const auto colon = rest.find(':');
+    const fs::path candidate = fs::path(rest.substr(0, colon)) / name;
+    if (::access(candidate.c_str(), X_OK) == 0) return candidate.string();
+    rest = colon == std::string_view::npos ? std::string_view{} : rest.substr(colon + 1);
+  }
+  return {};
+}
+
 /// A new folder for the report: /tmp/canopy-sim-<program>-<date>-XXXXXX.
 std::string newReportDir(const std::string& program) {
   char stamp[32];
@@ -105,6 +118,8 @@ Command addSim(CLI::App& app) {
       "  canopy sim examples/patrol/patrol.task --laps 1 --speed 5");
   struct Options {
     std::string program, world, scenario, report, duration, partition, lease;
+    std::string discovery = "auto";
+    int start_window = 8;
     std::vector<std::string> plugins;
     int laps = 0;
     double speed = 1;
@@ -130,6 +145,15 @@ Command addSim(CLI::App& app) {
   cmd->add_option("--partition", o->partition, "DDS partition of the agents");
   cmd->add_option("--lease", o->lease,
                   "Liveliness lease of the agents, wall clock (e.g. 1s; default: the agent's)");
+  cmd->add_option("--discovery", o->discovery,
+                  "DDS discovery: multicast, server (a fast-discovery-server the launcher starts "
+                  "on loopback) or auto (server from 10 robots on)")
+      ->check(CLI::IsMember({"auto", "multicast", "server"}))
+      ->capture_default_str();
+  cmd->add_option("--start-window", o->start_window,
+                  "Agents starting at once (the rest wait until those are ready; 0: all)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--plugin", o->plugins, "More node plugins for the robots")
       ->check(CLI::ExistingFile);
   addFrontEndOptions(*cmd, o->front_end);
@@ -183,6 +207,12 @@ Command addSim(CLI::App& app) {
     s.domain = o->domain;
     s.partition = o->partition;
     s.lease = o->lease;
+    using Discovery = sim_launcher::SimulationOptions::Discovery;
+    s.discovery = o->discovery == "server"      ? Discovery::Server
+                  : o->discovery == "multicast" ? Discovery::Multicast
+                                                : Discovery::Auto;
+    s.fast_discovery_server = findInPath("fast-discovery-server");
+    s.start_window = o->start_window;
     s.terminal = ::isatty(1) != 0;
     return sim_launcher::runSimulation(s);
   };

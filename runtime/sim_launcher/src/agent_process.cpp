@@ -126,7 +126,10 @@ bool AgentProcess::ready() {
   std::ifstream out(command_.stdout_path);
   const std::string expected = "canopy-agent: ready host=" + host_;
   for (std::string line; std::getline(out, line);) {
-    if (line == expected) return ready_ = true;
+    const bool found = command_.ready_text.empty()
+                           ? line == expected
+                           : line.find(command_.ready_text) != std::string::npos;
+    if (found) return ready_ = true;
   }
   return false;
 }

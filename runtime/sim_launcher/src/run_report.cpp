@@ -1,6 +1,7 @@
 #include "canopy/sim_launcher/run_report.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <cmath>
@@ -223,6 +224,8 @@ std::string summaryJson(const RunReportInput& in) {
   j["stop_reason"] = in.stop_reason;
   j["sim_time_s"] = round3(in.sim_seconds);
   j["wall_time_s"] = round3(in.wall_seconds);
+  j["discovery"] = in.discovery.empty() ? "multicast" : in.discovery;
+  j["startup_s"] = round3(in.startup_seconds);
   j["goals"] = nlohmann::json::array();
   for (const runtime::Pose2D& g : in.goals) j["goals"].push_back({g.x, g.y, g.yaw});
   nlohmann::json robots = nlohmann::json::object();
@@ -297,7 +300,8 @@ std::string summaryJson(const RunReportInput& in) {
                               {"exit", p.exit},
                               {"logs", p.logs},
                               {"cpu_s", round3(p.cpu_seconds)},
-                              {"max_rss_mb", round3(static_cast<double>(p.max_rss_kb) / 1024.0)}});
+                              {"max_rss_mb", round3(static_cast<double>(p.max_rss_kb) / 1024.0)},
+                              {"killed_at_stop", p.killed_at_stop}});
   }
   return j.dump(2) + "\n";
 }
@@ -338,10 +342,18 @@ std::string summaryText(const RunReportInput& in) {
     s += fmt::format("  {}-{}: {:.2f} m at {:.1f} s (radii sum {:.2f} m){}\n", a.a, a.b, a.distance,
                      a.t, a.min_allowed, a.distance < a.min_allowed ? "  COLLISION" : "");
   }
-  s += "\nProcesses:\n";
+  s += fmt::format("\nProcesses (discovery: {}; all ready {:.1f} s after the first start):\n",
+                   in.discovery.empty() ? "multicast" : in.discovery, in.startup_seconds);
+  std::vector<std::string> killed;
   for (const ProcessOutcome& p : in.processes) {
-    s += fmt::format("  {:<6} {:<16} cpu {:6.2f} s  peak rss {:5.1f} MB\n", p.host, p.exit,
-                     p.cpu_seconds, static_cast<double>(p.max_rss_kb) / 1024.0);
+    s += fmt::format("  {:<6} {:<16} cpu {:6.2f} s  peak rss {:5.1f} MB{}\n", p.host, p.exit,
+                     p.cpu_seconds, static_cast<double>(p.max_rss_kb) / 1024.0,
+                     p.killed_at_stop ? "  (killed: no exit after SIGINT)" : "");
+    if (p.killed_at_stop) killed.push_back(p.host);
+  }
+  if (!killed.empty()) {
+    s += fmt::format("  {} did not stop on SIGINT in time and were killed: {}\n", killed.size(),
+                     fmt::join(killed, ", "));
   }
   return s;
 }

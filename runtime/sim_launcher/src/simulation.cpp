@@ -1,7 +1,12 @@
 #include "canopy/sim_launcher/simulation.h"
 
+#include <arpa/inet.h>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <netinet/in.h>
 #include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <csignal>
@@ -39,6 +44,23 @@ extern "C" void onStopSignal(int signal) {
 [[noreturn]] void killAgentsAndAbort() {
   killAllAgents();
   std::abort();
+}
+
+/// A UDP port on loopback that nothing is bound to right now (the kernel's pick), or 0.
+int freeLoopbackUdpPort() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return 0;
+  sockaddr_in address = {};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t length = sizeof address;
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) == 0) {
+    port = ntohs(address.sin_port);
+  }
+  ::close(fd);
+  return port;
 }
 
 /// SIGINT and SIGTERM set a flag for the run loop while the simulation runs.
@@ -125,6 +147,7 @@ struct Host {
   std::vector<std::string> logs;  ///< Transition logs, one per life.
   double cpu_seconds = 0;         ///< Over every life.
   long max_rss_kb = 0;
+  bool killed_at_stop = false;
   /// Adds the resources of the run that just ended.
   void account() {
     if (!process || !process->lastExit()) return;
@@ -142,8 +165,13 @@ class Run {
   int prepare();
   AgentCommand commandFor(Host& host);
   bool startHost(Host& host);
-  /// Waits until every one printed its ready line; false on a timeout, an exit or a stop signal.
-  bool waitReady(const std::vector<Host*>& hosts);
+  /// Starts the discovery server when the options ask for one; false when it cannot start.
+  bool startDiscoveryServer(std::size_t robots);
+  /// Starts `hosts`, at most start_window of them not yet ready at a time, and waits until all
+  /// are ready; false on a timeout, an exit or a stop signal.
+  bool startAndWait(const std::vector<Host*>& hosts);
+  /// Whether `host` is ready; reports and returns false in `ok` when it failed.
+  bool readyOrFailed(Host& host, Clock::time_point started, bool& ok);
   double simNow() const {
     return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
   }
@@ -159,7 +187,10 @@ class Run {
   runtime::TreeSpec planner_tree_;
   std::map<std::string, runtime::TreeSpec> robot_trees_;
   std::vector<runtime::Pose2D> goals_;
-  std::vector<Host> hosts_;  ///< Robots first, the planner last.
+  std::vector<Host> hosts_;                  ///< Robots first, the planner last.
+  std::unique_ptr<AgentProcess> discovery_;  ///< The discovery server, when one runs.
+  std::string discovery_address_;            ///< Its "ip:port"; empty: multicast.
+  double startup_seconds_ = 0;
   std::vector<const sim::ScenarioEvent*> power_events_;
   std::size_t next_power_event_ = 0;
   std::unique_ptr<FleetMonitor> monitor_;
@@ -247,10 +278,16 @@ AgentCommand Run::commandFor(Host& host) {
       log};
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
   if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
+  if (!discovery_address_.empty()) {
+    c.args.insert(c.args.end(), {"--discovery-server", discovery_address_});
+  }
   if (!host.planner) {
     for (const std::string& p : o_.plugins) c.args.insert(c.args.end(), {"--plugin", p});
     c.args.insert(c.args.end(), {"--set", "sim.world=" + o_.world});
     if (!o_.scenario.empty()) c.args.insert(c.args.end(), {"--set", "sim.scenario=" + o_.scenario});
+    if (!discovery_address_.empty()) {
+      c.args.insert(c.args.end(), {"--set", "sim.discovery_server=" + discovery_address_});
+    }
   }
   c.stdout_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stdout")).string();
   c.stderr_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stderr")).string();
@@ -273,22 +310,75 @@ bool Run::startHost(Host& host) {
   return true;
 }
 
-bool Run::waitReady(const std::vector<Host*>& hosts) {
-  const auto deadline = Clock::now() + o_.ready_timeout;
-  for (Host* host : hosts) {
-    while (!host->process->ready()) {
-      const auto exit = host->process->poll();
-      if (exit || Clock::now() >= deadline || g_stop_signal.load() != 0) {
-        if (g_stop_signal.load() != 0) return false;
-        out_ << fmt::format(
-            "canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}", host->name,
-            exit ? exit->describe() : "timed out", host->process->stderrTail());
-        return false;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+bool Run::startDiscoveryServer(std::size_t robots) {
+  using Discovery = SimulationOptions::Discovery;
+  const bool wanted =
+      o_.discovery == Discovery::Server ||
+      (o_.discovery == Discovery::Auto && static_cast<int>(robots) >= o_.discovery_threshold);
+  if (!wanted) return true;
+  if (o_.fast_discovery_server.empty()) {
+    if (o_.discovery == Discovery::Auto) {
+      out_ << "canopy sim: fast-discovery-server (Debian's fastdds-tools) is not installed; "
+              "multicast discovery\n";
+      return true;
     }
+    out_ << "canopy: error: --discovery server needs fast-discovery-server (fastdds-tools)\n";
+    return false;
   }
+  const int port = freeLoopbackUdpPort();
+  if (port == 0) {
+    out_ << "canopy: error: no free loopback UDP port for the discovery server\n";
+    return false;
+  }
+  discovery_address_ = fmt::format("127.0.0.1:{}", port);
+  AgentCommand c;
+  c.executable = o_.fast_discovery_server;
+  c.args = {"-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)};
+  c.stdout_path = (fs::path(o_.report_dir) / "logs" / "discovery-server.stdout").string();
+  c.stderr_path = (fs::path(o_.report_dir) / "logs" / "discovery-server.stderr").string();
+  c.ready_text = "Server is running";
+  discovery_ = std::make_unique<AgentProcess>("discovery-server", std::move(c));
+  try {
+    discovery_->start();
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return false;
+  }
+  if (!discovery_->waitReady(std::chrono::seconds(20))) {
+    out_ << fmt::format("canopy: error: the discovery server did not start; its stderr:\n{}",
+                        discovery_->stderrTail());
+    return false;
+  }
+  out_ << fmt::format("canopy sim: discovery server on {}\n", discovery_address_);
   return true;
+}
+
+bool Run::readyOrFailed(Host& host, Clock::time_point started, bool& ok) {
+  if (host.process->ready()) return true;
+  const auto exit = host.process->poll();
+  if (!exit && Clock::now() < started + o_.ready_timeout) return false;
+  out_ << fmt::format("canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}",
+                      host.name, exit ? exit->describe() : "timed out", host.process->stderrTail());
+  ok = false;
+  return false;
+}
+
+bool Run::startAndWait(const std::vector<Host*>& hosts) {
+  std::vector<std::pair<Host*, Clock::time_point>> starting;
+  std::size_t next = 0;
+  bool ok = true;
+  while (ok && (next < hosts.size() || !starting.empty())) {
+    if (g_stop_signal.load() != 0) return false;
+    std::erase_if(starting, [&](const auto& s) { return readyOrFailed(*s.first, s.second, ok); });
+    while (ok && next < hosts.size() &&
+           (o_.start_window <= 0 || static_cast<int>(starting.size()) < o_.start_window)) {
+      Host* host = hosts[next++];
+      if (!startHost(*host)) return false;
+      starting.emplace_back(host, Clock::now());
+    }
+    if (ok && !starting.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return ok;
 }
 
 void Run::applyPowerEvents(double now) {
@@ -342,17 +432,29 @@ void Run::stopAll() {
       if (h.planner == planner && h.process && h.process->running()) h.process->signal(SIGINT);
     }
     // One deadline for the group: agents that hang do not add up their timeouts.
-    const auto deadline = Clock::now() + std::chrono::seconds(10);
+    const auto deadline = Clock::now() + o_.stop_timeout;
+    std::vector<std::string> killed;
     for (Host& h : hosts_) {
       if (h.planner != planner || !h.process || !h.process->running()) continue;
       const auto left =
           std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
       if (!h.process->wait(std::max(left, std::chrono::milliseconds(0)))) {
-        out_ << fmt::format("canopy: warning: `{}` did not stop on SIGINT; killed\n", h.name);
         h.process->kill();
+        h.killed_at_stop = true;
+        killed.push_back(h.name);
       }
       h.account();
     }
+    if (!killed.empty()) {
+      out_ << fmt::format(
+          "canopy: warning: {} agent(s) did not stop within {} ms of SIGINT; "
+          "killed: {}\n",
+          killed.size(), o_.stop_timeout.count(), fmt::join(killed, ", "));
+    }
+  }
+  if (discovery_ && discovery_->running()) {
+    discovery_->signal(SIGINT);
+    if (!discovery_->wait(std::chrono::seconds(2))) discovery_->kill();
   }
 }
 
@@ -372,6 +474,8 @@ void Run::writeReport(const std::string& reason, double sim_seconds) {
   in.obstacles = toReportObstacles(world_.scenario);
   in.records = monitor_->snapshot();
   in.events = monitor_->events();
+  in.discovery = discovery_address_;
+  in.startup_seconds = startup_seconds_;
   for (const RobotRecord& r : in.records) {
     const sim::RobotConfig& config = world_.robot(r.name);
     in.robots.push_back({r.name, config.radius, {config.dock.x, config.dock.y, config.dock.yaw}});
@@ -385,6 +489,7 @@ void Run::writeReport(const std::string& reason, double sim_seconds) {
     }
     p.cpu_seconds = h.cpu_seconds;
     p.max_rss_kb = h.max_rss_kb;
+    p.killed_at_stop = h.killed_at_stop;
     in.processes.push_back(std::move(p));
     std::vector<std::string> logs;
     for (const std::string& l : h.logs) {
@@ -421,12 +526,14 @@ int Run::execute() {
   for (const Host& h : hosts_) {
     if (!h.planner) robots.push_back(h.name);
   }
+  if (!startDiscoveryServer(robots.size())) return 1;
   std::unique_ptr<sim::TelemetryListener> telemetry;
   try {
     sim::TelemetryOptions options;
     options.domain_id = o_.domain;
     options.partition = o_.partition;
     options.cell_size = world_.telemetry_cell;
+    options.discovery_server = discovery_address_;
     telemetry = std::make_unique<sim::TelemetryListener>(
         options, [this](const sim::RobotState& s) { monitor_->add(toSample(s), simNow()); });
   } catch (const std::exception& e) {
@@ -435,16 +542,15 @@ int Run::execute() {
   }
   out_ << fmt::format("canopy sim: {} robots, speed {}, report in {}\n", robots.size(), o_.speed,
                       o_.report_dir);
-  // The robots start together (discovery is most of an agent's start-up), then the planner.
+  // The robots first (a window of them at a time: discovery is most of an agent's start-up),
+  // then the planner.
   std::vector<Host*> robot_hosts;
-  bool started = true;
   for (Host& h : hosts_) {
-    if (h.planner) continue;
-    started = started && startHost(h);
-    robot_hosts.push_back(&h);
+    if (!h.planner) robot_hosts.push_back(&h);
   }
-  started =
-      started && waitReady(robot_hosts) && startHost(hosts_.back()) && waitReady({&hosts_.back()});
+  const auto first_start = Clock::now();
+  const bool started = startAndWait(robot_hosts) && startAndWait({&hosts_.back()});
+  startup_seconds_ = std::chrono::duration<double>(Clock::now() - first_start).count();
   std::string reason = !started ? (g_stop_signal.load() != 0 ? "interrupted" : "error") : "";
   ProgressView view(out_, o_.terminal, o_.laps);
   auto last_draw = Clock::now() - std::chrono::seconds(1);

@@ -46,6 +46,8 @@ NavHost::NavHost(const runtime::Clock& tree_clock) : clock_(tree_clock) {
     options.domain_id = host.domain_id;
     options.partition = host.partition;
     options.cell_size = cell;
+    // Only for a participant of telemetry's own, i.e. when the agent shares none.
+    options.discovery_server = std::string(host.setting("sim.discovery_server").value_or(""));
     publisher_ = std::make_unique<sim::TelemetryPublisher>(options, host.host);
     if (host.clock != nullptr) {
       simulator_->setStateSink([this](const sim::RobotState& s) {

@@ -4,7 +4,8 @@
 /// group (so a Ctrl-C on the terminal reaches only `canopy sim`, which then decides), its stdout
 /// and stderr written to files in the report folder. "Ready" is the agent's one line
 /// `canopy-agent: ready host=NAME` on stdout (the agent contract); a simulated power cut is
-/// SIGKILL to the group, a clean stop SIGINT.
+/// SIGKILL to the group, a clean stop SIGINT. The launcher's discovery server is one too, with its
+/// own ready text.
 
 #include <sys/types.h>
 
@@ -20,6 +21,8 @@ struct AgentCommand {
   std::vector<std::string> args;  ///< Without argv[0]: {"agent", BUNDLE, "--host", NAME, ...}.
   std::string stdout_path;        ///< Truncated at each start.
   std::string stderr_path;
+  /// Text a line of stdout contains once the process is ready; empty: the agent's ready line.
+  std::string ready_text;
 };
 
 /// How a child ended: an exit status or the signal that killed it.

@@ -50,6 +50,7 @@ struct ProcessOutcome {
   std::vector<std::string> logs;  ///< Transition logs, one per life.
   double cpu_seconds = 0;         ///< User + system, over every life.
   long max_rss_kb = 0;            ///< Peak resident memory of any life.
+  bool killed_at_stop = false;    ///< Did not exit within the stop timeout after SIGINT.
 };
 
 struct RunReportInput {
@@ -67,6 +68,8 @@ struct RunReportInput {
   std::vector<RecoveryRun> recoveries;
   std::vector<ClientFailure> client_failures;
   std::vector<ProcessOutcome> processes;
+  std::string discovery;       ///< "multicast" or the discovery server's address.
+  double startup_seconds = 0;  ///< Wall clock from the first agent's start to all ready.
 };
 
 /// The closest approach of every pair of robots (positions interpolated in time; a robot that

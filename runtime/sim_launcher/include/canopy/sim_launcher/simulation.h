@@ -4,7 +4,7 @@
 /// planner's start over DDS on one shared simulated clock; their telemetry feeds the progress
 /// view; the scenario's power_off / power_on events kill and restart robot agents; the run stops
 /// after N laps, a duration, the planner's end or SIGINT/SIGTERM; then every agent is stopped
-/// with SIGINT and the report is written (run_report.h).
+/// with SIGINT (SIGKILL after a bounded wait) and the report is written (run_report.h).
 ///
 /// Report folder layout: bundle/ (the compiled program), logs/<host>[.<life>].{stdout,stderr},
 /// <host>[.<life>].trace (transition logs), trajectories.svg, events.log, summary.json,
@@ -32,7 +32,20 @@ struct SimulationOptions {
   std::uint32_t domain = 0;
   std::string partition;
   std::string lease;  ///< The agents' liveliness lease (wall clock, e.g. "1s"); empty: theirs.
-  std::chrono::milliseconds ready_timeout{60'000};  ///< Per agent, wall clock.
+  std::chrono::milliseconds ready_timeout{60'000};  ///< Per agent, from its start, wall clock.
+  /// Discovery: Auto uses a discovery server from `discovery_threshold` robots on, Server always,
+  /// Multicast never. The server is `fast_discovery_server` (Debian's fastdds-tools), started on
+  /// a free loopback port before the agents and stopped after them; the agents get
+  /// `--discovery-server`, and telemetry goes through the same server.
+  enum class Discovery { Auto, Multicast, Server };
+  Discovery discovery = Discovery::Auto;
+  int discovery_threshold = 10;
+  std::string fast_discovery_server;  ///< Empty: Auto falls back to multicast, Server fails.
+  /// Agents started but not yet ready at any time: the rest wait, so a large fleet does not
+  /// start all at once on a small machine. 0: no limit.
+  int start_window = 8;
+  /// How long agents have after SIGINT before they are SIGKILLed (the report says which were).
+  std::chrono::milliseconds stop_timeout{5'000};
   bool terminal = false;        ///< Draw the progress view in place with ANSI escapes.
   std::ostream* out = nullptr;  ///< Progress and messages; std::cout when null.
 };
