@@ -1,4 +1,5 @@
-// The only translation unit of canopy::sim that includes Fast DDS.
+// The only translation unit of canopy::sim that includes Fast DDS (and canopy::dds, for the
+// agent's participant).
 
 #include "canopy/sim/telemetry.h"
 
@@ -22,6 +23,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "canopy/dds/process_participant.h"
 #include "sim_statePubSubTypes.h"
 
 namespace canopy::sim {
@@ -91,9 +93,18 @@ class Bus {
   }
 
   explicit Bus(const TelemetryOptions& options) {
-    participant_ = createParticipant(options);
-    owned_ = true;
-    type_.register_type(participant_, kTypeName);
+    borrowed_ = dds::processParticipant();
+    if (borrowed_ && borrowed_->domain() == options.domain_id) {
+      participant_ = borrowed_->native();
+    } else {
+      borrowed_.reset();
+      participant_ = createParticipant(options);
+      owned_ = true;
+    }
+    if (type_.register_type(participant_, kTypeName) != ReturnCode_t::RETCODE_OK) {
+      close();
+      throw std::runtime_error("Fast DDS refused the telemetry type");
+    }
     topic_ = participant_->create_topic(telemetryTopic(), kTypeName, fdds::TOPIC_QOS_DEFAULT);
     if (!topic_) {
       close();
@@ -122,6 +133,8 @@ class Bus {
     participant_ = nullptr;
   }
 
+  /// The agent's participant, kept alive while telemetry has entities on it.
+  std::shared_ptr<dds::DdsParticipant> borrowed_;
   fdds::DomainParticipant* participant_ = nullptr;
   bool owned_ = false;
   fdds::Topic* topic_ = nullptr;

@@ -1,4 +1,4 @@
-// Telemetry over Fast DDS on this test's own domains (170-173).
+// Telemetry over Fast DDS on this test's own domains (170-174).
 
 #include "canopy/sim/telemetry.h"
 
@@ -9,6 +9,7 @@
 #include <mutex>
 #include <thread>
 
+#include "canopy/dds/process_participant.h"
 #include "canopy/runtime/host_context.h"
 #include "canopy/runtime/registry.h"
 #include "canopy/runtime/tree.h"
@@ -191,6 +192,30 @@ TEST(Telemetry, APublisherAndAListenerOfOneProcessShareOneParticipant) {
     EXPECT_EQ(factory->lookup_participants(173).size(), 1u);
   }
   EXPECT_TRUE(factory->lookup_participants(173).empty()) << "deleted with its last user";
+}
+
+TEST(Telemetry, RunsOnTheAgentsParticipantWhenTheProcessHasOne) {
+  auto* factory = eprosima::fastdds::dds::DomainParticipantFactory::get_instance();
+  dds::ParticipantOptions agent_options;
+  agent_options.domain_id = 174;
+  agent_options.partition = "agent";
+  auto agent = std::make_shared<dds::DdsParticipant>(agent_options);
+  dds::setProcessParticipant(agent);
+  {
+    TelemetryOptions options{174, "agent", "", 4.0};
+    Inbox inbox;
+    TelemetryListener listener(options, [&](const RobotState& s) { inbox.add(s); });
+    TelemetryPublisher publisher(options, "r1");
+    EXPECT_EQ(factory->lookup_participants(174).size(), 1u) << "no participant of its own";
+    ASSERT_TRUE(eventually([&] {
+      publisher.publish(at("r1", 1.0, 1.0));
+      return heard(inbox, "r1");
+    }));
+  }
+  dds::setProcessParticipant(nullptr);
+  EXPECT_EQ(factory->lookup_participants(174).size(), 1u) << "the agent's outlives telemetry";
+  agent.reset();
+  EXPECT_TRUE(factory->lookup_participants(174).empty());
 }
 
 TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
