@@ -1,6 +1,10 @@
 #include "canopy/runtime/bundle.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdlib>
@@ -417,6 +421,37 @@ std::string readFile(const std::filesystem::path& dir, const std::string& file) 
   return text;
 }
 
+/// A file's bytes mapped read-only (a tree file is hashed and parsed straight from the page
+/// cache instead of being copied into a fresh buffer first); read into memory where mapping
+/// fails.
+class FileBytes {
+ public:
+  FileBytes(const std::filesystem::path& dir, const std::string& file) {
+    const int fd = ::open((dir / file).c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) throw BundleError(file, "cannot be read (missing?)");
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && S_ISREG(st.st_mode) && st.st_size > 0) {
+      size_ = static_cast<std::size_t>(st.st_size);
+      void* p = ::mmap(nullptr, size_, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+      if (p != MAP_FAILED) map_ = static_cast<const char*>(p);
+    }
+    ::close(fd);
+    if (!map_) copy_ = readFile(dir, file);
+  }
+  ~FileBytes() {
+    if (map_) ::munmap(const_cast<char*>(map_), size_);
+  }
+  FileBytes(const FileBytes&) = delete;
+  FileBytes& operator=(const FileBytes&) = delete;
+
+  std::string_view text() const { return map_ ? std::string_view(map_, size_) : copy_; }
+
+ private:
+  const char* map_ = nullptr;
+  std::size_t size_ = 0;
+  std::string copy_;
+};
+
 /// Whether the tree's channel slots have the manifest's field types, in order.
 void checkFields(const std::string& file, const TreeSpec& tree, const ChannelSpec& ch,
                  const char* what, const std::vector<std::int32_t>& slots,
@@ -443,11 +478,16 @@ void checkChannels(const std::string& file, const TreeSpec& tree, const BundleMa
   for (const BundleChannel& c : m.channels) {
     const bool client = c.client == host;
     if (!client && c.server != host) continue;
-    ++expected;
+    // The writer declares a host's channels in manifest order: try that place first.
     const ChannelSpec* found = nullptr;
-    for (const ChannelSpec& ch : tree.channels) {
-      if (ch.name == c.name) found = &ch;
+    if (expected < tree.channels.size() && tree.channels[expected].name == c.name) {
+      found = &tree.channels[expected];
+    } else {
+      for (const ChannelSpec& ch : tree.channels) {
+        if (ch.name == c.name) found = &ch;
+      }
     }
+    ++expected;
     if (!found) {
       throw BundleError(file,
                         fmt::format("has no channel `{}` (manifest channel {})", c.name, c.index));
@@ -458,10 +498,11 @@ void checkChannels(const std::string& file, const TreeSpec& tree, const BundleMa
                                           found->role == ChannelRole::Client ? "client" : "server",
                                           client ? "client" : "server"));
     }
-    for (const auto& [topic, suffix] :
-         {std::pair{&c.command_topic, "/command"}, std::pair{&c.state_topic, "/state"},
-          std::pair{&c.status_topic, "/status"}}) {
-      if (*topic != c.name + suffix) {
+    for (const auto& [topic, suffix] : {std::pair{&c.command_topic, std::string_view("/command")},
+                                        std::pair{&c.state_topic, std::string_view("/state")},
+                                        std::pair{&c.status_topic, std::string_view("/status")}}) {
+      if (topic->size() != c.name.size() + suffix.size() || !topic->starts_with(c.name) ||
+          !topic->ends_with(suffix)) {
         throw BundleError(kManifestFile,
                           fmt::format("channel {} topic `{}` does not match the channel `{}` of {}",
                                       c.index, *topic, c.name, file));
@@ -478,7 +519,8 @@ void checkChannels(const std::string& file, const TreeSpec& tree, const BundleMa
 
 TreeSpec loadTree(const std::filesystem::path& dir, const std::string& file,
                   const std::string& sha256) {
-  const std::string text = readFile(dir, file);
+  const FileBytes bytes(dir, file);
+  const std::string_view text = bytes.text();
   if (sha256Hex(text) != sha256) {
     throw BundleError(file, "SHA-256 does not match the manifest (edited, truncated or corrupted)");
   }

@@ -500,9 +500,8 @@ Expression assembleExpression(std::string_view text, const BlackboardSpec& black
   return detail::assembleExpression(text, blackboard, {});
 }
 
-Expression detail::assembleExpression(
-    std::string_view text, const BlackboardSpec& blackboard,
-    const std::function<std::int32_t(std::string_view)>& find_slot) {
+Expression detail::assembleExpression(std::string_view text, const BlackboardSpec& blackboard,
+                                      SlotFinder finder) {
   Expression e;
   e.code.reserve(static_cast<std::size_t>(std::count(text.begin(), text.end(), ';')) + 1);
   detail::Scanner sc(text);
@@ -546,7 +545,8 @@ Expression detail::assembleExpression(
         break;
       case Operand::Slot: {
         const std::string_view name = sc.word();
-        const std::int32_t slot = find_slot ? find_slot(name) : blackboard.find(name);
+        const std::int32_t slot =
+            finder.find ? finder.find(finder.context, name) : blackboard.find(name);
         if (slot < 0) throw SpecError(fmt::format("{}: no slot named '{}'", where(), name));
         in.arg = slot;
         if (found->op != Op::LenArray) {

@@ -1,7 +1,6 @@
 #pragma once
 
 #include <cstdint>
-#include <functional>
 #include <string_view>
 #include <vector>
 
@@ -13,9 +12,15 @@ namespace canopy::runtime::detail {
 int verifyExpression(const Expression& expr, const BlackboardSpec& blackboard, ExpressionUse use,
                      std::vector<std::int32_t>* pop_widths);
 
-/// assembleExpression with slot names resolved by `find_slot` (an index, or -1) when given:
-/// the tree reader's hash of the slot names instead of a linear search per operand.
+/// Resolves a slot name to its index, or -1; `context` is the caller's.
+struct SlotFinder {
+  std::int32_t (*find)(void* context, std::string_view name) = nullptr;
+  void* context = nullptr;
+};
+
+/// assembleExpression with slot names resolved by `finder` when it is set: the tree reader's
+/// hash of the slot names instead of a linear search per operand.
 Expression assembleExpression(std::string_view text, const BlackboardSpec& blackboard,
-                              const std::function<std::int32_t(std::string_view)>& find_slot);
+                              SlotFinder finder);
 
 }  // namespace canopy::runtime::detail

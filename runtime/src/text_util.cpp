@@ -108,10 +108,6 @@ std::string formatValue(const Value& value) {
       value.storage());
 }
 
-void Scanner::skipSpaces() {
-  while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t')) ++pos_;
-}
-
 bool Scanner::consume(char c) {
   if (peek() != c) return false;
   ++pos_;
@@ -124,19 +120,6 @@ void Scanner::expect(char c) {
     throw SpecError(found == '\0' ? fmt::format("expected '{}' at the end of the line", c)
                                   : fmt::format("expected '{}', found '{}'", c, found));
   }
-}
-
-std::string_view Scanner::word() {
-  // The common stop set is a table: a per-character search of the set showed in profiles.
-  static const std::array<bool, 256> kStops = [] {
-    std::array<bool, 256> t{};
-    for (char c : std::string_view("=;,()[]\" \t")) t[static_cast<unsigned char>(c)] = true;
-    return t;
-  }();
-  skipSpaces();
-  const std::size_t start = pos_;
-  while (pos_ < text_.size() && !kStops[static_cast<unsigned char>(text_[pos_])]) ++pos_;
-  return text_.substr(start, pos_ - start);
 }
 
 std::string_view Scanner::word(std::string_view stops) {

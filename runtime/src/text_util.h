@@ -3,6 +3,7 @@
 /// Shared lexical helpers of the tree format, the expression assembler, TreeBuilder and the
 /// bundle manifest's reader.
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -22,13 +23,22 @@ void appendQuoted(std::string& out, std::string_view text);
 /// Literal syntax: true 42 0.5 "text" 100ms (1, 2, 0.5) [1, 2] [:int] (an empty array).
 std::string formatValue(const Value& value);
 
+/// The characters that end a Scanner::word(): = ; , ( ) [ ] " and blanks.
+inline constexpr auto kWordStops = [] {
+  std::array<bool, 256> t{};
+  for (const char c : std::string_view("=;,()[]\" \t")) t[static_cast<unsigned char>(c)] = true;
+  return t;
+}();
+
 /// A cursor over one line of text. Errors throw SpecError with a message (no position: the
 /// caller knows the line).
 class Scanner {
  public:
   explicit Scanner(std::string_view text) : text_(text) {}
 
-  void skipSpaces();
+  void skipSpaces() {
+    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\t')) ++pos_;
+  }
   bool atEnd() {
     skipSpaces();
     return pos_ >= text_.size();
@@ -39,8 +49,14 @@ class Scanner {
   }
   bool consume(char c);
   void expect(char c);
-  /// A run of characters up to whitespace or one of = ; , ( ) [ ] "
-  std::string_view word();
+  /// A run of characters up to whitespace or one of = ; , ( ) [ ] " (inline: the tree reader
+  /// calls it for every word of a file).
+  std::string_view word() {
+    skipSpaces();
+    const std::size_t start = pos_;
+    while (pos_ < text_.size() && !kWordStops[static_cast<unsigned char>(text_[pos_])]) ++pos_;
+    return text_.substr(start, pos_ - start);
+  }
   /// A run of characters up to whitespace or one of `stops`.
   std::string_view word(std::string_view stops);
   std::string quoted();

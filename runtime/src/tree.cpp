@@ -156,6 +156,8 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
   }
   std::vector<std::uint32_t> open;
   open.reserve(64);
+  // The nodes the later passes need, found in this one: most nodes need none of them.
+  std::vector<std::uint32_t> foreach_nodes, user_nodes, channel_nodes;
   for (std::uint32_t i = 0; i < n; ++i) {
     const NodeSpec& ns = spec.nodes[i];
     while (!open.empty() && spec.nodes[open.back()].end <= i) open.pop_back();
@@ -203,6 +205,16 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
         linkExpression(spec, ns, node,
                        sealed ? spec.seal.depth(static_cast<std::size_t>(ns.expression)) : -1);
         break;
+      case NodeKind::ForEach:
+        foreach_nodes.push_back(i);
+        break;
+      case NodeKind::UserNode:
+        user_nodes.push_back(i);
+        break;
+      case NodeKind::ActionClient:
+      case NodeKind::ServerRoot:
+        channel_nodes.push_back(i);
+        break;
       default:
         break;
     }
@@ -210,18 +222,17 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
   name_offsets_[n] = static_cast<std::uint32_t>(names_.size());
   if (stack_.empty()) stack_.resize(1);
 
-  for (std::uint32_t i = 0; i < n; ++i) {
-    if (spec.nodes[i].kind == NodeKind::ForEach && !inForEachBody(i)) {
+  for (const std::uint32_t i : foreach_nodes) {
+    if (!inForEachBody(i)) {
       templates_.emplace_back(i + 1, spec.nodes[i].end);
       prepareForEach(spec, i, options);
     }
   }
   const NodeRegistry& registry = options.registry ? *options.registry : NodeRegistry::global();
-  for (std::uint32_t i = 0; i < n; ++i) {
-    if (spec.nodes[i].kind == NodeKind::UserNode && !inForEachBody(i))
-      createUserNode(spec, i, registry);
+  for (const std::uint32_t i : user_nodes) {
+    if (!inForEachBody(i)) createUserNode(spec, i, registry);
   }
-  connectChannels(spec, options);
+  connectChannels(spec, options, channel_nodes);
 }
 
 bool Tree::inForEachBody(std::uint32_t i) const {
@@ -454,10 +465,11 @@ void Tree::createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeR
   }
 }
 
-void Tree::connectChannels(const TreeSpec& spec, const TreeOptions& options) {
-  for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
+void Tree::connectChannels(const TreeSpec& spec, const TreeOptions& options,
+                           const std::vector<std::uint32_t>& channel_nodes) {
+  for (const std::uint32_t i : channel_nodes) {
     const NodeSpec& ns = spec.nodes[i];
-    if (!kindInfo(ns.kind).uses_channel || inForEachBody(i)) continue;
+    if (inForEachBody(i)) continue;
     const ChannelSpec& ch = spec.channels[static_cast<std::size_t>(ns.channel)];
     auto wake = [signal = wake_] { signal->notify(); };
     if (ns.kind == NodeKind::ActionClient) {

@@ -3,8 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <functional>
 #include <unordered_map>
+#include <utility>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "expression_detail.h"
 #include "spec_check.h"
@@ -117,6 +121,32 @@ std::string writeTree(const TreeSpec& spec) {
 
 namespace {
 
+/// How often `a` and `b` occur in `text`. With SSE2, sixteen bytes a step in byte-wide counters
+/// (a plain loop widens every byte to a 64-bit lane and showed in the load profile).
+std::pair<std::size_t, std::size_t> countTwo(std::string_view text, char a, char b) {
+  std::size_t na = 0, nb = 0, i = 0;
+#if defined(__SSE2__)
+  const __m128i va = _mm_set1_epi8(a), vb = _mm_set1_epi8(b), zero = _mm_setzero_si128();
+  while (i + 16 <= text.size()) {
+    // At most 255 steps before the byte counters could wrap.
+    __m128i ca = zero, cb = zero;
+    for (int step = 0; step < 255 && i + 16 <= text.size(); ++step, i += 16) {
+      const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(text.data() + i));
+      ca = _mm_sub_epi8(ca, _mm_cmpeq_epi8(v, va));
+      cb = _mm_sub_epi8(cb, _mm_cmpeq_epi8(v, vb));
+    }
+    const __m128i sa = _mm_sad_epu8(ca, zero), sb = _mm_sad_epu8(cb, zero);
+    na += static_cast<std::size_t>(_mm_cvtsi128_si64(sa) + _mm_extract_epi16(sa, 4));
+    nb += static_cast<std::size_t>(_mm_cvtsi128_si64(sb) + _mm_extract_epi16(sb, 4));
+  }
+#endif
+  for (; i < text.size(); ++i) {
+    na += text[i] == a;
+    nb += text[i] == b;
+  }
+  return {na, nb};
+}
+
 class TreeReader {
  public:
   explicit TreeReader(std::string_view text) : text_(text) {}
@@ -157,11 +187,8 @@ class TreeReader {
  private:
   /// One pass over the text: lines bound the nodes, braces the expressions.
   void reserveFromCounts() {
-    std::size_t lines = 1, braces = 0;
-    for (const char c : text_) {
-      lines += c == '\n';
-      braces += c == '{';
-    }
+    const auto [newlines, braces] = countTwo(text_, '\n', '{');
+    const std::size_t lines = newlines + 1;
     spec_.nodes.reserve(lines);
     spec_.expressions.reserve(braces);
     node_lines_.reserve(lines);
@@ -435,7 +462,7 @@ class TreeReader {
     if (close == std::string_view::npos) fail("the expression's '{' is never closed");
     n.expression = static_cast<std::int32_t>(spec_.expressions.size());
     spec_.expressions.push_back(detail::assembleExpression(rest.substr(open + 1, close - open - 1),
-                                                           spec_.blackboard, find_slot_));
+                                                           spec_.blackboard, {&findSlot, this}));
     sc = detail::Scanner(rest.substr(close + 1));
   }
 
@@ -445,16 +472,17 @@ class TreeReader {
   int line_number_ = 0;
   TreeSpec spec_;
   std::unordered_map<std::string_view, std::int32_t> slot_index_;
-  /// For the assembler: slots by name through slot_index_, not a linear search.
-  /// Neighbouring expressions mostly name the same slots: the last one found is tried first.
-  std::function<std::int32_t(std::string_view)> find_slot_ = [this](std::string_view name) {
-    if (last_slot_ >= 0 && name == last_slot_name_) return last_slot_;
-    const auto it = slot_index_.find(name);
-    if (it == slot_index_.end()) return -1;
-    last_slot_name_ = it->first;
-    last_slot_ = it->second;
-    return last_slot_;
-  };
+  /// For the assembler: slots by name through slot_index_, not a linear search. Neighbouring
+  /// expressions mostly name the same slots: the last one found is tried first.
+  static std::int32_t findSlot(void* self, std::string_view name) {
+    auto& r = *static_cast<TreeReader*>(self);
+    if (r.last_slot_ >= 0 && name == r.last_slot_name_) return r.last_slot_;
+    const auto it = r.slot_index_.find(name);
+    if (it == r.slot_index_.end()) return -1;
+    r.last_slot_name_ = it->first;
+    r.last_slot_ = it->second;
+    return r.last_slot_;
+  }
   std::string_view last_slot_name_;
   std::int32_t last_slot_ = -1;
   std::unordered_map<std::string_view, std::int32_t> channel_index_;

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 #include <unordered_set>
 
 #include "spec_check.h"
@@ -61,6 +62,22 @@ void checkBlackboard(const BlackboardSpec& bb) {
                                   typeName(s.type), typeName(held)));
     }
   }
+}
+
+/// A hash of a node name from its length and its first and last eight bytes: names are short,
+/// and std::hash (a byte loop) showed in the load profile. Collisions only cost a comparison.
+std::size_t nameHash(std::string_view name) {
+  std::uint64_t head = 0, tail = 0;
+  const std::size_t n = name.size();
+  if (n >= 8) {
+    std::memcpy(&head, name.data(), 8);
+    std::memcpy(&tail, name.data() + n - 8, 8);
+  } else {
+    std::memcpy(&head, name.data(), n);
+  }
+  std::uint64_t h = (head * 0x9E3779B97F4A7C15ull) ^ (tail * 0xC2B2AE3D27D4EB4Full) ^ n;
+  h ^= h >> 31;
+  return static_cast<std::size_t>(h * 0xff51afd7ed558ccdull >> 16);
 }
 
 void checkSlotIndex(const TreeSpec& spec, std::int32_t slot, const std::string& where) {
@@ -196,7 +213,7 @@ void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
     const std::size_t mask = size - 1;
     for (std::uint32_t c = i + 1; c < spec.nodes[i].end; c = spec.nodes[c].end) {
       const std::string_view name = spec.nodes[c].name;
-      std::size_t at = std::hash<std::string_view>{}(name)&mask;
+      std::size_t at = nameHash(name) & mask;
       while (!table[at].empty()) {
         if (table[at] == name) {
           throw SpecError(
@@ -285,12 +302,18 @@ std::uint64_t SealAccess::fingerprint(const TreeSpec& spec) {
     for (const std::int32_t slot : ch.state_slots) f.add(static_cast<std::uint32_t>(slot));
   }
   for (const NodeSpec& n : spec.nodes) {
-    f.add(pack(static_cast<int>(n.kind) | (n.flag ? 256 : 0) | (n.user_type.empty() ? 512 : 0),
+    // Zero parameters and no ports (most nodes) add nothing: two words for a typical node.
+    const bool params = (n.count | n.count2 | n.duration.count()) != 0;
+    f.add(pack(static_cast<int>(n.kind) | (n.flag ? 256 : 0) | (n.user_type.empty() ? 512 : 0) |
+                   (params ? 1024 : 0) | (n.ports.empty() ? 0 : 2048),
                n.end));
-    f.add(static_cast<std::uint64_t>(n.count));
-    f.add(static_cast<std::uint64_t>(n.count2));
-    f.add(static_cast<std::uint64_t>(n.duration.count()));
     f.add(pack(n.expression, n.channel));
+    if (params) {
+      f.add(static_cast<std::uint64_t>(n.count));
+      f.add(static_cast<std::uint64_t>(n.count2));
+      f.add(static_cast<std::uint64_t>(n.duration.count()));
+    }
+    if (n.ports.empty()) continue;
     f.add(n.ports.size());
     for (const PortBinding& p : n.ports) {
       f.add(pack(p.slot, static_cast<std::int64_t>(p.constant.storage().index())));

@@ -166,7 +166,9 @@ class Tree {
   void linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node,
                       std::int32_t verified_depth);
   void createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeRegistry& registry);
-  void connectChannels(const TreeSpec& spec, const TreeOptions& options);
+  /// `channel_nodes`: the ActionClient and ServerRoot nodes, in order.
+  void connectChannels(const TreeSpec& spec, const TreeOptions& options,
+                       const std::vector<std::uint32_t>& channel_nodes);
   void prepareForEach(const TreeSpec& spec, std::uint32_t i, const TreeOptions& options);
   /// Brings node i's instances in line with its robot set: starts joined robots' instances,
   /// halts and drops those of robots that left.

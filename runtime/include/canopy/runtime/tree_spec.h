@@ -51,15 +51,17 @@ struct PortBinding {
   friend bool operator==(const PortBinding&, const PortBinding&) = default;
 };
 
+/// Fields are ordered to leave no padding (160 bytes): a tree file of 10,000 nodes is read into
+/// 1.6 MB of these, and writing fresh memory is a visible part of loading it.
 struct NodeSpec {
   NodeKind kind = NodeKind::AlwaysSuccess;
+  bool flag = false;      ///< A kind parameter, with count, count2 and duration below.
+  std::uint32_t end = 0;  ///< One past the last descendant (pre-order).
   std::string name;       ///< Path segment; see the layout rules above.
   std::string doc;        ///< Free text from the source (a doc comment), may be empty.
-  std::uint32_t end = 0;  ///< One past the last descendant (pre-order).
   /// Kind parameters; which ones a kind reads and their spelling is in kindInfo(kind).params.
   std::int64_t count = 0;
   std::int64_t count2 = 0;
-  bool flag = false;
   Duration duration{0};
   std::int32_t expression = -1;  ///< Script / Condition: index into TreeSpec::expressions.
   std::int32_t channel = -1;     ///< ActionClient / ServerRoot: index into TreeSpec::channels.
