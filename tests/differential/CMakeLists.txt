@@ -11,10 +11,11 @@ add_test(NAME differential.in_process
   COMMAND canopy_differential --first 1 --count 1000
           --shared-robots --unwritten-outputs --aliased-arguments --compare-variables)
 set_tests_properties(differential.in_process PROPERTIES LABELS differential TIMEOUT 120)
-# Remote subtrees that return SKIPPED (templates then always write their outputs: see
-# docs/semantics.md for the one gap left when a skipped call has computed arguments).
+# Remote subtrees that return SKIPPED, with every other shape: template bodies that are
+# skipped, called with computed arguments.
 add_test(NAME differential.remote_skipped
-  COMMAND canopy_differential --first 1 --count 1000 --remote-skipped)
+  COMMAND canopy_differential --first 1 --count 1000 --remote-skipped
+          --shared-robots --unwritten-outputs --aliased-arguments --compare-variables)
 set_tests_properties(differential.remote_skipped PROPERTIES LABELS differential TIMEOUT 120)
 
 # Regressions: each of these once changed a program's meaning or stopped it compiling
@@ -22,6 +23,15 @@ set_tests_properties(differential.remote_skipped PROPERTIES LABELS differential 
 add_test(NAME differential.regression.aliased-arguments
   COMMAND canopy_differential --seed 121 --aliased-arguments)
 set_tests_properties(differential.regression.aliased-arguments PROPERTIES LABELS differential)
+# A skipped template body called with a computed argument: SUCCESS unsplit (the argument
+# Script in front of it), SKIPPED split; 948 is a body that runs before it is skipped.
+add_test(NAME differential.regression.skipped-call-computed-arguments
+  COMMAND canopy_differential --seed 879 --remote-skipped --unwritten-outputs)
+add_test(NAME differential.regression.skipped-call-computed-arguments-running
+  COMMAND canopy_differential --seed 948 --remote-skipped --shared-robots --unwritten-outputs
+          --aliased-arguments --compare-variables)
+set_tests_properties(differential.regression.skipped-call-computed-arguments
+  differential.regression.skipped-call-computed-arguments-running PROPERTIES LABELS differential)
 foreach(program root_call_with_expression negated_call_condition)
   add_test(NAME differential.regression.${program}
     COMMAND canopy compile ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${program}.task
@@ -61,3 +71,10 @@ target_link_libraries(differential_canonical_test PRIVATE
   canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt GTest::gtest_main
   canopy::warnings)
 gtest_discover_tests(differential_canonical_test PROPERTIES LABELS "differential;unit")
+
+# Calls with computed arguments, lowered on the caller's host and split (lowering_test.cpp).
+add_executable(differential_lowering_test lowering_test.cpp differential.cpp)
+target_link_libraries(differential_lowering_test PRIVATE
+  canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt GTest::gtest_main
+  canopy::warnings)
+gtest_discover_tests(differential_lowering_test PROPERTIES LABELS "differential;unit")

@@ -70,6 +70,7 @@ class Generator {
       c.mode = Mode::Template;
       c.template_index = k;
       c.depth = 1;
+      templateMaySkip_ = false;
       G body = node(c);
       if (options_.templates_write_outputs) {
         G seq;
@@ -81,6 +82,7 @@ class Generator {
         body = std::move(seq);
       }
       templates_.push_back(std::move(body));
+      templatesMaySkip_.push_back(templateMaySkip_ && !options_.templates_write_outputs);
     }
 
     Context top;
@@ -165,10 +167,13 @@ class Generator {
     return g;
   }
 
-  /// Whether nodes generated in `c` may return SKIPPED.
-  bool maySkip(const Context& c, const std::string& robot) const {
+  /// Whether nodes generated in `c` may return SKIPPED. A template body that may is marked, so
+  /// that no call to it is placed where SKIPPED is not allowed.
+  bool maySkip(const Context& c, const std::string& robot) {
     if (c.no_skip) return false;
-    return options_.remote_skipped || (c.mode == Mode::Planner && robot.empty());
+    const bool may = options_.remote_skipped || (c.mode == Mode::Planner && robot.empty());
+    if (may && c.mode == Mode::Template) templateMaySkip_ = true;
+    return may;
   }
 
   std::string scripted(std::string& kind, bool skip) {
@@ -200,8 +205,17 @@ class Generator {
     const int limit =
         c.mode == Mode::Template ? c.template_index - 1 : static_cast<int>(templates_.size());
     G g;
-    if (limit < 1) return g;
-    const int k = pick(1, limit);
+    // A call returns its body's status: under a concurrent `parallel all`, only bodies that
+    // never return SKIPPED.
+    std::vector<int> callable;
+    for (int k = 1; k <= limit; ++k) {
+      if (!c.no_skip || !templatesMaySkip_[static_cast<std::size_t>(k - 1)]) callable.push_back(k);
+    }
+    if (callable.empty()) return g;
+    const int k = among(callable);
+    if (c.mode == Mode::Template && templatesMaySkip_[static_cast<std::size_t>(k - 1)]) {
+      templateMaySkip_ = true;
+    }
     std::string a, b;
     if (c.mode == Mode::Template) {
       a = chance(0.5) ? "a" : fmt::format("a + {}", pick(1, 2));
@@ -423,6 +437,8 @@ class Generator {
   std::map<std::string, std::string> kinds_;
   std::vector<std::string> robots_;
   std::vector<G> templates_;
+  std::vector<bool> templatesMaySkip_;  ///< per template: its body may return SKIPPED
+  bool templateMaySkip_ = false;        ///< the template being generated may return SKIPPED
   std::vector<std::vector<int>> groups_;
   std::vector<int> varInit_;
 };

@@ -44,8 +44,8 @@ struct GeneratorOptions {
   /// Robot templates write their output before anything can fail. Off, a template may end
   /// without writing `b` (the split then writes the server's stale value back).
   bool templates_write_outputs = true;
-  /// Robot-side code may return SKIPPED (K in scripts, `once`). Off by default: SKIPPED does
-  /// not cross a channel (the server answers Failed), see the README.
+  /// Robot-side code may return SKIPPED (K in scripts, `once`). Templates whose body may be
+  /// skipped are not called under a concurrent `parallel all`.
   bool remote_skipped = false;
   /// A template call may bind its input and its output to the same planner variable. Off by
   /// default: unsplit, the input aliases the variable and sees the output's writes; split, the

@@ -235,6 +235,21 @@ void TreeLowering::leafScript(NodeKind kind, std::string base, runtime::Expressi
   close(i);
 }
 
+// A call's arguments (or a tree instance's copied parameters and locals) are computed by a
+// Script when the call starts. `IfThenElse(Script, call)` runs that Script once per start and
+// then returns the call's own status, SKIPPED included, resumes the call while it is RUNNING
+// without computing the arguments again, and halts it with itself. A Sequence would turn the
+// call's SKIPPED into SUCCESS (its first child succeeded), which the same call split, with its
+// arguments in the command, does not (docs/semantics.md, "Split equivalence").
+std::uint32_t TreeLowering::openBinding(std::string base, const char* script,
+                                        runtime::Expression binding,
+                                        std::set<std::string>& siblings,
+                                        std::set<std::string>& inner, const std::string& doc) {
+  const std::uint32_t i = open(NodeKind::IfThenElse, std::move(base), siblings, doc);
+  leafScript(NodeKind::Script, script, std::move(binding), inner, {});
+  return i;
+}
+
 void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
   switch (n.kind) {
     case split::NodeKind::Composite:
@@ -488,18 +503,15 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
     leaf.ports.push_back(std::move(b));
   }
   std::set<std::string> inner;
-  std::set<std::string>& names = prelude.code.empty() ? siblings : inner;
-  // Node 0 is the root, so an index cannot stand for "no sequence".
-  std::optional<std::uint32_t> seq;
-  if (!prelude.code.empty()) {
-    seq = open(NodeKind::Sequence, n.name, siblings, {});
-    leafScript(NodeKind::Script, "arguments", std::move(prelude), inner, {});
-  }
-  const std::uint32_t i = open(NodeKind::UserNode, n.name, names, n.doc);
+  // Node 0 is the root, so an index cannot stand for "no binding node".
+  std::optional<std::uint32_t> bound;
+  if (!prelude.code.empty())
+    bound = openBinding(n.name, "arguments", std::move(prelude), siblings, inner, {});
+  const std::uint32_t i = open(NodeKind::UserNode, n.name, bound ? inner : siblings, n.doc);
   spec_.nodes[i].user_type = std::move(leaf.user_type);
   spec_.nodes[i].ports = std::move(leaf.ports);
   close(i);
-  if (seq) close(*seq);
+  if (bound) close(*bound);
 }
 
 void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) {
@@ -558,12 +570,25 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
       note(l->var.name.name + " = " + split::exprText(*l->var.init));
     }
   }
-  const std::uint32_t i = open(NodeKind::Sequence, label, siblings, n.doc);
   std::set<std::string> inner;
-  if (!enter.code.empty()) leafScript(NodeKind::Script, "enter", std::move(enter), inner, {});
-  for (const split::NodePtr& c : n.children) lower(*c, inner);
-  if (n.children.empty()) close(open(NodeKind::AlwaysSuccess, "empty", inner, {}));
+  if (enter.code.empty()) {
+    const std::uint32_t i = open(NodeKind::Sequence, label, siblings, n.doc);
+    lowerBody(n, inner);
+    return close(i);
+  }
+  // The instance's status is its body's, whatever `enter` does (see openBinding). The body
+  // stays a Sequence, as it is on a robot that serves the call, where nothing is computed.
+  const std::uint32_t i = openBinding(label, "enter", std::move(enter), siblings, inner, n.doc);
+  const std::uint32_t sequence = open(NodeKind::Sequence, "body", inner, {});
+  std::set<std::string> statements;
+  lowerBody(n, statements);
+  close(sequence);
   close(i);
+}
+
+void TreeLowering::lowerBody(const Node& n, std::set<std::string>& siblings) {
+  for (const split::NodePtr& c : n.children) lower(*c, siblings);
+  if (n.children.empty()) close(open(NodeKind::AlwaysSuccess, "empty", siblings, {}));
 }
 
 void TreeLowering::lowerClient(const Node& n, std::set<std::string>& siblings) {
@@ -601,16 +626,14 @@ void TreeLowering::lowerClient(const Node& n, std::set<std::string>& siblings) {
   const auto channel = static_cast<std::int32_t>(spec_.channels.size());
   spec_.channels.push_back(std::move(spec));
   std::set<std::string> inner;
-  // Node 0 is the root, so an index cannot stand for "no sequence".
-  std::optional<std::uint32_t> seq;
-  if (!command.code.empty()) {
-    seq = open(NodeKind::Sequence, ch.name, siblings, {});
-    leafScript(NodeKind::Script, "command", std::move(command), inner, {});
-  }
-  const std::uint32_t i = open(NodeKind::ActionClient, ch.name, seq ? inner : siblings, n.doc);
+  // Node 0 is the root, so an index cannot stand for "no binding node".
+  std::optional<std::uint32_t> bound;
+  if (!command.code.empty())
+    bound = openBinding(ch.name, "command", std::move(command), siblings, inner, {});
+  const std::uint32_t i = open(NodeKind::ActionClient, ch.name, bound ? inner : siblings, n.doc);
   spec_.nodes[i].channel = channel;
   close(i);
-  if (seq) close(*seq);
+  if (bound) close(*bound);
 }
 
 void TreeLowering::lowerServer(const Node& n, std::set<std::string>& siblings) {

@@ -3,10 +3,13 @@
 ///
 /// Before: the SplitProgram is complete (SplitPass ran, no errors); its expressions are checked.
 /// After:  a TreeSpec that validateTree accepts, for hosts[host]. Node kinds map one to one
-///         (docs/bundle-format.md lists the table). Subtree instances are inlined as a Sequence
-///         named `Tree#k` whose first child, a Script, initialises the instance's locals and
-///         copied parameters on every entry; locals are slots `Tree#k.name`. Parameters bound
-///         to a variable alias its slot, to a constant are folded. Channel fields are slots
+///         (docs/bundle-format.md lists the table). Subtree instances are inlined as a node
+///         named `Tree#k`: a Sequence of the body, or, when the instance has locals with
+///         initialisers or copied parameters, `IfThenElse(Script enter, body)`, which sets them
+///         on every entry and returns the body's status (SKIPPED too); locals are slots
+///         `Tree#k.name`. A call or a client whose arguments are computed is likewise
+///         `IfThenElse(Script arguments|command, call)`. Output and array parameters bound
+///         to a variable alias its slot; constants are folded. Channel fields are slots
 ///         `a<i>.<field>` unless the value is already a slot of the right type.
 ///         `for each` becomes a ForEach node (type = the robot type) whose body uses only its
 ///         own instances' variables: each robot's instance has a blackboard of its own.
@@ -50,6 +53,13 @@ class TreeLowering final : NameResolver {
   void lowerDecorator(const split::Node& n, std::set<std::string>& siblings);
   void lowerCall(const split::Node& n, std::set<std::string>& siblings);
   void lowerSubtree(const split::Node& n, std::set<std::string>& siblings);
+  /// The statements of a tree instance's body (an AlwaysSuccess when it has none).
+  void lowerBody(const split::Node& n, std::set<std::string>& siblings);
+  /// Opens `IfThenElse(Script binding, ...)` under the name `base`: the caller lowers the one
+  /// node whose arguments `binding` computes into `inner`, then closes the returned node.
+  std::uint32_t openBinding(std::string base, const char* script, runtime::Expression binding,
+                            std::set<std::string>& siblings, std::set<std::string>& inner,
+                            const std::string& doc);
   void lowerClient(const split::Node& n, std::set<std::string>& siblings);
   void lowerServer(const split::Node& n, std::set<std::string>& siblings);
   void lowerServerSet(const split::Node& n, const split::Node* recovery,

@@ -1,0 +1,114 @@
+// The backend's lowering of calls whose arguments are computed (docs/semantics.md, "Split
+// equivalence"): the call's status is its body's, whether it runs on the caller's host (the
+// arguments are set by a Script when it starts) or on a robot (they travel in the command).
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "canopy/runtime/testing/scripted_nodes.h"
+#include "differential.h"
+
+namespace canopy::differential {
+namespace {
+
+namespace fs = std::filesystem;
+namespace rt = canopy::runtime;
+
+class Lowering : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    manifest_ = fs::temp_directory_path() /
+                ("canopy_lowering_test_nodes_" + std::to_string(::getpid()) + ".json");
+    std::ofstream(manifest_) << rt::testing::scriptedNodesManifest();
+  }
+  void TearDown() override { fs::remove(manifest_); }
+
+  RunResult run(const std::string& source) {
+    const std::vector<rt::TreeSpec> trees = compileToTrees(source, manifest_.string());
+    RunResult r = runHosts(trees, false, 100);
+    EXPECT_TRUE(r.finished);
+    EXPECT_TRUE(r.diagnostics.empty()) << r.diagnostics.front();
+    return r;
+  }
+
+  fs::path manifest_;
+};
+
+constexpr const char* kPlannerOnly = R"(fleet { planner tpu { tick = 50ms; } }
+var v0: int = 1;
+var v1: int = 0;
+)";
+
+constexpr const char* kOneRobot = R"(fleet {
+  planner tpu { tick = 50ms; }
+  robot type B { tick = 20ms; }
+  robot r1: B;
+}
+var v0: int = 1;
+var v1: int = 0;
+)";
+
+TEST_F(Lowering, ASkippedLocalCallWithComputedArgumentsIsSkipped) {
+  const RunResult r = run(std::string(kPlannerOnly) + R"(
+tree T(a: int, out b: int) { ScriptedAction(script = "K"); }
+tree main() { T(a = v0 + 1, b -> v1); }
+)");
+  EXPECT_EQ(r.root, rt::NodeStatus::Skipped) << "the `enter` Script must not make it SUCCESS";
+}
+
+TEST_F(Lowering, ASkippedLocalCallWithALocalInitialiserIsSkipped) {
+  const RunResult r = run(std::string(kPlannerOnly) + R"(
+tree T() {
+  var x: int = 2;
+  ScriptedAction(script = "K");
+}
+tree main() { T(); }
+)");
+  EXPECT_EQ(r.root, rt::NodeStatus::Skipped);
+}
+
+TEST_F(Lowering, ASkippedRemoteCallWithComputedArgumentsIsSkippedForItsCaller) {
+  const RunResult r = run(std::string(kOneRobot) + R"(
+tree T(a: int, out b: int) on robot { ScriptedAction(script = "K"); }
+tree main() { r1.T(a = v0 + 1, b -> v1); }
+)");
+  EXPECT_EQ(r.root, rt::NodeStatus::Skipped) << "the `command` Script must not make it SUCCESS";
+}
+
+TEST_F(Lowering, ComputedArgumentsAreSetOncePerStartNotOnEveryTickOfARunningCall) {
+  // A reactive sequence ticks its running child again every tick: the call resumes, and `a`
+  // keeps the value it had when the call started, although `b -> v0` changed v0 since.
+  const RunResult r = run(std::string(kPlannerOnly) + R"(
+tree T(a: int, out b: int) {
+  b = a;
+  ScriptedAction(script = "RRRS");
+  b = a + 10;
+}
+tree main() {
+  reactive sequence { T(a = v0 + 1, b -> v0); }
+}
+)");
+  EXPECT_EQ(r.root, rt::NodeStatus::Success);
+  EXPECT_EQ(r.variables.at("v0"), 12);
+}
+
+TEST_F(Lowering, ACallThatFailedComputesItsArgumentsAgainWhenItIsRetried) {
+  // The first attempt fails after writing v0 = 2; the retry starts T again with a = 3.
+  const RunResult r = run(std::string(kPlannerOnly) + R"(
+tree T(a: int, out b: int) {
+  b = a;
+  ScriptedAction(script = "RF");
+}
+tree main() {
+  retry(2) { T(a = v0 + 1, b -> v0); }
+}
+)");
+  EXPECT_EQ(r.root, rt::NodeStatus::Failure);
+  EXPECT_EQ(r.variables.at("v0"), 3);
+}
+
+}  // namespace
+}  // namespace canopy::differential
