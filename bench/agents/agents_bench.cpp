@@ -1,6 +1,9 @@
 // agents_bench: whole `canopy agent` processes on this machine (docs/performance.md, "Agents").
 //
-//   agents_bench [--window SECONDS] [N...]      default: 1 3 10 30
+//   agents_bench [--window SECONDS] [--discovery-server] [N...]      default: 1 3 10 30
+//
+// --discovery-server starts Fast DDS's discovery server (`fastdds discovery`, fastdds-tools) on
+// loopback and points every agent at it instead of multicast discovery.
 //
 // 1. Start to first command: a planner of a one-robot fleet runs; a robot agent is started
 //    (fork + exec) and the time to its first "work start" line is taken, 7 times (the robot is
@@ -49,7 +52,7 @@ struct Child {
   std::vector<Line> lines;
   Clock::time_point started;
 
-  Child(std::vector<std::string> args, const fs::path& err) {
+  Child(std::vector<std::string> args, const fs::path& err, const std::string& program = kCanopy) {
     int out[2];
     if (pipe(out) != 0) throw std::runtime_error("pipe");
     started = Clock::now();
@@ -60,10 +63,10 @@ struct Child {
       dup2(e, STDERR_FILENO);
       close(out[0]);
       close(out[1]);
-      std::vector<char*> argv{const_cast<char*>(kCanopy.c_str())};
+      std::vector<char*> argv{const_cast<char*>(program.c_str())};
       for (auto& a : args) argv.push_back(a.data());
       argv.push_back(nullptr);
-      execv(kCanopy.c_str(), argv.data());
+      execv(program.c_str(), argv.data());
       _exit(127);
     }
     close(out[1]);
@@ -164,10 +167,19 @@ fs::path compileFleet(const fs::path& dir, int robots) {
   return bundle;
 }
 
+/// "ip:port" of the discovery server every agent uses; empty: multicast discovery.
+std::string discovery_server;
+
 std::vector<std::string> agentArgs(const fs::path& bundle, const std::string& host, int domain,
                                    const std::string& lease) {
-  return {"agent",    bundle.string(), "--host",  host,  "--domain", std::to_string(domain),
-          "--plugin", kPlugin,         "--lease", lease, "--quiet"};
+  std::vector<std::string> args = {
+      "agent",    bundle.string(), "--host",  host,  "--domain", std::to_string(domain),
+      "--plugin", kPlugin,         "--lease", lease, "--quiet"};
+  if (!discovery_server.empty()) {
+    args.push_back("--discovery-server");
+    args.push_back(discovery_server);
+  }
+  return args;
 }
 
 void startToFirstCommand(const fs::path& dir) {
@@ -291,10 +303,13 @@ void drive(const fs::path& dir, int robots, std::chrono::seconds window) {
 int main(int argc, char** argv) {
   std::vector<int> counts;
   std::chrono::seconds window{10};
+  bool with_server = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--window" && i + 1 < argc) {
       window = std::chrono::seconds(std::stoi(argv[++i]));
+    } else if (a == "--discovery-server") {
+      with_server = true;
     } else {
       counts.push_back(std::stoi(a));
     }
@@ -302,6 +317,15 @@ int main(int argc, char** argv) {
   if (counts.empty()) counts = {1, 3, 10, 30};
   const fs::path dir = fs::temp_directory_path() / fmt::format("canopy-agents-bench-{}", getpid());
   fs::create_directories(dir);
+  std::unique_ptr<Child> server;
+  if (with_server) {
+    // Fast DDS's discovery server (fastdds-tools), id 0, on loopback.
+    const std::string port = std::to_string(20000 + getpid() % 20000);
+    discovery_server = "127.0.0.1:" + port;
+    server = std::make_unique<Child>(
+        std::vector<std::string>{"discovery", "-i", "0", "-l", "127.0.0.1", "-p", port},
+        dir / "discovery-server.log", "/usr/bin/fastdds");
+  }
   try {
     run({"nodes", kPlugin, "-o", (dir / "nodes.json").string()});
     startToFirstCommand(dir);

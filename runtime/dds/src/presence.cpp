@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <condition_variable>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -29,7 +30,22 @@ namespace fdds = eprosima::fastdds::dds;
 
 namespace {
 
-constexpr const char* kPresenceTopic = "canopy/presence";
+/// Which presence topics an agent writes and reads. Each agent writes on its role's topic and
+/// reads the other role's — a planner hears every robot, a robot hears the planner, and robots
+/// never hear each other, so beats cost O(robots), not O(robots²) — and it writes and reads the
+/// topic of its own host name, where a second agent for the same host shows up.
+struct PresenceTopics {
+  std::string write_role;
+  std::string read_role;
+  std::string host;
+};
+
+PresenceTopics presenceTopics(const PresenceInfo& self) {
+  const bool planner = self.kind == "planner";
+  return {planner ? "canopy/presence/planners" : "canopy/presence/robots",
+          planner ? "canopy/presence/robots" : "canopy/presence/planners",
+          "canopy/presence/host/" + self.host};
+}
 
 PresenceInfo fromWire(const canopy_wire::PresenceSample& s) {
   PresenceInfo info;
@@ -84,14 +100,24 @@ struct Presence::Impl final : fdds::DataReaderListener {
   fdds::TypeSupport type{new canopy_wire::PresenceSamplePubSubType()};
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
-  fdds::Topic* topic = nullptr;
-  fdds::DataWriter* writer = nullptr;
-  fdds::DataReader* reader = nullptr;
+  std::vector<fdds::Topic*> topics;
+  std::vector<fdds::DataWriter*> writers;  ///< Role topic, host topic.
+  std::vector<fdds::DataReader*> readers;  ///< The other role's topic, host topic.
   std::chrono::milliseconds lease{1000};
   canopy_wire::PresenceSample sample;  ///< This agent's, written again on every beat.
 
   mutable std::mutex mutex;
+  /// By writer: one agent is heard on up to two topics (its role's and its host's).
   std::map<fdds::InstanceHandle_t, Peer> peers;  // guarded by mutex
+
+  /// Whether another writer than `except` of agent `instance` is alive. Events are per agent:
+  /// Joined when its first writer is heard, Left when its last one goes. Needs `mutex`.
+  bool heardElsewhere(std::uint64_t instance, const fdds::InstanceHandle_t& except) const {
+    for (const auto& [handle, peer] : peers) {
+      if (handle != except && peer.alive && peer.info.instance == instance) return true;
+    }
+    return false;
+  }
 
   std::thread heartbeat;
   std::mutex heartbeat_mutex;
@@ -103,7 +129,7 @@ struct Presence::Impl final : fdds::DataReaderListener {
   void beat() {
     std::unique_lock lock(heartbeat_mutex);
     while (!heartbeat_stop.wait_for(lock, lease / 4, [&] { return stopping; })) {
-      writer->write(&sample);
+      for (auto* writer : writers) writer->write(&sample);
       expire();
     }
   }
@@ -116,7 +142,9 @@ struct Presence::Impl final : fdds::DataReaderListener {
       for (auto& [handle, peer] : peers) {
         if (peer.alive && now - peer.heard > lease) {
           peer.alive = false;
-          events.push_back({PresenceEvent::Kind::Left, peer.info});
+          if (!heardElsewhere(peer.info.instance, handle)) {
+            events.push_back({PresenceEvent::Kind::Left, peer.info});
+          }
         }
       }
     }
@@ -142,7 +170,9 @@ struct Presence::Impl final : fdds::DataReaderListener {
         if (peer.alive) continue;
         peer.info = fromWire(s);
         peer.alive = true;
-        events.push_back({PresenceEvent::Kind::Joined, peer.info});
+        if (!heardElsewhere(peer.info.instance, handle)) {
+          events.push_back({PresenceEvent::Kind::Joined, peer.info});
+        }
       }
     }
     deliver(events);
@@ -156,7 +186,9 @@ struct Presence::Impl final : fdds::DataReaderListener {
       std::lock_guard lock(mutex);
       const auto it = peers.find(status.last_publication_handle);
       if (it == peers.end()) return;
-      if (it->second.alive) events.push_back({PresenceEvent::Kind::Left, it->second.info});
+      if (it->second.alive && !heardElsewhere(it->second.info.instance, it->first)) {
+        events.push_back({PresenceEvent::Kind::Left, it->second.info});
+      }
       peers.erase(it);
     }
     deliver(events);
@@ -187,20 +219,35 @@ Presence::Presence(DdsParticipant& participant, const std::string& partition, Pr
   }
   d.publisher = d.participant->create_publisher(pub);
   d.subscriber = d.participant->create_subscriber(sub);
-  d.topic =
-      d.participant->create_topic(kPresenceTopic, d.type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
-  if (!d.publisher || !d.subscriber || !d.topic) {
-    throw std::runtime_error("presence: Fast DDS refused the presence topic");
+  if (!d.publisher || !d.subscriber) {
+    throw std::runtime_error("presence: Fast DDS refused a publisher or subscriber");
   }
   const auto lease = participant.options().liveliness_lease;
   d.lease = lease;
-  d.reader =
-      d.subscriber->create_datareader(d.topic, actionReaderQos(lease), &d, fdds::StatusMask::all());
-  d.writer = d.publisher->create_datawriter(d.topic, actionWriterQos(lease));
-  if (!d.reader || !d.writer) throw std::runtime_error("presence: Fast DDS refused an endpoint");
+  const PresenceTopics names = presenceTopics(self_);
+  auto topic = [&](const std::string& name) {
+    auto* t = d.participant->create_topic(name, d.type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
+    if (!t) throw std::runtime_error(fmt::format("presence: Fast DDS refused topic {}", name));
+    d.topics.push_back(t);
+    return t;
+  };
+  fdds::Topic* write_role = topic(names.write_role);
+  fdds::Topic* read_role = topic(names.read_role);
+  fdds::Topic* host = topic(names.host);
+  for (auto* t : {read_role, host}) {
+    auto* r =
+        d.subscriber->create_datareader(t, actionReaderQos(lease), &d, fdds::StatusMask::all());
+    if (!r) throw std::runtime_error("presence: Fast DDS refused a reader");
+    d.readers.push_back(r);
+  }
   d.sample = toWire(self_);
-  if (!d.writer->write(&d.sample)) {
-    throw std::runtime_error("presence: the announcement could not be written");
+  for (auto* t : {write_role, host}) {
+    auto* w = d.publisher->create_datawriter(t, actionWriterQos(lease));
+    if (!w) throw std::runtime_error("presence: Fast DDS refused a writer");
+    d.writers.push_back(w);
+    if (!w->write(&d.sample)) {
+      throw std::runtime_error("presence: the announcement could not be written");
+    }
   }
   d.heartbeat = std::thread([&d] { d.beat(); });
 }
@@ -213,19 +260,22 @@ Presence::~Presence() {
   }
   d.heartbeat_stop.notify_all();
   d.heartbeat.join();
-  d.reader->set_listener(nullptr);
-  d.publisher->delete_datawriter(d.writer);
-  d.subscriber->delete_datareader(d.reader);
+  for (auto* r : d.readers) r->set_listener(nullptr);
+  for (auto* w : d.writers) d.publisher->delete_datawriter(w);
+  for (auto* r : d.readers) d.subscriber->delete_datareader(r);
   d.participant->delete_publisher(d.publisher);
   d.participant->delete_subscriber(d.subscriber);
-  d.participant->delete_topic(d.topic);
+  for (auto* t : d.topics) d.participant->delete_topic(t);
 }
 
 std::vector<PresenceInfo> Presence::live() const {
   std::lock_guard lock(impl_->mutex);
   std::vector<PresenceInfo> out;
   for (const auto& [handle, peer] : impl_->peers) {
-    if (peer.alive) out.push_back(peer.info);
+    const bool listed = std::any_of(out.begin(), out.end(), [&](const PresenceInfo& p) {
+      return p.instance == peer.info.instance;
+    });
+    if (peer.alive && !listed) out.push_back(peer.info);
   }
   return out;
 }

@@ -1,9 +1,12 @@
 #pragma once
 
-/// The presence topic (docs/agents.md): every agent announces the host it runs, its kind and
+/// The presence topics (docs/agents.md): every agent announces the host it runs, its kind and
 /// robot type, the digest of its bundle and the hash of every source the bundle was compiled
-/// from, a random instance id and its start time. The topic is keyed by host, reliable
-/// and transient-local, so an agent that joins late sees everyone already there. Each agent
+/// from, a random instance id and its start time — on its role's topic (planners or robots),
+/// read by the other role, and on its host's topic, read by any other agent for the same host.
+/// Robots never hear each other, so the beats grow with the number of robots, not its square.
+/// The topics are keyed by host, reliable and transient-local, so an agent that joins late
+/// sees everyone already there. Each agent
 /// writes its sample again every quarter of the participant's lease; one not heard from for a
 /// lease (killed, even by SIGKILL) is reported gone, one that exits cleanly at once. Agents use it
 /// to refuse a second agent for the same host and robots whose bundle differs from the planner's.
@@ -59,7 +62,8 @@ class Presence {
   Presence& operator=(const Presence&) = delete;
 
   const PresenceInfo& self() const { return self_; }
-  /// The agents alive now, other than this one.
+  /// The agents alive now that this one hears (robots for a planner, planners for a robot, and
+  /// any other agent for its own host), other than this one.
   std::vector<PresenceInfo> live() const;
 
   struct Impl;
