@@ -187,8 +187,15 @@ Eigen::Vector2d Simulator::followCommandLocked(double dt) {
   const Eigen::Vector2d p = state_.pose.head<2>();
   const std::vector<Eigen::Vector2d> ahead = follower.ahead(p, follow_limits.check_ahead);
   const RobotState* robot = robotAheadLocked(ahead);
+  // Meeting head on, the robot whose name sorts first has priority: the other drives round it
+  // at once while it waits, instead of both stopping, both failing and both recovering.
+  const bool head_on = robot && meetsHeadOnLocked(*robot);
+  const bool give_way = head_on && robot->robot < config_.name;
+  const bool wait_for_way =
+      head_on && !give_way && motion_.waited_for_way < follow_limits.give_way_wait;
   motion_.robot_blocked_for = robot ? motion_.robot_blocked_for + dt : 0.0;
-  if (robot && motion_.robot_blocked_for >= follow_limits.detour_after) {
+  const double detour_after = give_way ? follow_limits.give_way_after : follow_limits.detour_after;
+  if (robot && !wait_for_way && motion_.robot_blocked_for >= detour_after) {
     motion_.robot_blocked_for = 0.0;
     if (detourLocked(*robot)) {
       motion_.blocked_for = 0.0;
@@ -197,7 +204,12 @@ Eigen::Vector2d Simulator::followCommandLocked(double dt) {
   }
   const bool blocked = motion_.blocked || pathAheadBlockedLocked(ahead) || robot != nullptr;
   motion_.blocked = false;
-  motion_.blocked_for = blocked ? motion_.blocked_for + dt : 0.0;
+  if (wait_for_way) {
+    motion_.waited_for_way += dt;
+  } else {
+    motion_.blocked_for = blocked ? motion_.blocked_for + dt : 0.0;
+  }
+  if (!robot) motion_.waited_for_way = 0.0;
   motion_.off_path_for =
       cmd.cross_track > follow_limits.off_path_distance ? motion_.off_path_for + dt : 0.0;
   if (motion_.blocked_for >= follow_limits.blocked_timeout) {
@@ -242,6 +254,14 @@ bool Simulator::detourLocked(const RobotState& blocker) {
   motion_.follower.emplace(std::move(detour), config_.limits);
   eventLocked(fmt::format("detour round {}", blocker.robot));
   return true;
+}
+
+bool Simulator::meetsHeadOnLocked(const RobotState& other) const {
+  const bool driving = other.nav_state == NavState::Following ||
+                       other.nav_state == NavState::Blocked ||
+                       other.nav_state == NavState::BackingUp;
+  const Eigen::Vector2d towards_me = state_.pose.head<2>() - Eigen::Vector2d(other.x, other.y);
+  return driving && towards_me.dot(Eigen::Vector2d(std::cos(other.yaw), std::sin(other.yaw))) > 0;
 }
 
 const RobotState* Simulator::robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) const {

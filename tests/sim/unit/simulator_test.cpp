@@ -203,6 +203,48 @@ TEST(Simulator, FailsBehindARobotParkedOnItsGoal) {
   EXPECT_EQ(runMotion(sim, again, 60s), Status::Succeeded);
 }
 
+/// Two robots of one world, each told of the other's state every 100 ms as telemetry would.
+struct Meeting {
+  double seconds = 0;    ///< Simulated time until both arrived (or the limit).
+  double closest = 1e9;  ///< Nearest the two centres came.
+  Status a = Status::Running, b = Status::Running;
+};
+
+Meeting meet(Simulator& a, const Pose& a_goal, Simulator& b, const Pose& b_goal,
+             SimDuration limit = 120s) {
+  const auto ia = a.follow(a.plan(a_goal).points);
+  const auto ib = b.follow(b.plan(b_goal).points);
+  Meeting m;
+  const SimDuration start = a.now();
+  while (a.now() - start < limit) {
+    a.updateOther(b.state());
+    b.updateOther(a.state());
+    a.advanceTo(a.now() + 100ms);
+    b.advanceTo(b.now() + 100ms);
+    m.closest = std::min(m.closest, (a.pose().position() - b.pose().position()).norm());
+    m.a = a.motion(ia).status;
+    m.b = b.motion(ib).status;
+    if (m.a != Status::Running && m.b != Status::Running) break;
+  }
+  m.seconds = std::chrono::duration<double>(a.now() - start).count();
+  return m;
+}
+
+TEST(Simulator, TwoRobotsHeadOnPassEachOtherTheLowerPriorityOneGivingWay) {
+  // r1 drives (1, 1) -> (9, 1) and r2 the other way along the same line. Without priorities
+  // both stopped nose to nose, neither could drive round the other (too close by then), and
+  // both failed "blocked" after 12.9 s; now r2 (its name sorts later) drives round r1 as soon as
+  // they meet while r1 waits, and both arrive (8 m at 0.5 m/s alone: 16 s).
+  Simulator r1(labWorld(), "r1"), r2(labWorld(), "r2");
+  const Meeting m = meet(r1, {9.0, 1.0, 0.0}, r2, {1.0, 1.0, 0.0});
+  EXPECT_EQ(m.a, Status::Succeeded);
+  EXPECT_EQ(m.b, Status::Succeeded);
+  EXPECT_GE(m.closest, 0.4);
+  EXPECT_LT(m.seconds, 30.0);
+  EXPECT_LT(r1.state().distance, 8.2) << "r1 kept to its line";
+  EXPECT_GT(r2.state().distance, 8.2) << "r2 went round r1";
+}
+
 TEST(Simulator, PublishesEveryTelemetryPeriodAndEveryEvent) {
   Simulator sim(labWorld(), "r3");
   std::vector<RobotState> samples;

@@ -48,6 +48,12 @@ struct FollowLimits {
   /// exists on the local costmap with the robots in it); tried again at this interval.
   double detour_after = 1.0;
   double detour_past = 1.0;  ///< Metres beyond the blocking robot where the detour rejoins.
+  /// Two robots driving at each other: the one whose name sorts later gives way (drives round
+  /// the other) after this many simulated seconds stopped, and the other one waits for it.
+  double give_way_after = 0.1;
+  /// How long the robot with priority waits for the other to give way before its blocked
+  /// timeout starts running (so a robot that cannot give way does not hold it for ever).
+  double give_way_wait = 6.0;
 };
 
 class Simulator {
@@ -113,6 +119,7 @@ class Simulator {
     double blocked_for = 0.0;
     double off_path_for = 0.0;
     double robot_blocked_for = 0.0;
+    double waited_for_way = 0.0;  ///< Waiting for a robot without priority to give way.
     bool blocked = false;
     MotionResult result;
   };
@@ -126,6 +133,8 @@ class Simulator {
   bool dockedLocked() const;
   Eigen::Vector2d motionCommandLocked(double dt);
   Eigen::Vector2d followCommandLocked(double dt);
+  /// Whether `other` is driving and facing this robot: the two are meeting head on.
+  bool meetsHeadOnLocked(const RobotState& other) const;
   /// The other robot in front on `ahead`, if any.
   const RobotState* robotAheadLocked(const std::vector<Eigen::Vector2d>& ahead) const;
   /// Replaces the path with one round the robots in the way; false when there is none.
