@@ -62,6 +62,7 @@ struct Tree::Instance {
 
 struct Tree::ForEachState {
   std::string type;
+  std::uint32_t log_node = 0;  ///< The ForEach node's id in the transition log.
   TreeSpec body;  ///< The body as a tree of its own: every slot and expression, its channels.
   RobotSet* set = nullptr;
   std::uint64_t wake_id = 0;
@@ -102,7 +103,11 @@ Tree::~Tree() = default;
 void Tree::setTransitionLog(TransitionLog* log) {
   log_ = log;
   for (const auto& fs : foreach_) {
-    for (const auto& inst : fs->instances) inst->tree->setTransitionLog(log);
+    for (const auto& inst : fs->instances) {
+      inst->tree->setTransitionLog(log);
+      inst->tree->log_instance_ =
+          log ? log->declareInstance(clock_->now().count(), fs->log_node, inst->robot) : 0;
+    }
   }
 }
 
@@ -284,6 +289,7 @@ void Tree::prepareForEach(const TreeSpec& spec, std::uint32_t i, const TreeOptio
     fs->set = &options.robots->robots(fs->type);
     fs->wake_id = fs->set->addWakeCallback([signal = wake_] { signal->notify(); });
   }
+  fs->log_node = log_offset_ + i;
   nodes_[i].a = static_cast<std::int32_t>(foreach_.size());
   foreach_.push_back(std::move(fs));
 }
@@ -314,6 +320,8 @@ std::unique_ptr<Tree::Instance> Tree::startInstance(std::uint32_t i, ForEachStat
   };
   inst->tree.reset(new Tree(fs.body, o, *this, log_offset_ + i + 1));
   for (const auto& cs : inst->tree->clients_) cs->name = robotChannelName(cs->name, robot);
+  // Its transitions carry the instance, so the log says which robot they are about.
+  if (log_) inst->tree->log_instance_ = log_->declareInstance(now(), fs.log_node, robot);
   return inst;
 }
 
@@ -557,7 +565,7 @@ void Tree::setStatus(std::uint32_t i, NodeStatus s) {
   Node& n = nodes_[i];
   if (n.status == s) return;
   if (log_) [[unlikely]]
-    log_->append(now(), i + log_offset_, n.status, s);
+    log_->append(now(), i + log_offset_, n.status, s, log_instance_);
   n.status = s;
 }
 

@@ -629,5 +629,72 @@ TEST(ForEach, TheTransitionLogShowsInstancesStartAndHaltUnderTheTemplatesIds) {
   EXPECT_EQ(seen, expected);
 }
 
+TEST(ForEach, EachInstancesLogLinesNameItsRobot) {
+  FleetFixture f;
+  f.makePlanner();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("canopy_foreach2_" + std::to_string(getpid())))
+          .string();
+  {
+    TransitionLog log(path, *f.planner);
+    f.planner->setTransitionLog(&log);
+    f.startRobot("t1", "RS");
+    f.startRobot("t2", "RRRS");
+    f.fleet.join("Turtle", "t1");
+    f.fleet.join("Turtle", "t2");
+    for (int i = 0; i < 8 && f.round() == S::Running; ++i) {
+    }
+    f.fleet.leave("Turtle", "t1");
+    f.fleet.join("Turtle", "t1");  // rejoins: the same instance id in the log
+    f.round();
+  }
+  const TraceSet trace = TraceSet::load({path});
+  std::remove(path.c_str());
+  ASSERT_EQ(trace.hosts().size(), 1u);
+  const TraceHost& host = trace.hosts()[0];
+  ASSERT_EQ(host.instances.size(), 2u) << "one per robot, a rejoin reuses its id";
+  const std::uint32_t each = static_cast<std::uint32_t>(f.planner->find("each"));
+  for (const TraceInstance& inst : host.instances) EXPECT_EQ(inst.foreach_node, each);
+
+  // The instance's client: one line per transition, each naming its robot.
+  std::map<std::string, std::vector<std::string>> lines;
+  for (const TraceRecord& r : trace.records()) {
+    if (trace.path(r).ends_with("/go")) lines[trace.path(r)].push_back(trace.format(r));
+  }
+  ASSERT_EQ(lines.size(), 2u);
+  ASSERT_TRUE(lines.contains("each[t1]/go"));
+  ASSERT_TRUE(lines.contains("each[t2]/go"));
+  EXPECT_NE(lines["each[t1]/go"].front().find("tpu  each[t1]/go  IDLE -> RUNNING"),
+            std::string::npos)
+      << lines["each[t1]/go"].front();
+  // t1 finishes two rounds before t2: its SUCCESS comes first, and both are told apart.
+  std::vector<std::string> successes;
+  for (const TraceRecord& r : trace.records()) {
+    if (r.to == S::Success && trace.path(r).ends_with("/go")) successes.push_back(trace.path(r));
+  }
+  EXPECT_EQ(successes, (std::vector<std::string>{"each[t1]/go", "each[t2]/go"}));
+
+  // Filters: by robot, and by the instance-qualified path.
+  TraceFilter by_robot;
+  by_robot.robot = "t2";
+  const std::vector<TraceRecord> t2 = trace.select(by_robot);
+  ASSERT_FALSE(t2.empty());
+  for (const TraceRecord& r : t2) EXPECT_TRUE(trace.path(r).starts_with("each[t2]"));
+  TraceFilter by_path;
+  by_path.node = "each[t1]";
+  const std::vector<TraceRecord> t1 = trace.select(by_path);
+  ASSERT_FALSE(t1.empty());
+  for (const TraceRecord& r : t1) EXPECT_TRUE(trace.path(r).starts_with("each[t1]"));
+  TraceFilter template_path;
+  template_path.node = "each/go";  // the body's plain path keeps every robot's records
+  EXPECT_EQ(trace.select(template_path).size(),
+            lines["each[t1]/go"].size() + lines["each[t2]/go"].size());
+
+  // The state at a moment shows each instance under its robot.
+  const std::string state = trace.formatState(0, Duration{15'000'000});
+  EXPECT_NE(state.find("each[t1]:\n    go  RUNNING"), std::string::npos) << state;
+  EXPECT_NE(state.find("each[t2]:\n    go  RUNNING"), std::string::npos) << state;
+}
+
 }  // namespace
 }  // namespace canopy::runtime

@@ -108,6 +108,71 @@ TEST(TransitionLog, MergesHostsByTimeAndRejectsDamagedFiles) {
   std::filesystem::remove(pb);
 }
 
+/// A log written byte by byte: header of host "h" with nodes "root" and "root/body".
+struct HandLog {
+  std::string bytes = "CNPYTRC1";
+  explicit HandLog(std::uint32_t version) {
+    u32(version);
+    str("h");
+    u32(2);
+    str("root");
+    str("root/body");
+  }
+  void u32(std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) bytes += static_cast<char>((v >> (8 * i)) & 0xff);
+  }
+  void str(std::string_view s) {
+    u32(static_cast<std::uint32_t>(s.size()));
+    bytes += s;
+  }
+  void record(std::int64_t time, std::uint32_t node, std::uint8_t from, std::uint8_t to,
+              std::uint16_t instance) {
+    TransitionLog::Record r{time, node, from, to, instance};
+    bytes.append(reinterpret_cast<const char*>(&r), sizeof r);
+  }
+  /// Declares instance `id` of node `foreach_node` for `robot`; `length` overrides the length.
+  void declare(std::uint16_t id, std::uint32_t foreach_node, std::string_view robot,
+               int length = -1) {
+    const auto l = static_cast<std::uint16_t>(length < 0 ? 4 + robot.size() : length);
+    record(0, TransitionLog::kDeclaration, static_cast<std::uint8_t>(l & 0xff),
+           static_cast<std::uint8_t>(l >> 8), id);
+    const std::size_t start = bytes.size();
+    u32(foreach_node);
+    bytes += robot;
+    bytes.resize(start + (bytes.size() - start + 15) / 16 * 16, '\0');
+  }
+};
+
+TEST(TransitionLog, InstanceDeclarationsAreCheckedAndVersionOneLogsStillRead) {
+  HandLog v1(1);
+  v1.record(5, 1, 0, 1, 0);
+  TraceSet old;
+  old.add(v1.bytes, "v1");
+  ASSERT_EQ(old.records().size(), 1u);
+  EXPECT_EQ(old.path(old.records()[0]), "root/body");
+
+  HandLog good(2);
+  good.declare(1, 0, "a-robot-with-a-long-name");
+  good.record(7, 1, 0, 1, 1);
+  TraceSet set;
+  set.add(good.bytes, "good");
+  ASSERT_EQ(set.records().size(), 1u);
+  EXPECT_EQ(set.path(set.records()[0]), "root[a-robot-with-a-long-name]/body");
+
+  HandLog undeclared(2);
+  undeclared.record(7, 1, 0, 1, 1);
+  EXPECT_THROW(TraceSet().add(undeclared.bytes, "undeclared"), std::runtime_error);
+  HandLog out_of_order(2);
+  out_of_order.declare(2, 0, "r");
+  EXPECT_THROW(TraceSet().add(out_of_order.bytes, "order"), std::runtime_error);
+  HandLog bad_node(2);
+  bad_node.declare(1, 9, "r");
+  EXPECT_THROW(TraceSet().add(bad_node.bytes, "node"), std::runtime_error);
+  HandLog too_long(2);
+  too_long.declare(1, 0, "r", 200);  // the payload runs past the end of the file
+  EXPECT_THROW(TraceSet().add(too_long.bytes, "long"), std::runtime_error);
+}
+
 /// Two trees in one process joined by the in-process channel `/r1/nav`.
 struct LinkedTrees : EngineFixture {
   InProcessActionChannel channel;

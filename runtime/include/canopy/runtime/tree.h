@@ -118,7 +118,8 @@ class Tree {
   const std::vector<RuntimeDiagnostic>& diagnostics() const { return diagnostics_; }
 
   void setObserver(ExecutionObserver* observer) { observer_ = observer; }
-  /// Also used by the instances of ForEach nodes (under the template's node ids).
+  /// Also used by the instances of ForEach nodes: under the body's node ids, each record
+  /// marked with the robot's instance (transition_log.h).
   void setTransitionLog(TransitionLog* log);
 
   /// Bytes owned by the instantiated tree (nodes, names, blackboard, linked code), user node
@@ -246,6 +247,9 @@ class Tree {
   /// A ForEach instance logs its transitions under the template's node ids: its node j is
   /// this + j in the parent tree's log.
   std::uint32_t log_offset_ = 0;
+  /// A ForEach instance's id in the transition log (TransitionLog::declareInstance), 0 for a
+  /// host's own tree.
+  std::uint16_t log_instance_ = 0;
 
   std::unique_ptr<Clock> own_clock_;
   Clock* clock_ = nullptr;
