@@ -36,17 +36,23 @@ Command addTrace(CLI::App& app) {
       "A transition log has one record per status change of a host's tree (see\n"
       "runtime/include/canopy/runtime/transition_log.h). Several logs (one per host)\n"
       "are merged by time. Times are seconds, or take a unit: 1.5s, 250ms, 20us.\n"
+      "A `for each` runs one instance of its body per robot: their records show the\n"
+      "robot in the path, `main/ForEach[t1]/Shuttle#1/go_to`, and --robot keeps one.\n"
       "Examples:\n"
       "  canopy trace run/tpu.trace run/r1.trace --node root/patrol\n"
+      "  canopy trace run/tpu.trace --robot t1       what the planner did for robot t1\n"
       "  canopy trace run/r1.trace --at 12.5        the tree's state at 12.5 s");
   struct Options {
     std::vector<std::string> files;
-    std::string host, node, from, to, at;
+    std::string host, node, robot, from, to, at;
   };
   auto o = std::make_shared<Options>();
   cmd->add_option("logs", o->files, "Transition log files")->required()->check(CLI::ExistingFile);
   cmd->add_option("--host", o->host, "Only this host");
-  cmd->add_option("--node", o->node, "Only this node path and the nodes below it");
+  cmd->add_option("--node", o->node,
+                  "Only this node path and the nodes below it (main/ForEach[t1]: one robot's "
+                  "instance)");
+  cmd->add_option("--robot", o->robot, "Only the records of this robot's `for each` instances");
   cmd->add_option("--from", o->from, "Only records at or after this time");
   cmd->add_option("--to", o->to, "Only records at or before this time");
   cmd->add_option("--at", o->at, "Instead of records, print each node's status at this time");
@@ -61,6 +67,7 @@ Command addTrace(CLI::App& app) {
     runtime::TraceFilter filter;
     filter.host = o->host;
     filter.node = o->node;
+    filter.robot = o->robot;
     for (auto [text, slot] : {std::pair{&o->from, &filter.from}, std::pair{&o->to, &filter.to}}) {
       if (!text->empty() && !parseTime(*text, *slot)) {
         std::cerr << "canopy: error: `" << *text << "` is not a time (try 1.5 or 250ms)\n";
