@@ -2,7 +2,7 @@
 //
 //   agents_bench [--window SECONDS] [--discovery-server] [N...]      default: 1 3 10 30
 //
-// --discovery-server starts Fast DDS's discovery server (`fastdds discovery`, fastdds-tools) on
+// --discovery-server starts Fast DDS's discovery server (fast-discovery-server, fastdds-tools) on
 // loopback and points every agent at it instead of multicast discovery.
 //
 // 1. Start to first command: a planner of a one-robot fleet runs; a robot agent is started
@@ -167,6 +167,9 @@ fs::path compileFleet(const fs::path& dir, int robots) {
   return bundle;
 }
 
+/// Set when a run fails: the agents' stderr files are kept in the scratch folder.
+bool keep_logs = false;
+
 /// "ip:port" of the discovery server every agent uses; empty: multicast discovery.
 std::string discovery_server;
 
@@ -237,7 +240,9 @@ void drive(const fs::path& dir, int robots, std::chrono::seconds window) {
             return std::all_of(all.begin(), all.end(), [](Child* c) { return !c->lines.empty(); });
           },
           120s)) {
-    fmt::print("N={}: robots not ready within 120 s\n", robots);
+    fmt::print("N={}: robots not ready within 120 s (agents' stderr in {})\n", robots,
+               dir.string());
+    keep_logs = true;
     return;
   }
   const double ready_s = ms(Clock::now() - up) / 1000;
@@ -255,7 +260,13 @@ void drive(const fs::path& dir, int robots, std::chrono::seconds window) {
       },
       120s);
   if (!warm) {
-    fmt::print("N={}: not every robot finished a job within 120 s\n", robots);
+    int idle = 0;
+    for (int i = 0; i < robots; ++i) {
+      if (!fleet[static_cast<std::size_t>(i)]->has(fmt::format("work done r{}", i + 1))) ++idle;
+    }
+    fmt::print("N={}: {} robots finished no job within 120 s (agents' stderr in {})\n", robots,
+               idle, dir.string());
+    keep_logs = true;
     return;
   }
   double fleet_cpu0 = 0;
@@ -319,12 +330,13 @@ int main(int argc, char** argv) {
   fs::create_directories(dir);
   std::unique_ptr<Child> server;
   if (with_server) {
-    // Fast DDS's discovery server (fastdds-tools), id 0, on loopback.
+    // Fast DDS's discovery server (fastdds-tools), id 0, on loopback; the binary itself, not the
+    // `fastdds discovery` wrapper, whose child would outlive the wrapper's SIGKILL.
     const std::string port = std::to_string(20000 + getpid() % 20000);
     discovery_server = "127.0.0.1:" + port;
-    server = std::make_unique<Child>(
-        std::vector<std::string>{"discovery", "-i", "0", "-l", "127.0.0.1", "-p", port},
-        dir / "discovery-server.log", "/usr/bin/fastdds");
+    server =
+        std::make_unique<Child>(std::vector<std::string>{"-i", "0", "-l", "127.0.0.1", "-p", port},
+                                dir / "discovery-server.log", "/usr/bin/fast-discovery-server");
   }
   try {
     run({"nodes", kPlugin, "-o", (dir / "nodes.json").string()});
@@ -334,6 +346,6 @@ int main(int argc, char** argv) {
     fmt::print(stderr, "agents_bench: {}\n", e.what());
     return 1;
   }
-  fs::remove_all(dir);
+  if (!keep_logs) fs::remove_all(dir);
   return 0;
 }

@@ -312,10 +312,12 @@ TEST_F(Agents, RobotsOfAnOpenTypeJoinByNameAndGetWork) {
 }
 
 TEST_F(Agents, AgentsMeetThroughADiscoveryServer) {
-  const std::string tool = "/usr/bin/fastdds";
-  if (!fs::exists(tool)) GTEST_SKIP() << "fastdds (fastdds-tools) is not installed";
+  // The server binary itself: `fastdds discovery` is a Python wrapper whose child outlives a
+  // SIGKILL of the wrapper.
+  const std::string tool = "/usr/bin/fast-discovery-server";
+  if (!fs::exists(tool)) GTEST_SKIP() << "fast-discovery-server (fastdds-tools) is not installed";
   const std::string port = std::to_string(20000 + getpid() % 20000);
-  ChildProcess server(tool, {"discovery", "-i", "0", "-l", "127.0.0.1", "-p", port});
+  ChildProcess server(tool, {"-i", "0", "-l", "127.0.0.1", "-p", port});
   const std::vector<std::string> ds = {"--discovery-server", "127.0.0.1:" + port};
   auto robot = agent(scratch_ / "once", "r1", 138, ds);
   auto planner = agent(scratch_ / "once", "tpu", 138, ds);
