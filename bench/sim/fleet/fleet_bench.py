@@ -8,6 +8,10 @@ behind the shared simulated clock the robots' samples arrived: an agent that can
 run report's summary.json).
 
     bench/sim/fleet/fleet_bench.py BUILD_DIR [--robots 3,30,100] [--speeds 1,5,10] [--seconds 20]
+        [--discovery auto|multicast|server]
+
+`canopy sim` uses a discovery server from 10 robots on (--discovery auto), starts the agents 8 at
+a time, and robots hear only the robots in the telemetry cells around them (docs/simulator.md).
 
 Results go to docs/performance.md ("Simulated fleet") by hand.
 """
@@ -83,7 +87,7 @@ def write_program(folder, n, centres):
             f.write("  %s: { start: [%.2f, %.2f, 0.0] }\n" % (name, x, y))
 
 
-def run(build, n, speed, seconds, domain):
+def run(build, n, speed, seconds, domain, discovery):
     folder = tempfile.mkdtemp(prefix="canopy-fleet-%d-" % n)
     cols, rows, centres = squares(n)
     write_map(folder, cols, rows)
@@ -95,7 +99,8 @@ def run(build, n, speed, seconds, domain):
     startup = 2.0 + 0.4 * n
     cmd = [canopy, "sim", os.path.join(folder, "fleet.task"), "--speed", str(speed),
            "--duration", "%gs" % ((startup + seconds) * speed), "--report", report,
-           "--domain", str(domain)]
+           "--domain", str(domain), "--discovery", discovery]
+    load_before = os.getloadavg()[0]
     started = time.monotonic()
     out = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     wall = time.monotonic() - started
@@ -111,6 +116,7 @@ def run(build, n, speed, seconds, domain):
     samples = sum(r["telemetry"]["samples"] for r in robots)
     goals = sum(len(r["goals_reached"]) for r in robots)
     agents = [p for p in s["processes"] if p["host"] != "tpu"]
+    killed = sum(1 for p in s["processes"] if p.get("killed_at_stop"))
     planner = [p for p in s["processes"] if p["host"] == "tpu"][0]
     cpu = sum(p["cpu_s"] for p in agents) / n
     rss = sum(p["max_rss_mb"] for p in agents) / n
@@ -121,7 +127,9 @@ def run(build, n, speed, seconds, domain):
         "agent_cpu_s": round(cpu, 2), "agent_cpu_pct": round(100 * cpu / s["wall_time_s"], 1),
         "telemetry_hz_per_robot": round(samples / n / s["wall_time_s"], 1),
         "agent_rss_mb": round(rss, 1), "planner_cpu_s": planner["cpu_s"],
-        "planner_rss_mb": planner["max_rss_mb"],
+        "planner_rss_mb": planner["max_rss_mb"], "startup_s": s.get("startup_s"),
+        "discovery": s.get("discovery"), "killed_at_stop": killed,
+        "load_before": load_before, "load_after": os.getloadavg()[0],
     }
 
 
@@ -132,21 +140,23 @@ def main():
     p.add_argument("--speeds", default="1,5")
     p.add_argument("--seconds", type=float, default=20.0, help="wall seconds of simulation per run")
     p.add_argument("--domain", type=int, default=199)
+    p.add_argument("--discovery", default="auto", choices=["auto", "multicast", "server"])
     a = p.parse_args()
     rows = []
     for n in [int(x) for x in a.robots.split(",")]:
         for speed in [float(x) for x in a.speeds.split(",")]:
-            r = run(a.build, n, speed, a.seconds, a.domain)
+            r = run(a.build, n, speed, a.seconds, a.domain, a.discovery)
             print(json.dumps(r), flush=True)
             rows.append(r)
-    print("\n| robots | speed | telemetry lag mean / max (sim s) | goals reached | agent CPU | "
-          "agent peak RSS | planner CPU | compile + report (wall s) |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("\n| robots | speed | start-up | telemetry lag mean / max (sim s) | goals reached | "
+          "agent CPU | agent peak RSS | planner CPU | killed at stop | load |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print("| %d | %g | %.3f / %.3f | %d | %.1f %% | %.1f MB | %.2f s | %.1f |" % (
-            r["robots"], r["speed"], r["lag_mean_s"], r["lag_max_s"], r["goals"],
-            r["agent_cpu_pct"], r["agent_rss_mb"], r["planner_cpu_s"],
-            r["total_wall_s"] - r["run_wall_s"]))
+        print("| %d | %g | %.1f s | %.3f / %.3f | %d in %.0f s | %.1f %% | %.1f MB | %.2f s | %d | "
+              "%.0f-%.0f |" % (
+                  r["robots"], r["speed"], r["startup_s"] or 0, r["lag_mean_s"], r["lag_max_s"],
+                  r["goals"], r["run_wall_s"], r["agent_cpu_pct"], r["agent_rss_mb"],
+                  r["planner_cpu_s"], r["killed_at_stop"], r["load_before"], r["load_after"]))
 
 
 if __name__ == "__main__":

@@ -356,7 +356,11 @@ bool Run::startDiscoveryServer(std::size_t robots) {
 bool Run::readyOrFailed(Host& host, Clock::time_point started, bool& ok) {
   if (host.process->ready()) return true;
   const auto exit = host.process->poll();
-  if (!exit && Clock::now() < started + o_.ready_timeout) return false;
+  // The planner makes every robot's channels before it is ready: allow it a second per robot.
+  const auto timeout = host.planner ? std::max<std::chrono::milliseconds>(
+                                          o_.ready_timeout, std::chrono::seconds(hosts_.size()))
+                                    : o_.ready_timeout;
+  if (!exit && Clock::now() < started + timeout) return false;
   out_ << fmt::format("canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}",
                       host.name, exit ? exit->describe() : "timed out", host.process->stderrTail());
   ok = false;

@@ -28,7 +28,7 @@ fs::path tempDir(const std::string& name) {
 }
 
 AgentCommand shell(const fs::path& dir, const std::string& script) {
-  return {"/bin/sh", {"-c", script}, (dir / "out").string(), (dir / "err").string()};
+  return {"/bin/sh", {"-c", script}, (dir / "out").string(), (dir / "err").string(), ""};
 }
 
 TEST(AgentProcess, WaitsForTheReadyLineAndStopsOnSigint) {
@@ -205,6 +205,31 @@ TEST(RunReport, TheSummaryHasTheRobotsGoalsAndRecoveries) {
   EXPECT_TRUE(j["recoveries"][0]["retried"].get<bool>());
   const std::string text = summaryText(smallRun());
   EXPECT_NE(text.find("task recovery after ComputePathToPose FAILURE"), std::string::npos);
+}
+
+TEST(RunReport, AgentsKilledAfterSigintAreNamed) {
+  RunReportInput in = smallRun();
+  in.discovery = "127.0.0.1:40000";
+  in.processes = {{"r1", "killed by Killed", {}, 1.0, 1000, true},
+                  {"tpu", "exit status 0", {}, 0.5, 1000, false}};
+  const nlohmann::json j = nlohmann::json::parse(summaryJson(in));
+  EXPECT_TRUE(j["processes"][0]["killed_at_stop"].get<bool>());
+  EXPECT_FALSE(j["processes"][1]["killed_at_stop"].get<bool>());
+  EXPECT_EQ(j["discovery"], "127.0.0.1:40000");
+  const std::string text = summaryText(in);
+  EXPECT_NE(text.find("1 did not stop on SIGINT in time and were killed: r1"), std::string::npos)
+      << text;
+  EXPECT_NE(text.find("discovery: 127.0.0.1:40000"), std::string::npos);
+}
+
+TEST(AgentProcess, AnotherReadyTextMarksAProcessThatIsNotAnAgent) {
+  const fs::path dir = tempDir("ready-text");
+  AgentCommand c = shell(dir, "echo 'Server is running'; while true; do sleep 0.05; done");
+  c.ready_text = "Server is running";
+  AgentProcess p("discovery-server", c);
+  p.start();
+  EXPECT_TRUE(p.waitReady(std::chrono::seconds(20)));
+  p.kill();
 }
 
 TEST(RunReport, TheSvgDrawsTheMapRunsGoalsAndOnePathPerLife) {

@@ -161,6 +161,21 @@ TEST(SimPatrol, TwoLapsEveryRobotReachesAllFourGoalsInItsOrder) {
   EXPECT_GE(successes, 7);
 }
 
+TEST(SimPatrol, ADiscoveryServerTheLauncherStartsCarriesTheAgentsAndTheirTelemetry) {
+  const SimRun run =
+      runSim("discovery", {"--laps", "1", "--discovery", "server", "--domain", "185"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  EXPECT_EQ(s["discovery"].get<std::string>().rfind("127.0.0.1:", 0), 0u) << s["discovery"];
+  EXPECT_EQ(s["stop_reason"], "laps");
+  for (const char* robot : {"r1", "r2", "r3"}) {
+    EXPECT_GE(s["robots"][robot]["laps"].get<int>(), 1) << robot;
+  }
+  expectNoCollision(s);
+  expectCleanStop(s);
+}
+
 TEST(SimPatrol, ABlockedGoalClearsTheGlobalCostmapRetriesAndRunsTheRecoveryTree) {
   const SimRun run = runSim("blocked", {"--scenario", (kPatrol / "blocked-goal.yaml").string(),
                                         "--duration", "75s", "--domain", "181"});
