@@ -96,7 +96,7 @@ def run(build, n, speed, seconds, domain, discovery):
     canopy = os.path.join(build, "cli", "canopy")
     # Simulated time starts when canopy sim does; the agents start one after the other first
     # (about 0.3 s each here), so the duration leaves them that long on top.
-    startup = 2.0 + 0.4 * n
+    startup = 2.0 + (0.4 if n <= 30 else 2.2) * n
     cmd = [canopy, "sim", os.path.join(folder, "fleet.task"), "--speed", str(speed),
            "--duration", "%gs" % ((startup + seconds) * speed), "--report", report,
            "--domain", str(domain), "--discovery", discovery]

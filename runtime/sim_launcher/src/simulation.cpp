@@ -356,9 +356,10 @@ bool Run::startDiscoveryServer(std::size_t robots) {
 bool Run::readyOrFailed(Host& host, Clock::time_point started, bool& ok) {
   if (host.process->ready()) return true;
   const auto exit = host.process->poll();
-  // The planner makes every robot's channels before it is ready: allow it a second per robot.
+  // The planner makes every robot's channels before it is ready: allow it 2 s per robot (with
+  // 100 robot agents saturating the 2 cores it took 110 s).
   const auto timeout = host.planner ? std::max<std::chrono::milliseconds>(
-                                          o_.ready_timeout, std::chrono::seconds(hosts_.size()))
+                                          o_.ready_timeout, std::chrono::seconds(2 * hosts_.size()))
                                     : o_.ready_timeout;
   if (!exit && Clock::now() < started + timeout) return false;
   out_ << fmt::format("canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}",
