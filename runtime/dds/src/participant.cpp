@@ -49,6 +49,9 @@ fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
     qos.transport().user_transports.push_back(
         std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
   }
+  // Each participant on a host takes the next free metatraffic port of its domain; Fast DDS gives
+  // up after 100 taken ones, so the 101st agent on one machine silently discovered nobody.
+  qos.wire_protocol().builtin.mutation_tries = 1000;
   auto& discovery = qos.wire_protocol().builtin.discovery_config;
   // A missed first announcement is otherwise repaired only by the 3 s periodic one.
   discovery.initial_announcements.count = 10;
