@@ -232,7 +232,7 @@ void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths) {
   if (depths) depths->assign(spec.expressions.size(), -1);
   for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
     const NodeSpec& n = spec.nodes[i];
-    if (!kindInfo(n.kind).uses_expression) continue;
+    if (n.kind != NodeKind::Condition && n.kind != NodeKind::Script) continue;
     const auto e = static_cast<std::size_t>(n.expression);
     try {
       const int depth = verifyExpression(

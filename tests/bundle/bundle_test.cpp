@@ -739,5 +739,86 @@ TEST_F(Corruption, UnknownHost) {
   EXPECT_EQ(writeAndLoadError(dir_, "r9"), "manifest.json: has no host `r9`");
 }
 
+TEST_F(Corruption, AFloatWhereTheManifestNeedsAnInteger) {
+  edit("manifest.json", "\"tick_ns\": 100000000", "\"tick_ns\": 1e8");
+  EXPECT_NE(writeAndLoadError(dir_, "r1").find("`tick_ns` must be an integer"), std::string::npos)
+      << writeAndLoadError(dir_, "r1");
+}
+
+TEST_F(Corruption, ATrailingCommaInTheManifest) {
+  edit("manifest.json", "\"canopy_bundle\": 1,", "\"canopy_bundle\": 1,,");
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "manifest.json: not valid JSON (truncated or corrupted?)");
+}
+
+TEST_F(Corruption, InvalidUtf8InTheManifest) {
+  edit("manifest.json", "\"compiler\": \"canopy",
+       "\"compiler\": \"\xC3\x28"
+       "canopy");
+  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
+            "manifest.json: not valid JSON (truncated or corrupted?)");
+}
+
+// The manifest reader is canopy's own (runtime/src/text_util.h, JsonDocument): it must read
+// what nlohmann-json writes, escapes and all, and refuse what is not JSON.
+TEST(Manifest, EscapesAndUnicodeReadBackAsWritten) {
+  BundleManifest m;
+  m.compiler = "canopy \"0.1\"\\\n\t\x01 caf\xC3\xA9 \xF0\x9F\xA4\x96 /";
+  m.sources.push_back({"dir with spaces/\xE2\x82\xACuro.task", "ab"});
+  m.hosts.push_back({"tpu", "planner", "", Duration{5}, "hosts/tpu.tree", "00"});
+  m.robot_types.push_back({"T", Duration{7}, "", true, "", ""});
+  BundleChannel ch;
+  ch.index = 1;
+  ch.name = "/r1/go";
+  ch.client = "tpu";
+  ch.server = "r1";
+  ch.command_topic = "/r1/go/command";
+  ch.state_topic = "/r1/go/state";
+  ch.status_topic = "/r1/go/status";
+  ch.command = {{"goal", ValueType{BaseType::Pose2D, false}, ""},
+                {"p", ValueType{BaseType::Opaque, false}, "Path"}};
+  ch.state = {{"xs", ValueType{BaseType::Float, true}, ""}};
+  m.channels.push_back(ch);
+  EXPECT_EQ(readManifest(writeManifest(m)), m);
+  // \u escapes, surrogate pairs and \/ as other writers may produce them.
+  const std::string escaped = R"({"canopy_bundle": 1, "compiler": "a\u00e9\ud83e\udd16\/b",
+    "sources": [], "hosts": [], "robot_types": [], "channels": []})";
+  EXPECT_EQ(readManifest(escaped).compiler, "a\xC3\xA9\xF0\x9F\xA4\x96/b");
+}
+
+TEST(Manifest, WhatIsNotJsonIsRejected) {
+  const std::string ok =
+      R"({"canopy_bundle": 1, "compiler": "c", "sources": [], "hosts": [], "robot_types": [],
+          "channels": []})";
+  EXPECT_EQ(readManifest(ok).compiler, "c");
+  for (const std::string& bad : std::vector<std::string>{
+           ok + "x",                                          // trailing garbage
+           ok.substr(0, ok.size() - 1),                       // truncated
+           R"({"canopy_bundle": 01})",                        // leading zero
+           R"({"canopy_bundle": 1, "compiler": "a\q"})",      // unknown escape
+           R"({"canopy_bundle": 1, "compiler": "\ud800"})",   // lone surrogate
+           std::string(R"({"compiler": "a)") + '\n' + "\"}",  // raw control character
+           R"({"canopy_bundle": 1 "compiler": "c"})",         // missing comma
+           R"({canopy_bundle: 1})",                           // unquoted key
+           R"([1, 2,])",                                      // trailing comma
+           std::string(100000, '['),                          // nesting too deep, and no crash
+           "",
+       }) {
+    try {
+      readManifest(bad);
+      ADD_FAILURE() << "accepted: " << bad.substr(0, 60);
+    } catch (const BundleError& e) {
+      EXPECT_EQ(std::string(e.what()), "manifest.json: not valid JSON (truncated or corrupted?)")
+          << bad.substr(0, 60);
+    }
+  }
+  try {
+    readManifest("[]");
+    ADD_FAILURE() << "an array is no manifest";
+  } catch (const BundleError& e) {
+    EXPECT_EQ(std::string(e.what()), "manifest.json: the manifest has no `canopy_bundle`");
+  }
+}
+
 }  // namespace
 }  // namespace canopy

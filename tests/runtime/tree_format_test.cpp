@@ -106,6 +106,45 @@ TEST(TreeFormat, ErrorsNameTheLineAndTheProblem) {
       5, "condition must leave one bool");
 }
 
+// readTree seals what it validated so Tree does not check it again; the seal must not let a
+// spec changed afterwards, or a spec built by hand, skip the checks.
+TEST(TreeFormat, TreeChecksASpecChangedAfterReadingOrBuiltByHand) {
+  EngineFixture f;
+  const std::string text =
+      "canopy-tree 1\nslot b bool\nslot x float\ntree\nSequence root\n"
+      "  Condition c {load b}\n  Script s {push.f 1.0; store x}\n";
+  const TreeSpec read = readTree(text);
+  EXPECT_TRUE(read.seal.covers(read));
+  EXPECT_NO_THROW(f.make(read));
+  const TreeSpec copy = read;
+  EXPECT_TRUE(copy.seal.covers(copy)) << "a copy is the same spec";
+  EXPECT_EQ(copy, read);
+
+  TreeSpec wrong_type = read;  // `load b` now claims to load a pose from a bool slot
+  wrong_type.expressions[0].code[0].op = Op::LoadPose;
+  EXPECT_FALSE(wrong_type.seal.covers(wrong_type));
+  EXPECT_THROW(f.make(wrong_type), LoadError);
+
+  TreeSpec bad_slot = read;
+  bad_slot.expressions[1].code[1].arg = 7;
+  EXPECT_THROW(f.make(bad_slot), LoadError);
+
+  TreeSpec bad_nesting = read;
+  bad_nesting.nodes[1].end = 3;  // the condition would contain the script
+  EXPECT_THROW(f.make(bad_nesting), LoadError);
+
+  TreeSpec by_hand;  // never read or built: no seal, checked in full
+  by_hand.nodes = read.nodes;
+  by_hand.blackboard = read.blackboard;
+  by_hand.expressions = read.expressions;
+  by_hand.expressions[0].code[0].op = Op::LoadInt;
+  EXPECT_FALSE(by_hand.seal.covers(by_hand));
+  EXPECT_THROW(f.make(by_hand), LoadError);
+  by_hand.seal = read.seal;  // a seal taken from another spec does not cover this one
+  EXPECT_FALSE(by_hand.seal.covers(by_hand));
+  EXPECT_THROW(f.make(by_hand), LoadError);
+}
+
 TEST(TreeFormat, ParsesATenThousandNodeTreeQuickly) {
   TreeBuilder b("big");
   b.sequence("root");
