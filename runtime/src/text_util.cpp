@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
@@ -137,8 +138,8 @@ std::string Scanner::quoted() {
   std::string out;
   while (true) {
     // Copy the run up to the next quote or backslash at once.
-    std::size_t stop = pos_;
-    while (stop < text_.size() && text_[stop] != '"' && text_[stop] != '\\') ++stop;
+    std::size_t stop = std::min(text_.find('"', pos_), text_.size());
+    stop = std::min(stop, text_.substr(0, stop).find('\\', pos_));
     out.append(text_.data() + pos_, stop - pos_);
     pos_ = stop;
     if (pos_ >= text_.size()) throw SpecError("unterminated string");

@@ -447,9 +447,14 @@ class TreeReader {
     if (n.expression >= 0) fail("a node has one expression");
     const std::string_view rest = sc.rest();
     const std::size_t open = rest.find('{');
+    // Most expressions hold no string constant: the first '}' closes them.
+    std::size_t close = rest.find('}', open + 1);
+    const bool has_quote =
+        close != std::string_view::npos &&
+        rest.substr(open + 1, close - open - 1).find('"') != std::string_view::npos;
+    if (has_quote) close = std::string_view::npos;
     bool quoted = false;
-    std::size_t close = std::string_view::npos;
-    for (std::size_t i = open + 1; i < rest.size(); ++i) {
+    for (std::size_t i = open + 1; has_quote && i < rest.size(); ++i) {
       if (quoted && rest[i] == '\\') {
         ++i;
       } else if (rest[i] == '"') {

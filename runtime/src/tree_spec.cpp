@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "spec_check.h"
@@ -227,17 +228,58 @@ void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
   }
 }
 
+namespace {
+
+/// What the verifier's verdict depends on: the use, the opcodes and operands (not the
+/// immediates) and the number of string constants.
+std::uint64_t shapeKey(const Expression& e, bool condition) {
+  std::uint64_t h = (e.strings.size() << 1) | (condition ? 1 : 0);
+  for (const Instr& in : e.code) {
+    h = (h ^ (static_cast<std::uint64_t>(in.op) |
+              (static_cast<std::uint64_t>(static_cast<std::uint32_t>(in.arg)) << 8))) *
+        0x9E3779B97F4A7C15ull;
+  }
+  return h ^ (h >> 29);
+}
+
+bool sameShape(const Expression& a, const Expression& b) {
+  if (a.code.size() != b.code.size() || a.strings.size() != b.strings.size()) return false;
+  for (std::size_t i = 0; i < a.code.size(); ++i) {
+    if (a.code[i].op != b.code[i].op || a.code[i].arg != b.code[i].arg) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths) {
   checkStructure(spec, true);
   if (depths) depths->assign(spec.expressions.size(), -1);
+  // Compiled trees repeat a few expression shapes, one per instance of a subtree, differing
+  // only in constants: each shape is verified once.
+  struct Verified {
+    std::size_t expression;
+    bool condition;
+    int depth;
+  };
+  std::unordered_map<std::uint64_t, Verified> shapes;
   for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
     const NodeSpec& n = spec.nodes[i];
     if (n.kind != NodeKind::Condition && n.kind != NodeKind::Script) continue;
     const auto e = static_cast<std::size_t>(n.expression);
+    const bool condition = n.kind == NodeKind::Condition;
+    const std::uint64_t key = shapeKey(spec.expressions[e], condition);
+    const auto seen = shapes.find(key);
     try {
-      const int depth = verifyExpression(
-          spec.expressions[e], spec.blackboard,
-          n.kind == NodeKind::Condition ? ExpressionUse::Condition : ExpressionUse::Script);
+      int depth = 0;
+      if (seen != shapes.end() && seen->second.condition == condition &&
+          sameShape(spec.expressions[seen->second.expression], spec.expressions[e])) {
+        depth = seen->second.depth;
+      } else {
+        depth = verifyExpression(spec.expressions[e], spec.blackboard,
+                                 condition ? ExpressionUse::Condition : ExpressionUse::Script);
+        shapes.emplace(key, Verified{e, condition, depth});
+      }
       if (!depths) continue;
       const bool pops =
           std::any_of(spec.expressions[e].code.begin(), spec.expressions[e].code.end(),
