@@ -113,6 +113,9 @@ Command addSim(CLI::App& app) {
       "writes the report folder: trajectories.svg, events.log, summary.json, summary.txt,\n"
       "the transition logs (<host>.trace, for `canopy trace`) and each agent's output.\n"
       "The world and scenario files are described in docs/simulator.md.\n"
+      "From 10 robots on (--discovery auto) the agents meet through a fast-discovery-server\n"
+      "the launcher starts on loopback; agents start --start-window at a time, and any agent\n"
+      "still running 5 s after the stop's SIGINT is killed and named in the report.\n"
       "Exit status: 0 stopped as asked, 1 the program has errors or an agent failed, 2 usage.\n"
       "Example:\n"
       "  canopy sim examples/patrol/patrol.task --laps 1 --speed 5");
