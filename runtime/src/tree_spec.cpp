@@ -295,24 +295,26 @@ void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths) {
 
 namespace {
 
-/// Four independent multiply-xor lanes: a word costs about a cycle, so fingerprinting a 10,000
-/// node spec costs a fraction of checking it.
+/// Four independent multiply-xor lanes that rotate with every word (so they stay in registers
+/// and four multiplies overlap): fingerprinting a 10,000-node spec costs a fraction of checking
+/// it.
 class Fingerprint {
  public:
   void add(std::uint64_t v) {
-    std::uint64_t& h = lanes_[n_++ & 3];
-    h = (h ^ v) * 0x9E3779B97F4A7C15ull;
-    h ^= h >> 29;
+    const std::uint64_t h = (a_ ^ v) * 0x9E3779B97F4A7C15ull;
+    a_ = b_;
+    b_ = c_;
+    c_ = d_;
+    d_ = h ^ (h >> 29);
   }
   std::uint64_t value() const {
-    std::uint64_t out = n_;
-    for (const std::uint64_t h : lanes_) out = (out ^ h) * 0xff51afd7ed558ccdull;
+    std::uint64_t out = 0;
+    for (const std::uint64_t h : {a_, b_, c_, d_}) out = (out ^ h) * 0xff51afd7ed558ccdull;
     return out;
   }
 
  private:
-  std::uint64_t lanes_[4] = {1, 2, 3, 4};
-  std::uint64_t n_ = 0;
+  std::uint64_t a_ = 1, b_ = 2, c_ = 3, d_ = 4;
 };
 
 std::uint64_t pack(std::int64_t lo, std::int64_t hi) {
