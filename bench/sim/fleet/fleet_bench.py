@@ -62,10 +62,10 @@ def corners(cx, cy):
     return [(cx - h, cy - h), (cx + h, cy - h), (cx + h, cy + h), (cx - h, cy + h)]
 
 
-def write_program(folder, n, centres):
+def write_program(folder, n, centres, robot_tick="50ms"):
     names = ["r%d" % (i + 1) for i in range(n)]
     lines = ["import std.nav;", "", "fleet {", "  planner tpu { tick = 100ms; }",
-             "  robot type Turtle { tick = 50ms; recovery = Recover; }",
+             "  robot type Turtle { tick = %s; recovery = Recover; }" % robot_tick,
              "  robot %s: Turtle;" % ", ".join(names), "}", "",
              "tree Navigate(goal: Pose2D) on Turtle {", "  var path: Path;",
              "  ComputePathToPose(goal = goal, path -> path);", "  FollowPath(path = path);", "}",
@@ -87,11 +87,11 @@ def write_program(folder, n, centres):
             f.write("  %s: { start: [%.2f, %.2f, 0.0] }\n" % (name, x, y))
 
 
-def run(build, n, speed, seconds, domain, discovery):
+def run(build, n, speed, seconds, domain, discovery, robot_tick):
     folder = tempfile.mkdtemp(prefix="canopy-fleet-%d-" % n)
     cols, rows, centres = squares(n)
     write_map(folder, cols, rows)
-    write_program(folder, n, centres)
+    write_program(folder, n, centres, robot_tick)
     report = os.path.join(folder, "report")
     canopy = os.path.join(build, "cli", "canopy")
     # Simulated time starts when canopy sim does; the agents start one after the other first
@@ -141,11 +141,12 @@ def main():
     p.add_argument("--seconds", type=float, default=20.0, help="wall seconds of simulation per run")
     p.add_argument("--domain", type=int, default=199)
     p.add_argument("--discovery", default="auto", choices=["auto", "multicast", "server"])
+    p.add_argument("--robot-tick", default="50ms", help="the robots' tick period in the program")
     a = p.parse_args()
     rows = []
     for n in [int(x) for x in a.robots.split(",")]:
         for speed in [float(x) for x in a.speeds.split(",")]:
-            r = run(a.build, n, speed, a.seconds, a.domain, a.discovery)
+            r = run(a.build, n, speed, a.seconds, a.domain, a.discovery, a.robot_tick)
             print(json.dumps(r), flush=True)
             rows.append(r)
     print("\n| robots | speed | start-up | telemetry lag mean / max (sim s) | goals reached | "
