@@ -146,7 +146,9 @@ const OpInfo* findMnemonic(std::string_view m) {
   if (m.empty()) return nullptr;
   for (const std::int8_t k : table.buckets[Table::slot(m)]) {
     if (k < 0) break;
-    if (kOps[static_cast<std::size_t>(k)].mnemonic == m) return &kOps[static_cast<std::size_t>(k)];
+    if (detail::sameWord(kOps[static_cast<std::size_t>(k)].mnemonic, m)) {
+      return &kOps[static_cast<std::size_t>(k)];
+    }
   }
   return nullptr;
 }

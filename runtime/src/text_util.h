@@ -23,6 +23,16 @@ void appendQuoted(std::string& out, std::string_view text);
 /// Literal syntax: true 42 0.5 "text" 100ms (1, 2, 0.5) [1, 2] [:int] (an empty array).
 std::string formatValue(const Value& value);
 
+/// a == b for the short words of a tree file (mnemonics, slot names), compared in line: a call
+/// to memcmp per word showed in the load profile.
+inline bool sameWord(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (a[i] != b[i]) return false;
+  }
+  return true;
+}
+
 /// The characters that end a Scanner::word(): = ; , ( ) [ ] " and blanks.
 inline constexpr auto kWordStops = [] {
   std::array<bool, 256> t{};

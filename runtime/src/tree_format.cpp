@@ -378,16 +378,16 @@ class TreeReader {
       const std::string_view key = sc.word();
       if (key.empty()) fail(fmt::format("unexpected '{}'", sc.peek()));
       sc.expect('=');
-      if (key == "doc") {
+      if (detail::sameWord(key, "doc")) {
         n.doc = sc.quoted();
-      } else if (key == "type") {
+      } else if (detail::sameWord(key, "type")) {
         n.user_type = std::string(sc.word());
-      } else if (key == "channel") {
+      } else if (detail::sameWord(key, "channel")) {
         const std::string_view name = sc.word();
         const auto it = channel_index_.find(name);
         if (it == channel_index_.end()) fail(fmt::format("no channel named '{}'", name));
         n.channel = it->second;
-      } else if (key == "source") {
+      } else if (detail::sameWord(key, "source")) {
         if (n.expression < 0) fail("source= must follow the expression");
         spec_.expressions[static_cast<std::size_t>(n.expression)].source = sc.quoted();
       } else {
@@ -481,7 +481,7 @@ class TreeReader {
   /// expressions mostly name the same slots: the last one found is tried first.
   static std::int32_t findSlot(void* self, std::string_view name) {
     auto& r = *static_cast<TreeReader*>(self);
-    if (r.last_slot_ >= 0 && name == r.last_slot_name_) return r.last_slot_;
+    if (r.last_slot_ >= 0 && detail::sameWord(name, r.last_slot_name_)) return r.last_slot_;
     const auto it = r.slot_index_.find(name);
     if (it == r.slot_index_.end()) return -1;
     r.last_slot_name_ = it->first;
