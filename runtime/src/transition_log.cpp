@@ -63,19 +63,23 @@ std::uint16_t TransitionLog::declareInstance(std::int64_t time, std::uint32_t fo
   putU32(bytes, foreach_node);
   bytes.append(robot.substr(0, length - 4));
   bytes.resize((bytes.size() + sizeof(Record) - 1) / sizeof(Record) * sizeof(Record), '\0');
-  // Rare (a robot joining): written at once, after the records buffered before it.
-  flush();
+  // Rare (a robot joining): into the stdio buffer after the records buffered before it, no
+  // flush to the file.
+  writeBuffered();
   std::fwrite(bytes.data(), 1, bytes.size(), file_);
   written_ += bytes.size() / sizeof(Record);
   return id;
 }
 
+void TransitionLog::writeBuffered() {
+  if (count_ == 0) return;
+  std::fwrite(buffer_.get(), sizeof(Record), count_, file_);
+  written_ += count_;
+  count_ = 0;
+}
+
 void TransitionLog::flush() {
-  if (count_ > 0) {
-    std::fwrite(buffer_.get(), sizeof(Record), count_, file_);
-    written_ += count_;
-    count_ = 0;
-  }
+  writeBuffered();
   std::fflush(file_);
 }
 

@@ -89,6 +89,7 @@ class TransitionLog {
   static constexpr std::uint32_t kDeclaration = 0xFFFFFFFF;
 
  private:
+  void writeBuffered();  ///< The buffered records into the file's stdio buffer.
   std::map<std::pair<std::uint32_t, std::string>, std::uint16_t> instances_;
   std::FILE* file_ = nullptr;
   std::unique_ptr<Record[]> buffer_;
