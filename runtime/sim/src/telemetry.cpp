@@ -70,6 +70,9 @@ fdds::DomainParticipant* createParticipant(const TelemetryOptions& options) {
   qos.transport().use_builtin_transports = false;
   qos.transport().user_transports.push_back(
       std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+  // Each participant on a host takes the next free port of its domain, and Fast DDS gives up
+  // after 100 taken ones (the agents' participants try 1000 too).
+  qos.wire_protocol().builtin.mutation_tries = 1000;
   if (!options.discovery_server.empty()) useDiscoveryServer(qos, options.discovery_server);
   auto* participant =
       fdds::DomainParticipantFactory::get_instance()->create_participant(options.domain_id, qos);

@@ -413,6 +413,16 @@ std::string Run::checkStop(double now) {
   if (failed_) return "error";
   if (o_.laps > 0 && monitor_->minLaps() >= o_.laps) return "laps";
   if (o_.duration > 0 && now >= o_.duration) return "duration";
+  if (discovery_) {
+    if (const auto exit = discovery_->poll()) {
+      // Without it no new match is made: agents that have not met yet never will.
+      monitor_->note("-", now, "discovery server ended: " + exit->describe());
+      out_ << fmt::format("canopy: error: the discovery server ended ({}); its stderr:\n{}",
+                          exit->describe(), discovery_->stderrTail(3));
+      failed_ = true;
+      return "error";
+    }
+  }
   for (Host& h : hosts_) {
     const auto exit = h.process->poll();
     if (!exit) continue;
