@@ -739,7 +739,8 @@ NodeStatus Tree::tickSequence(std::uint32_t i, Node& n, bool memory) {
   std::uint32_t c = n.cursor ? static_cast<std::uint32_t>(n.cursor) : i + 1;
   while (c < n.end) {
     const NodeStatus s = tickNode(c);
-    if (s != NodeStatus::Skipped) n.flags &= static_cast<std::uint8_t>(~kAllSkipped);
+    if (s != NodeStatus::Skipped && s != NodeStatus::Running)
+      n.flags &= static_cast<std::uint8_t>(~kAllSkipped);
     if (s == NodeStatus::Running) {
       n.cursor = static_cast<std::int32_t>(c);
       return s;
@@ -766,7 +767,8 @@ NodeStatus Tree::tickFallback(std::uint32_t i, Node& n) {
   std::uint32_t c = n.cursor ? static_cast<std::uint32_t>(n.cursor) : i + 1;
   while (c < n.end) {
     const NodeStatus s = tickNode(c);
-    if (s != NodeStatus::Skipped) n.flags &= static_cast<std::uint8_t>(~kAllSkipped);
+    if (s != NodeStatus::Skipped && s != NodeStatus::Running)
+      n.flags &= static_cast<std::uint8_t>(~kAllSkipped);
     if (s == NodeStatus::Running) {
       n.cursor = static_cast<std::int32_t>(c);
       return s;
@@ -1020,7 +1022,8 @@ NodeStatus Tree::tickRetry(std::uint32_t i, Node& n) {
   if (n.status != NodeStatus::Running) n.flags |= kAllSkipped;
   while (forever || n.counter < n.a) {
     const NodeStatus s = tickNode(i + 1);
-    if (s != NodeStatus::Skipped) n.flags &= static_cast<std::uint8_t>(~kAllSkipped);
+    if (s != NodeStatus::Skipped && s != NodeStatus::Running)
+      n.flags &= static_cast<std::uint8_t>(~kAllSkipped);
     if (s == NodeStatus::Running) return s;
     resetNode(i + 1);
     if (s == NodeStatus::Success) {
@@ -1169,8 +1172,7 @@ NodeStatus Tree::tickActionClient(std::uint32_t i, Node& n) {
       case ReplyKind::ServerLost:
         reportOnce(i, fmt::format("channel '{}': the server stopped responding", cs.name));
         return NodeStatus::Failure;
-      case ReplyKind::Skipped:  // nothing ran on the server, so there is no state to copy
-        return NodeStatus::Skipped;
+      case ReplyKind::Skipped:
       case ReplyKind::Succeeded:
       case ReplyKind::Failed: {
         if (cs.reply.state.size() != cs.state_slots.size()) {
@@ -1186,6 +1188,7 @@ NodeStatus Tree::tickActionClient(std::uint32_t i, Node& n) {
           reportOnce(i, fmt::format("channel '{}': {}", cs.name, e.what()));
           return NodeStatus::Failure;
         }
+        if (cs.reply.kind == ReplyKind::Skipped) return NodeStatus::Skipped;
         return cs.reply.kind == ReplyKind::Succeeded ? NodeStatus::Success : NodeStatus::Failure;
       }
     }
@@ -1241,7 +1244,8 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
       n.cursor = 2;
       ss.endpoint->send(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Running, {}});
     } else if (s == NodeStatus::Skipped) {
-      ss.endpoint->send(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Skipped, {}});
+      ss.endpoint->send(
+          ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Skipped, stateValues()});
       n.cursor = 0;
       resetNode(child);
       return NodeStatus::Success;  // the task did not fail: the robot's recovery does not run

@@ -32,6 +32,16 @@ add_test(NAME differential.regression.skipped-call-computed-arguments-running
           --aliased-arguments --compare-variables)
 set_tests_properties(differential.regression.skipped-call-computed-arguments
   differential.regression.skipped-call-computed-arguments-running PROPERTIES LABELS differential)
+# Found by long runs and fixed in the runtime: a Skipped reply without the state an earlier goal
+# wrote (1515), and a sequence that forgot its children were all skipped once a remote one had
+# been RUNNING first (19073).
+foreach(seed 1515 19073)
+  add_test(NAME differential.regression.skipped-reply-${seed}
+    COMMAND canopy_differential --seed ${seed} --remote-skipped --shared-robots
+            --unwritten-outputs --aliased-arguments --compare-variables)
+  set_tests_properties(differential.regression.skipped-reply-${seed} PROPERTIES
+    LABELS differential)
+endforeach()
 foreach(program root_call_with_expression negated_call_condition)
   add_test(NAME differential.regression.${program}
     COMMAND canopy compile ${CMAKE_CURRENT_SOURCE_DIR}/regressions/${program}.task
