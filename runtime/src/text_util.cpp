@@ -166,7 +166,8 @@ std::string Scanner::quoted() {
   }
 }
 
-bool Scanner::plainInteger(std::int64_t& out) {
+template <class Number>
+bool Scanner::plainNumber(Number& out) {
   const std::size_t start = pos_;
   const std::string_view token = word();
   const char* end = token.data() + token.size();
@@ -176,14 +177,12 @@ bool Scanner::plainInteger(std::int64_t& out) {
   return false;
 }
 
+bool Scanner::plainInteger(std::int64_t& out) {
+  return plainNumber(out);
+}
+
 bool Scanner::plainFloat(double& out) {
-  const std::size_t start = pos_;
-  const std::string_view token = word();
-  const char* end = token.data() + token.size();
-  const auto [ptr, ec] = std::from_chars(token.data(), end, out);
-  if (!token.empty() && ec == std::errc() && ptr == end) return true;
-  pos_ = start;
-  return false;
+  return plainNumber(out);
 }
 
 double Scanner::floating() {

@@ -79,6 +79,8 @@ class Scanner {
   bool plainFloat(double& out);
 
  private:
+  template <class Number>
+  bool plainNumber(Number& out);
   Value scalar(std::optional<ValueType> expected);
   Value number(std::string_view token, std::optional<ValueType> expected);
   double floating();

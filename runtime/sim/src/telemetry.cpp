@@ -3,14 +3,11 @@
 
 #include "canopy/sim/telemetry.h"
 
-#include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
-#include <fastrtps/utils/IPLocator.h>
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
-#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/DataReader.hpp>
@@ -29,55 +26,21 @@
 namespace canopy::sim {
 
 namespace fdds = eprosima::fastdds::dds;
-namespace rtps = eprosima::fastrtps::rtps;
 
 namespace {
 
 constexpr const char* kTypeName = "canopy_sim::SimState";
 constexpr std::int32_t kDepth = 16;
 
-// `fastdds discovery -i 0` announces this GUID prefix (as the agents' participants expect).
-constexpr const char* kDiscoveryServerPrefix = "44.53.00.5f.45.50.52.4f.53.49.4d.41";
-
-void useDiscoveryServer(fdds::DomainParticipantQos& qos, const std::string& address) {
-  const auto colon = address.rfind(':');
-  if (colon == std::string::npos) {
-    throw std::runtime_error(fmt::format("discovery server '{}' is not ip:port", address));
-  }
-  rtps::RemoteServerAttributes server;
-  server.ReadguidPrefix(kDiscoveryServerPrefix);
-  rtps::Locator_t locator;
-  rtps::IPLocator::setIPv4(locator, address.substr(0, colon));
-  locator.port = static_cast<std::uint32_t>(std::stoul(address.substr(colon + 1)));
-  server.metatrafficUnicastLocatorList.push_back(locator);
-  auto& discovery = qos.wire_protocol().builtin.discovery_config;
-  discovery.discoveryProtocol = rtps::DiscoveryProtocol_t::CLIENT;
-  discovery.m_DiscoveryServers.push_back(server);
-}
-
-fdds::DomainParticipant* createParticipant(const TelemetryOptions& options) {
-  if (options.domain_id > 232) {
-    throw std::runtime_error(fmt::format("DDS domain id {} is above 232", options.domain_id));
-  }
-  fdds::DomainParticipantQos qos;
-  qos.name("canopy-sim-telemetry");
-  auto& discovery = qos.wire_protocol().builtin.discovery_config;
-  // A missed first announcement is otherwise repaired only by the 3 s periodic one.
-  discovery.initial_announcements.count = 10;
-  discovery.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 20'000'000);
-  // UDP only, like the action channels: Fast DDS's shared-memory transport aborts the process
-  // ("Interprocess mutex timeout") when dozens of agents overload the machine.
-  qos.transport().use_builtin_transports = false;
-  qos.transport().user_transports.push_back(
-      std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
-  // Each participant on a host takes the next free port of its domain, and Fast DDS gives up
-  // after 100 taken ones (the agents' participants try 1000 too).
-  qos.wire_protocol().builtin.mutation_tries = 1000;
-  if (!options.discovery_server.empty()) useDiscoveryServer(qos, options.discovery_server);
-  auto* participant =
-      fdds::DomainParticipantFactory::get_instance()->create_participant(options.domain_id, qos);
-  if (!participant) throw std::runtime_error("Fast DDS refused to create a participant");
-  return participant;
+/// Telemetry's own participant, for processes without an agent (the launcher, tests): the
+/// agents' participant settings (UDP only — Fast DDS's shared-memory transport aborts the process
+/// when dozens of agents overload the machine —, the discovery server, the port range).
+std::shared_ptr<dds::DdsParticipant> ownParticipant(const TelemetryOptions& options) {
+  dds::ParticipantOptions p;
+  p.domain_id = options.domain_id;
+  p.discovery_server = options.discovery_server;
+  p.name = "canopy-sim-telemetry";
+  return std::make_shared<dds::DdsParticipant>(std::move(p));
 }
 
 /// The process's telemetry participant and topic, shared by its publisher and listeners: the
@@ -96,14 +59,9 @@ class Bus {
   }
 
   explicit Bus(const TelemetryOptions& options) {
-    borrowed_ = dds::processParticipant();
-    if (borrowed_ && borrowed_->domain() == options.domain_id) {
-      participant_ = borrowed_->native();
-    } else {
-      borrowed_.reset();
-      participant_ = createParticipant(options);
-      owned_ = true;
-    }
+    holder_ = dds::processParticipant();
+    if (!holder_ || holder_->domain() != options.domain_id) holder_ = ownParticipant(options);
+    participant_ = holder_->native();
     if (type_.register_type(participant_, kTypeName) != ReturnCode_t::RETCODE_OK) {
       close();
       throw std::runtime_error("Fast DDS refused the telemetry type");
@@ -127,19 +85,14 @@ class Bus {
     if (!participant_) return;
     if (topic_) participant_->delete_topic(topic_);
     topic_ = nullptr;
-    if (owned_) {
-      participant_->delete_contained_entities();
-      fdds::DomainParticipantFactory::get_instance()->delete_participant(participant_);
-    } else {
-      participant_->unregister_type(kTypeName);
-    }
+    participant_->unregister_type(kTypeName);
     participant_ = nullptr;
+    holder_.reset();
   }
 
-  /// The agent's participant, kept alive while telemetry has entities on it.
-  std::shared_ptr<dds::DdsParticipant> borrowed_;
+  /// The agent's participant (kept alive while telemetry has entities on it), or telemetry's own.
+  std::shared_ptr<dds::DdsParticipant> holder_;
   fdds::DomainParticipant* participant_ = nullptr;
-  bool owned_ = false;
   fdds::Topic* topic_ = nullptr;
   fdds::TypeSupport type_{new canopy_sim::SimStatePubSubType()};
 };
