@@ -23,13 +23,17 @@ PathFollower::PathFollower(std::vector<Eigen::Vector2d> path, DriveLimits limits
   if (path_.size() == 1) path_.push_back(path_.front());
 }
 
+Eigen::Vector2d PathFollower::progressPoint(const Eigen::Vector2d& from) const {
+  const Eigen::Vector2d& a = path_[segment_];
+  const Eigen::Vector2d& b = path_[segment_ + 1];
+  return a + project(a, b, from) * (b - a);
+}
+
 std::vector<Eigen::Vector2d> PathFollower::ahead(const Eigen::Vector2d& from,
                                                  double distance) const {
   std::vector<Eigen::Vector2d> out;
   if (path_.size() < 2) return out;
-  const Eigen::Vector2d& a = path_[segment_];
-  const Eigen::Vector2d& b = path_[segment_ + 1];
-  Eigen::Vector2d cursor = a + project(a, b, from) * (b - a);
+  Eigen::Vector2d cursor = progressPoint(from);
   out.push_back(cursor);
   double left = distance;
   for (std::size_t i = segment_ + 1; i < path_.size() && left > 0.0; ++i) {
@@ -49,9 +53,7 @@ std::vector<Eigen::Vector2d> PathFollower::beyond(const Eigen::Vector2d& from,
                                                   double distance) const {
   std::vector<Eigen::Vector2d> out;
   if (path_.size() < 2) return out;
-  const Eigen::Vector2d& a = path_[segment_];
-  const Eigen::Vector2d& b = path_[segment_ + 1];
-  Eigen::Vector2d cursor = a + project(a, b, from) * (b - a);
+  Eigen::Vector2d cursor = progressPoint(from);
   double left = distance;
   for (std::size_t i = segment_ + 1; i < path_.size(); ++i) {
     const double len = (path_[i] - cursor).norm();

@@ -38,6 +38,9 @@ class PathFollower {
   std::vector<Eigen::Vector2d> beyond(const Eigen::Vector2d& from, double distance) const;
 
  private:
+  /// `from` projected onto the current segment: where the robot's progress along the path is.
+  Eigen::Vector2d progressPoint(const Eigen::Vector2d& from) const;
+
   std::vector<Eigen::Vector2d> path_;
   DriveLimits limits_;
   FollowerParams params_;
