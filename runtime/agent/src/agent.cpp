@@ -454,6 +454,8 @@ int Agent::run() {
       tree->setObserver(nullptr);
       tree->setTransitionLog(nullptr);
     }
+    // A refused agent stays until the other side has heard it, so that it can log why.
+    if (code == kExitRefused) presence_->lingerUntilHeard(std::chrono::seconds(2));
     presence_.reset();
     {
       std::lock_guard lock(mutex_);

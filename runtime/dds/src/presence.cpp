@@ -268,6 +268,19 @@ Presence::~Presence() {
   for (auto* t : d.topics) d.participant->delete_topic(t);
 }
 
+void Presence::lingerUntilHeard(std::chrono::milliseconds timeout) {
+  fdds::DataWriter* role = impl_->writers.front();
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  fdds::PublicationMatchedStatus matched;
+  while (role->get_publication_matched_status(matched) == ReturnCode_t::RETCODE_OK &&
+         matched.current_count == 0 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const auto left = std::chrono::duration<double>(deadline - std::chrono::steady_clock::now());
+  if (left.count() > 0)
+    role->wait_for_acknowledgments(eprosima::fastrtps::Duration_t(left.count()));
+}
+
 std::vector<PresenceInfo> Presence::live() const {
   std::lock_guard lock(impl_->mutex);
   std::vector<PresenceInfo> out;

@@ -12,6 +12,7 @@
 /// to refuse a second agent for the same host and robots whose bundle differs from the planner's.
 /// Fast DDS headers stay in src/.
 
+#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -62,6 +63,10 @@ class Presence {
   Presence& operator=(const Presence&) = delete;
 
   const PresenceInfo& self() const { return self_; }
+  /// Waits, up to `timeout`, until a reader of the other role has matched this agent's
+  /// announcement and acknowledged it: an agent that refuses to run and exits at once would
+  /// otherwise be gone before the peer it refused had heard of it, and the peer could not say why.
+  void lingerUntilHeard(std::chrono::milliseconds timeout);
   /// The agents alive now that this one hears (robots for a planner, planners for a robot, and
   /// any other agent for its own host), other than this one.
   std::vector<PresenceInfo> live() const;
