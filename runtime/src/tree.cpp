@@ -250,7 +250,7 @@ bool Tree::inForEachBody(std::uint32_t i) const {
 void Tree::prepareForEach(const TreeSpec& spec, std::uint32_t i, const TreeOptions& options) {
   auto fs = std::make_unique<ForEachState>();
   const NodeSpec& self = spec.nodes[i];
-  fs->type = self.user_type;
+  fs->type = self.userType();
   TreeSpec& body = fs->body;
   body.host = spec.host;
   body.tick_period = spec.tick_period;
@@ -446,12 +446,12 @@ void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node,
 
 void Tree::createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeRegistry& registry) {
   const NodeSpec& ns = spec.nodes[index];
-  const NodeTypeInfo* type = registry.find(ns.user_type);
+  const NodeTypeInfo* type = registry.find(ns.userType());
   if (!type) {
     throw LoadError(
-        fmt::format("{}: unknown node type '{}' (not registered)", path(index), ns.user_type));
+        fmt::format("{}: unknown node type '{}' (not registered)", path(index), ns.userType()));
   }
-  for (const PortBinding& b : ns.ports) {
+  for (const PortBinding& b : ns.ports()) {
     bool declared = false;
     for (const PortInfo& p : type->ports) declared |= p.name == b.port;
     if (!declared) {

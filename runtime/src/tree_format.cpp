@@ -62,9 +62,9 @@ void writeNode(std::string& out, const TreeSpec& spec, const NodeSpec& n, int de
       out += fmt::format(" {}={}", p.key, v);
     }
   }
-  if (n.kind == NodeKind::UserNode || n.kind == NodeKind::ForEach) out += " type=" + n.user_type;
+  if (n.kind == NodeKind::UserNode || n.kind == NodeKind::ForEach) out += " type=" + n.userType();
   if (k.uses_channel) out += " channel=" + spec.channels[static_cast<std::size_t>(n.channel)].name;
-  for (const PortBinding& b : n.ports) {
+  for (const PortBinding& b : n.ports()) {
     out += " ." + b.port + "=";
     if (b.slot >= 0) {
       out += "$" + spec.blackboard.slots[static_cast<std::size_t>(b.slot)].name;
@@ -80,9 +80,9 @@ void writeNode(std::string& out, const TreeSpec& spec, const NodeSpec& n, int de
       detail::appendQuoted(out, e.source);
     }
   }
-  if (!n.doc.empty()) {
+  if (!n.doc().empty()) {
     out += " doc=";
-    detail::appendQuoted(out, n.doc);
+    detail::appendQuoted(out, n.doc());
   }
   out += '\n';
 }
@@ -344,7 +344,7 @@ class TreeReader {
     if (!kind) fail(fmt::format("unknown node kind '{}'", kind_name));
     const std::string_view name = sc.word();
     if (name.empty()) fail("a node needs a name after its kind");
-    // Built in place: a NodeSpec is ~170 bytes with three strings, moving it showed in profiles.
+    // Built in place: moving a NodeSpec showed in profiles.
     open_.push_back(static_cast<std::uint32_t>(spec_.nodes.size()));
     node_lines_.push_back(line_number_);
     NodeSpec& n = spec_.nodes.emplace_back();
@@ -372,16 +372,16 @@ class TreeReader {
         } else {
           b.constant = sc.literal();
         }
-        n.ports.push_back(std::move(b));
+        n.mutableDetails().ports.push_back(std::move(b));
         continue;
       }
       const std::string_view key = sc.word();
       if (key.empty()) fail(fmt::format("unexpected '{}'", sc.peek()));
       sc.expect('=');
       if (detail::sameWord(key, "doc")) {
-        n.doc = sc.quoted();
+        n.mutableDetails().doc = sc.quoted();
       } else if (detail::sameWord(key, "type")) {
-        n.user_type = std::string(sc.word());
+        n.mutableDetails().user_type = std::string(sc.word());
       } else if (detail::sameWord(key, "channel")) {
         const std::string_view name = sc.word();
         const auto it = channel_index_.find(name);

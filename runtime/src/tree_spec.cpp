@@ -12,6 +12,36 @@
 
 namespace canopy::runtime {
 
+const NodeDetails NodeSpec::kNoDetails{};
+
+NodeDetails& NodeSpec::mutableDetails() {
+  if (!details_) details_ = std::make_unique<NodeDetails>();
+  return *details_;
+}
+
+NodeSpec::NodeSpec(const NodeSpec& other)
+    : kind(other.kind),
+      flag(other.flag),
+      end(other.end),
+      name(other.name),
+      count(other.count),
+      count2(other.count2),
+      duration(other.duration),
+      expression(other.expression),
+      channel(other.channel),
+      details_(other.details_ ? std::make_unique<NodeDetails>(*other.details_) : nullptr) {}
+
+NodeSpec& NodeSpec::operator=(const NodeSpec& other) {
+  if (this != &other) *this = NodeSpec(other);
+  return *this;
+}
+
+bool operator==(const NodeSpec& a, const NodeSpec& b) {
+  return a.kind == b.kind && a.flag == b.flag && a.end == b.end && a.name == b.name &&
+         a.count == b.count && a.count2 == b.count2 && a.duration == b.duration &&
+         a.expression == b.expression && a.channel == b.channel && a.details() == b.details();
+}
+
 std::int32_t BlackboardSpec::find(std::string_view name) const {
   for (std::size_t i = 0; i < slots.size(); ++i) {
     if (slots[i].name == name) return static_cast<std::int32_t>(i);
@@ -87,10 +117,10 @@ void checkSlotIndex(const TreeSpec& spec, std::int32_t slot, const std::string& 
   }
 }
 
-void checkNode(const TreeSpec& spec, std::uint32_t i, std::vector<int>& channel_users) {
+void checkNode(const TreeSpec& spec, std::uint32_t i, std::int64_t children,
+               std::vector<int>& channel_users) {
   const NodeSpec& n = spec.nodes[i];
   const KindInfo& k = kindInfo(n.kind);
-  const std::int64_t children = childCount(spec, i);
   if (children < k.min_children || (k.max_children >= 0 && children > k.max_children)) {
     throw SpecError(fmt::format(
         "{} has {} children; it takes {}{}", describeNode(spec, i), children, k.min_children,
@@ -137,10 +167,10 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::vector<int>& channel_
       }
       break;
     case NodeKind::UserNode:
-      if (n.user_type.empty()) {
+      if (n.userType().empty()) {
         throw SpecError(fmt::format("{} names no user node type", describeNode(spec, i)));
       }
-      for (const PortBinding& p : n.ports) {
+      for (const PortBinding& p : n.ports()) {
         if (p.slot >= 0) {
           if (static_cast<std::size_t>(p.slot) >= spec.blackboard.slots.size()) {
             checkSlotIndex(spec, p.slot,
@@ -153,7 +183,7 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::vector<int>& channel_
       }
       break;
     case NodeKind::ForEach:
-      if (n.user_type.empty()) {
+      if (n.userType().empty()) {
         throw SpecError(fmt::format("{} names no robot type", describeNode(spec, i)));
       }
       break;
@@ -161,74 +191,6 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::vector<int>& channel_
       break;
   }
 }
-
-}  // namespace
-
-void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
-  if (spec.version != kTreeSpecVersion) {
-    throw SpecError(fmt::format("tree spec version {} is not supported (this runtime reads {})",
-                                spec.version, kTreeSpecVersion));
-  }
-  if (spec.nodes.empty()) throw SpecError("the tree has no nodes");
-  checkBlackboard(spec.blackboard);
-  for (const ChannelSpec& ch : spec.channels) {
-    for (std::int32_t s : ch.command_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
-    for (std::int32_t s : ch.state_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
-  }
-  const std::uint32_t n = static_cast<std::uint32_t>(spec.nodes.size());
-  if (spec.nodes[0].end != n) throw SpecError("the root's subtree must span every node");
-  std::vector<std::uint32_t> open;  // ends of the enclosing subtrees
-  std::vector<int> channel_users(spec.channels.size(), 0);
-  for (std::uint32_t i = 0; i < n; ++i) {
-    const NodeSpec& node = spec.nodes[i];
-    if (static_cast<int>(node.kind) >= kNodeKindCount) {
-      throw SpecError(fmt::format("node {} has unknown kind {}", i, static_cast<int>(node.kind)));
-    }
-    while (!open.empty() && open.back() <= i) open.pop_back();
-    if (node.end <= i || node.end > n || (!open.empty() && node.end > open.back())) {
-      throw SpecError(
-          fmt::format("{}: end {} breaks the pre-order nesting", describeNode(spec, i), node.end));
-    }
-    const bool bad_char = std::any_of(node.name.begin(), node.name.end(), [](char c) {
-      return c == '/' || c == ' ' || c == '\t' || c == '\n';
-    });
-    if (node.name.empty() || bad_char) {
-      throw SpecError(
-          fmt::format("node {}: name '{}' must be non-empty without '/' or spaces", i, node.name));
-    }
-    open.push_back(node.end);
-    checkNode(spec, i, channel_users);
-  }
-  if (!check_sibling_names) return;
-  // An open-addressing set reused across parents: no allocation per name.
-  std::vector<std::string_view> table;
-  std::vector<std::uint32_t> used;
-  for (std::uint32_t i = 0; i < n; ++i) {
-    if (spec.nodes[i].end <= i + 2) continue;  // fewer than two children
-    const std::size_t children = static_cast<std::size_t>(childCount(spec, i));
-    std::size_t size = 4;
-    while (size < children * 2) size *= 2;
-    if (table.size() < size) table.assign(size, std::string_view());
-    for (std::uint32_t slot : used) table[slot] = std::string_view();
-    used.clear();
-    const std::size_t mask = size - 1;
-    for (std::uint32_t c = i + 1; c < spec.nodes[i].end; c = spec.nodes[c].end) {
-      const std::string_view name = spec.nodes[c].name;
-      std::size_t at = nameHash(name) & mask;
-      while (!table[at].empty()) {
-        if (table[at] == name) {
-          throw SpecError(
-              fmt::format("{} has two children named '{}'", describeNode(spec, i), name));
-        }
-        at = (at + 1) & mask;
-      }
-      table[at] = name;
-      used.push_back(static_cast<std::uint32_t>(at));
-    }
-  }
-}
-
-namespace {
 
 /// What the verifier's verdict depends on: the use, the opcodes and operands (not the
 /// immediates) and the number of string constants.
@@ -250,47 +212,155 @@ bool sameShape(const Expression& a, const Expression& b) {
   return true;
 }
 
-}  // namespace
+/// The names of one parent's children: an open-addressing set sized for them, reused by every
+/// parent at the same depth (no allocation per name).
+class NameSet {
+ public:
+  void reset(std::size_t children) {
+    for (const std::uint32_t at : used_) table_[at] = std::string_view();
+    used_.clear();
+    std::size_t size = 4;
+    while (size < children * 2) size *= 2;
+    if (table_.size() < size) table_.assign(size, std::string_view());
+    mask_ = size - 1;
+  }
+  /// False if `name` is in the set already.
+  bool insert(std::string_view name) {
+    std::size_t at = nameHash(name) & mask_;
+    while (!table_[at].empty()) {
+      if (table_[at] == name) return false;
+      at = (at + 1) & mask_;
+    }
+    table_[at] = name;
+    used_.push_back(static_cast<std::uint32_t>(at));
+    return true;
+  }
 
-void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths) {
-  checkStructure(spec, true);
-  if (depths) depths->assign(spec.expressions.size(), -1);
-  // Compiled trees repeat a few expression shapes, one per instance of a subtree, differing
-  // only in constants: each shape is verified once.
-  struct Verified {
-    std::size_t expression;
-    bool condition;
-    int depth;
-  };
-  std::unordered_map<std::uint64_t, Verified> shapes;
-  for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
-    const NodeSpec& n = spec.nodes[i];
-    if (n.kind != NodeKind::Condition && n.kind != NodeKind::Script) continue;
+ private:
+  std::vector<std::string_view> table_;
+  std::vector<std::uint32_t> used_;
+  std::size_t mask_ = 0;
+};
+
+/// validateTree's expression checks, node by node. Compiled trees repeat a few expression
+/// shapes, one per instance of a subtree, differing only in constants: each shape is verified
+/// once.
+class ExpressionCheck {
+ public:
+  ExpressionCheck(const TreeSpec& spec, std::vector<std::int32_t>* depths)
+      : spec_(spec), depths_(depths) {
+    if (depths_) depths_->assign(spec.expressions.size(), -1);
+  }
+
+  /// Node i is a Condition or a Script whose expression index checkNode accepted.
+  void node(std::uint32_t i) {
+    const NodeSpec& n = spec_.nodes[i];
     const auto e = static_cast<std::size_t>(n.expression);
+    const Expression& expr = spec_.expressions[e];
     const bool condition = n.kind == NodeKind::Condition;
-    const std::uint64_t key = shapeKey(spec.expressions[e], condition);
-    const auto seen = shapes.find(key);
+    const std::uint64_t key = shapeKey(expr, condition);
+    const auto seen = shapes_.find(key);
     try {
       int depth = 0;
-      if (seen != shapes.end() && seen->second.condition == condition &&
-          sameShape(spec.expressions[seen->second.expression], spec.expressions[e])) {
+      if (seen != shapes_.end() && seen->second.condition == condition &&
+          sameShape(spec_.expressions[seen->second.expression], expr)) {
         depth = seen->second.depth;
       } else {
-        depth = verifyExpression(spec.expressions[e], spec.blackboard,
+        depth = verifyExpression(expr, spec_.blackboard,
                                  condition ? ExpressionUse::Condition : ExpressionUse::Script);
-        shapes.emplace(key, Verified{e, condition, depth});
+        shapes_.emplace(key, Verified{e, condition, depth});
       }
-      if (!depths) continue;
-      const bool pops =
-          std::any_of(spec.expressions[e].code.begin(), spec.expressions[e].code.end(),
-                      [](const Instr& in) { return in.op == Op::Pop; });
+      if (!depths_) return;
+      const bool pops = std::any_of(expr.code.begin(), expr.code.end(),
+                                    [](const Instr& in) { return in.op == Op::Pop; });
       // Two nodes sharing one expression as a condition and as a script keep it unsealed.
-      auto& d = (*depths)[e];
+      auto& d = (*depths_)[e];
       d = pops || (d >= 0 && d != depth) ? -1 : depth;
     } catch (const SpecError& error) {
       throw SpecError(fmt::format("node {} '{}': {}", i, n.name, error.what()));
     }
   }
+
+ private:
+  struct Verified {
+    std::size_t expression;
+    bool condition;
+    int depth;
+  };
+  const TreeSpec& spec_;
+  std::vector<std::int32_t>* depths_;
+  std::unordered_map<std::uint64_t, Verified> shapes_;
+};
+
+/// Every check, in one pre-order pass over the nodes (each pass streams through them all, and
+/// that is most of what checking costs): nesting, names, each node's own rules, sibling names
+/// when asked, expressions when given.
+void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck* expressions) {
+  if (spec.version != kTreeSpecVersion) {
+    throw SpecError(fmt::format("tree spec version {} is not supported (this runtime reads {})",
+                                spec.version, kTreeSpecVersion));
+  }
+  if (spec.nodes.empty()) throw SpecError("the tree has no nodes");
+  checkBlackboard(spec.blackboard);
+  for (const ChannelSpec& ch : spec.channels) {
+    for (std::int32_t s : ch.command_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
+    for (std::int32_t s : ch.state_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
+  }
+  const std::uint32_t n = static_cast<std::uint32_t>(spec.nodes.size());
+  if (spec.nodes[0].end != n) throw SpecError("the root's subtree must span every node");
+  struct Open {
+    std::uint32_t node;
+    std::uint32_t end;
+    bool names;  ///< Its children's names go into names[depth].
+  };
+  std::vector<Open> open;  // the enclosing subtrees
+  std::vector<NameSet> names;
+  std::vector<int> channel_users(spec.channels.size(), 0);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const NodeSpec& node = spec.nodes[i];
+    if (static_cast<int>(node.kind) >= kNodeKindCount) {
+      throw SpecError(fmt::format("node {} has unknown kind {}", i, static_cast<int>(node.kind)));
+    }
+    while (!open.empty() && open.back().end <= i) open.pop_back();
+    if (node.end <= i || node.end > n || (!open.empty() && node.end > open.back().end)) {
+      throw SpecError(
+          fmt::format("{}: end {} breaks the pre-order nesting", describeNode(spec, i), node.end));
+    }
+    const bool bad_char = std::any_of(node.name.begin(), node.name.end(), [](char c) {
+      return c == '/' || c == ' ' || c == '\t' || c == '\n';
+    });
+    if (node.name.empty() || bad_char) {
+      throw SpecError(
+          fmt::format("node {}: name '{}' must be non-empty without '/' or spaces", i, node.name));
+    }
+    const std::size_t depth = open.size();
+    if (!open.empty() && open.back().names && !names[depth - 1].insert(node.name)) {
+      throw SpecError(fmt::format("{} has two children named '{}'",
+                                  describeNode(spec, open.back().node), node.name));
+    }
+    const std::int64_t children = childCount(spec, i);
+    const bool track = check_sibling_names && children >= 2;
+    if (track) {
+      if (names.size() <= depth) names.resize(depth + 1);
+      names[depth].reset(static_cast<std::size_t>(children));
+    }
+    open.push_back({i, node.end, track});
+    checkNode(spec, i, children, channel_users);
+    if (expressions && (node.kind == NodeKind::Condition || node.kind == NodeKind::Script)) {
+      expressions->node(i);
+    }
+  }
+}
+
+}  // namespace
+
+void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
+  checkNodes(spec, check_sibling_names, nullptr);
+}
+
+void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths) {
+  ExpressionCheck expressions(spec, depths);
+  checkNodes(spec, true, &expressions);
 }
 
 namespace {
@@ -348,8 +418,8 @@ std::uint64_t SealAccess::fingerprint(const TreeSpec& spec) {
   for (const NodeSpec& n : spec.nodes) {
     // Zero parameters and no ports (most nodes) add nothing: two words for a typical node.
     const bool params = (n.count | n.count2 | n.duration.count()) != 0;
-    f.add(pack(static_cast<int>(n.kind) | (n.flag ? 256 : 0) | (n.user_type.empty() ? 512 : 0) |
-                   (params ? 1024 : 0) | (n.ports.empty() ? 0 : 2048),
+    f.add(pack(static_cast<int>(n.kind) | (n.flag ? 256 : 0) | (n.userType().empty() ? 512 : 0) |
+                   (params ? 1024 : 0) | (n.ports().empty() ? 0 : 2048),
                n.end));
     f.add(pack(n.expression, n.channel));
     if (params) {
@@ -357,9 +427,9 @@ std::uint64_t SealAccess::fingerprint(const TreeSpec& spec) {
       f.add(static_cast<std::uint64_t>(n.count2));
       f.add(static_cast<std::uint64_t>(n.duration.count()));
     }
-    if (n.ports.empty()) continue;
-    f.add(n.ports.size());
-    for (const PortBinding& p : n.ports) {
+    if (n.ports().empty()) continue;
+    f.add(n.ports().size());
+    for (const PortBinding& p : n.ports()) {
       f.add(pack(p.slot, static_cast<std::int64_t>(p.constant.storage().index())));
     }
   }
@@ -486,7 +556,7 @@ TreeBuilder& TreeBuilder::node(NodeKind kind, std::string name) {
 
 TreeBuilder& TreeBuilder::doc(std::string text) {
   if (spec_.nodes.empty()) throw SpecError("doc() before any node");
-  spec_.nodes.back().doc = std::move(text);
+  spec_.nodes.back().mutableDetails().doc = std::move(text);
   return *this;
 }
 
@@ -627,8 +697,8 @@ TreeBuilder& TreeBuilder::user(std::string name, std::string type,
     ports.push_back(std::move(b));
   }
   NodeSpec& n = open(NodeKind::UserNode, std::move(name));
-  n.user_type = std::move(type);
-  n.ports = std::move(ports);
+  n.mutableDetails().user_type = std::move(type);
+  n.mutableDetails().ports = std::move(ports);
   closeFinishedDecorators();
   return *this;
 }
@@ -654,7 +724,7 @@ TreeBuilder& TreeBuilder::serverRoot(std::string name, std::string_view channel)
 }
 
 TreeBuilder& TreeBuilder::forEach(std::string name, std::string robot_type) {
-  open(NodeKind::ForEach, std::move(name)).user_type = std::move(robot_type);
+  open(NodeKind::ForEach, std::move(name)).mutableDetails().user_type = std::move(robot_type);
   return *this;
 }
 

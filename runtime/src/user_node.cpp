@@ -36,7 +36,7 @@ NodeContext::Resolved NodeContext::resolve(std::string_view port, ValueType type
         fmt::format("{}: port '{}' is an input and cannot be written", path(), port));
   }
   const PortBinding* binding = nullptr;
-  for (const PortBinding& b : r_.spec.ports) {
+  for (const PortBinding& b : r_.spec.ports()) {
     if (b.port == port) binding = &b;
   }
   Resolved out;

@@ -101,15 +101,15 @@ class DoubleCondition final : public ConditionNode {
 /// accepts exactly the bindings the compiler made; the role comes from the declaration.
 void registerDoubles(const Program& program, const TreeSpec& tree, NodeRegistry& registry) {
   for (const NodeSpec& n : tree.nodes) {
-    if (n.kind != NodeKind::UserNode || registry.find(n.user_type)) continue;
-    auto symbol = program.globals.find(n.user_type);
-    ASSERT_NE(symbol, program.globals.end()) << n.user_type;
+    if (n.kind != NodeKind::UserNode || registry.find(n.userType())) continue;
+    auto symbol = program.globals.find(n.userType());
+    ASSERT_NE(symbol, program.globals.end()) << n.userType();
     NodeTypeInfo info;
-    info.name = n.user_type;
+    info.name = n.userType();
     info.role =
         symbol->second->kind == SymbolKind::Condition ? NodeRole::Condition : NodeRole::Action;
     info.stateful = info.role == NodeRole::Action;
-    for (const runtime::PortBinding& b : n.ports) {
+    for (const runtime::PortBinding& b : n.ports()) {
       PortInfo port;
       port.name = b.port;
       if (b.slot >= 0) {
@@ -431,7 +431,7 @@ tree main() {
   EXPECT_EQ(r1.blackboard.slots[static_cast<size_t>(plan)].opaque_type, "Path");
   int bound = 0;
   for (const NodeSpec& n : r1.nodes) {
-    for (const runtime::PortBinding& b : n.ports) bound += b.port == "path" && b.slot == plan;
+    for (const runtime::PortBinding& b : n.ports()) bound += b.port == "path" && b.slot == plan;
   }
   EXPECT_EQ(bound, 2) << "both calls share the robot's slot";
   const BundleManifest m = readManifest(c.bundle.files.at("manifest.json"));

@@ -194,7 +194,7 @@ rt::TreeSpec compileCase(const std::string& task_path, const std::string& manife
   const std::string planner = program->hosts.at(0).name;
   rt::TreeSpec spec = rt::readTree(bundle.files.at("hosts/" + planner + ".tree"));
   for (rt::NodeSpec& n : spec.nodes) {
-    if (!n.doc.empty()) n.name = n.doc;
+    if (!n.doc().empty()) n.name = n.doc();
   }
   rt::validateTree(spec);  // doc names must be unique among siblings, like node names
   return spec;

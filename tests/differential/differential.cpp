@@ -97,8 +97,8 @@ std::vector<std::vector<std::vector<std::string>>> identities(
         auto c = clientPrefix.find(spec.channels.at(static_cast<std::size_t>(n.channel)).name);
         if (c == clientPrefix.end()) throw std::runtime_error("a server without a client");
         path = c->second;
-      } else if (!n.doc.empty()) {
-        path.push_back(n.doc);
+      } else if (!n.doc().empty()) {
+        path.push_back(n.doc());
         out[t][i] = path;
       }
       open.emplace_back(n.end, std::move(path));

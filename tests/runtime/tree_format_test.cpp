@@ -52,7 +52,7 @@ TEST(TreeFormat, RoundTripsByteForByte) {
   EXPECT_EQ(back.channels, spec.channels);
   for (std::size_t i = 0; i < spec.nodes.size(); ++i) {
     EXPECT_EQ(back.nodes[i].end, spec.nodes[i].end) << i;
-    EXPECT_EQ(back.nodes[i].ports, spec.nodes[i].ports) << i;
+    EXPECT_EQ(back.nodes[i].ports(), spec.nodes[i].ports()) << i;
     EXPECT_EQ(back.nodes[i].duration, spec.nodes[i].duration) << i;
   }
   for (std::size_t i = 0; i < spec.blackboard.slots.size(); ++i) {

@@ -216,7 +216,7 @@ std::uint32_t TreeLowering::open(NodeKind kind, std::string base, std::set<std::
   runtime::NodeSpec n;
   n.kind = kind;
   n.name = std::move(name);
-  n.doc = doc;
+  if (!doc.empty()) n.mutableDetails().doc = doc;
   const auto index = static_cast<std::uint32_t>(spec_.nodes.size());
   spec_.nodes.push_back(std::move(n));
   return index;
@@ -267,7 +267,7 @@ void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
     case split::NodeKind::ForEach: {
       if (forEachDepth_ > 0) unsupported(n.range, "`for each` inside a `for each` body");
       const std::uint32_t i = open(NodeKind::ForEach, "ForEach", siblings, n.doc);
-      spec_.nodes[i].user_type = program_.hosts.at(n.robot).robotType;
+      spec_.nodes[i].mutableDetails().user_type = program_.hosts.at(n.robot).robotType;
       ++forEachDepth_;
       lowerChildren(n);
       --forEachDepth_;
@@ -473,8 +473,7 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
     spec_.nodes[i].duration = *d;
     return close(i);
   }
-  runtime::NodeSpec leaf;
-  leaf.kind = NodeKind::UserNode;
+  runtime::NodeDetails leaf;
   leaf.user_type = n.name;
   runtime::Expression prelude;
   for (const split::PortBinding& a : n.args) {
@@ -508,8 +507,9 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
   if (!prelude.code.empty())
     bound = openBinding(n.name, "arguments", std::move(prelude), siblings, inner, {});
   const std::uint32_t i = open(NodeKind::UserNode, n.name, bound ? inner : siblings, n.doc);
-  spec_.nodes[i].user_type = std::move(leaf.user_type);
-  spec_.nodes[i].ports = std::move(leaf.ports);
+  runtime::NodeDetails& details = spec_.nodes[i].mutableDetails();
+  details.user_type = std::move(leaf.user_type);
+  details.ports = std::move(leaf.ports);
   close(i);
   if (bound) close(*bound);
 }

@@ -137,11 +137,11 @@ std::string leafText(const runtime::NodeSpec& node) {
   if (node.kind == NodeKind::Sleep) return fmt::format("Wait({:g}s)", seconds(node.duration));
   if (node.kind != NodeKind::UserNode) return node.name;
   std::string args;
-  for (const runtime::PortBinding& p : node.ports) {
+  for (const runtime::PortBinding& p : node.ports()) {
     if (p.slot >= 0) continue;
     args += fmt::format("{}{}={}", args.empty() ? "" : ", ", p.port, valueText(p.constant));
   }
-  return args.empty() ? node.user_type : node.user_type + "(" + args + ")";
+  return args.empty() ? node.userType() : node.userType() + "(" + args + ")";
 }
 
 std::vector<RecoveryRun> analyzeRobotRecoveries(const std::string& robot, const TreeSpec& tree,

@@ -12,6 +12,7 @@
 ///   - slot, expression and channel references are indices into the vectors of the same TreeSpec.
 
 #include <cstdint>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -51,23 +52,50 @@ struct PortBinding {
   friend bool operator==(const PortBinding&, const PortBinding&) = default;
 };
 
-/// Fields are ordered to leave no padding (160 bytes): a tree file of 10,000 nodes is read into
-/// 1.6 MB of these, and writing fresh memory is a visible part of loading it.
+/// What few nodes carry: a doc comment, a user node's type and port bindings, a ForEach's
+/// robot type. Kept out of line (NodeSpec::details) so that the common node stays small.
+struct NodeDetails {
+  std::string doc;        ///< Free text from the source (a doc comment), may be empty.
+  std::string user_type;  ///< UserNode: the registered node type name; ForEach: the robot type.
+  std::vector<PortBinding> ports;  ///< UserNode: port bindings, any order.
+  bool empty() const { return doc.empty() && user_type.empty() && ports.empty(); }
+  friend bool operator==(const NodeDetails&, const NodeDetails&) = default;
+};
+
+/// One node. 80 bytes, no padding: a tree file of 10,000 nodes is read into 0.8 MB of these,
+/// and every pass of loading it (parse, validate, fingerprint, instantiate) streams through
+/// them, so the fields every node has are inline and the rest (NodeDetails) are boxed. A node
+/// copies, moves and compares like plain data; absent details read as empty ones.
 struct NodeSpec {
   NodeKind kind = NodeKind::AlwaysSuccess;
   bool flag = false;      ///< A kind parameter, with count, count2 and duration below.
   std::uint32_t end = 0;  ///< One past the last descendant (pre-order).
   std::string name;       ///< Path segment; see the layout rules above.
-  std::string doc;        ///< Free text from the source (a doc comment), may be empty.
   /// Kind parameters; which ones a kind reads and their spelling is in kindInfo(kind).params.
   std::int64_t count = 0;
   std::int64_t count2 = 0;
   Duration duration{0};
   std::int32_t expression = -1;  ///< Script / Condition: index into TreeSpec::expressions.
   std::int32_t channel = -1;     ///< ActionClient / ServerRoot: index into TreeSpec::channels.
-  std::string user_type;  ///< UserNode: the registered node type name; ForEach: the robot type.
-  std::vector<PortBinding> ports;  ///< UserNode: port bindings, any order.
-  friend bool operator==(const NodeSpec&, const NodeSpec&) = default;
+
+  const std::string& doc() const { return details().doc; }
+  const std::string& userType() const { return details().user_type; }
+  const std::vector<PortBinding>& ports() const { return details().ports; }
+  const NodeDetails& details() const { return details_ ? *details_ : kNoDetails; }
+  /// The node's details for writing, created on first use.
+  NodeDetails& mutableDetails();
+
+  NodeSpec() = default;
+  NodeSpec(const NodeSpec& other);
+  NodeSpec& operator=(const NodeSpec& other);
+  NodeSpec(NodeSpec&&) noexcept = default;
+  NodeSpec& operator=(NodeSpec&&) noexcept = default;
+  ~NodeSpec() = default;
+  friend bool operator==(const NodeSpec& a, const NodeSpec& b);
+
+ private:
+  static const NodeDetails kNoDetails;
+  std::unique_ptr<NodeDetails> details_;  ///< Null: no doc, no type, no ports.
 };
 
 enum class ChannelRole : std::uint8_t { Client, Server };
