@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "test_support.h"
 
 namespace canopy::runtime {
@@ -104,6 +106,39 @@ TEST(TreeFormat, ErrorsNameTheLineAndTheProblem) {
       "canopy-tree 1\nslot b bool\ntree\nSequence root\n  Condition c {load b; "
       "push.i 1}\n",
       5, "condition must leave one bool");
+}
+
+// Sibling names are checked in the same pass as the rest: one name set per depth, reused by
+// every parent at that depth, so a name may recur under another parent but not under one.
+TEST(TreeFormat, SiblingNamesAreUniqueUnderEachParent) {
+  const std::string ok =
+      "canopy-tree 1\ntree\nSequence root\n  Sequence a\n    AlwaysSuccess x\n"
+      "    AlwaysSuccess y\n  Sequence b\n    AlwaysSuccess x\n    Sequence y\n"
+      "      AlwaysSuccess x\n      AlwaysSuccess a\n    AlwaysSuccess z\n";
+  EXPECT_NO_THROW(readTree(ok));
+  // The second `x` under `b`, after a deeper parent at the next depth was opened and closed.
+  expectError(ok + "    AlwaysSuccess x\n", 7, "node 4 'b' (Sequence) has two children named 'x'");
+  expectError("canopy-tree 1\ntree\nFallback root\n  AlwaysSuccess a\n  AlwaysFailure a\n", 3,
+              "two children named 'a'");
+}
+
+// The fields few nodes have live out of line; a node still copies and compares like plain data.
+TEST(TreeFormat, NodeDetailsCopyAndCompareByValue) {
+  const TreeSpec spec = sampleSpec();
+  const auto user = std::find_if(spec.nodes.begin(), spec.nodes.end(),
+                                 [](const NodeSpec& n) { return n.kind == NodeKind::UserNode; });
+  ASSERT_NE(user, spec.nodes.end());
+  ASSERT_FALSE(user->ports().empty());
+  NodeSpec copy = *user;
+  EXPECT_EQ(copy, *user);
+  copy.mutableDetails().ports.clear();
+  EXPECT_NE(copy, *user) << "the copy's details are its own";
+  EXPECT_FALSE(user->ports().empty());
+  NodeSpec plain;
+  NodeSpec emptied;
+  emptied.mutableDetails().doc = "";
+  EXPECT_EQ(plain, emptied) << "absent details read as empty ones";
+  EXPECT_TRUE(plain.doc().empty() && plain.userType().empty() && plain.ports().empty());
 }
 
 // readTree seals what it validated so Tree does not check it again; the seal must not let a
