@@ -436,7 +436,9 @@ std::uint64_t SealAccess::fingerprint(const TreeSpec& spec) {
   for (const Expression& e : spec.expressions) {
     f.add(pack(e.code.size(), e.strings.size()));
     for (const Instr& in : e.code) {
+      // Every field, the immediate too: an instruction may keep an index there.
       f.add(pack(static_cast<int>(in.op) | (in.reserved0 << 8) | (in.reserved1 << 16), in.arg));
+      f.add(static_cast<std::uint64_t>(in.imm));
     }
   }
   return f.value();
