@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "canopy/runtime/tree_format.h"
@@ -411,17 +412,26 @@ BundleManifest readManifest(std::string_view text) {
 
 namespace {
 
-std::string readFile(const std::filesystem::path& dir, const std::string& file) {
-  std::ifstream in(dir / file, std::ios::binary | std::ios::ate);
-  if (!in) throw BundleError(file, "cannot be read (missing?)");
-  // One read into a buffer of the file's size: a stringstream copies a tree file twice.
-  std::string text(static_cast<std::size_t>(in.tellg()), '\0');
-  in.seekg(0);
-  if (!in.read(text.data(), static_cast<std::streamsize>(text.size()))) {
-    throw BundleError(file, "cannot be read");
+/// A file's bytes, read once into a buffer of its size that is not zeroed first (a string of
+/// that size would be: a memset of the whole tree showed in the load profile).
+class FileText {
+ public:
+  FileText(const std::filesystem::path& dir, const std::string& file) {
+    std::ifstream in(dir / file, std::ios::binary | std::ios::ate);
+    if (!in) throw BundleError(file, "cannot be read (missing?)");
+    size_ = static_cast<std::size_t>(in.tellg());
+    bytes_ = std::make_unique_for_overwrite<char[]>(size_);
+    in.seekg(0);
+    if (!in.read(bytes_.get(), static_cast<std::streamsize>(size_))) {
+      throw BundleError(file, "cannot be read");
+    }
   }
-  return text;
-}
+  std::string_view view() const { return {bytes_.get(), size_}; }
+
+ private:
+  std::unique_ptr<char[]> bytes_;
+  std::size_t size_ = 0;
+};
 
 /// Whether the tree's channel slots have the manifest's field types, in order.
 void checkFields(const std::string& file, const TreeSpec& tree, const ChannelSpec& ch,
@@ -492,7 +502,8 @@ TreeSpec loadTree(const std::filesystem::path& dir, const std::string& file,
                   const std::string& sha256) {
   // One read into a buffer. Mapping the file instead was slower on these virtual machines
   // (2.1 -> 2.7 ms for the 10,000-node tree): page-table updates are calls to the hypervisor.
-  const std::string text = readFile(dir, file);
+  const FileText file_text(dir, file);
+  const std::string_view text = file_text.view();
   if (sha256Hex(text) != sha256) {
     throw BundleError(file, "SHA-256 does not match the manifest (edited, truncated or corrupted)");
   }
@@ -527,7 +538,7 @@ std::string robotChannelName(std::string_view name, std::string_view robot) {
 }
 
 BundleManifest loadManifest(const std::filesystem::path& dir) {
-  return readManifest(readFile(dir, kManifestFile));
+  return readManifest(FileText(dir, kManifestFile).view());
 }
 
 LoadedBundle loadBundle(const std::filesystem::path& dir, std::string_view host) {

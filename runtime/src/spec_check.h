@@ -17,14 +17,10 @@ std::int64_t resolveThreshold(std::int64_t threshold, std::int64_t children);
 /// Number of children of node i.
 std::int64_t childCount(const TreeSpec& spec, std::uint32_t i);
 
-/// validateTree, also returning each expression's maximum stack depth (-1 for code that pops,
-/// see SpecSeal::depth) when `depths` is given.
-void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths);
-
-/// The one way to mint a SpecSeal: call it right after validateTree(spec, &depths) accepted
-/// `spec`.
+/// The one way to mint a SpecSeal: validates `spec` as validateTree does (throws SpecError) and,
+/// in the same pass, records each expression's maximum stack depth and the fingerprint.
 struct SealAccess {
-  static void seal(TreeSpec& spec, std::vector<std::int32_t> depths);
+  static void validateAndSeal(TreeSpec& spec);
   static std::uint64_t fingerprint(const TreeSpec& spec);
 };
 

@@ -173,14 +173,12 @@ class TreeReader {
     if (!in_tree) fail("no \"tree\" section");
     closeDeeperThan(0);
     if (spec_.nodes.empty()) fail("the tree section has no nodes");
-    std::vector<std::int32_t> depths;
     try {
-      detail::validateTree(spec_, &depths);
+      detail::SealAccess::validateAndSeal(spec_);
     } catch (const SpecError& e) {
       // Point at the node's line when the message names one.
       fail(e.what(), node_lines_.empty() ? line_number_ : lineOfProblem(e.what()));
     }
-    detail::SealAccess::seal(spec_, std::move(depths));
     return std::move(spec_);
   }
 

@@ -292,10 +292,85 @@ class ExpressionCheck {
   std::unordered_map<std::uint64_t, Verified> shapes_;
 };
 
+/// Four independent multiply-xor lanes that rotate with every word (so they stay in registers
+/// and four multiplies overlap), fed with the fields the engine's memory safety rests on (see
+/// SpecSeal) in a fixed order: head, nodes, expressions. validateAndSeal feeds the nodes from
+/// its checking pass, SealAccess::fingerprint from a pass of its own.
+class Fingerprint {
+ public:
+  void add(std::uint64_t v) {
+    const std::uint64_t h = (a_ ^ v) * 0x9E3779B97F4A7C15ull;
+    a_ = b_;
+    b_ = c_;
+    c_ = d_;
+    d_ = h ^ (h >> 29);
+  }
+  std::uint64_t value() const {
+    std::uint64_t out = 0;
+    for (const std::uint64_t h : {a_, b_, c_, d_}) out = (out ^ h) * 0xff51afd7ed558ccdull;
+    return out;
+  }
+
+  /// Sizes, slots and channels.
+  void addHead(const TreeSpec& spec) {
+    add(pack(spec.version, spec.nodes.size()));
+    add(pack(spec.expressions.size(), spec.channels.size()));
+    add(spec.blackboard.slots.size());
+    for (const SlotSpec& s : spec.blackboard.slots) {
+      add(pack(static_cast<int>(s.type.base) | (s.type.is_array ? 256 : 0),
+               static_cast<std::int64_t>(s.initial.storage().index()) | (s.is_parameter ? 256 : 0) |
+                   (s.opaque_type.empty() ? 512 : 0)));
+    }
+    for (const ChannelSpec& ch : spec.channels) {
+      add(pack(static_cast<int>(ch.role), ch.command_slots.size()));
+      add(ch.state_slots.size());
+      for (const std::int32_t slot : ch.command_slots) add(static_cast<std::uint32_t>(slot));
+      for (const std::int32_t slot : ch.state_slots) add(static_cast<std::uint32_t>(slot));
+    }
+  }
+
+  void addNode(const NodeSpec& n) {
+    // Zero parameters and no ports (most nodes) add nothing: two words for a typical node.
+    const bool params = (n.count | n.count2 | n.duration.count()) != 0;
+    add(pack(static_cast<int>(n.kind) | (n.flag ? 256 : 0) | (n.userType().empty() ? 512 : 0) |
+                 (params ? 1024 : 0) | (n.ports().empty() ? 0 : 2048),
+             n.end));
+    add(pack(n.expression, n.channel));
+    if (params) {
+      add(static_cast<std::uint64_t>(n.count));
+      add(static_cast<std::uint64_t>(n.count2));
+      add(static_cast<std::uint64_t>(n.duration.count()));
+    }
+    if (n.ports().empty()) return;
+    add(n.ports().size());
+    for (const PortBinding& p : n.ports()) {
+      add(pack(p.slot, static_cast<std::int64_t>(p.constant.storage().index())));
+    }
+  }
+
+  void addExpressions(const TreeSpec& spec) {
+    for (const Expression& e : spec.expressions) {
+      add(pack(e.code.size(), e.strings.size()));
+      for (const Instr& in : e.code) {
+        // Every field, the immediate too: an instruction may keep an index there.
+        add(pack(static_cast<int>(in.op) | (in.reserved0 << 8) | (in.reserved1 << 16), in.arg));
+        add(static_cast<std::uint64_t>(in.imm));
+      }
+    }
+  }
+
+ private:
+  static std::uint64_t pack(std::int64_t lo, std::int64_t hi) {
+    return static_cast<std::uint32_t>(lo) | (static_cast<std::uint64_t>(hi) << 32);
+  }
+  std::uint64_t a_ = 1, b_ = 2, c_ = 3, d_ = 4;
+};
+
 /// Every check, in one pre-order pass over the nodes (each pass streams through them all, and
 /// that is most of what checking costs): nesting, names, each node's own rules, sibling names
-/// when asked, expressions when given.
-void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck* expressions) {
+/// when asked, expressions and the seal's fingerprint when given.
+void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck* expressions,
+                Fingerprint* fingerprint) {
   if (spec.version != kTreeSpecVersion) {
     throw SpecError(fmt::format("tree spec version {} is not supported (this runtime reads {})",
                                 spec.version, kTreeSpecVersion));
@@ -308,6 +383,7 @@ void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck*
   }
   const std::uint32_t n = static_cast<std::uint32_t>(spec.nodes.size());
   if (spec.nodes[0].end != n) throw SpecError("the root's subtree must span every node");
+  if (fingerprint) fingerprint->addHead(spec);
   struct Open {
     std::uint32_t node;
     std::uint32_t end;
@@ -349,98 +425,32 @@ void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck*
     if (expressions && (node.kind == NodeKind::Condition || node.kind == NodeKind::Script)) {
       expressions->node(i);
     }
+    if (fingerprint) fingerprint->addNode(node);
   }
+  if (fingerprint) fingerprint->addExpressions(spec);
 }
 
 }  // namespace
 
 void checkStructure(const TreeSpec& spec, bool check_sibling_names) {
-  checkNodes(spec, check_sibling_names, nullptr);
+  checkNodes(spec, check_sibling_names, nullptr, nullptr);
 }
 
-void validateTree(const TreeSpec& spec, std::vector<std::int32_t>* depths) {
-  ExpressionCheck expressions(spec, depths);
-  checkNodes(spec, true, &expressions);
-}
-
-namespace {
-
-/// Four independent multiply-xor lanes that rotate with every word (so they stay in registers
-/// and four multiplies overlap): fingerprinting a 10,000-node spec costs a fraction of checking
-/// it.
-class Fingerprint {
- public:
-  void add(std::uint64_t v) {
-    const std::uint64_t h = (a_ ^ v) * 0x9E3779B97F4A7C15ull;
-    a_ = b_;
-    b_ = c_;
-    c_ = d_;
-    d_ = h ^ (h >> 29);
-  }
-  std::uint64_t value() const {
-    std::uint64_t out = 0;
-    for (const std::uint64_t h : {a_, b_, c_, d_}) out = (out ^ h) * 0xff51afd7ed558ccdull;
-    return out;
-  }
-
- private:
-  std::uint64_t a_ = 1, b_ = 2, c_ = 3, d_ = 4;
-};
-
-std::uint64_t pack(std::int64_t lo, std::int64_t hi) {
-  return static_cast<std::uint32_t>(lo) | (static_cast<std::uint64_t>(hi) << 32);
-}
-
-}  // namespace
-
-void SealAccess::seal(TreeSpec& spec, std::vector<std::int32_t> depths) {
+void SealAccess::validateAndSeal(TreeSpec& spec) {
+  std::vector<std::int32_t> depths;
+  ExpressionCheck expressions(spec, &depths);
+  Fingerprint f;
+  checkNodes(spec, true, &expressions, &f);
   spec.seal.depths_ = std::move(depths);
-  spec.seal.fingerprint_ = fingerprint(spec);
+  spec.seal.fingerprint_ = f.value();
   spec.seal.valid_ = true;
 }
 
 std::uint64_t SealAccess::fingerprint(const TreeSpec& spec) {
   Fingerprint f;
-  f.add(pack(spec.version, spec.nodes.size()));
-  f.add(pack(spec.expressions.size(), spec.channels.size()));
-  f.add(spec.blackboard.slots.size());
-  for (const SlotSpec& s : spec.blackboard.slots) {
-    f.add(pack(static_cast<int>(s.type.base) | (s.type.is_array ? 256 : 0),
-               static_cast<std::int64_t>(s.initial.storage().index()) | (s.is_parameter ? 256 : 0) |
-                   (s.opaque_type.empty() ? 512 : 0)));
-  }
-  for (const ChannelSpec& ch : spec.channels) {
-    f.add(pack(static_cast<int>(ch.role), ch.command_slots.size()));
-    f.add(ch.state_slots.size());
-    for (const std::int32_t slot : ch.command_slots) f.add(static_cast<std::uint32_t>(slot));
-    for (const std::int32_t slot : ch.state_slots) f.add(static_cast<std::uint32_t>(slot));
-  }
-  for (const NodeSpec& n : spec.nodes) {
-    // Zero parameters and no ports (most nodes) add nothing: two words for a typical node.
-    const bool params = (n.count | n.count2 | n.duration.count()) != 0;
-    f.add(pack(static_cast<int>(n.kind) | (n.flag ? 256 : 0) | (n.userType().empty() ? 512 : 0) |
-                   (params ? 1024 : 0) | (n.ports().empty() ? 0 : 2048),
-               n.end));
-    f.add(pack(n.expression, n.channel));
-    if (params) {
-      f.add(static_cast<std::uint64_t>(n.count));
-      f.add(static_cast<std::uint64_t>(n.count2));
-      f.add(static_cast<std::uint64_t>(n.duration.count()));
-    }
-    if (n.ports().empty()) continue;
-    f.add(n.ports().size());
-    for (const PortBinding& p : n.ports()) {
-      f.add(pack(p.slot, static_cast<std::int64_t>(p.constant.storage().index())));
-    }
-  }
-  for (const Expression& e : spec.expressions) {
-    f.add(pack(e.code.size(), e.strings.size()));
-    for (const Instr& in : e.code) {
-      // Every field, the immediate too: an instruction may keep an index there.
-      f.add(pack(static_cast<int>(in.op) | (in.reserved0 << 8) | (in.reserved1 << 16), in.arg));
-      f.add(static_cast<std::uint64_t>(in.imm));
-    }
-  }
+  f.addHead(spec);
+  for (const NodeSpec& n : spec.nodes) f.addNode(n);
+  f.addExpressions(spec);
   return f.value();
 }
 
@@ -451,7 +461,8 @@ bool SpecSeal::covers(const TreeSpec& spec) const {
 }
 
 void validateTree(const TreeSpec& spec) {
-  detail::validateTree(spec, nullptr);
+  detail::ExpressionCheck expressions(spec, nullptr);
+  detail::checkNodes(spec, true, &expressions, nullptr);
 }
 
 TreeBuilder::TreeBuilder(std::string host) {
@@ -732,9 +743,7 @@ TreeBuilder& TreeBuilder::forEach(std::string name, std::string robot_type) {
 
 TreeSpec TreeBuilder::build() {
   while (!open_.empty()) end();
-  std::vector<std::int32_t> depths;
-  detail::validateTree(spec_, &depths);
-  detail::SealAccess::seal(spec_, std::move(depths));
+  detail::SealAccess::validateAndSeal(spec_);
   return spec_;
 }
 

@@ -154,6 +154,12 @@ TEST(TreeFormat, TreeChecksASpecChangedAfterReadingOrBuiltByHand) {
   const TreeSpec copy = read;
   EXPECT_TRUE(copy.seal.covers(copy)) << "a copy is the same spec";
   EXPECT_EQ(copy, read);
+  // The seal's fingerprint is taken in the checking pass; covers() takes it in a pass of its
+  // own. Both must read the same fields: ports, parameters, channels, every instruction.
+  const TreeSpec built = sampleSpec();
+  EXPECT_TRUE(built.seal.covers(built));
+  const TreeSpec reread = readTree(writeTree(built));
+  EXPECT_TRUE(reread.seal.covers(reread));
 
   TreeSpec wrong_type = read;  // `load b` now claims to load a pose from a bool slot
   wrong_type.expressions[0].code[0].op = Op::LoadPose;
