@@ -8,6 +8,7 @@
 #include "canopy/runtime/robot_directory.h"
 #include "canopy/runtime/transition_log.h"
 #include "canopy/runtime/tree.h"
+#include "canopy/runtime/tree_view.h"
 #include "test_support.h"
 
 namespace canopy::runtime {
@@ -627,6 +628,73 @@ TEST(ForEach, TheTransitionLogShowsInstancesStartAndHaltUnderTheTemplatesIds) {
   const std::vector<std::pair<std::int64_t, std::string>> expected{{10, "IDLE>RUNNING"},
                                                                    {30, "RUNNING>IDLE"}};
   EXPECT_EQ(seen, expected);
+}
+
+/// What a TreeView prints while `run` drives the fleet.
+template <class F>
+std::string viewOutput(FleetFixture& f, bool in_place, F&& run) {
+  char* buffer = nullptr;
+  std::size_t size = 0;
+  std::FILE* out = open_memstream(&buffer, &size);
+  {
+    TreeView view(*f.planner, out, in_place, std::chrono::milliseconds(0));
+    f.planner->setObserver(&view);
+    run();
+    view.flush();
+    f.planner->setObserver(nullptr);
+  }
+  std::fclose(out);
+  std::string text(buffer, size);
+  std::free(buffer);
+  return text;
+}
+
+TEST(ForEach, TheConsoleViewShowsEachInstanceUnderItsRobot) {
+  FleetFixture f;
+  f.makePlanner();
+  f.startRobot("t1", "RS");
+  f.startRobot("t2", "RRRRRRS");
+  const std::string plain = viewOutput(f, false, [&] {
+    f.fleet.join("Turtle", "t1");
+    f.fleet.join("Turtle", "t2");
+    for (int i = 0; i < 4; ++i) f.round();
+    f.fleet.leave("Turtle", "t2");  // still running: its instance is halted
+    f.round();
+  });
+  auto at = [&](std::string_view line) { return plain.find(line); };
+  const std::size_t t1_runs = at("     0.000  each[t1]/go  IDLE -> RUNNING\n");
+  const std::size_t t2_runs = at("     0.000  each[t2]/go  IDLE -> RUNNING\n");
+  const std::size_t t1_done = at("     0.020  each[t1]/go  RUNNING -> SUCCESS\n");
+  const std::size_t t2_halted = at("     0.040  each[t2]/go  RUNNING -> IDLE\n");
+  ASSERT_NE(t1_runs, std::string::npos) << plain;
+  ASSERT_NE(t1_done, std::string::npos) << plain;
+  ASSERT_NE(t2_runs, std::string::npos) << plain;
+  ASSERT_NE(t2_halted, std::string::npos) << plain;
+  EXPECT_LT(t1_runs, t2_runs) << "instances in robot order";
+  EXPECT_LT(t1_runs, t1_done);
+  EXPECT_LT(t2_runs, t2_halted);
+  EXPECT_EQ(plain.find("  each/go  "), std::string::npos) << "the template never runs";
+  // t2 left: nothing more of it.
+  EXPECT_EQ(plain.find("each[t2]", plain.find('\n', t2_halted)), std::string::npos) << plain;
+
+  // In place: the last frame draws the live instances where the template would be.
+  FleetFixture g;
+  g.makePlanner();
+  g.startRobot("t1", "RRRRRRS");
+  g.startRobot("t2", "RRRRRRS");
+  const std::string frames = viewOutput(g, true, [&] {
+    g.fleet.join("Turtle", "t1");
+    g.fleet.join("Turtle", "t2");
+    for (int i = 0; i < 3; ++i) g.round();
+  });
+  const std::string last = frames.substr(frames.rfind("\x1b[J") + 3);
+  EXPECT_NE(last.find("each  \x1b[33mRUNNING"), std::string::npos) << last;
+  const std::size_t t1 = last.find("  [t1]  \x1b[33mRUNNING");
+  const std::size_t t2 = last.find("  [t2]  \x1b[33mRUNNING");
+  ASSERT_NE(t1, std::string::npos) << last;
+  ASSERT_NE(t2, std::string::npos) << last;
+  EXPECT_LT(t1, t2);
+  EXPECT_NE(last.find("    go  \x1b[33mRUNNING", t1), std::string::npos) << last;
 }
 
 TEST(ForEach, EachInstancesLogLinesNameItsRobot) {
