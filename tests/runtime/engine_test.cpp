@@ -476,6 +476,16 @@ struct FleetFixture : EngineFixture {
     return s;
   }
   std::vector<std::string> live() const { return planner->instanceRobots(0); }
+  /// The planner and robots t1 and t2 (not joined yet), running `t1_script` and `t2_script`.
+  void twoRobots(const std::string& t1_script, const std::string& t2_script) {
+    makePlanner();
+    startRobot("t1", t1_script);
+    startRobot("t2", t2_script);
+  }
+  void joinBoth() {
+    fleet.join("Turtle", "t1");
+    fleet.join("Turtle", "t2");
+  }
 };
 
 TEST(ForEach, WithoutRobotsItIsRunningAndBuildsNothing) {
@@ -651,12 +661,9 @@ std::string viewOutput(FleetFixture& f, bool in_place, F&& run) {
 
 TEST(ForEach, TheConsoleViewShowsEachInstanceUnderItsRobot) {
   FleetFixture f;
-  f.makePlanner();
-  f.startRobot("t1", "RS");
-  f.startRobot("t2", "RRRRRRS");
+  f.twoRobots("RS", "RRRRRRS");
   const std::string plain = viewOutput(f, false, [&] {
-    f.fleet.join("Turtle", "t1");
-    f.fleet.join("Turtle", "t2");
+    f.joinBoth();
     for (int i = 0; i < 4; ++i) f.round();
     f.fleet.leave("Turtle", "t2");  // still running: its instance is halted
     f.round();
@@ -679,12 +686,9 @@ TEST(ForEach, TheConsoleViewShowsEachInstanceUnderItsRobot) {
 
   // In place: the last frame draws the live instances where the template would be.
   FleetFixture g;
-  g.makePlanner();
-  g.startRobot("t1", "RRRRRRS");
-  g.startRobot("t2", "RRRRRRS");
+  g.twoRobots("RRRRRRS", "RRRRRRS");
   const std::string frames = viewOutput(g, true, [&] {
-    g.fleet.join("Turtle", "t1");
-    g.fleet.join("Turtle", "t2");
+    g.joinBoth();
     for (int i = 0; i < 3; ++i) g.round();
   });
   const std::string last = frames.substr(frames.rfind("\x1b[J") + 3);
@@ -699,17 +703,14 @@ TEST(ForEach, TheConsoleViewShowsEachInstanceUnderItsRobot) {
 
 TEST(ForEach, EachInstancesLogLinesNameItsRobot) {
   FleetFixture f;
-  f.makePlanner();
+  f.twoRobots("RS", "RRRS");
   const std::string path =
       (std::filesystem::temp_directory_path() / ("canopy_foreach2_" + std::to_string(getpid())))
           .string();
   {
     TransitionLog log(path, *f.planner);
     f.planner->setTransitionLog(&log);
-    f.startRobot("t1", "RS");
-    f.startRobot("t2", "RRRS");
-    f.fleet.join("Turtle", "t1");
-    f.fleet.join("Turtle", "t2");
+    f.joinBoth();
     for (int i = 0; i < 8 && f.round() == S::Running; ++i) {
     }
     f.fleet.leave("Turtle", "t1");
