@@ -17,7 +17,7 @@ namespace canopy::runtime {
 namespace {
 
 /// What an instruction's operand is, in the assembly text.
-enum class Operand : std::uint8_t { None, Bool, Int, Float, String, Slot, Field, Jump };
+enum class Operand : std::uint8_t { None, Bool, Int, Float, String, Slot, SlotPair, Field, Jump };
 
 struct OpInfo {
   Op op;
@@ -25,7 +25,7 @@ struct OpInfo {
   Operand operand;
 };
 
-constexpr std::array<OpInfo, 70> kOps = {{
+constexpr std::array<OpInfo, 71> kOps = {{
     {Op::PushBool, "push.b", Operand::Bool},
     {Op::PushInt, "push.i", Operand::Int},
     {Op::PushFloat, "push.f", Operand::Float},
@@ -96,13 +96,14 @@ constexpr std::array<OpInfo, 70> kOps = {{
     {Op::AndJump, "and.jump", Operand::Jump},
     {Op::OrJump, "or.jump", Operand::Jump},
     {Op::Pop, "pop", Operand::None},
+    {Op::CopyArray, "copy", Operand::SlotPair},
 }};
 
 constexpr bool tableMatchesOps() {
   for (std::size_t i = 0; i < kOps.size(); ++i) {
     if (static_cast<std::size_t>(kOps[i].op) != i) return false;
   }
-  return static_cast<std::size_t>(Op::Pop) + 1 == kOps.size();
+  return static_cast<std::size_t>(Op::CopyArray) + 1 == kOps.size();
 }
 static_assert(tableMatchesOps(), "kOps must list every Op in declaration order");
 
@@ -475,6 +476,11 @@ class Verifier {
         if (widths_) (*widths_)[pc_] = width(t);
         break;
       }
+      case Op::CopyArray:
+        if (std::string problem = detail::copyArrayProblem(in, bb_); !problem.empty()) {
+          fail(problem);
+        }
+        break;
     }
   }
 
@@ -488,6 +494,26 @@ class Verifier {
 };
 
 }  // namespace
+
+std::string detail::copyArrayProblem(const Instr& in, const BlackboardSpec& blackboard) {
+  const auto exists = [&](std::int64_t index) {
+    return index >= 0 && static_cast<std::uint64_t>(index) < blackboard.slots.size();
+  };
+  if (!exists(in.arg)) return fmt::format("slot {} does not exist", in.arg);
+  if (!exists(in.imm)) return fmt::format("slot {} does not exist", in.imm);
+  const SlotSpec& to = blackboard.slots[static_cast<std::size_t>(in.arg)];
+  const SlotSpec& from = blackboard.slots[static_cast<std::size_t>(in.imm)];
+  for (const SlotSpec* s : {&to, &from}) {
+    if (!s->type.is_array || s->type.base == BaseType::Opaque) {
+      return fmt::format("slot '{}' is not an array", s->name);
+    }
+  }
+  if (to.type != from.type) {
+    return fmt::format("slot '{}' holds {}, slot '{}' holds {}", to.name, typeName(to.type),
+                       from.name, typeName(from.type));
+  }
+  return {};
+}
 
 int detail::verifyExpression(const Expression& expr, const BlackboardSpec& blackboard,
                              ExpressionUse use, std::vector<std::int32_t>* pop_widths) {
@@ -515,6 +541,13 @@ Expression detail::assembleExpression(std::string_view text, const BlackboardSpe
     if (!found) throw SpecError(fmt::format("expression: unknown instruction '{}'", mnemonic));
     Instr in{found->op};
     auto where = [&] { return fmt::format("expression instruction {} ({})", index, mnemonic); };
+    auto slotOperand = [&] {
+      const std::string_view name = sc.word();
+      const std::int32_t slot =
+          finder.find ? finder.find(finder.context, name) : blackboard.find(name);
+      if (slot < 0) throw SpecError(fmt::format("{}: no slot named '{}'", where(), name));
+      return slot;
+    };
     switch (found->operand) {
       case Operand::None:
         break;
@@ -546,19 +579,20 @@ Expression detail::assembleExpression(std::string_view text, const BlackboardSpe
         e.strings.push_back(sc.quoted());
         break;
       case Operand::Slot: {
-        const std::string_view name = sc.word();
-        const std::int32_t slot =
-            finder.find ? finder.find(finder.context, name) : blackboard.find(name);
-        if (slot < 0) throw SpecError(fmt::format("{}: no slot named '{}'", where(), name));
+        const std::int32_t slot = slotOperand();
         in.arg = slot;
         if (found->op != Op::LenArray) {
           const SlotSpec& s = blackboard.slots[static_cast<std::size_t>(slot)];
           const auto t = scalarVT(s.type.base);
-          if (!t) throw SpecError(fmt::format("{}: slot '{}' is opaque", where(), name));
+          if (!t) throw SpecError(fmt::format("{}: slot '{}' is opaque", where(), s.name));
           in.op = typedOp(found->op, *t);
         }
         break;
       }
+      case Operand::SlotPair:
+        in.arg = slotOperand();
+        in.imm = slotOperand();
+        break;
       case Operand::Field: {
         const std::string_view name = sc.word();
         in.arg = -1;
@@ -609,6 +643,12 @@ std::string disassembleExpression(const Expression& expr, const BlackboardSpec& 
       case Operand::Slot:
         out += ' ';
         out += blackboard.slots.at(static_cast<std::size_t>(in.arg)).name;
+        break;
+      case Operand::SlotPair:
+        out += ' ';
+        out += blackboard.slots.at(static_cast<std::size_t>(in.arg)).name;
+        out += ' ';
+        out += blackboard.slots.at(static_cast<std::size_t>(in.imm)).name;
         break;
       case Operand::Field:
         out += ' ';

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -11,6 +12,11 @@ namespace canopy::runtime::detail {
 /// verifyExpression, also returning the cell width each Pop removes (by instruction index).
 int verifyExpression(const Expression& expr, const BlackboardSpec& blackboard, ExpressionUse use,
                      std::vector<std::int32_t>* pop_widths);
+
+/// Why a CopyArray instruction does not fit `blackboard` (a slot missing, not an array, the two
+/// of different types), or empty. The verifier and the tree's linker both ask: a verdict cached
+/// by shape (opcode and `arg`) does not see the source slot, which CopyArray keeps in `imm`.
+std::string copyArrayProblem(const Instr& in, const BlackboardSpec& blackboard);
 
 /// Resolves a slot name to its index, or -1; `context` is the caller's.
 struct SlotFinder {

@@ -430,6 +430,18 @@ void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node,
         break;
       case Op::Field:
         break;
+      case Op::CopyArray:
+        // Checked here too: a verdict cached by shape or sealed does not cover the source
+        // slot in `imm` (expression_detail.h).
+        if (std::string problem = detail::copyArrayProblem(in, spec.blackboard); !problem.empty()) {
+          throw LoadError(
+              fmt::format("node '{}': expression instruction {} (copy): {}", ns.name, pc, problem));
+        }
+        in.reserved0 = static_cast<std::uint8_t>(
+            spec.blackboard.slots[static_cast<std::size_t>(in.arg)].type.base);
+        in.arg = static_cast<std::int32_t>(blackboard_->offset(in.arg));
+        in.imm = static_cast<std::int64_t>(blackboard_->offset(static_cast<std::int32_t>(in.imm)));
+        break;
       default:
         if (in.op >= Op::LoadBool && in.op <= Op::LenArray) {
           // Slot operands become arena offsets; the slot's base type rides along so int ops
@@ -1293,6 +1305,33 @@ void storeAt(std::byte* p, const T& v) {
   std::memcpy(p, &v, sizeof v);
 }
 
+template <class V>
+void assignArray(std::byte* to, const std::byte* from) {
+  // Copy assignment keeps the destination's buffer when it is large enough.
+  *std::launder(reinterpret_cast<std::vector<V>*>(to)) =
+      *std::launder(reinterpret_cast<const std::vector<V>*>(from));
+}
+
+/// Whole-array copy between two slots holding arrays of `element`.
+void copyArray(BaseType element, std::byte* to, const std::byte* from) {
+  switch (element) {
+    case BaseType::Bool:
+      return assignArray<bool>(to, from);
+    case BaseType::Int:
+      return assignArray<std::int64_t>(to, from);
+    case BaseType::Float:
+      return assignArray<double>(to, from);
+    case BaseType::String:
+      return assignArray<std::string>(to, from);
+    case BaseType::Duration:
+      return assignArray<Duration>(to, from);
+    case BaseType::Pose2D:
+      return assignArray<Pose2D>(to, from);
+    case BaseType::Opaque:
+      return;
+  }
+}
+
 }  // namespace
 
 Tree::EvalError Tree::evaluate(const Node& n) {
@@ -1686,6 +1725,9 @@ Tree::EvalError Tree::evaluate(const Node& n) {
         break;
       case Op::Pop:
         sp -= in.arg;
+        break;
+      case Op::CopyArray:
+        copyArray(static_cast<BaseType>(in.reserved0), base + in.arg, base + in.imm);
         break;
     }
   }

@@ -28,7 +28,12 @@ struct ExpressionFixture : EngineFixture {
         .slot("out_i", std::int64_t{0})
         .slot("out_f", 0.0)
         .slot("out_p", Pose2D{})
-        .slot("out_s", std::string());
+        .slot("out_s", std::string())
+        .slot("copy_p", Value(std::vector<Pose2D>{}))
+        .slot("copy_f", Value(std::vector<double>{9.0, 9.0, 9.0, 9.0}))
+        .slot("copy_w", Value(std::vector<Duration>{}))
+        .slot("copy_b", Value(std::vector<bool>{}))
+        .slot("copy_s", Value(std::vector<std::string>{}));
   }
   S condition(std::string_view code) {
     TreeBuilder b = builder;
@@ -143,12 +148,80 @@ TEST(Expression, TheVerifierRejectsIllTypedCode) {
   EXPECT_THROW(assembleExpression("frobnicate", bb), SpecError);
 }
 
+TEST(Expression, CopyCopiesAWholeArrayThatLaterWritesToTheSourceLeaveAlone) {
+  ExpressionFixture f;
+  auto t = f.script(
+      "copy copy_p goals; copy copy_f speeds; copy copy_w waits; copy copy_b flags; "
+      "copy copy_s names; "
+      "push.i 0; load p; store.index goals; push.i 1; push.f 7.0; store.index speeds; "
+      "push.i 0; push.i 99; store.index waits; push.i 1; push.b false; store.index flags; "
+      "push.i 0; push.s \"z\"; store.index names");
+  ASSERT_EQ(f.last, S::Success);
+  Blackboard& bb = t->blackboard();
+  EXPECT_EQ(bb.get<std::vector<Pose2D>>("copy_p"), (std::vector<Pose2D>{{1, 0, 0}, {4, 5, 6}}));
+  EXPECT_EQ(bb.get<std::vector<Pose2D>>("goals")[0], (Pose2D{1, 2, 0.5}));
+  // The destination was longer: it takes the source's length, not just its first elements.
+  EXPECT_EQ(bb.get<std::vector<double>>("copy_f"), (std::vector<double>{0.5, 1.5}));
+  EXPECT_EQ(bb.get<std::vector<double>>("speeds")[1], 7.0);
+  EXPECT_EQ(bb.get<std::vector<Duration>>("copy_w"),
+            (std::vector<Duration>{Duration{10}, Duration{20}}));
+  EXPECT_EQ(bb.get<std::vector<bool>>("copy_b"), (std::vector<bool>{false, true}));
+  EXPECT_EQ(bb.get<std::vector<std::string>>("copy_s"), (std::vector<std::string>{"a", "b"}));
+  // A copy onto itself changes nothing; the copy reads as an array in later instructions.
+  EXPECT_EQ(f.condition("copy goals goals; copy copy_p goals; len copy_p; push.i 2; eq.i"),
+            S::Success);
+  EXPECT_TRUE(f.diagnostics.empty());
+}
+
+TEST(Expression, CopyOnlyJoinsTwoArraySlotsOfOneType) {
+  ExpressionFixture f;
+  const BlackboardSpec& bb = f.builder.blackboard();
+  auto rejects = [&](const Expression& e, std::string_view why) {
+    try {
+      verifyExpression(e, bb, ExpressionUse::Script);
+      ADD_FAILURE() << disassembleExpression(e, bb) << " was accepted";
+    } catch (const SpecError& error) {
+      EXPECT_NE(std::string(error.what()).find(why), std::string::npos) << error.what();
+    }
+  };
+  rejects(assembleExpression("copy copy_f x", bb), "slot 'x' is not an array");
+  rejects(assembleExpression("copy i speeds", bb), "slot 'i' is not an array");
+  rejects(assembleExpression("copy copy_f goals", bb), "slot 'copy_f' holds float[]");
+  rejects(assembleExpression("copy waits speeds", bb), "holds duration[]");
+  Expression missing = assembleExpression("copy copy_f speeds", bb);
+  missing.code[0].imm = 1000;
+  rejects(missing, "slot 1000 does not exist");
+  missing.code[0].imm = -1;
+  rejects(missing, "slot -1 does not exist");
+  missing = assembleExpression("copy copy_f speeds", bb);
+  missing.code[0].arg = 1000;
+  rejects(missing, "slot 1000 does not exist");
+  EXPECT_EQ(
+      verifyExpression(assembleExpression("copy copy_f speeds", bb), bb, ExpressionUse::Script), 0);
+  EXPECT_THROW(assembleExpression("copy copy_f", bb), SpecError);
+  EXPECT_THROW(assembleExpression("copy copy_f nope", bb), SpecError);
+}
+
+TEST(Expression, ATreeRefusesACopyFromAScalarEvenWhenASameShapedCopyWasVerified) {
+  // Checking a spec caches verdicts by opcode and `arg`, which do not hold the source slot.
+  ExpressionFixture f;
+  TreeBuilder b = f.builder;
+  b.sequence("root").script("ok", "copy copy_f speeds").script("bad", "copy copy_f x").end();
+  try {
+    f.make(b);
+    ADD_FAILURE() << "a copy from a scalar slot was loaded";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("slot 'x' is not an array"), std::string::npos)
+        << e.what();
+  }
+}
+
 TEST(Expression, DisassemblyReadsBackToTheSameCode) {
   ExpressionFixture f;
   const BlackboardSpec& bb = f.builder.blackboard();
   const std::string text =
       "load x; push.f 0.1; lt.f; and.jump +4; load name; push.s \"a \\\"q\\\"\"; ne.s; "
-      "push.i -3; pop; push.b false; or.jump +2; not";
+      "push.i -3; pop; push.b false; or.jump +2; not; copy copy_p goals; copy names names";
   const Expression e = assembleExpression(text, bb);
   EXPECT_EQ(disassembleExpression(e, bb), text);
   EXPECT_EQ(assembleExpression(disassembleExpression(e, bb), bb), e);

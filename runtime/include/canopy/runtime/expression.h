@@ -26,6 +26,8 @@
 ///                                            string; durations behave as int nanoseconds)
 ///   index ARRAY         store.index ARRAY   (stack: index [, value]; typed by the element type)
 ///   len ARRAY           len.s
+///   copy DEST SOURCE    (DEST = SOURCE, whole arrays of one element type; the stack is
+///                        untouched; no allocation when DEST's capacity suffices)
 ///   field x|y|yaw       pose (3 floats -> Pose2D)    itof    ftoi (truncates)
 ///   add.i sub.i mul.i div.i mod.i neg.i abs.i min.i max.i   (and the same with .f)
 ///   eq.i ne.i lt.i le.i gt.i ge.i   eq.f ... ge.f   eq.b ne.b   eq.s ne.s   not
@@ -115,11 +117,13 @@ enum class Op : std::uint8_t {
   AndJump,
   OrJump,
   Pop,
+  CopyArray,
 };
 
-/// One instruction, 16 bytes. `arg` is a slot index (load/store/index/len), a string-table
-/// index (PushString), a field number 0..2 (Field) or a forward jump distance (jumps).
-/// `imm` holds PushBool/PushInt's value or PushFloat's bits (std::bit_cast<double>).
+/// One instruction, 16 bytes. `arg` is a slot index (load/store/index/len, CopyArray's
+/// destination), a string-table index (PushString), a field number 0..2 (Field) or a forward
+/// jump distance (jumps). `imm` holds PushBool/PushInt's value, PushFloat's bits
+/// (std::bit_cast<double>) or CopyArray's source slot.
 struct Instr {
   Op op;
   std::uint8_t reserved0 = 0;
