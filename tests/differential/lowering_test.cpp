@@ -110,5 +110,68 @@ tree main() {
   EXPECT_EQ(r.variables.at("v0"), 3);
 }
 
+// An array `in` argument is the array's value at the call: copied when the call starts, on the
+// caller's host by `enter` as in the command of a split call. The same body runs on the planner
+// (`local`) and on r1 (`split`); both must see the copy.
+class ArrayInputs : public Lowering, public ::testing::WithParamInterface<bool> {
+ protected:
+  std::string program(const std::string& tree, const std::string& main) const {
+    const bool split = GetParam();
+    std::string text = std::string(kOneRobot) + R"(const seven: int[] = [7, 8, 9];
+var arr: int[] = [1, 2];
+)" + tree;
+    // `T(` becomes `r1.T(` and the template a robot tree when split.
+    const std::string header = "tree T(";
+    const std::size_t open = text.find(header);
+    const std::size_t body = text.find('{', open);
+    if (split) text.insert(body, "on robot ");
+    std::string call = main;
+    for (std::size_t at = call.find(" T("); split && at != std::string::npos;
+         at = call.find(" T(", at + 4)) {
+      call.insert(at + 1, "r1.");
+    }
+    return text + call;
+  }
+};
+
+TEST_P(ArrayInputs, ACalleeWritingTheArrayThroughAnOutputStillReadsItsInputAsItWasAtTheCall) {
+  const RunResult r = run(program(R"(tree T(a: int[], out b: int[]) {
+  b = seven;
+  check a[0] == 1 && len(a) == 2;
+}
+)",
+                                  R"(tree main() {
+  T(a = arr, b -> arr);
+  check arr[2] == 9;
+}
+)"));
+  EXPECT_EQ(r.root, rt::NodeStatus::Success) << "`a` must be the copy made when T started";
+}
+
+TEST_P(ArrayInputs, AParallelBranchWritingTheCallersArrayIsNotSeenByARunningCall) {
+  const RunResult r = run(program(R"(tree T(a: int[]) {
+  ScriptedAction(script = "RRRS");
+  check a[0] == 1;
+}
+)",
+                                  R"(tree main() {
+  parallel all {
+    T(a = arr);
+    sequence {
+      ScriptedAction(script = "RS");
+      arr = seven;
+    }
+  }
+  check arr[0] == 7;
+}
+)"));
+  EXPECT_EQ(r.root, rt::NodeStatus::Success) << "`a` must not follow the caller's later write";
+}
+
+INSTANTIATE_TEST_SUITE_P(LocalAndSplit, ArrayInputs, ::testing::Bool(),
+                         [](const ::testing::TestParamInfo<bool>& p) {
+                           return p.param ? "split" : "local";
+                         });
+
 }  // namespace
 }  // namespace canopy::differential

@@ -536,8 +536,25 @@ void ExpressionLowering::emitStore(std::int32_t slot, SourceRange at, Expression
 
 void ExpressionLowering::appendStore(Expression& script, std::int32_t slot, const Type& type,
                                      const ast::Expr& value, uint32_t instance) {
+  if (type.isArray()) return appendCopy(script, slot, value, instance);
   emitAs(value, type, instance, script);
   emitStore(slot, value.range, script, false);
+}
+
+void ExpressionLowering::appendCopy(Expression& script, std::int32_t slot, const ast::Expr& value,
+                                    uint32_t instance) {
+  if (value.kind != ast::ExprKind::Name) {
+    unsupported(value.range,
+                fmt::format("the array value `{}` (copy an array variable or constant)",
+                            split::exprText(value)));
+  }
+  const std::int32_t from = names_.slotOf(value.as<ast::NameExpr>(), instance);
+  const runtime::ValueType to = blackboard_.slots.at(static_cast<std::size_t>(slot)).type;
+  if (blackboard_.slots.at(static_cast<std::size_t>(from)).type != to) {
+    unsupported(value.range, fmt::format("copying `{}` into an array of another element type",
+                                         split::exprText(value)));
+  }
+  push(script, Op::CopyArray, slot, from);
 }
 
 Expression ExpressionLowering::condition(const ast::Expr& e, uint32_t instance) {

@@ -537,15 +537,16 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
       continue;
     }
     // An output parameter is the caller's variable. An input is its value at the call
-    // (docs/language.md), so a scalar input bound to a variable is copied on entry: the body
-    // does not see its own writes to that variable through the input, as it cannot when the
-    // call is split and the input travels in the command. An array input is shared.
+    // (docs/language.md), so an input bound to a variable is copied on entry (an array
+    // whole): the body does not see writes to that variable through the input, as it cannot
+    // when the call is split and the input travels in the command. An opaque input is
+    // shared: it never travels, and the machine cannot copy it.
     const std::int32_t direct = directSlot(*a.value, a.type, n.instance);
-    if (direct >= 0 && (a.output || !scalar(a.type))) {
+    if (direct >= 0 && (a.output || a.type.kind == TypeKind::Opaque)) {
       paramSlots_[key] = direct;
       continue;
     }
-    if (a.output || !scalar(a.type)) {
+    if (a.output || (!scalar(a.type) && direct < 0)) {
       unsupported(a.value->range, fmt::format("parameter `{}` bound to `{}` (bind it to a "
                                               "variable of its type)",
                                               a.port, split::exprText(*a.value)));

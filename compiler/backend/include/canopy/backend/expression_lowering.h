@@ -58,7 +58,8 @@ class ExpressionLowering {
   /// A Script: `target = value` for an assignable target (a variable or `array[i]`).
   runtime::Expression assignment(const ast::Expr& target, const ast::Expr& value,
                                  uint32_t instance);
-  /// Appends to `script` the code storing `value`, converted to `type`, into `slot`.
+  /// Appends to `script` the code storing `value`, converted to `type`, into `slot`. An array
+  /// is copied whole (`copy`) from the slot of the array variable or constant `value` names.
   void appendStore(runtime::Expression& script, std::int32_t slot, const Type& type,
                    const ast::Expr& value, uint32_t instance);
 
@@ -70,6 +71,8 @@ class ExpressionLowering {
   Cell emitBinary(const ast::BinaryExpr& b, uint32_t instance, runtime::Expression& out);
   Cell emitCall(const ast::CallExpr& c, uint32_t instance, runtime::Expression& out);
   void emitStore(std::int32_t slot, SourceRange at, runtime::Expression& out, bool indexed);
+  void appendCopy(runtime::Expression& script, std::int32_t slot, const ast::Expr& value,
+                  uint32_t instance);
   std::int32_t arraySlot(const ast::Expr& e, uint32_t instance);
 
   const runtime::BlackboardSpec& blackboard_;
