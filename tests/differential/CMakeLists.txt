@@ -18,8 +18,20 @@ add_test(NAME differential.remote_skipped
           --shared-robots --unwritten-outputs --aliased-arguments --compare-variables)
 set_tests_properties(differential.remote_skipped PROPERTIES LABELS differential TIMEOUT 120)
 
+# Array values (templates with `xs: int[], out ys: int[]`, planner arrays, whole-array checks
+# and assignments) with every other shape.
+add_test(NAME differential.array_arguments
+  COMMAND canopy_differential --first 1 --count 1000 --array-arguments
+          --shared-robots --unwritten-outputs --aliased-arguments --compare-variables)
+set_tests_properties(differential.array_arguments PROPERTIES LABELS differential TIMEOUT 120)
+
 # Regressions: each of these once changed a program's meaning or stopped it compiling
 # (README.md, "Fixed").
+# Unsplit, an array `in` argument shared the variable its `out` argument wrote (seed 664).
+add_test(NAME differential.regression.array-aliased-arguments
+  COMMAND canopy_differential --seed 664 --array-arguments --aliased-arguments)
+set_tests_properties(differential.regression.array-aliased-arguments PROPERTIES
+  LABELS differential)
 add_test(NAME differential.regression.aliased-arguments
   COMMAND canopy_differential --seed 121 --aliased-arguments)
 set_tests_properties(differential.regression.aliased-arguments PROPERTIES LABELS differential)

@@ -339,12 +339,18 @@ RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
     const rt::BlackboardSpec& bb = trees[0].blackboard;
     for (std::size_t s = 0; s < bb.slots.size(); ++s) {
       const std::string& name = bb.slots[s].name;
-      if (name.size() < 2 || name[0] != 'v' ||
+      if (name.size() < 2 || (name[0] != 'v' && name[0] != 'w') ||
           name.find_first_not_of("0123456789", 1) != std::string::npos) {
         continue;
       }
       const rt::Value v = hosts[0]->blackboard().value(static_cast<std::int32_t>(s));
       if (const auto* i = v.get<std::int64_t>()) result.variables[name] = *i;
+      if (const auto* a = v.get<std::vector<std::int64_t>>()) {
+        result.variables["len(" + name + ")"] = static_cast<std::int64_t>(a->size());
+        for (std::size_t k = 0; k < a->size(); ++k) {
+          result.variables[fmt::format("{}[{}]", name, k)] = (*a)[k];
+        }
+      }
     }
   };
   for (;;) {

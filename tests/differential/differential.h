@@ -69,7 +69,8 @@ struct RunResult {
   std::int64_t end_ns = 0;
   std::vector<std::string> diagnostics;
   bool finished = false;
-  /// The planner variables `v<k>` of the program at the end, as ints.
+  /// The planner variables `v<k>` of the program at the end, as ints; an int array `w<k>` as
+  /// `len(w<k>)` and `w<k>[i]`.
   std::map<std::string, std::int64_t> variables;
 };
 

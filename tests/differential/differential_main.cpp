@@ -8,7 +8,7 @@
 //   --compare-variables                            also compare the planner variables' final
 //                                                  values (not part of split equivalence)
 //   --shared-robots --unwritten-outputs --remote-skipped --aliased-arguments
-//                                                  let the generator produce the shapes the
+//   --array-arguments                              let the generator produce the shapes the
 //                                                  split gets wrong (see the README)
 
 #include <fmt/format.h>
@@ -63,10 +63,12 @@ int main(int argc, char** argv) {
       options.remote_skipped = true;
     } else if (arg == "--aliased-arguments") {
       options.aliased_arguments = true;
+    } else if (arg == "--array-arguments") {
+      options.array_arguments = true;
     } else {
       std::cerr << "usage: canopy_differential [--seed N | --first N --count C] [--verbose] "
                    "[--print] [--shared-robots] [--unwritten-outputs] [--remote-skipped] "
-                   "[--aliased-arguments] [--compare-variables]\n";
+                   "[--aliased-arguments] [--array-arguments] [--compare-variables]\n";
       return 2;
     }
   }

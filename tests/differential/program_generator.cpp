@@ -38,6 +38,10 @@ struct Context {
   bool no_skip = false;
 };
 
+/// The array constants `c<k>` of programs with array values; every array is one of them, so
+/// none is empty and `x[0]` is always in range.
+const std::vector<std::string> kArrayConstants = {"[0]", "[1, 2]", "[3, 4, 0]"};
+
 bool timingSensitive(const std::string& kind) {
   static const std::set<std::string> kinds = {
       "reactive sequence", "reactive fallback", "parallel", "pipeline", "while", "timeout"};
@@ -78,6 +82,10 @@ class Generator {
         seq.label = newLabel("sequence");
         seq.head = "sequence";
         seq.children.push_back(leaf(fmt::format("b = a + {}", pick(0, 3)), "assign"));
+        if (options_.array_arguments) {
+          seq.children.push_back(
+              leaf(fmt::format("ys = {}", chance(0.3) ? "xs" : arrayConstant()), "assign"));
+        }
         seq.children.push_back(std::move(body));
         body = std::move(seq);
       }
@@ -97,8 +105,18 @@ class Generator {
       for (std::size_t v = 0; v < varInit_.size(); ++v) {
         text += fmt::format("var v{}: int = {};\n", v, varInit_[v]);
       }
+      if (options_.array_arguments) {
+        for (std::size_t k = 0; k < kArrayConstants.size(); ++k) {
+          text += fmt::format("const c{}: int[] = {};\n", k, kArrayConstants[k]);
+        }
+      }
+      for (std::size_t w = 0; w < arrayInit_.size(); ++w) {
+        text += fmt::format("var w{}: int[] = {};\n", w, kArrayConstants[arrayInit_[w]]);
+      }
+      const char* arrays = options_.array_arguments ? ", xs: int[], out ys: int[]" : "";
       for (std::size_t k = 0; k < templates_.size(); ++k) {
-        text += fmt::format("tree T{}(a: int, out b: int){} {{\n", k + 1, split ? " on robot" : "");
+        text += fmt::format("tree T{}(a: int, out b: int{}){} {{\n", k + 1, arrays,
+                            split ? " on robot" : "");
         print(templates_[k], 1, split, text);
         text += "}\n";
       }
@@ -127,7 +145,22 @@ class Generator {
   }
   int newGroup() {
     groups_.emplace_back();
+    arrayGroups_.emplace_back();
     return static_cast<int>(groups_.size()) - 1;
+  }
+  std::string arrayConstant() {
+    return fmt::format("c{}", pick(0, static_cast<int>(kArrayConstants.size()) - 1));
+  }
+  std::string freshArrayVar(const Context& c) {
+    arrayGroups_[static_cast<std::size_t>(c.vars)].push_back(static_cast<int>(arrayInit_.size()));
+    arrayInit_.push_back(pick(0, static_cast<int>(kArrayConstants.size()) - 1));
+    return fmt::format("w{}", arrayInit_.size() - 1);
+  }
+  /// A planner array variable of the branch's group (sometimes a new one).
+  std::string arrayVar(const Context& c) {
+    const std::vector<int>& g = arrayGroups_[static_cast<std::size_t>(c.vars)];
+    if (g.empty() || chance(0.3)) return freshArrayVar(c);
+    return fmt::format("w{}", among(g));
   }
   std::string freshVar(const Context& c) {
     groups_[static_cast<std::size_t>(c.vars)].push_back(static_cast<int>(varInit_.size()));
@@ -226,9 +259,24 @@ class Generator {
       b = var(c);
       if (b == in && !options_.aliased_arguments) b = freshVar(c);
     }
+    std::string arrays;
+    if (options_.array_arguments) {
+      std::string xs, ys;
+      if (c.mode == Mode::Template) {
+        xs = chance(0.2) ? arrayConstant() : "xs";
+        if (xs == "xs" && options_.aliased_arguments && chance(0.5)) xs = "ys";
+        ys = "ys";
+      } else {
+        xs = chance(0.2) ? arrayConstant() : arrayVar(c);
+        const bool alias = options_.aliased_arguments && xs[0] == 'w' && chance(0.5);
+        ys = alias ? xs : arrayVar(c);
+        if (ys == xs && !options_.aliased_arguments) ys = freshArrayVar(c);
+      }
+      arrays = fmt::format(", xs = {}, ys -> {}", xs, ys);
+    }
     g.shape = G::Shape::Call;
     g.label = newLabel(robot.empty() ? fmt::format("T{}", k) : fmt::format("{}.T{}", robot, k));
-    g.head = fmt::format("T{}(a = {}, b -> {})", k, a, b);
+    g.head = fmt::format("T{}(a = {}, b -> {}{})", k, a, b, arrays);
     g.robot = robot;
     return g;
   }
@@ -248,6 +296,10 @@ class Generator {
       if (choice == 3 && c.mode == Mode::Planner && options_.time_nodes) {
         return leaf(fmt::format("Wait({}ms)", pick(0, 3) * 40), "Wait");
       }
+      if ((choice == 4 || choice == 5) && options_.array_arguments &&
+          chance(c.mode == Mode::Template ? 0.8 : 0.4)) {
+        return arrayLeaf(c, choice == 4);
+      }
       if (choice == 4) {
         const std::string v = c.mode == Mode::Template ? (chance(0.5) ? "a" : "b") : var(c);
         const char* ops[] = {">", "<", "==", "!="};
@@ -262,6 +314,20 @@ class Generator {
     std::string kind;
     std::string head = scripted(kind, maySkip(c, robot));
     return leaf(std::move(head), kind, robot);
+  }
+
+  /// A check of an array's first element or length, or a whole-array assignment.
+  G arrayLeaf(const Context& c, bool check) {
+    const bool in_template = c.mode == Mode::Template;
+    if (check) {
+      const std::string v = in_template ? (chance(0.7) ? "xs" : "ys") : arrayVar(c);
+      const char* ops[] = {">", "<", "==", "!="};
+      const std::string operand = chance(0.5) ? v + "[0]" : "len(" + v + ")";
+      return leaf(fmt::format("check {} {} {}", operand, ops[pick(0, 3)], pick(0, 4)), "check");
+    }
+    const std::string to = in_template ? "ys" : arrayVar(c);
+    std::string from = chance(0.5) ? arrayConstant() : in_template ? "xs" : arrayVar(c);
+    return leaf(fmt::format("{} = {}", to, from), "assign");
   }
 
   std::string condition(const Context& c, std::string& robot) {
@@ -441,6 +507,8 @@ class Generator {
   bool templateMaySkip_ = false;        ///< the template being generated may return SKIPPED
   std::vector<std::vector<int>> groups_;
   std::vector<int> varInit_;
+  std::vector<std::vector<int>> arrayGroups_;  ///< per group: its array variables
+  std::vector<int> arrayInit_;                 ///< per array variable: its constant's index
 };
 
 }  // namespace

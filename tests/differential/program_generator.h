@@ -4,10 +4,11 @@
 ///
 /// A generated program has a fleet of a planner and 1-3 robots (each of its own robot type, so
 /// each has its own tick period), planner variables, robot tree templates `T<k>(a: int, out b:
-/// int) on robot`, and a `main` built from every composite, decorator and leaf of the language,
-/// with scripted leaves (runtime/testing) whose outcomes and running times are their scripts.
-/// Every node carries a doc comment `/// n<k>`, its label: the backend copies it into the
-/// lowered trees, so the checker can tell which node of which tree is which program node.
+/// int) on robot` (with `array_arguments`, also `xs: int[], out ys: int[]`), and a `main` built
+/// from every composite, decorator and leaf of the language, with scripted leaves (runtime/testing)
+/// whose outcomes and running times are their scripts. Every node carries a doc comment `/// n<k>`,
+/// its label: the backend copies it into the lowered trees, so the checker can tell which node of
+/// which tree is which program node.
 ///
 /// It is printed twice: `split_source` places nodes on robots (`r1.T2(...)`, `r2.ScriptedAction
 /// (...)`, templates `on robot`), `unsplit_source` is the same program with every node on the
@@ -51,6 +52,11 @@ struct GeneratorOptions {
   /// default: unsplit, the input aliases the variable and sees the output's writes; split, the
   /// input is the value sent with the goal.
   bool aliased_arguments = false;
+  /// Array values: templates take `xs: int[], out ys: int[]` too, the planner has array
+  /// variables `w<k>` beside the constants `c0..c2`, and leaves check and assign them whole.
+  /// With `aliased_arguments`, a call may bind `xs` and `ys` to one array variable: `xs` is
+  /// the array at the call, copied both unsplit (`enter`) and split (the command).
+  bool array_arguments = false;
   /// `timeout`, `delay`, `throttle` and `Wait` on the planner. Off for runs whose hosts also
   /// tick on wake-ups (agents): a tick-counted leaf then races a deadline.
   bool time_nodes = true;
