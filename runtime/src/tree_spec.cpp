@@ -192,13 +192,19 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::int64_t children,
   }
 }
 
-/// What the verifier's verdict depends on: the use, the opcodes and operands (not the
-/// immediates) and the number of string constants.
+/// What the verifier's verdict depends on: the use, the opcodes and operands and the number of
+/// string constants; not the immediates, which are constants, except where an instruction keeps
+/// a slot there (CopyArray's source).
+std::int64_t shapeOperand(const Instr& in) {
+  return in.op == Op::CopyArray ? in.imm : 0;
+}
+
 std::uint64_t shapeKey(const Expression& e, bool condition) {
   std::uint64_t h = (e.strings.size() << 1) | (condition ? 1 : 0);
   for (const Instr& in : e.code) {
     h = (h ^ (static_cast<std::uint64_t>(in.op) |
-              (static_cast<std::uint64_t>(static_cast<std::uint32_t>(in.arg)) << 8))) *
+              (static_cast<std::uint64_t>(static_cast<std::uint32_t>(in.arg)) << 8) |
+              (static_cast<std::uint64_t>(shapeOperand(in)) << 40))) *
         0x9E3779B97F4A7C15ull;
   }
   return h ^ (h >> 29);
@@ -207,7 +213,10 @@ std::uint64_t shapeKey(const Expression& e, bool condition) {
 bool sameShape(const Expression& a, const Expression& b) {
   if (a.code.size() != b.code.size() || a.strings.size() != b.strings.size()) return false;
   for (std::size_t i = 0; i < a.code.size(); ++i) {
-    if (a.code[i].op != b.code[i].op || a.code[i].arg != b.code[i].arg) return false;
+    if (a.code[i].op != b.code[i].op || a.code[i].arg != b.code[i].arg ||
+        shapeOperand(a.code[i]) != shapeOperand(b.code[i])) {
+      return false;
+    }
   }
   return true;
 }

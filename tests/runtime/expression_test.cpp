@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "canopy/runtime/tree_format.h"
 #include "test_support.h"
 
 namespace canopy::runtime {
@@ -203,7 +204,8 @@ TEST(Expression, CopyOnlyJoinsTwoArraySlotsOfOneType) {
 }
 
 TEST(Expression, ATreeRefusesACopyFromAScalarEvenWhenASameShapedCopyWasVerified) {
-  // Checking a spec caches verdicts by opcode and `arg`, which do not hold the source slot.
+  // Checking a spec verifies each expression shape once; CopyArray's source slot (in `imm`) is
+  // part of the shape, so the second copy is verified on its own and refused.
   ExpressionFixture f;
   TreeBuilder b = f.builder;
   b.sequence("root").script("ok", "copy copy_f speeds").script("bad", "copy copy_f x").end();
@@ -211,9 +213,16 @@ TEST(Expression, ATreeRefusesACopyFromAScalarEvenWhenASameShapedCopyWasVerified)
     f.make(b);
     ADD_FAILURE() << "a copy from a scalar slot was loaded";
   } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("node 2 'bad'"), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("slot 'x' is not an array"), std::string::npos)
         << e.what();
   }
+  // The same through the tree format, which seals what it accepts.
+  const std::string text =
+      writeTree(TreeBuilder(f.builder).sequence("root").script("ok", "copy copy_f speeds").build());
+  std::string bad = text;
+  bad += "  Script bad {copy copy_f x}\n";
+  EXPECT_THROW(readTree(bad), SpecError);
 }
 
 TEST(Expression, DisassemblyReadsBackToTheSameCode) {
