@@ -168,6 +168,25 @@ TEST_P(ArrayInputs, AParallelBranchWritingTheCallersArrayIsNotSeenByARunningCall
   EXPECT_EQ(r.root, rt::NodeStatus::Success) << "`a` must not follow the caller's later write";
 }
 
+TEST_P(ArrayInputs, AnArrayLocalStartsFromItsInitialValueOnEveryEntry) {
+  const RunResult r = run(program(R"(const one: int[] = [5];
+tree T() {
+  var xs: int[] = [1, 2];
+  var ys: int[] = seven;
+  check len(xs) == 2 && xs[0] == 1 && len(ys) == 3;
+  xs = seven;
+  ys = one;
+}
+)",
+                                  R"(tree main() {
+  repeat(2) {
+    T();
+  }
+}
+)"));
+  EXPECT_EQ(r.root, rt::NodeStatus::Success) << "the second run must not see the first's writes";
+}
+
 INSTANTIATE_TEST_SUITE_P(LocalAndSplit, ArrayInputs, ::testing::Bool(),
                          [](const ::testing::TestParamInfo<bool>& p) {
                            return p.param ? "split" : "local";

@@ -554,7 +554,11 @@ void ExpressionLowering::appendCopy(Expression& script, std::int32_t slot, const
     unsupported(value.range, fmt::format("copying `{}` into an array of another element type",
                                          split::exprText(value)));
   }
-  push(script, Op::CopyArray, slot, from);
+  appendSlotCopy(script, slot, from);
+}
+
+void ExpressionLowering::appendSlotCopy(Expression& script, std::int32_t to, std::int32_t from) {
+  push(script, Op::CopyArray, to, from);
 }
 
 Expression ExpressionLowering::condition(const ast::Expr& e, uint32_t instance) {

@@ -560,16 +560,24 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
     const Type& type = l->symbol->type;
     std::optional<runtime::Value> init =
         l->var.init ? expressions_.fold(*l->var.init, body) : std::nullopt;
-    if (l->var.init && !init && !scalar(type)) {
-      unsupported(l->var.init->range, "a non-constant initialiser of an array variable");
+    if (l->var.init && !init && !scalar(type) &&
+        (type.kind == TypeKind::Opaque || l->var.init->kind != ast::ExprKind::Name)) {
+      unsupported(l->var.init->range,
+                  "an array initialised by an expression (name an array variable or constant)");
     }
-    const std::int32_t slot =
-        addSlot(label + "." + l->var.name.name, type, l->range, init ? *init : runtime::Value{});
+    const std::string name = label + "." + l->var.name.name;
+    const std::int32_t slot = addSlot(name, type, l->range, init ? *init : runtime::Value{});
     vars_[{body, l->symbol}] = slot;
-    if (l->var.init && scalar(type)) {
+    if (!l->var.init || type.kind == TypeKind::Opaque) continue;
+    // Every entry sets a local to its initial value, an array one too: copied from the
+    // variable or constant it names, or from a slot that holds its constant value.
+    if (scalar(type) || l->var.init->kind == ast::ExprKind::Name) {
       expressions_.appendStore(enter, slot, type, *l->var.init, body);
-      note(l->var.name.name + " = " + split::exprText(*l->var.init));
+    } else {
+      const std::int32_t initial = addSlot(name + ".init", type, l->range, *init);
+      ExpressionLowering::appendSlotCopy(enter, slot, initial);
     }
+    note(l->var.name.name + " = " + split::exprText(*l->var.init));
   }
   std::set<std::string> inner;
   if (enter.code.empty()) {

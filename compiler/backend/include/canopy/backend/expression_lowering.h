@@ -62,6 +62,8 @@ class ExpressionLowering {
   /// is copied whole (`copy`) from the slot of the array variable or constant `value` names.
   void appendStore(runtime::Expression& script, std::int32_t slot, const Type& type,
                    const ast::Expr& value, uint32_t instance);
+  /// Appends `copy to from`: array slot `from` copied whole into array slot `to`.
+  static void appendSlotCopy(runtime::Expression& script, std::int32_t to, std::int32_t from);
 
  private:
   enum class Cell : uint8_t { Bool, Int, Float, String, Pose };
