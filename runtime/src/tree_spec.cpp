@@ -13,6 +13,8 @@
 namespace canopy::runtime {
 
 const NodeDetails NodeSpec::kNoDetails{};
+// The size every loading pass streams through (see NodeSpec); 80 with libstdc++'s strings.
+static_assert(sizeof(NodeSpec) <= 80, "a field added to NodeSpec belongs in NodeDetails?");
 
 NodeDetails& NodeSpec::mutableDetails() {
   if (!details_) details_ = std::make_unique<NodeDetails>();

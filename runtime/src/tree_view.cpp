@@ -51,7 +51,7 @@ void TreeView::pollInstances() {
         return i.foreach_node == f && i.robot == robot;
       });
       if (it == instances_.end()) {
-        Instance fresh{f, robot, std::vector<NodeStatus>(live->size(), NodeStatus::Idle)};
+        Instance fresh{f, robot, {}};
         // Sorted by ForEach node, then robot: the order they are drawn in.
         it = instances_.insert(std::upper_bound(instances_.begin(), instances_.end(), fresh,
                                                 [](const Instance& a, const Instance& b) {
@@ -61,8 +61,10 @@ void TreeView::pollInstances() {
                                std::move(fresh));
       }
       it->live = true;
-      it->shown.resize(live->size(), NodeStatus::Idle);
-      for (std::uint32_t k = 0; k < live->size(); ++k) {
+      // An instance is its ForEach's template, node for node.
+      const std::uint32_t size = std::min(live->size(), subtree_end_[f] - f - 1);
+      it->shown.resize(size, NodeStatus::Idle);
+      for (std::uint32_t k = 0; k < size; ++k) {
         if (live->status(k) != it->shown[k]) instanceChanged(*it, k, live->status(k));
       }
     }

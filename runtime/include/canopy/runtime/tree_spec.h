@@ -58,7 +58,6 @@ struct NodeDetails {
   std::string doc;        ///< Free text from the source (a doc comment), may be empty.
   std::string user_type;  ///< UserNode: the registered node type name; ForEach: the robot type.
   std::vector<PortBinding> ports;  ///< UserNode: port bindings, any order.
-  bool empty() const { return doc.empty() && user_type.empty() && ports.empty(); }
   friend bool operator==(const NodeDetails&, const NodeDetails&) = default;
 };
 
