@@ -11,6 +11,9 @@ namespace canopy::runtime {
 namespace {
 constexpr std::size_t kAlign = 8;
 static_assert(alignof(std::any) <= kAlign && alignof(std::string) <= kAlign);
+// Plain new[] aligns to this already, and arena_'s delete[] must match the new[] (an aligned
+// new[] paired with a plain delete[] is undefined; the tree fuzzer's ASan found it).
+static_assert(kAlign <= __STDCPP_DEFAULT_NEW_ALIGNMENT__);
 
 std::size_t roundUp(std::size_t n) {
   return (n + kAlign - 1) / kAlign * kAlign;
@@ -27,7 +30,7 @@ Blackboard::Blackboard(const BlackboardSpec& spec) {
     offset += roundUp(size);
   }
   arena_size_ = offset;
-  arena_.reset(new (std::align_val_t{kAlign}) std::byte[offset == 0 ? kAlign : offset]);
+  arena_ = std::make_unique_for_overwrite<std::byte[]>(offset == 0 ? kAlign : offset);
   for (std::size_t i = 0; i < slots_.size(); ++i) {
     detail::visitType(slots_[i].type, [&]<class T>(std::type_identity<T>) {
       new (raw(static_cast<std::int32_t>(i))) T();

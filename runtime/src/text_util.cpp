@@ -188,6 +188,8 @@ bool Scanner::plainFloat(double& out) {
 double Scanner::floating() {
   const std::string_view token = word();
   const Value v = number(token, ValueType{BaseType::Float, false});
+  // `0ns` is a number too, of another type (the tree fuzzer's UBSan found this one).
+  if (!v.get<double>()) throw SpecError(fmt::format("'{}' is not a number", token));
   return *v.get<double>();
 }
 
@@ -214,7 +216,11 @@ Value Scanner::number(std::string_view token, std::optional<ValueType> expected)
     if (unit == "ms") scale = 1'000'000;
     if (unit == "s") scale = 1'000'000'000;
     if (unit == "min") scale = 60'000'000'000;
-    if (scale != 0) return Value(Duration{integer * scale});
+    std::int64_t ns = 0;
+    if (scale != 0 && __builtin_mul_overflow(integer, scale, &ns)) {
+      throw SpecError(fmt::format("'{}' is out of range", token));
+    }
+    if (scale != 0) return Value(Duration{ns});
   }
   double floating = 0;
   auto [fptr, fec] = std::from_chars(begin, end, floating);

@@ -600,7 +600,11 @@ void Tree::haltRunning(std::uint32_t i) {
   Node& n = nodes_[i];
   switch (n.kind) {
     case NodeKind::UserNode:
-      users_[static_cast<std::size_t>(n.a)]->onHalted();
+      try {
+        users_[static_cast<std::size_t>(n.a)]->onHalted();
+      } catch (const std::exception& e) {
+        reportOnce(i, fmt::format("the node threw while halted: {}", e.what()));
+      }
       break;
     case NodeKind::ActionClient: {
       ClientState& cs = *clients_[static_cast<std::size_t>(n.a)];
@@ -1150,7 +1154,15 @@ NodeStatus Tree::tickExpression(std::uint32_t i, Node& n, bool condition) {
 
 NodeStatus Tree::tickUser(std::uint32_t i, Node& n) {
   UserNode& u = *users_[static_cast<std::size_t>(n.a)];
-  const NodeStatus s = n.status == NodeStatus::Running ? u.onRunning() : u.onStart();
+  NodeStatus s = NodeStatus::Failure;
+  // A user node that throws fails, reported once, like one that returns IDLE: the agent keeps
+  // running (docs/semantics.md, "Runtime failures are FAILURE"). Free unless something throws.
+  try {
+    s = n.status == NodeStatus::Running ? u.onRunning() : u.onStart();
+  } catch (const std::exception& e) {
+    reportOnce(i, fmt::format("the node threw: {}; treated as FAILURE", e.what()));
+    return NodeStatus::Failure;
+  }
   if (s == NodeStatus::Idle) [[unlikely]] {
     reportOnce(i, "the node returned IDLE, which is not a tick result; treated as FAILURE");
     return NodeStatus::Failure;

@@ -152,6 +152,16 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::int64_t children,
                                   describeNode(spec, i), ch.name));
     }
   }
+  // Only the kinds that read them may carry a type and port bindings: what no one reads, a
+  // writer would not write back either.
+  if (!n.userType().empty() && n.kind != NodeKind::UserNode && n.kind != NodeKind::ForEach) {
+    throw SpecError(
+        fmt::format("{} takes no type (only user nodes and ForEach do)", describeNode(spec, i)));
+  }
+  if (!n.ports().empty() && n.kind != NodeKind::UserNode) {
+    throw SpecError(
+        fmt::format("{} takes no port bindings (only user nodes do)", describeNode(spec, i)));
+  }
   switch (n.kind) {
     case NodeKind::Parallel: {
       const std::int64_t success = resolveThreshold(n.count, children);

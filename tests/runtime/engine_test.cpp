@@ -392,6 +392,48 @@ TEST(Engine, AUserNodeReturningIdleFailsAndIsReportedOnce) {
   EXPECT_EQ(f.diagnostics[0].path, "root/bad");
 }
 
+/// Throws from every hook, like a user node with a bug.
+class Throws final : public StatefulActionNode {
+ public:
+  static PortList providedPorts() { return {}; }
+  explicit Throws(const NodeContext&) {}
+  NodeStatus onStart() override { return ++starts == 1 ? NodeStatus::Running : fail(); }
+  NodeStatus onRunning() override { return fail(); }
+  void onHalted() override { throw std::logic_error("halt hook broke"); }
+  int starts = 0;
+
+ private:
+  static NodeStatus fail() { throw std::runtime_error("sensor gone"); }
+};
+
+TEST(Engine, AUserNodeThatThrowsFailsAndIsReportedOnceAndTheTreeGoesOn) {
+  EngineFixture f;
+  f.registry.add<Throws>("Throws", Placement::Any);
+  TreeBuilder b;
+  b.fallback("root").user("bad", "Throws").alwaysSuccess("after").end();
+  auto tree = f.make(b);
+  EXPECT_EQ(tree->tickOnce(), S::Running);  // its first start succeeds
+  EXPECT_EQ(tree->tickOnce(), S::Success) << "onRunning threw: FAILURE, then the fallback";
+  EXPECT_EQ(statusOf(*tree, "root/bad"), S::Idle);
+  EXPECT_EQ(tree->tickOnce(), S::Success) << "onStart threw";
+  EXPECT_EQ(tree->tickOnce(), S::Success);
+  ASSERT_EQ(f.diagnostics.size(), 1u) << "reported once";
+  EXPECT_EQ(f.diagnostics[0].path, "root/bad");
+  EXPECT_NE(f.diagnostics[0].message.find("the node threw: sensor gone"), std::string::npos)
+      << f.diagnostics[0].message;
+  // Its halt hook throwing does not escape either.
+  TreeBuilder h;
+  h.sequence("root").user("bad", "Throws").end();
+  EngineFixture g;
+  g.registry.add<Throws>("Throws", Placement::Any);
+  auto halted = g.make(h);
+  EXPECT_EQ(halted->tickOnce(), S::Running);
+  EXPECT_NO_THROW(halted->halt());
+  EXPECT_EQ(statusOf(*halted, "root/bad"), S::Idle);
+  ASSERT_EQ(g.diagnostics.size(), 1u);
+  EXPECT_NE(g.diagnostics[0].message.find("halt hook broke"), std::string::npos);
+}
+
 TEST(Engine, UnknownUserNodeTypesFailToLoadNamingThePath) {
   EngineFixture f;
   TreeBuilder b;

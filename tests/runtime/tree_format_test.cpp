@@ -106,6 +106,17 @@ TEST(TreeFormat, ErrorsNameTheLineAndTheProblem) {
       "canopy-tree 1\nslot b bool\ntree\nSequence root\n  Condition c {load b; "
       "push.i 1}\n",
       5, "condition must leave one bool");
+  // Found by the tree fuzzer (tests/fuzz/tree_fuzzer.cpp): a duration where a pose wants a
+  // number, a duration past 64 bits of nanoseconds, and a type or ports on a kind that reads
+  // neither (the writer would drop them).
+  expectError("canopy-tree 1\nslot p pose = (0.0, 0.0, 0ns)\ntree\nAlwaysSuccess a\n", 2,
+              "'0ns' is not a number");
+  expectError("canopy-tree 1\nslot d duration = 9999999999999min\ntree\nAlwaysSuccess a\n", 2,
+              "out of range");
+  expectError("canopy-tree 1\ntree\nInverter root type=ScriptedAction\n  AlwaysSuccess a\n", 3,
+              "takes no type");
+  expectError("canopy-tree 1\ntree\nSequence root .script=\"S\"\n  AlwaysSuccess a\n", 3,
+              "takes no port bindings");
 }
 
 // Sibling names are checked in the same pass as the rest: one name set per depth, reused by
