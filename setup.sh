@@ -67,6 +67,8 @@ case "$mode" in
     "$build/cli/canopy" fmt --check examples/*/*.task stdlib/std/*.task
     echo "setup: fuzzing the front end for 60 s"
     tests/fuzz/run.sh 60
+    echo "setup: fuzzing the tree reader and engine for 60 s"
+    tests/fuzz/run.sh 60 tree
     ctest --test-dir "$build" --output-on-failure -j"$(nproc)"
     ;;
   *) usage ;;

@@ -1,5 +1,6 @@
-# The front-end fuzzer (CANOPY_FUZZ=ON, clang only; run it with run.sh) and,
-# in every build, a regression test over the inputs it once broke on.
+# The fuzzers (CANOPY_FUZZ=ON, clang only; run them with run.sh): the front end on .task
+# text, the runtime's tree reader and engine on .tree text; and, in every build, a regression
+# test over the inputs the front end once broke on.
 if(CANOPY_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
     message(FATAL_ERROR "CANOPY_FUZZ needs clang (libFuzzer): configure with CXX=clang++")
@@ -20,6 +21,12 @@ if(CANOPY_FUZZ)
   target_compile_options(frontend_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(frontend_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(frontend_fuzzer PRIVATE canopy::compiler canopy::warnings)
+
+  add_executable(tree_fuzzer tree_fuzzer.cpp)
+  target_compile_options(tree_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(tree_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(tree_fuzzer PRIVATE canopy::runtime canopy::runtime_testing
+                                            canopy::warnings)
 endif()
 
 if(TARGET canopy)

@@ -1,16 +1,23 @@
 #!/usr/bin/env bash
-# Fuzzes the front end for SECONDS: configures build-fuzz with clang and the
-# sanitizers, builds only the fuzz target, seeds a corpus from every .task
-# file in the repository and runs libFuzzer. Exits non-zero on any crash,
-# leak, timeout or out-of-memory, printing the reproducer's path.
+# Fuzzes for SECONDS: configures build-fuzz with clang and the sanitizers, builds only the fuzz
+# target, seeds a corpus and runs libFuzzer. Exits non-zero on any crash, leak, timeout or
+# out-of-memory, printing the reproducer's path.
 #
-#   tests/fuzz/run.sh 60
+#   tests/fuzz/run.sh 60            the front end (frontend_fuzzer): every .task file as seed
+#   tests/fuzz/run.sh 60 tree       the tree reader and engine (tree_fuzzer): every .tree file
 #
-# A reproducer replays with: build-fuzz/tests/fuzz/frontend_fuzzer FILE
-# Keep small ones as tests/fuzz/regressions/NAME.task (checked by ctest).
+# A reproducer replays with: build-fuzz/tests/fuzz/<target> FILE
+# Keep small front-end ones as tests/fuzz/regressions/NAME.task (checked by ctest), tree ones
+# as tests/fuzz/regressions/NAME.tree (replayed here under the sanitizers).
 set -euo pipefail
 
-seconds=${1:?usage: tests/fuzz/run.sh SECONDS}
+seconds=${1:?usage: tests/fuzz/run.sh SECONDS [frontend|tree]}
+which=${2:-frontend}
+case $which in
+  frontend) target=frontend_fuzzer ext=task dict=task.dict ;;
+  tree) target=tree_fuzzer ext=tree dict=tree.dict ;;
+  *) echo "usage: tests/fuzz/run.sh SECONDS [frontend|tree]" >&2; exit 2 ;;
+esac
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=${CANOPY_FUZZ_BUILD:-$root/build-fuzz}
 sanitize="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined"
@@ -22,38 +29,42 @@ CC=clang CXX=clang++ CXXFLAGS="$sanitize -fno-omit-frame-pointer" \
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCANOPY_FUZZ=ON -DCANOPY_TESTS=ON -DCANOPY_BENCH=OFF >"$build/configure.log" 2>&1 ||
   { cat "$build/configure.log"; exit 2; }
-cmake --build "$build" -j2 --target frontend_fuzzer
+cmake --build "$build" -j2 --target "$target"
 
 seeds=$build/fuzz-seeds
 corpus=$build/fuzz-corpus
 artifacts=$build/fuzz-artifacts
 rm -rf "$seeds" "$artifacts"
-mkdir -p "$seeds" "$corpus" "$artifacts"
+mkdir -p "$seeds" "$corpus-$which" "$artifacts"
 n=0
 while IFS= read -r -d '' f; do
-  cp "$f" "$seeds/seed-$n.task"
+  cp "$f" "$seeds/seed-$n.$ext"
   n=$((n + 1))
-done < <(find "$root/examples" "$root/stdlib/std" "$root/tests" -name '*.task' -type f \
+done < <(find "$root/examples" "$root/stdlib/std" "$root/tests" -name "*.$ext" -type f \
   -not -path '*/tests/fuzz/regressions/*' -print0)
-echo "fuzz: $n seed files, running for $seconds s"
+echo "fuzz: $target, $n seed files, running for $seconds s"
 
-# Under the sanitizers, first replay every input that once broke the front
-# end: `canopy check` in ctest cannot see a use-after-free, ASan can.
+# Under the sanitizers, first replay every input that once broke it: `canopy check` in ctest
+# cannot see a use-after-free, ASan can.
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-regressions=("$root"/tests/fuzz/regressions/*.task)
-if ! "$build/tests/fuzz/frontend_fuzzer" -artifact_prefix="$artifacts/" "${regressions[@]}" \
-  >"$build/fuzz-regressions.log" 2>&1; then
-  cat "$build/fuzz-regressions.log" >&2
-  echo "fuzz: FAILED: a committed regression input breaks the front end again" >&2
-  exit 1
+shopt -s nullglob
+regressions=("$root"/tests/fuzz/regressions/*."$ext")
+shopt -u nullglob
+if [[ ${#regressions[@]} -gt 0 ]]; then
+  if ! "$build/tests/fuzz/$target" -artifact_prefix="$artifacts/" "${regressions[@]}" \
+    >"$build/fuzz-regressions.log" 2>&1; then
+    cat "$build/fuzz-regressions.log" >&2
+    echo "fuzz: FAILED: a committed regression input breaks $target again" >&2
+    exit 1
+  fi
+  echo "fuzz: ${#regressions[@]} regression inputs replayed under the sanitizers"
+  cp "${regressions[@]}" "$seeds/"
 fi
-echo "fuzz: ${#regressions[@]} regression inputs replayed under the sanitizers"
-cp "${regressions[@]}" "$seeds/"
 
 # libFuzzer prints a line per new input; keep it in a log, show its end.
 status=0
-"$build/tests/fuzz/frontend_fuzzer" "$corpus" "$seeds" \
-  -dict="$root/tests/fuzz/task.dict" -max_total_time="$seconds" -max_len=65536 -timeout=5 \
+"$build/tests/fuzz/$target" "$corpus-$which" "$seeds" \
+  -dict="$root/tests/fuzz/$dict" -max_total_time="$seconds" -max_len=65536 -timeout=5 \
   -rss_limit_mb=2048 -print_final_stats=1 -artifact_prefix="$artifacts/" \
   >"$build/fuzz.log" 2>&1 || status=$?
 grep -E '^stat::(number_of_executed_units|peak_rss_mb|new_units_added)' "$build/fuzz.log" || true
