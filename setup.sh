@@ -67,8 +67,9 @@ case "$mode" in
     "$build/cli/canopy" fmt --check examples/*/*.task stdlib/std/*.task
     echo "setup: fuzzing the front end for 60 s"
     tests/fuzz/run.sh 60
-    echo "setup: fuzzing the tree reader and engine for 60 s"
+    echo "setup: fuzzing the tree reader and engine for 60 s, the manifest reader for 30 s"
     tests/fuzz/run.sh 60 tree
+    tests/fuzz/run.sh 30 manifest
     ctest --test-dir "$build" --output-on-failure -j"$(nproc)"
     ;;
   *) usage ;;

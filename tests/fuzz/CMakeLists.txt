@@ -1,5 +1,5 @@
 # The fuzzers (CANOPY_FUZZ=ON, clang only; run them with run.sh): the front end on .task
-# text, the runtime's tree reader and engine on .tree text; and, in every build, a regression
+# text, the runtime's tree reader and engine on .tree text, the manifest reader on manifest.json; and, in every build, a regression
 # test over the inputs the front end once broke on.
 if(CANOPY_FUZZ)
   if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
@@ -27,6 +27,11 @@ if(CANOPY_FUZZ)
   target_link_options(tree_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_libraries(tree_fuzzer PRIVATE canopy::runtime canopy::runtime_testing
                                             canopy::warnings)
+
+  add_executable(manifest_fuzzer manifest_fuzzer.cpp)
+  target_compile_options(manifest_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(manifest_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(manifest_fuzzer PRIVATE canopy::runtime canopy::warnings)
 endif()
 
 if(TARGET canopy)

@@ -5,18 +5,21 @@
 #
 #   tests/fuzz/run.sh 60            the front end (frontend_fuzzer): every .task file as seed
 #   tests/fuzz/run.sh 60 tree       the tree reader and engine (tree_fuzzer): every .tree file
+#   tests/fuzz/run.sh 60 manifest   the manifest reader (manifest_fuzzer): every .json file
 #
 # A reproducer replays with: build-fuzz/tests/fuzz/<target> FILE
 # Keep small front-end ones as tests/fuzz/regressions/NAME.task (checked by ctest), tree ones
-# as tests/fuzz/regressions/NAME.tree (replayed here under the sanitizers).
+# and manifest ones as tests/fuzz/regressions/NAME.tree / NAME.json (replayed here under the
+# sanitizers).
 set -euo pipefail
 
-seconds=${1:?usage: tests/fuzz/run.sh SECONDS [frontend|tree]}
+seconds=${1:?usage: tests/fuzz/run.sh SECONDS [frontend|tree|manifest]}
 which=${2:-frontend}
 case $which in
   frontend) target=frontend_fuzzer ext=task dict=task.dict ;;
   tree) target=tree_fuzzer ext=tree dict=tree.dict ;;
-  *) echo "usage: tests/fuzz/run.sh SECONDS [frontend|tree]" >&2; exit 2 ;;
+  manifest) target=manifest_fuzzer ext=json dict=manifest.dict ;;
+  *) echo "usage: tests/fuzz/run.sh SECONDS [frontend|tree|manifest]" >&2; exit 2 ;;
 esac
 root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 build=${CANOPY_FUZZ_BUILD:-$root/build-fuzz}
