@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string_view>
 #include <vector>
 
 #include "canopy/runtime/tree_spec.h"
@@ -10,6 +11,10 @@ namespace canopy::runtime::detail {
 /// Every check of validateTree except expression bytecode; sibling-name uniqueness only when
 /// asked (it hashes every name, the only part that is not a plain linear scan).
 void checkStructure(const TreeSpec& spec, bool check_sibling_names);
+
+/// A word of the tree format (a node, slot or channel name, a type): printable, no blanks or
+/// control characters, which a written tree could not give back unchanged.
+bool plainWord(std::string_view w);
 
 /// A Parallel/ParallelAll threshold with negative values counted from the number of children.
 std::int64_t resolveThreshold(std::int64_t threshold, std::int64_t children);

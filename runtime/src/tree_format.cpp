@@ -269,6 +269,7 @@ class TreeReader {
     const std::string_view name = sc.word();  // a view into the text: stable map key
     s.name = std::string(name);
     if (s.name.empty()) fail("a slot needs a name");
+    if (!detail::plainWord(name)) fail(fmt::format("slot '{}': control characters", name));
     const std::string_view type_name = sc.word("=");
     const auto type = typeFromName(type_name);
     if (!type) fail(fmt::format("'{}' is not a type", type_name));

@@ -57,6 +57,13 @@ std::int64_t resolveThreshold(std::int64_t threshold, std::int64_t children) {
   return threshold < 0 ? std::max<std::int64_t>(children + threshold + 1, 0) : threshold;
 }
 
+bool plainWord(std::string_view w) {
+  return !w.empty() && std::none_of(w.begin(), w.end(), [](char c) {
+    const auto u = static_cast<unsigned char>(c);
+    return u <= ' ' || u == 0x7f;
+  });
+}
+
 std::int64_t childCount(const TreeSpec& spec, std::uint32_t i) {
   std::int64_t count = 0;
   for (std::uint32_t c = i + 1; c < spec.nodes[i].end; c = spec.nodes[c].end) ++count;
@@ -72,7 +79,12 @@ std::string describeNode(const TreeSpec& spec, std::uint32_t i) {
 void checkBlackboard(const BlackboardSpec& bb) {
   std::unordered_set<std::string_view> names;
   for (const SlotSpec& s : bb.slots) {
-    if (s.name.empty()) throw SpecError("a blackboard slot has no name");
+    if (!plainWord(s.name)) {
+      throw SpecError(
+          fmt::format("blackboard slot '{}': a name has no blanks or control "
+                      "characters",
+                      s.name));
+    }
     if (!names.insert(s.name).second) {
       throw SpecError(fmt::format("blackboard slot '{}' is declared twice", s.name));
     }
@@ -154,6 +166,10 @@ void checkNode(const TreeSpec& spec, std::uint32_t i, std::int64_t children,
   }
   // Only the kinds that read them may carry a type and port bindings: what no one reads, a
   // writer would not write back either.
+  if (!n.userType().empty() && !plainWord(n.userType())) {
+    throw SpecError(fmt::format("{}: type '{}' has blanks or control characters",
+                                describeNode(spec, i), n.userType()));
+  }
   if (!n.userType().empty() && n.kind != NodeKind::UserNode && n.kind != NodeKind::ForEach) {
     throw SpecError(
         fmt::format("{} takes no type (only user nodes and ForEach do)", describeNode(spec, i)));
@@ -399,6 +415,10 @@ void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck*
   if (spec.nodes.empty()) throw SpecError("the tree has no nodes");
   checkBlackboard(spec.blackboard);
   for (const ChannelSpec& ch : spec.channels) {
+    if (!plainWord(ch.name)) {
+      throw SpecError(
+          fmt::format("channel '{}': a name has no blanks or control characters", ch.name));
+    }
     for (std::int32_t s : ch.command_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
     for (std::int32_t s : ch.state_slots) checkSlotIndex(spec, s, "channel '" + ch.name + "'");
   }
@@ -423,12 +443,10 @@ void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck*
       throw SpecError(
           fmt::format("{}: end {} breaks the pre-order nesting", describeNode(spec, i), node.end));
     }
-    const bool bad_char = std::any_of(node.name.begin(), node.name.end(), [](char c) {
-      return c == '/' || c == ' ' || c == '\t' || c == '\n';
-    });
-    if (node.name.empty() || bad_char) {
-      throw SpecError(
-          fmt::format("node {}: name '{}' must be non-empty without '/' or spaces", i, node.name));
+    if (!plainWord(node.name) || node.name.find('/') != std::string::npos) {
+      throw SpecError(fmt::format(
+          "node {}: name '{}' must be non-empty without '/', blanks or control characters", i,
+          node.name));
     }
     const std::size_t depth = open.size();
     if (!open.empty() && open.back().names && !names[depth - 1].insert(node.name)) {

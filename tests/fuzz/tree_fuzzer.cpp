@@ -1,9 +1,10 @@
 // libFuzzer target for the runtime's side of a bundle: the input bytes are one host tree file
 // (docs/bundle-format.md). readTree parses, checks and seals it; a spec it accepts must write
 // back to text that reads back to the same spec, instantiate (the scripted test leaves, every
-// channel on an in-process endpoint, a mock clock) or be refused with a LoadError, and tick and
-// halt. A SpecError or LoadError is the expected answer to bad input; any crash, sanitizer
-// report, leak, hang or broken round trip is a bug.
+// channel on an in-process endpoint, an in-process fleet for `for each`, a mock clock) or be
+// refused with a LoadError, and tick — while a robot of each ForEach's type joins, and later
+// leaves — and halt. A SpecError or LoadError is the expected answer to bad input; any crash,
+// sanitizer report, leak, hang or broken round trip is a bug.
 
 #include <chrono>
 #include <cstddef>
@@ -16,6 +17,7 @@
 
 #include "canopy/runtime/registry.h"
 #include "canopy/runtime/remote_channel.h"
+#include "canopy/runtime/robot_directory.h"
 #include "canopy/runtime/testing/scripted_nodes.h"
 #include "canopy/runtime/tree.h"
 #include "canopy/runtime/tree_format.h"
@@ -58,8 +60,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       directory.addServer(ch.name, channels.back()->server());
     }
   }
+  rt::InProcessFleet fleet;
   rt::MockClock clock;
   rt::TreeOptions options;
+  options.robots = &fleet.directory();
+  options.channel_factory = &fleet;
   options.registry = &registry();
   options.clock = &clock;
   options.channels = &directory;
@@ -71,6 +76,12 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     return 0;  // e.g. a user node type the registry does not have
   }
   for (int i = 0; i < 16; ++i) {
+    for (const rt::NodeSpec& n : spec.nodes) {
+      if (n.kind != rt::NodeKind::ForEach) continue;
+      if (i == 2) fleet.join(n.userType(), "t1");
+      if (i == 4) fleet.join(n.userType(), "t2");
+      if (i == 9) fleet.leave(n.userType(), "t1");
+    }
     tree->tickOnce();
     clock.advance(std::chrono::milliseconds(7));
   }

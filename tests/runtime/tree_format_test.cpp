@@ -117,6 +117,10 @@ TEST(TreeFormat, ErrorsNameTheLineAndTheProblem) {
               "takes no type");
   expectError("canopy-tree 1\ntree\nSequence root .script=\"S\"\n  AlwaysSuccess a\n", 3,
               "takes no port bindings");
+  // A control character in a word would not survive writing the tree back (a trailing \r
+  // is taken for a CRLF line end).
+  expectError("canopy-tree 1\ntree\nSequence root\n  UserNode b type=Act\f\r\r\n", 4, "type 'Act");
+  expectError("canopy-tree 1\nslot x\a int\ntree\nAlwaysSuccess a\n", 2, "control characters");
 }
 
 // Sibling names are checked in the same pass as the rest: one name set per depth, reused by

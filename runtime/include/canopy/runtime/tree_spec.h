@@ -8,7 +8,8 @@
 ///   - NodeSpec::end is one past the node's last descendant, so the children of node i are
 ///     c = i+1, then c = nodes[c].end, ... while c < nodes[i].end;
 ///   - a node's stable path for traces is the names of its ancestors and itself joined by '/';
-///     sibling names are unique, names contain no '/' or whitespace;
+///     sibling names are unique, names contain no '/', blanks or control characters (nor do
+///     slot and channel names and types);
 ///   - slot, expression and channel references are indices into the vectors of the same TreeSpec.
 
 #include <cstdint>
