@@ -14,8 +14,8 @@ int verifyExpression(const Expression& expr, const BlackboardSpec& blackboard, E
                      std::vector<std::int32_t>* pop_widths);
 
 /// Why a CopyArray instruction does not fit `blackboard` (a slot missing, not an array, the two
-/// of different types), or empty. The verifier and the tree's linker both ask: a verdict cached
-/// by shape (opcode and `arg`) does not see the source slot, which CopyArray keeps in `imm`.
+/// of different types), or empty. The verifier's; the source slot, which CopyArray keeps in
+/// `imm`, is part of an expression's shape and of the seal's fingerprint for that reason.
 std::string copyArrayProblem(const Instr& in, const BlackboardSpec& blackboard);
 
 /// Resolves a slot name to its index, or -1; `context` is the caller's.

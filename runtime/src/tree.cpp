@@ -431,12 +431,8 @@ void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node,
       case Op::Field:
         break;
       case Op::CopyArray:
-        // Checked here too: a verdict cached by shape or sealed does not cover the source
-        // slot in `imm` (expression_detail.h).
-        if (std::string problem = detail::copyArrayProblem(in, spec.blackboard); !problem.empty()) {
-          throw LoadError(
-              fmt::format("node '{}': expression instruction {} (copy): {}", ns.name, pc, problem));
-        }
+        // Verified like every instruction: its source slot is part of an expression's shape
+        // and of the seal's fingerprint (tree_spec.cpp).
         in.reserved0 = static_cast<std::uint8_t>(
             spec.blackboard.slots[static_cast<std::size_t>(in.arg)].type.base);
         in.arg = static_cast<std::int32_t>(blackboard_->offset(in.arg));
