@@ -25,13 +25,17 @@ if(CANOPY_TESTS)
   enable_testing()
 endif()
 
-add_subdirectory(grammar)
-add_subdirectory(stdlib)
-add_subdirectory(compiler)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/runtime/CMakeLists.txt)
-  add_subdirectory(runtime)
-endif()
-add_subdirectory(cli)
+# The parts, in the order a program flows through them (docs/architecture.md). A part may use
+# the parts listed before it, never one after it.
+add_subdirectory(format)      # the tree, bundle and expression formats both sides share
+add_subdirectory(grammar)     # the .task grammar (ANTLR, generated at build time)
+add_subdirectory(stdlib)      # the standard library's .task modules, embedded
+add_subdirectory(compiler)    # .task -> checked, split program -> bundle
+add_subdirectory(engine)      # ticks one host's tree
+add_subdirectory(transport)   # the engine's channels between processes (Fast DDS)
+add_subdirectory(agent)       # one host as a process: canopy-agent
+add_subdirectory(sim)         # the simulated fleet: world, telemetry, nav plugin, launcher
+add_subdirectory(cli)         # the canopy program
 add_subdirectory(examples/user-nodes)
 
 if(CANOPY_TESTS)

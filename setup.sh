@@ -21,6 +21,8 @@ packages=(
   libgtest-dev libbenchmark-dev                  # tests and benchmarks
   clang libclang-rt-14-dev clang-format          # the libFuzzer target, formatting
   graphviz                                       # canopy graph
+  ccache                                         # cheap rebuilds, CI's clean clone included
+  iproute2                                       # network namespaces for the cut-link tests
 )
 
 usage() {
@@ -45,7 +47,10 @@ install_missing() {
 }
 
 build() {
-  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+  # ccache keys on paths relative to this checkout, so another clone of it (CI's) hits too.
+  export CCACHE_BASEDIR="$PWD" CCACHE_NOHASHDIR=1
+  cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+    -DCMAKE_CXX_COMPILER_LAUNCHER=ccache "$@" >/dev/null
   cmake --build "$build" -j"$(nproc)"
 }
 

@@ -8,8 +8,8 @@
 #include <iostream>
 #include <iterator>
 
-#include "canopy/compiler/formatter.h"
-#include "canopy/compiler/parse.h"
+#include "canopy/compiler/syntax/formatter.h"
+#include "canopy/compiler/syntax/parse.h"
 #include "commands.h"
 
 namespace canopy::cli {
@@ -39,7 +39,7 @@ FormatOutcome formatOne(const std::string& path, std::string text, const FmtOpti
     diags.printText(std::cerr, render);
     return {{}, 1};
   }
-  FormatOutcome out{format(*module), 0};
+  FormatOutcome out{formatModule(*module), 0};
 
   // The formatter's contract, checked on every run: the result parses and
   // keeps every comment. A file is never rewritten into something worse.

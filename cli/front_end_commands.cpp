@@ -11,12 +11,12 @@
 #include <iostream>
 #include <sstream>
 
-#include "canopy/backend/bundle_writer.h"
-#include "canopy/compiler/ast_printer.h"
 #include "canopy/compiler/compilation.h"
-#include "canopy/compiler/export/btcpp_xml.h"
+#include "canopy/compiler/emit/btcpp_xml.h"
+#include "canopy/compiler/emit/split_printer.h"
+#include "canopy/compiler/lower/bundle_writer.h"
 #include "canopy/compiler/split/split_pipeline.h"
-#include "canopy/compiler/split/split_printer.h"
+#include "canopy/compiler/syntax/ast_printer.h"
 #include "commands.h"
 
 namespace canopy::cli {
@@ -112,12 +112,12 @@ int writeBundleDir(Compilation& c, const split::SplitProgram& program, const std
     std::cerr << "canopy: error: a bundle is a directory: give it with -o DIR\n";
     return 2;
   }
-  backend::Bundle bundle = backend::buildBundle(c, program);
+  lower::Bundle bundle = lower::buildBundle(c, program);
   if (!bundle.problems.empty()) {
-    std::cerr << backend::describeProblems(bundle, c.sources());
+    std::cerr << lower::describeProblems(bundle, c.sources());
     return 1;
   }
-  std::string error = backend::writeBundle(bundle, dir);
+  std::string error = lower::writeBundle(bundle, dir);
   if (!error.empty()) {
     std::cerr << "canopy: error: " << error << '\n';
     return 2;

@@ -4,15 +4,15 @@
 #include <charconv>
 #include <iostream>
 
-#include "canopy/runtime/registry.h"
-#include "canopy/runtime/transition_log.h"
+#include "canopy/engine/registry.h"
+#include "canopy/engine/transition_log.h"
 #include "commands.h"
 
 namespace canopy::cli {
 namespace {
 
 /// "1.5" (seconds), "1.5s", "250ms", "20us", "100ns" -> nanoseconds.
-bool parseTime(const std::string& text, runtime::Duration& out) {
+bool parseTime(const std::string& text, format::Duration& out) {
   double value = 0;
   auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || value < 0) return false;
@@ -24,7 +24,7 @@ bool parseTime(const std::string& text, runtime::Duration& out) {
                  : unit == "min"             ? 60e9
                                              : -1;
   if (scale < 0) return false;
-  out = runtime::Duration(static_cast<int64_t>(value * scale));
+  out = format::Duration(static_cast<int64_t>(value * scale));
   return true;
 }
 
@@ -34,7 +34,7 @@ Command addTrace(CLI::App& app) {
   auto* cmd = app.add_subcommand("trace", "Print transition logs: what every node did, and when");
   cmd->footer(
       "A transition log has one record per status change of a host's tree (see\n"
-      "runtime/include/canopy/runtime/transition_log.h). Several logs (one per host)\n"
+      "engine/include/canopy/engine/transition_log.h). Several logs (one per host)\n"
       "are merged by time. Times are seconds, or take a unit: 1.5s, 250ms, 20us.\n"
       "A `for each` runs one instance of its body per robot: their records show the\n"
       "robot in the path, `main/ForEach[t1]/Shuttle#1/go_to`, and --robot keeps one.\n"
@@ -57,14 +57,14 @@ Command addTrace(CLI::App& app) {
   cmd->add_option("--to", o->to, "Only records at or before this time");
   cmd->add_option("--at", o->at, "Instead of records, print each node's status at this time");
   return [o] {
-    runtime::TraceSet traces;
+    engine::TraceSet traces;
     try {
-      traces = runtime::TraceSet::load(o->files);
+      traces = engine::TraceSet::load(o->files);
     } catch (const std::exception& e) {
       std::cerr << "canopy: error: " << e.what() << '\n';
       return 2;
     }
-    runtime::TraceFilter filter;
+    engine::TraceFilter filter;
     filter.host = o->host;
     filter.node = o->node;
     filter.robot = o->robot;
@@ -79,7 +79,7 @@ Command addTrace(CLI::App& app) {
       return 2;
     }
     if (!o->at.empty()) {
-      runtime::Duration at;
+      format::Duration at;
       if (!parseTime(o->at, at)) {
         std::cerr << "canopy: error: `" << o->at << "` is not a time (try 1.5 or 250ms)\n";
         return 2;
@@ -90,7 +90,7 @@ Command addTrace(CLI::App& app) {
       }
       return 0;
     }
-    for (const runtime::TraceRecord& r : traces.select(filter)) {
+    for (const engine::TraceRecord& r : traces.select(filter)) {
       std::cout << traces.format(r) << '\n';
     }
     return 0;
@@ -112,7 +112,7 @@ Command addNodes(CLI::App& app) {
   cmd->add_option("plugins", *plugins, "Plugin shared libraries")->check(CLI::ExistingFile);
   cmd->add_option("-o,--output", *out, "Write the manifest here instead of standard output");
   return [plugins, out] {
-    runtime::NodeRegistry registry;
+    engine::NodeRegistry registry;
     try {
       for (const std::string& p : *plugins) registry.loadPlugin(p);
       if (out->empty()) {

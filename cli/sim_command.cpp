@@ -9,8 +9,8 @@
 #include <filesystem>
 #include <iostream>
 
-#include "canopy/backend/bundle_writer.h"
 #include "canopy/compiler/compilation.h"
+#include "canopy/compiler/lower/bundle_writer.h"
 #include "canopy/sim_launcher/simulation.h"
 #include "commands.h"
 
@@ -20,6 +20,7 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kNavPlugin = "libcanopy_nav_sim.so";
+constexpr const char* kAgentProgram = "canopy-agent";
 
 /// "90", "90s", "1.5min", "500ms" -> seconds; negative on a bad text.
 double parseSeconds(const std::string& text) {
@@ -35,10 +36,12 @@ double parseSeconds(const std::string& text) {
 }
 
 /// The simulator's node plugin: beside this `canopy` in the build tree, or installed next to it.
-std::string findNavPlugin(const fs::path& exe) {
+/// A file the build puts in `build_dir` (a folder of the build tree beside cli/) and an install
+/// beside the program or in lib/canopy/, or empty.
+std::string findBeside(const fs::path& exe, const std::string& build_dir, const char* name) {
   const fs::path dir = exe.parent_path();
-  for (const fs::path& candidate : {dir / ".." / "stdlib" / "nav" / kNavPlugin, dir / kNavPlugin,
-                                    dir / ".." / "lib" / "canopy" / kNavPlugin}) {
+  for (const fs::path& candidate :
+       {dir / ".." / build_dir / name, dir / name, dir / ".." / "lib" / "canopy" / name}) {
     std::error_code error;
     if (fs::is_regular_file(candidate, error)) return fs::weakly_canonical(candidate).string();
   }
@@ -88,12 +91,12 @@ int compileBundle(const std::string& file, const FrontEndOptions& options, const
     c.diags().printText(std::cerr, render);
   }
   if (c.diags().hasErrors() || program == nullptr) return 1;
-  backend::Bundle bundle = backend::buildBundle(c, *program);
+  lower::Bundle bundle = lower::buildBundle(c, *program);
   if (!bundle.problems.empty()) {
-    std::cerr << backend::describeProblems(bundle, c.sources());
+    std::cerr << lower::describeProblems(bundle, c.sources());
     return 1;
   }
-  if (std::string error = backend::writeBundle(bundle, dir); !error.empty()) {
+  if (std::string error = lower::writeBundle(bundle, dir); !error.empty()) {
     std::cerr << "canopy: error: " << error << '\n';
     return 2;
   }
@@ -106,7 +109,7 @@ Command addSim(CLI::App& app) {
   auto* cmd = app.add_subcommand(
       "sim", "Run a program on simulated robots: one agent per robot, live progress, a report");
   cmd->footer(
-      "Compiles the program, starts one `canopy agent` per robot on the simulator (plugin\n"
+      "Compiles the program, starts one `canopy-agent` per robot on the simulator (plugin\n"
       "canopy_nav_sim) and then the planner, all over DDS on one simulated clock, and shows\n"
       "each robot's goal, state, battery and laps. A lap is reaching every pose of the\n"
       "program's `const goals: Pose2D[]` once. Stops after --laps, --duration or Ctrl-C, and\n"
@@ -168,11 +171,17 @@ Command addSim(CLI::App& app) {
       std::cerr << "canopy: error: cannot find the canopy executable: " << error.message() << '\n';
       return 2;
     }
-    s.canopy = exe.string();
-    const std::string plugin = findNavPlugin(exe);
+    s.agent_program = findBeside(exe, "agent", kAgentProgram);
+    if (s.agent_program.empty()) {
+      std::cerr << "canopy: error: the agent program " << kAgentProgram << " is neither in "
+                << (exe.parent_path() / ".." / "agent").lexically_normal().string()
+                << " nor beside " << exe.string() << "; build the target canopy-agent\n";
+      return 2;
+    }
+    const std::string plugin = findBeside(exe, "sim/nav", kNavPlugin);
     if (plugin.empty()) {
       std::cerr << "canopy: error: the simulator plugin " << kNavPlugin << " is neither in "
-                << (exe.parent_path() / ".." / "stdlib" / "nav").lexically_normal().string()
+                << (exe.parent_path() / ".." / "sim" / "nav").lexically_normal().string()
                 << " nor beside " << exe.string() << "; build the target canopy_nav_sim\n";
       return 2;
     }

@@ -1,5 +1,5 @@
 # Generates the ANTLR lexer and parser at build time (never committed) and
-# builds them as canopy_grammar. Only compiler/parse/ links this library, so
+# builds them as canopy_grammar. Only compiler/src/syntax/parse/ links this library, so
 # ANTLR headers stay behind one wall.
 find_package(antlr4-runtime 4.9 REQUIRED CONFIG)
 find_package(Java 11 REQUIRED COMPONENTS Runtime)

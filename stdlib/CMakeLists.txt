@@ -15,5 +15,3 @@ target_link_libraries(canopy_stdlib_modules PRIVATE canopy::warnings)
 set_target_properties(canopy_stdlib_modules PROPERTIES POSITION_INDEPENDENT_CODE ON)
 add_library(canopy::stdlib_modules ALIAS canopy_stdlib_modules)
 
-# The std.nav nodes against the simulator, as a node plugin (docs/simulator.md).
-add_subdirectory(nav)

@@ -1,7 +1,12 @@
+# The tests mirror the parts (docs/architecture.md): compiler/<stage>, engine (with its
+# conformance suite), transport, agent, sim; then the tests that cross parts: bundle (compile,
+# load, tick), differential (split against unsplit), fuzz, examples, and style.
 find_package(GTest REQUIRED)
 include(GoogleTest)
-foreach(dir format unit parse golden examples diagnostics formatter hostile fuzz runtime conformance split dds export bundle agents sim/unit differential sim/e2e)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+foreach(dir
+    compiler/unit compiler/parse compiler/golden compiler/diagnostics compiler/formatter
+    compiler/hostile compiler/split compiler/emit
+    engine engine/conformance transport agent sim/unit
+    bundle differential fuzz examples style sim/e2e)
+  add_subdirectory(${dir})
 endforeach()

@@ -26,11 +26,11 @@
 #include <string>
 #include <vector>
 
-#include "canopy/backend/bundle_writer.h"
-#include "canopy/runtime/bundle.h"
-#include "canopy/runtime/remote_channel.h"
-#include "canopy/runtime/tree.h"
-#include "canopy/runtime/tree_format.h"
+#include "canopy/compiler/lower/bundle_writer.h"
+#include "canopy/engine/remote_channel.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/bundle.h"
+#include "canopy/format/tree_format.h"
 
 namespace {
 
@@ -74,12 +74,12 @@ int compileOnce(const std::string& file, const std::string& dir) {
   c.check();
   const canopy::split::SplitProgram* program = c.split();
   if (!program) return 1;
-  canopy::backend::Bundle bundle = canopy::backend::buildBundle(c, *program);
+  canopy::lower::Bundle bundle = canopy::lower::buildBundle(c, *program);
   if (!bundle.problems.empty()) {
-    std::fputs(canopy::backend::describeProblems(bundle, c.sources()).c_str(), stderr);
+    std::fputs(canopy::lower::describeProblems(bundle, c.sources()).c_str(), stderr);
     return 1;
   }
-  if (!canopy::backend::writeBundle(bundle, dir).empty()) return 2;
+  if (!canopy::lower::writeBundle(bundle, dir).empty()) return 2;
   const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start);
   std::printf("%lld %ld\n", static_cast<long long>(ns.count()), peakRssKiB());
   return 0;
@@ -93,15 +93,15 @@ std::int64_t cpuNow() {
 
 /// Channels of every manifest channel on in-process endpoints, for instantiating trees.
 struct InProcessChannels {
-  explicit InProcessChannels(const canopy::runtime::BundleManifest& manifest) {
-    for (const canopy::runtime::BundleChannel& ch : manifest.channels) {
-      channels.push_back(std::make_unique<canopy::runtime::InProcessActionChannel>(ch.name));
+  explicit InProcessChannels(const canopy::format::BundleManifest& manifest) {
+    for (const canopy::format::BundleChannel& ch : manifest.channels) {
+      channels.push_back(std::make_unique<canopy::engine::InProcessActionChannel>(ch.name));
       directory.addClient(ch.name, channels.back()->client());
       directory.addServer(ch.name, channels.back()->server());
     }
   }
-  std::vector<std::unique_ptr<canopy::runtime::InProcessActionChannel>> channels;
-  canopy::runtime::ChannelDirectory directory;
+  std::vector<std::unique_ptr<canopy::engine::InProcessActionChannel>> channels;
+  canopy::engine::ChannelDirectory directory;
 };
 
 std::string readText(const fs::path& file) {
@@ -114,17 +114,17 @@ std::string readText(const fs::path& file) {
 /// wall and thread-CPU time: "<first> <warm> <warm cpu> <tree first> <tree warm> <tree warm cpu>
 /// <nodes>" (ns).
 int loadOnce(const std::string& dir, const std::string& host) {
-  const InProcessChannels in_process(canopy::runtime::loadManifest(dir));
+  const InProcessChannels in_process(canopy::format::loadManifest(dir));
   std::size_t nodes = 0;
   auto time = [&](bool instantiate) {
     const std::int64_t cpu = cpuNow();
     const auto start = Clock::now();
-    canopy::runtime::LoadedBundle b = canopy::runtime::loadBundle(dir, host);
+    canopy::format::LoadedBundle b = canopy::format::loadBundle(dir, host);
     nodes = b.tree.nodes.size();
     if (instantiate) {
-      canopy::runtime::TreeOptions options;
+      canopy::engine::TreeOptions options;
       options.channels = &in_process.directory;
-      canopy::runtime::Tree tree(b.tree, options);
+      canopy::engine::Tree tree(b.tree, options);
       if (tree.size() != nodes) std::abort();
     }
     const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - start);
@@ -152,12 +152,13 @@ int loadOnce(const std::string& dir, const std::string& host) {
 /// The load's phases one by one, each repeated `reps` times in this process: thread CPU time,
 /// minimum and median, and the minor page faults of one warm loadBundle + Tree.
 int phases(const std::string& dir, const std::string& host, int reps) {
-  namespace rt = canopy::runtime;
+  namespace format = canopy::format;
+  namespace engine = canopy::engine;
   const std::string manifest_text = readText(fs::path(dir) / "manifest.json");
-  const rt::BundleManifest manifest = rt::readManifest(manifest_text);
+  const format::BundleManifest manifest = format::readManifest(manifest_text);
   const std::string tree_text = readText(fs::path(dir) / ("hosts/" + host + ".tree"));
   const InProcessChannels in_process(manifest);
-  rt::TreeOptions options;
+  engine::TreeOptions options;
   options.channels = &in_process.directory;
   auto measure = [&](const char* what, auto&& f) {
     std::vector<long long> cpu;
@@ -170,25 +171,26 @@ int phases(const std::string& dir, const std::string& host, int reps) {
     std::printf("%-44s min %6.3f ms  median %6.3f ms\n", what, static_cast<double>(cpu[0]) / 1e6,
                 static_cast<double>(cpu[cpu.size() / 2]) / 1e6);
   };
-  measure("readManifest (JSON text in memory)", [&] { (void)rt::readManifest(manifest_text); });
-  measure("sha256Hex of the tree file", [&] { (void)rt::sha256Hex(tree_text); });
-  measure("readTree (parse + validateTree)", [&] { (void)rt::readTree(tree_text); });
-  const rt::TreeSpec spec = rt::readTree(tree_text);
-  measure("validateTree alone", [&] { rt::validateTree(spec); });
-  measure("Tree from the spec read by readTree", [&] { rt::Tree tree(spec, options); });
-  rt::TreeSpec unsealed = spec;
+  measure("readManifest (JSON text in memory)", [&] { (void)format::readManifest(manifest_text); });
+  measure("sha256Hex of the tree file", [&] { (void)format::sha256Hex(tree_text); });
+  measure("readTree (parse + validateTree)", [&] { (void)format::readTree(tree_text); });
+  const format::TreeSpec spec = format::readTree(tree_text);
+  measure("validateTree alone", [&] { format::validateTree(spec); });
+  measure("Tree from the spec read by readTree", [&] { engine::Tree tree(spec, options); });
+  format::TreeSpec unsealed = spec;
   unsealed.seal = {};  // as if built by hand: Tree checks it in full
-  measure("Tree from the same spec without its seal", [&] { rt::Tree tree(unsealed, options); });
-  measure("loadBundle", [&] { (void)rt::loadBundle(dir, host); });
+  measure("Tree from the same spec without its seal",
+          [&] { engine::Tree tree(unsealed, options); });
+  measure("loadBundle", [&] { (void)format::loadBundle(dir, host); });
   measure("loadBundle + Tree", [&] {
-    const rt::LoadedBundle b = rt::loadBundle(dir, host);
-    rt::Tree tree(b.tree, options);
+    const format::LoadedBundle b = format::loadBundle(dir, host);
+    engine::Tree tree(b.tree, options);
   });
   rusage before{}, after{};
   getrusage(RUSAGE_SELF, &before);
   {
-    const rt::LoadedBundle b = rt::loadBundle(dir, host);
-    rt::Tree tree(b.tree, options);
+    const format::LoadedBundle b = format::loadBundle(dir, host);
+    engine::Tree tree(b.tree, options);
   }
   getrusage(RUSAGE_SELF, &after);
   std::printf("minor page faults of one warm loadBundle + Tree: %ld\n",
@@ -197,13 +199,14 @@ int phases(const std::string& dir, const std::string& host, int reps) {
 }
 
 int loop(const std::string& dir, const std::string& host, int reps) {
-  namespace rt = canopy::runtime;
-  const InProcessChannels in_process(rt::loadManifest(dir));
-  rt::TreeOptions options;
+  namespace format = canopy::format;
+  namespace engine = canopy::engine;
+  const InProcessChannels in_process(format::loadManifest(dir));
+  engine::TreeOptions options;
   options.channels = &in_process.directory;
   for (int i = 0; i < reps; ++i) {
-    const rt::LoadedBundle b = rt::loadBundle(dir, host);
-    rt::Tree tree(b.tree, options);
+    const format::LoadedBundle b = format::loadBundle(dir, host);
+    engine::Tree tree(b.tree, options);
   }
   return 0;
 }
@@ -299,6 +302,6 @@ int main(int argc, char** argv) {
   std::printf("load + instantiate the Tree: first %.2f ms, warm %.2f ms (CPU %.2f ms)\n",
               median(treeFirst), median(treeWarm), median(treeWarmCpu));
   std::printf("(medians of %d processes; sha256: %s)\n", runs,
-              canopy::runtime::sha256Accelerated() ? "SHA extensions" : "portable");
+              canopy::format::sha256Accelerated() ? "SHA extensions" : "portable");
   return 0;
 }

@@ -54,8 +54,8 @@
 
 #include "canopy/dds/participant.h"
 #include "canopy/dds/qos.h"
-#include "canopy/runtime/clock.h"
-#include "canopy/runtime/remote_channel.h"
+#include "canopy/engine/clock.h"
+#include "canopy/engine/remote_channel.h"
 #include "canopy_actionPubSubTypes.h"
 
 namespace {
@@ -70,12 +70,12 @@ const std::string kActChannel = "/bench/act";
 const std::string kHoldChannel = "/bench/hold";
 const std::string kPingTopic = "canopy_bench_ping";
 const std::string kPongTopic = "canopy_bench_pong";
-const runtime::Pose2D kTarget{1.5, -2.25, 0.5};
+const format::Pose2D kTarget{1.5, -2.25, 0.5};
 constexpr auto kMatchTimeout = 15s;
 constexpr auto kReplyTimeout = 5s;  // a lost datagram waits for the next heartbeat (3 s)
 
 // ---------------------------------------------------------------------------------------------
-// Raw Fast DDS: the same participant settings and endpoint QoS as runtime/dds/src.
+// Raw Fast DDS: the same participant settings and endpoint QoS as transport/dds/src.
 
 fdds::DomainParticipantQos rawParticipantQos() {
   fdds::DomainParticipantQos qos;
@@ -211,28 +211,28 @@ int runPeer(std::uint32_t domain, long coalescing_us) {
   auto act = participant.makeServer(kActChannel);
   cdds::TrafficCounters retired;
   auto hold = participant.makeServer(kHoldChannel);
-  runtime::WakeSignal wake;
+  engine::WakeSignal wake;
   act->setWakeCallback([&] { wake.notify(); });
   hold->setWakeCallback([&] { wake.notify(); });
   std::atomic<bool> stop{false};
   std::thread serve([&] {
-    using runtime::ReplyKind;
+    using engine::ReplyKind;
     while (!stop.load()) {
-      runtime::GoalMessage goal;
+      engine::GoalMessage goal;
       std::unique_lock lock(act_mutex);
       while (act->poll(goal)) {
-        if (goal.kind == runtime::GoalMessageKind::Cancel) {
+        if (goal.kind == engine::GoalMessageKind::Cancel) {
           act->send({goal.goal_id, ReplyKind::Canceled, {}});
           continue;
         }
         act->send({goal.goal_id, ReplyKind::Accepted, {}});
         act->send({goal.goal_id, ReplyKind::Running, {}});
-        act->send({goal.goal_id, ReplyKind::Succeeded, {runtime::Value(kTarget)}});
+        act->send({goal.goal_id, ReplyKind::Succeeded, {format::Value(kTarget)}});
       }
       lock.unlock();
       while (hold->poll(goal)) {
-        if (goal.kind == runtime::GoalMessageKind::Cancel) {
-          hold->send({goal.goal_id, ReplyKind::Canceled, {runtime::Value(kTarget)}});
+        if (goal.kind == engine::GoalMessageKind::Cancel) {
+          hold->send({goal.goal_id, ReplyKind::Canceled, {format::Value(kTarget)}});
           continue;
         }
         hold->send({goal.goal_id, ReplyKind::Accepted, {}});
@@ -412,17 +412,17 @@ std::uint64_t udpOutDatagrams() {
 struct Seen {
   int accepted = 0, running = 0;
 };
-void awaitReply(cdds::DdsActionClient& client, runtime::WakeSignal& wake, std::uint64_t id,
-                runtime::ReplyKind want, Seen& seen) {
+void awaitReply(cdds::DdsActionClient& client, engine::WakeSignal& wake, std::uint64_t id,
+                engine::ReplyKind want, Seen& seen) {
   const auto deadline = Clock::now() + kReplyTimeout;
   for (;;) {
-    runtime::ReplyMessage reply;
+    engine::ReplyMessage reply;
     while (client.poll(reply)) {
       if (reply.goal_id != id) continue;
       if (reply.kind == want) return;
-      if (reply.kind == runtime::ReplyKind::Accepted) {
+      if (reply.kind == engine::ReplyKind::Accepted) {
         ++seen.accepted;
-      } else if (reply.kind == runtime::ReplyKind::Running) {
+      } else if (reply.kind == engine::ReplyKind::Running) {
         ++seen.running;
       } else {
         throw std::runtime_error(
@@ -463,7 +463,7 @@ int runBench(const Options& o) {
   cdds::DdsParticipant participant(canopyOptions(o.domain, "canopy_dds_bench"));
   auto act = participant.makeClient(kActChannel);
   auto hold = participant.makeClient(kHoldChannel);
-  runtime::WakeSignal wake;
+  engine::WakeSignal wake;
   act->setWakeCallback([&] { wake.notify(); });
   hold->setWakeCallback([&] { wake.notify(); });
   if (!act->waitForServer(kMatchTimeout) || !hold->waitForServer(kMatchTimeout)) {
@@ -524,8 +524,8 @@ int runBench(const Options& o) {
     }
     pause();
     const auto t0 = Clock::now();
-    act->send({id, runtime::GoalMessageKind::Goal, {runtime::Value(kTarget)}});
-    awaitReply(*act, wake, id, runtime::ReplyKind::Succeeded, seen);
+    act->send({id, engine::GoalMessageKind::Goal, {format::Value(kTarget)}});
+    awaitReply(*act, wake, id, engine::ReplyKind::Succeeded, seen);
     const auto took = Clock::now() - t0;
     if (i % 2 == 1) {
       pause();
@@ -570,11 +570,11 @@ int runBench(const Options& o) {
 
   const std::uint64_t held = 1'000'000;
   Seen hold_seen;
-  hold->send({held, runtime::GoalMessageKind::Goal, {runtime::Value(kTarget)}});
-  awaitReply(*hold, wake, held, runtime::ReplyKind::Running, hold_seen);
+  hold->send({held, engine::GoalMessageKind::Goal, {format::Value(kTarget)}});
+  awaitReply(*hold, wake, held, engine::ReplyKind::Running, hold_seen);
   window(run_client, run_server, run_udp, run_s);
-  hold->send({held, runtime::GoalMessageKind::Cancel, {}});
-  awaitReply(*hold, wake, held, runtime::ReplyKind::Canceled, hold_seen);
+  hold->send({held, engine::GoalMessageKind::Cancel, {}});
+  awaitReply(*hold, wake, held, engine::ReplyKind::Canceled, hold_seen);
 
   // Report.
   const auto r = stats(raw_us);

@@ -3,4 +3,4 @@
 #   build-rel/.../canopy_engine_bench --benchmark_repetitions=10 --benchmark_report_aggregates_only=true
 find_package(benchmark REQUIRED)
 add_executable(canopy_engine_bench engine_bench.cpp)
-target_link_libraries(canopy_engine_bench PRIVATE canopy::runtime benchmark::benchmark canopy::warnings)
+target_link_libraries(canopy_engine_bench PRIVATE canopy::engine benchmark::benchmark canopy::warnings)

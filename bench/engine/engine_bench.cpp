@@ -11,10 +11,10 @@
 #include <new>
 #include <string>
 
-#include "canopy/runtime/registry.h"
-#include "canopy/runtime/transition_log.h"
-#include "canopy/runtime/tree.h"
-#include "canopy/runtime/tree_format.h"
+#include "canopy/engine/registry.h"
+#include "canopy/engine/transition_log.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/tree_format.h"
 
 // Counts live heap bytes, to measure what an instantiated tree holds.
 namespace {
@@ -71,7 +71,9 @@ void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
   operator delete(p);
 }
 
-namespace canopy::runtime {
+namespace canopy::engine {
+
+using namespace canopy::format;
 namespace {
 
 class Succeed final : public SyncActionNode {
@@ -336,14 +338,14 @@ void BM_Instantiate10000NodeTreeOnly(benchmark::State& state) {
 BENCHMARK(BM_Instantiate10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
 
 }  // namespace
-}  // namespace canopy::runtime
+}  // namespace canopy::engine
 
 int main(int argc, char** argv) {
   // The first load in the process (cold caches, first page faults), reported once.
   {
-    const std::string text = canopy::runtime::tenThousandNodeTree();
+    const std::string text = canopy::engine::tenThousandNodeTree();
     const auto begin = std::chrono::steady_clock::now();
-    auto tree = canopy::runtime::instantiate(canopy::runtime::readTree(text));
+    auto tree = canopy::engine::instantiate(canopy::format::readTree(text));
     const auto took = std::chrono::steady_clock::now() - begin;
     std::printf("first 10,000-node load in process: %.3f ms (%u nodes)\n",
                 std::chrono::duration<double, std::milli>(took).count(), tree->size());

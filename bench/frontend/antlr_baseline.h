@@ -2,7 +2,7 @@
 /// The ANTLR-only baseline of the front-end benchmark: lex and parse with the
 /// generated CanopyLexer/CanopyParser and nothing else (no AST, no checks).
 /// Kept in its own file because it is the only benchmark code that sees
-/// ANTLR headers, as compiler/parse/AstBuilder.cpp is in the compiler.
+/// ANTLR headers, as compiler/src/syntax/parse/AstBuilder.cpp is in the compiler.
 
 #include <cstddef>
 #include <string>

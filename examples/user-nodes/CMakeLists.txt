@@ -1,7 +1,7 @@
 # A worked example of user nodes: a plugin, the manifest `canopy nodes` writes
 # from it, and a program checked against that manifest.
 add_library(warehouse_nodes MODULE warehouse_nodes.cpp)
-target_link_libraries(warehouse_nodes PRIVATE canopy::runtime canopy::warnings)
+target_link_libraries(warehouse_nodes PRIVATE canopy::engine canopy::warnings)
 
 if(CANOPY_TESTS)
   set(manifest ${CMAKE_CURRENT_BINARY_DIR}/nodes.json)

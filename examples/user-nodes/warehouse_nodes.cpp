@@ -1,16 +1,17 @@
 // User nodes for a warehouse robot, built as a plugin. Each node follows the
-// one node contract (runtime/include/canopy/runtime/user_node.h): port names
+// one node contract (engine/include/canopy/engine/user_node.h): port names
 // as constants, a static list of ports with descriptions, a constructor that
 // resolves its ports once, and one registration macro.
 //
 //   canopy nodes build/examples/user-nodes/libwarehouse_nodes.so -o nodes.json
 //   canopy check --nodes nodes.json examples/user-nodes/programs/warehouse.task
 
-#include "canopy/runtime/registry.h"
+#include "canopy/engine/registry.h"
 
 namespace canopy::examples {
 
-using namespace canopy::runtime;
+using namespace canopy::format;
+using namespace canopy::engine;
 
 /// A condition: finishes within the tick that asks it.
 class ShelfHasItems final : public ConditionNode {

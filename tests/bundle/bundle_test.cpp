@@ -2,7 +2,7 @@
 // load, instantiate and tick; bundles round-trip and are deterministic; corrupted bundles are
 // rejected with an error naming the file and the problem.
 
-#include "canopy/runtime/bundle.h"
+#include "canopy/format/bundle.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -13,20 +13,21 @@
 #include <map>
 #include <sstream>
 
-#include "canopy/backend/bundle_writer.h"
-#include "canopy/compiler/sema.h"
-#include "canopy/runtime/clock.h"
-#include "canopy/runtime/registry.h"
-#include "canopy/runtime/remote_channel.h"
-#include "canopy/runtime/robot_directory.h"
-#include "canopy/runtime/tree.h"
-#include "canopy/runtime/tree_format.h"
+#include "canopy/compiler/lower/bundle_writer.h"
+#include "canopy/compiler/sema/sema.h"
+#include "canopy/engine/clock.h"
+#include "canopy/engine/registry.h"
+#include "canopy/engine/remote_channel.h"
+#include "canopy/engine/robot_directory.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/tree_format.h"
 
 namespace canopy {
 namespace {
 
 namespace fs = std::filesystem;
-using namespace canopy::runtime;
+using namespace canopy::format;
+using namespace canopy::engine;
 
 /// Programs that use what this version cannot lower, and the reason reported.
 std::string unsupportedReason(const std::string&) {
@@ -44,7 +45,7 @@ std::vector<fs::path> programs() {
       if (f.path().extension() == ".task") out.push_back(f.path());
     }
   }
-  for (const auto& f : fs::directory_iterator(root / "tests/golden/split")) {
+  for (const auto& f : fs::directory_iterator(root / "tests/compiler/golden/split")) {
     if (f.path().extension() == ".task") out.push_back(f.path());
   }
   std::sort(out.begin(), out.end());
@@ -53,7 +54,7 @@ std::vector<fs::path> programs() {
 
 struct Compiled {
   std::unique_ptr<Compilation> compilation;
-  backend::Bundle bundle;
+  lower::Bundle bundle;
 };
 
 Compiled compile(const fs::path& path) {
@@ -62,7 +63,7 @@ Compiled compile(const fs::path& path) {
   c.compilation->check();
   const split::SplitProgram* program = c.compilation->split();
   EXPECT_TRUE(program) << path;
-  if (program) c.bundle = backend::buildBundle(*c.compilation, *program);
+  if (program) c.bundle = lower::buildBundle(*c.compilation, *program);
   return c;
 }
 
@@ -109,7 +110,7 @@ void registerDoubles(const Program& program, const TreeSpec& tree, NodeRegistry&
     info.role =
         symbol->second->kind == SymbolKind::Condition ? NodeRole::Condition : NodeRole::Action;
     info.stateful = info.role == NodeRole::Action;
-    for (const runtime::PortBinding& b : n.ports()) {
+    for (const format::PortBinding& b : n.ports()) {
       PortInfo port;
       port.name = b.port;
       if (b.slot >= 0) {
@@ -155,9 +156,9 @@ TEST_P(EveryProgram, CompilesLoadsAndTicks) {
     return;
   }
   ASSERT_TRUE(c.bundle.problems.empty())
-      << backend::describeProblems(c.bundle, c.compilation->sources());
+      << lower::describeProblems(c.bundle, c.compilation->sources());
   const fs::path dir = tempDir(name);
-  ASSERT_EQ(backend::writeBundle(c.bundle, dir.string()), "");
+  ASSERT_EQ(lower::writeBundle(c.bundle, dir.string()), "");
 
   const BundleManifest manifest = loadManifest(dir);
   EXPECT_EQ(writeManifest(manifest), readAll(dir / "manifest.json")) << "manifest round trip";
@@ -312,11 +313,11 @@ TEST(Bundle, ImportsAreRecordedRelativeToTheRootFile) {
 TEST(Bundle, FleetJoinMatchesItsGoldenFiles) {
   Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/fleet-join/fleet-join.task");
   ASSERT_TRUE(c.bundle.problems.empty())
-      << backend::describeProblems(c.bundle, c.compilation->sources());
+      << lower::describeProblems(c.bundle, c.compilation->sources());
   const fs::path golden = fs::path(CANOPY_SOURCE_DIR) / "tests/bundle/golden/fleet-join";
   const char* update = std::getenv("CANOPY_UPDATE_GOLDEN");
   if (update && std::string(update) == "1") {
-    ASSERT_EQ(backend::writeBundle(c.bundle, golden.string()), "");
+    ASSERT_EQ(lower::writeBundle(c.bundle, golden.string()), "");
   }
   std::vector<std::string> files;
   for (const auto& [file, text] : c.bundle.files) {
@@ -341,7 +342,7 @@ TEST(Bundle, FleetJoinMatchesItsGoldenFiles) {
 TEST(Bundle, FleetJoinRunsWithRobotsJoiningAndLeaving) {
   Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/fleet-join/fleet-join.task");
   const fs::path dir = tempDir("fleet_join_run");
-  ASSERT_EQ(backend::writeBundle(c.bundle, dir.string()), "");
+  ASSERT_EQ(lower::writeBundle(c.bundle, dir.string()), "");
   InProcessFleet fleet;
   MockClock clock;
   NodeRegistry registry;
@@ -424,14 +425,14 @@ tree main() {
 )";
   Compiled c = compile(dir / "p.task");
   ASSERT_TRUE(c.bundle.problems.empty())
-      << backend::describeProblems(c.bundle, c.compilation->sources());
+      << lower::describeProblems(c.bundle, c.compilation->sources());
   const TreeSpec r1 = readTree(c.bundle.files.at("hosts/r1.tree"));
   const std::int32_t plan = r1.blackboard.find("plan");
   ASSERT_GE(plan, 0);
   EXPECT_EQ(r1.blackboard.slots[static_cast<size_t>(plan)].opaque_type, "Path");
   int bound = 0;
   for (const NodeSpec& n : r1.nodes) {
-    for (const runtime::PortBinding& b : n.ports()) bound += b.port == "path" && b.slot == plan;
+    for (const format::PortBinding& b : n.ports()) bound += b.port == "path" && b.slot == plan;
   }
   EXPECT_EQ(bound, 2) << "both calls share the robot's slot";
   const BundleManifest m = readManifest(c.bundle.files.at("manifest.json"));
@@ -457,7 +458,7 @@ tree main() { T(a = v, b -> v); }
 )";
   Compiled c = compile(dir / "p.task");
   ASSERT_TRUE(c.bundle.problems.empty())
-      << backend::describeProblems(c.bundle, c.compilation->sources());
+      << lower::describeProblems(c.bundle, c.compilation->sources());
   const TreeSpec spec = readTree(c.bundle.files.at("hosts/tpu.tree"));
   NodeRegistry registry;
   MockClock clock;
@@ -504,8 +505,8 @@ tree main() {
 )";
   Compiled c = compile(dir / "p.task");
   ASSERT_TRUE(c.bundle.problems.empty())
-      << backend::describeProblems(c.bundle, c.compilation->sources());
-  ASSERT_EQ(backend::writeBundle(c.bundle, (dir / "b").string()), "");
+      << lower::describeProblems(c.bundle, c.compilation->sources());
+  ASSERT_EQ(lower::writeBundle(c.bundle, (dir / "b").string()), "");
   NodeRegistry registry;
   MockClock clock;
   InProcessFleet fleet;
@@ -593,8 +594,8 @@ tree main() {
 )";
   Compiled c = compile(dir / "src/p.task");
   ASSERT_TRUE(c.bundle.problems.empty())
-      << backend::describeProblems(c.bundle, c.compilation->sources());
-  ASSERT_EQ(backend::writeBundle(c.bundle, (dir / "b").string()), "");
+      << lower::describeProblems(c.bundle, c.compilation->sources());
+  ASSERT_EQ(lower::writeBundle(c.bundle, (dir / "b").string()), "");
   NodeRegistry registry;
   MockClock clock;
   InProcessFleet fleet;
@@ -667,7 +668,7 @@ class Corruption : public ::testing::Test {
   void SetUp() override {
     Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task");
     dir_ = tempDir("corrupt");
-    ASSERT_EQ(backend::writeBundle(c.bundle, dir_.string()), "");
+    ASSERT_EQ(lower::writeBundle(c.bundle, dir_.string()), "");
     ASSERT_EQ(writeAndLoadError(dir_, "r1"), "loaded");
   }
   void edit(const std::string& file, const std::string& from, const std::string& to) {
@@ -759,7 +760,7 @@ TEST_F(Corruption, InvalidUtf8InTheManifest) {
             "manifest.json: not valid JSON (truncated or corrupted?)");
 }
 
-// The manifest reader is canopy's own (runtime/src/text_util.h, JsonDocument): it must read
+// The manifest reader is canopy's own (format/src/text_util.h, JsonDocument): it must read
 // what nlohmann-json writes, escapes and all, and refuse what is not JSON.
 TEST(Manifest, EscapesAndUnicodeReadBackAsWritten) {
   BundleManifest m;

@@ -3,7 +3,7 @@
 add_executable(canopy_differential
   differential_main.cpp differential.cpp program_generator.cpp)
 target_link_libraries(canopy_differential PRIVATE
-  canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt canopy::warnings)
+  canopy::lower canopy::engine canopy::engine_testing fmt::fmt canopy::warnings)
 
 # Every shape the generator knows: robots shared by parallel branches, templates that leave
 # outputs unwritten, inputs aliased with outputs, and the planner variables' final values.
@@ -68,15 +68,15 @@ set_tests_properties(differential.regression.robot_tick_setting PROPERTIES LABEL
 # loopback, compared through the transition logs they write (labels differential and dds;
 # domain ids 160-161).
 add_library(canopy_differential_scripted_nodes MODULE
-  scripted_plugin.cpp ${PROJECT_SOURCE_DIR}/runtime/testing/src/scripted_nodes.cpp)
+  scripted_plugin.cpp ${PROJECT_SOURCE_DIR}/engine/testing/src/scripted_nodes.cpp)
 target_include_directories(canopy_differential_scripted_nodes PRIVATE
-  ${PROJECT_SOURCE_DIR}/runtime/testing/include)
+  ${PROJECT_SOURCE_DIR}/engine/testing/include)
 target_link_libraries(canopy_differential_scripted_nodes PRIVATE
-  canopy::runtime fmt::fmt canopy::warnings)
+  canopy::engine fmt::fmt canopy::warnings)
 
 add_executable(canopy_differential_dds dds_sample_main.cpp differential.cpp program_generator.cpp)
 target_link_libraries(canopy_differential_dds PRIVATE
-  canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt canopy::warnings)
+  canopy::lower canopy::engine canopy::engine_testing fmt::fmt canopy::warnings)
 add_dependencies(canopy_differential_dds canopy canopy_differential_scripted_nodes)
 foreach(part 1 2)
   math(EXPR domain "159 + ${part}")
@@ -90,13 +90,13 @@ endforeach()
 
 add_executable(differential_canonical_test canonical_test.cpp differential.cpp)
 target_link_libraries(differential_canonical_test PRIVATE
-  canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt GTest::gtest_main
+  canopy::lower canopy::engine canopy::engine_testing fmt::fmt GTest::gtest_main
   canopy::warnings)
 gtest_discover_tests(differential_canonical_test PROPERTIES LABELS "differential;unit")
 
 # Calls with computed arguments, lowered on the caller's host and split (lowering_test.cpp).
 add_executable(differential_lowering_test lowering_test.cpp differential.cpp)
 target_link_libraries(differential_lowering_test PRIVATE
-  canopy::backend canopy::runtime canopy::runtime_testing fmt::fmt GTest::gtest_main
+  canopy::lower canopy::engine canopy::engine_testing fmt::fmt GTest::gtest_main
   canopy::warnings)
 gtest_discover_tests(differential_lowering_test PROPERTIES LABELS "differential;unit")

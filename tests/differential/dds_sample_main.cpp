@@ -26,12 +26,13 @@
 #include <thread>
 #include <vector>
 
-#include "canopy/runtime/testing/scripted_nodes.h"
+#include "canopy/engine/testing/scripted_nodes.h"
 #include "differential.h"
 #include "program_generator.h"
 
 namespace fs = std::filesystem;
-namespace rt = canopy::runtime;
+namespace format = canopy::format;
+namespace engine = canopy::engine;
 using namespace canopy::differential;
 using Clock = std::chrono::steady_clock;
 
@@ -132,16 +133,16 @@ std::string runCase(const GeneratedProgram& program, const Settings& settings,
                     const fs::path& manifest, const fs::path& dir) {
   fs::remove_all(dir);
   fs::create_directories(dir);
-  const std::vector<rt::TreeSpec> unsplit = compileToTrees(program.unsplit_source, manifest);
+  const std::vector<format::TreeSpec> unsplit = compileToTrees(program.unsplit_source, manifest);
   const std::string refLog = (dir / "unsplit.log").string();
-  const rt::NodeStatus want = runLogged(unsplit.at(0), refLog, 5000);
+  const format::NodeStatus want = runLogged(unsplit.at(0), refLog, 5000);
   // The planner agent exits on SUCCESS or FAILURE only.
-  if (want != rt::NodeStatus::Success && want != rt::NodeStatus::Failure) return "skip";
+  if (want != format::NodeStatus::Success && want != format::NodeStatus::Failure) return "skip";
   const std::vector<std::string> wantEvents =
       canonical(eventsFromLogs({refLog}, unsplit), program.labels);
 
   const std::string bundle = (dir / "bundle").string();
-  const std::vector<rt::TreeSpec> trees =
+  const std::vector<format::TreeSpec> trees =
       writeSplitBundle(program.split_source, manifest.string(), bundle);
   const std::string epoch = std::to_string(
       std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
@@ -181,11 +182,12 @@ std::string runCase(const GeneratedProgram& program, const Settings& settings,
     return fmt::format("the planner agent ended with {} (-1: timeout or signal):\n{}", exit,
                        planner.diagnostics());
   }
-  const rt::NodeStatus got = exit == 0 ? rt::NodeStatus::Success : rt::NodeStatus::Failure;
+  const format::NodeStatus got =
+      exit == 0 ? format::NodeStatus::Success : format::NodeStatus::Failure;
   const std::vector<std::string> gotEvents = canonical(eventsFromLogs(logs, trees), program.labels);
   if (got != want) {
-    report +=
-        fmt::format("root status {} over DDS, {} unsplit\n", rt::toString(got), rt::toString(want));
+    report += fmt::format("root status {} over DDS, {} unsplit\n", format::toString(got),
+                          format::toString(want));
   }
   if (gotEvents != wantEvents) {
     std::size_t mark = 0;
@@ -242,7 +244,7 @@ int main(int argc, char** argv) {
           : fs::path(settings.keep);
   fs::create_directories(root);
   const fs::path manifest = root / "scripted_nodes.json";
-  std::ofstream(manifest) << rt::testing::scriptedNodesManifest();
+  std::ofstream(manifest) << engine::testing::scriptedNodesManifest();
 
   GeneratorOptions options;
   options.time_nodes = false;

@@ -9,20 +9,21 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "canopy/backend/bundle_writer.h"
 #include "canopy/compiler/compilation.h"
-#include "canopy/runtime/blackboard.h"
-#include "canopy/runtime/clock.h"
-#include "canopy/runtime/registry.h"
-#include "canopy/runtime/remote_channel.h"
-#include "canopy/runtime/testing/scripted_nodes.h"
-#include "canopy/runtime/transition_log.h"
-#include "canopy/runtime/tree.h"
-#include "canopy/runtime/tree_format.h"
+#include "canopy/compiler/lower/bundle_writer.h"
+#include "canopy/engine/blackboard.h"
+#include "canopy/engine/clock.h"
+#include "canopy/engine/registry.h"
+#include "canopy/engine/remote_channel.h"
+#include "canopy/engine/testing/scripted_nodes.h"
+#include "canopy/engine/transition_log.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/tree_format.h"
 
 namespace canopy::differential {
 
-namespace rt = canopy::runtime;
+namespace format = canopy::format;
+namespace engine = canopy::engine;
 
 std::string NodeEvent::text() const {
   std::string s;
@@ -32,8 +33,8 @@ std::string NodeEvent::text() const {
 
 namespace {
 
-std::vector<rt::TreeSpec> compile(const std::string& source, const std::string& manifest_path,
-                                  const std::string* dir) {
+std::vector<format::TreeSpec> compile(const std::string& source, const std::string& manifest_path,
+                                      const std::string* dir) {
   CompileOptions options;
   options.nodeManifests.push_back(manifest_path);
   Compilation c(options);
@@ -45,19 +46,19 @@ std::vector<rt::TreeSpec> compile(const std::string& source, const std::string& 
     c.diags().printText(out, {});
     throw std::runtime_error("the compiler rejected the program:\n" + c.ioError() + out.str());
   }
-  backend::Bundle bundle = backend::buildBundle(c, *program);
+  lower::Bundle bundle = lower::buildBundle(c, *program);
   if (!bundle.problems.empty()) {
     throw std::runtime_error("the backend could not lower the program:\n" +
-                             backend::describeProblems(bundle, c.sources()));
+                             lower::describeProblems(bundle, c.sources()));
   }
   if (dir) {
-    const std::string error = backend::writeBundle(bundle, *dir);
+    const std::string error = lower::writeBundle(bundle, *dir);
     if (!error.empty()) throw std::runtime_error(error);
   }
-  std::vector<rt::TreeSpec> trees;
+  std::vector<format::TreeSpec> trees;
   for (const split::Host& h : program->hosts) {
     auto file = bundle.files.find("hosts/" + h.name + ".tree");
-    if (file != bundle.files.end()) trees.push_back(rt::readTree(file->second));
+    if (file != bundle.files.end()) trees.push_back(format::readTree(file->second));
   }
   if (trees.empty() || trees[0].host != program->hosts[0].name) {
     throw std::runtime_error("the bundle has no planner tree");
@@ -67,33 +68,33 @@ std::vector<rt::TreeSpec> compile(const std::string& source, const std::string& 
 
 }  // namespace
 
-std::vector<rt::TreeSpec> compileToTrees(const std::string& source,
-                                         const std::string& manifest_path) {
+std::vector<format::TreeSpec> compileToTrees(const std::string& source,
+                                             const std::string& manifest_path) {
   return compile(source, manifest_path, nullptr);
 }
 
-std::vector<rt::TreeSpec> writeSplitBundle(const std::string& source,
-                                           const std::string& manifest_path,
-                                           const std::string& dir) {
+std::vector<format::TreeSpec> writeSplitBundle(const std::string& source,
+                                               const std::string& manifest_path,
+                                               const std::string& dir) {
   return compile(source, manifest_path, &dir);
 }
 
 std::vector<std::vector<std::vector<std::string>>> identities(
-    const std::vector<rt::TreeSpec>& trees) {
+    const std::vector<format::TreeSpec>& trees) {
   using Path = std::vector<std::string>;
   std::vector<std::vector<Path>> out(trees.size());
   std::map<std::string, Path> clientPrefix;  // channel name -> path above the client
   for (std::size_t t = 0; t < trees.size(); ++t) {
-    const rt::TreeSpec& spec = trees[t];
+    const format::TreeSpec& spec = trees[t];
     out[t].resize(spec.nodes.size());
     std::vector<std::pair<std::uint32_t, Path>> open;  // (end, path) of the ancestors
     for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
-      const rt::NodeSpec& n = spec.nodes[i];
+      const format::NodeSpec& n = spec.nodes[i];
       while (!open.empty() && open.back().first <= i) open.pop_back();
       Path path = open.empty() ? Path{} : open.back().second;
-      if (n.kind == rt::NodeKind::ActionClient) {
+      if (n.kind == format::NodeKind::ActionClient) {
         clientPrefix[spec.channels.at(static_cast<std::size_t>(n.channel)).name] = path;
-      } else if (n.kind == rt::NodeKind::ServerRoot) {
+      } else if (n.kind == format::NodeKind::ServerRoot) {
         auto c = clientPrefix.find(spec.channels.at(static_cast<std::size_t>(n.channel)).name);
         if (c == clientPrefix.end()) throw std::runtime_error("a server without a client");
         path = c->second;
@@ -110,13 +111,13 @@ std::vector<std::vector<std::vector<std::string>>> identities(
 namespace {
 
 /// Turns one tree's ticks and halts into NodeEvents of its labelled nodes.
-class Recorder final : public rt::ExecutionObserver {
+class Recorder final : public engine::ExecutionObserver {
  public:
   Recorder(std::vector<std::vector<std::string>> ids, std::vector<NodeEvent>& log)
       : ids_(std::move(ids)), running_(ids_.size(), false), log_(log) {}
   /// Called before each tick of the tree.
   void beginTick() { tick_start_ = log_.size(); }
-  void onTicked(std::uint32_t node, rt::NodeStatus result) override {
+  void onTicked(std::uint32_t node, format::NodeStatus result) override {
     if (ids_[node].empty()) return;
     if (!running_[node]) {
       // The node started this tick: before everything its descendants did in the tick (the
@@ -126,8 +127,8 @@ class Recorder final : public rt::ExecutionObserver {
       while (at > tick_start_ && below(log_[at - 1].identity, id)) --at;
       log_.insert(log_.begin() + static_cast<std::ptrdiff_t>(at), NodeEvent{id, 'B'});
     }
-    running_[node] = result == rt::NodeStatus::Running;
-    if (!running_[node]) log_.push_back({ids_[node], rt::statusLetter(result)});
+    running_[node] = result == format::NodeStatus::Running;
+    if (!running_[node]) log_.push_back({ids_[node], format::statusLetter(result)});
   }
   void onHalted(std::uint32_t node) override {
     if (ids_[node].empty()) return;
@@ -227,8 +228,8 @@ std::vector<std::string> canonical(const std::vector<NodeEvent>& events,
 }
 
 std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
-                                      const std::vector<rt::TreeSpec>& trees) {
-  const rt::TraceSet trace = rt::TraceSet::load(log_files);
+                                      const std::vector<format::TreeSpec>& trees) {
+  const engine::TraceSet trace = engine::TraceSet::load(log_files);
   const auto ids = identities(trees);
   // Log host index -> tree index.
   std::vector<std::size_t> tree(trace.hosts().size(), trees.size());
@@ -249,8 +250,8 @@ std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
   auto below = [](const std::vector<std::string>& node, const std::vector<std::string>& of) {
     return node.size() > of.size() && std::equal(of.begin(), of.end(), node.begin());
   };
-  using S = rt::NodeStatus;
-  for (const rt::TraceRecord& r : trace.records()) {
+  using S = format::NodeStatus;
+  for (const engine::TraceRecord& r : trace.records()) {
     const std::vector<std::string>& id = ids[tree[r.host]].at(r.node);
     if (id.empty()) continue;
     const std::int64_t time = r.time.count();
@@ -264,7 +265,7 @@ std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
       }
       out.insert(out.begin() + static_cast<std::ptrdiff_t>(at), {{id, 'B'}, r.host, time});
     }
-    if (finished) out.push_back({{id, rt::statusLetter(r.to)}, r.host, time});
+    if (finished) out.push_back({{id, format::statusLetter(r.to)}, r.host, time});
     if (r.from == S::Running && r.to == S::Idle) out.push_back({{id, 'H'}, r.host, time});
   }
   std::vector<NodeEvent> events;
@@ -272,39 +273,39 @@ std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
   return events;
 }
 
-rt::NodeStatus runLogged(const rt::TreeSpec& spec, const std::string& log_file,
-                         std::int64_t max_ticks) {
-  rt::NodeRegistry registry;
-  rt::testing::registerScriptedNodes(registry);
-  rt::MockClock clock;
-  rt::TreeOptions options;
+format::NodeStatus runLogged(const format::TreeSpec& spec, const std::string& log_file,
+                             std::int64_t max_ticks) {
+  engine::NodeRegistry registry;
+  engine::testing::registerScriptedNodes(registry);
+  engine::MockClock clock;
+  engine::TreeOptions options;
   options.registry = &registry;
   options.clock = &clock;
-  options.on_diagnostic = [](const rt::RuntimeDiagnostic&) {};
-  rt::Tree tree(spec, std::move(options));
-  rt::TransitionLog log(log_file, tree);
+  options.on_diagnostic = [](const engine::RuntimeDiagnostic&) {};
+  engine::Tree tree(spec, std::move(options));
+  engine::TransitionLog log(log_file, tree);
   tree.setTransitionLog(&log);
   for (std::int64_t i = 0; i < max_ticks; ++i) {
-    clock.set(rt::Duration{i * spec.tick_period.count()});
-    const rt::NodeStatus s = tree.tickOnce();
-    if (s != rt::NodeStatus::Running) return s;
+    clock.set(format::Duration{i * spec.tick_period.count()});
+    const format::NodeStatus s = tree.tickOnce();
+    if (s != format::NodeStatus::Running) return s;
   }
-  return rt::NodeStatus::Running;
+  return format::NodeStatus::Running;
 }
 
-RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
+RunResult runHosts(const std::vector<format::TreeSpec>& trees, bool robots_first,
                    std::int64_t max_planner_ticks) {
   RunResult result;
-  rt::NodeRegistry registry;
-  rt::testing::registerScriptedNodes(registry);
-  rt::MockClock clock;
-  std::map<std::string, std::unique_ptr<rt::InProcessActionChannel>> channels;
-  rt::ChannelDirectory directory;
-  for (const rt::TreeSpec& t : trees) {
-    for (const rt::ChannelSpec& ch : t.channels) {
+  engine::NodeRegistry registry;
+  engine::testing::registerScriptedNodes(registry);
+  engine::MockClock clock;
+  std::map<std::string, std::unique_ptr<engine::InProcessActionChannel>> channels;
+  engine::ChannelDirectory directory;
+  for (const format::TreeSpec& t : trees) {
+    for (const format::ChannelSpec& ch : t.channels) {
       auto& c = channels[ch.name];
       if (!c) {
-        c = std::make_unique<rt::InProcessActionChannel>(ch.name);
+        c = std::make_unique<engine::InProcessActionChannel>(ch.name);
         directory.addClient(ch.name, c->client());
         directory.addServer(ch.name, c->server());
       }
@@ -312,16 +313,16 @@ RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
   }
   const auto ids = identities(trees);
   std::vector<std::unique_ptr<Recorder>> recorders;
-  std::vector<std::unique_ptr<rt::Tree>> hosts;
+  std::vector<std::unique_ptr<engine::Tree>> hosts;
   for (std::size_t t = 0; t < trees.size(); ++t) {
-    rt::TreeOptions options;
+    engine::TreeOptions options;
     options.registry = &registry;
     options.clock = &clock;
     options.channels = &directory;
-    options.on_diagnostic = [&result, host = trees[t].host](const rt::RuntimeDiagnostic& d) {
+    options.on_diagnostic = [&result, host = trees[t].host](const engine::RuntimeDiagnostic& d) {
       result.diagnostics.push_back(host + " " + d.path + ": " + d.message);
     };
-    hosts.push_back(std::make_unique<rt::Tree>(trees[t], std::move(options)));
+    hosts.push_back(std::make_unique<engine::Tree>(trees[t], std::move(options)));
     recorders.push_back(std::make_unique<Recorder>(ids[t], result.events));
     hosts.back()->setObserver(recorders.back().get());
   }
@@ -333,17 +334,17 @@ RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
   if (robots_first) std::rotate(order.begin(), order.begin() + 1, order.end());
   std::int64_t stop = -1;  // after the planner finished: let robots run two more periods
   std::int64_t longest = 0;
-  for (const rt::TreeSpec& t : trees)
+  for (const format::TreeSpec& t : trees)
     longest = std::max<std::int64_t>(longest, t.tick_period.count());
   auto variables = [&] {
-    const rt::BlackboardSpec& bb = trees[0].blackboard;
+    const format::BlackboardSpec& bb = trees[0].blackboard;
     for (std::size_t s = 0; s < bb.slots.size(); ++s) {
       const std::string& name = bb.slots[s].name;
       if (name.size() < 2 || (name[0] != 'v' && name[0] != 'w') ||
           name.find_first_not_of("0123456789", 1) != std::string::npos) {
         continue;
       }
-      const rt::Value v = hosts[0]->blackboard().value(static_cast<std::int32_t>(s));
+      const format::Value v = hosts[0]->blackboard().value(static_cast<std::int32_t>(s));
       if (const auto* i = v.get<std::int64_t>()) result.variables[name] = *i;
       if (const auto* a = v.get<std::vector<std::int64_t>>()) {
         result.variables["len(" + name + ")"] = static_cast<std::int64_t>(a->size());
@@ -356,7 +357,7 @@ RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
   for (;;) {
     const std::int64_t now = *std::min_element(next.begin(), next.end());
     if (stop >= 0 && now > stop) break;
-    clock.set(rt::Duration{now});
+    clock.set(format::Duration{now});
     for (std::size_t h : order) {
       if (next[h] != now) continue;
       if (h == 0 && stop >= 0) {
@@ -364,11 +365,11 @@ RunResult runHosts(const std::vector<rt::TreeSpec>& trees, bool robots_first,
         continue;
       }
       recorders[h]->beginTick();
-      const rt::NodeStatus s = hosts[h]->tickOnce();
+      const format::NodeStatus s = hosts[h]->tickOnce();
       next[h] += trees[h].tick_period.count();
       if (h == 0) {
         ++result.planner_ticks;
-        if (s != rt::NodeStatus::Running) {
+        if (s != format::NodeStatus::Running) {
           result.root = s;
           result.finished = true;
           result.end_ns = now;
@@ -413,7 +414,7 @@ CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& man
         "seed {}: {}\nrerun: canopy_differential --seed {} --verbose\n--- split program\n{}",
         program.seed, what, program.seed, program.split_source);
   };
-  std::vector<rt::TreeSpec> unsplitTrees, splitTrees;
+  std::vector<format::TreeSpec> unsplitTrees, splitTrees;
   try {
     unsplitTrees = compileToTrees(program.unsplit_source, manifest_path);
   } catch (const std::exception& e) {
@@ -448,8 +449,8 @@ CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& man
     problem = fmt::format("the split planner did not finish in {} ticks (the unsplit one took {})",
                           split.planner_ticks, reference.planner_ticks);
   } else if (split.root != reference.root) {
-    problem = fmt::format("root status {} split, {} unsplit", rt::toString(split.root),
-                          rt::toString(reference.root));
+    problem = fmt::format("root status {} split, {} unsplit", format::toString(split.root),
+                          format::toString(reference.root));
   } else if (want != got) {
     std::size_t i = 0;
     while (i < want.size() && i < got.size() && want[i] == got[i]) ++i;
@@ -474,12 +475,13 @@ CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& man
       "--- unsplit: {} after {} planner ticks; canonical events\n{}"
       "--- split: {} after {} planner ticks ({} ms); canonical events\n{}"
       "--- split events as they happened\n{}",
-      rt::toString(reference.root), reference.planner_ticks, joined(want, mark),
-      rt::toString(split.root), split.planner_ticks, split.end_ns / 1'000'000, joined(got, mark),
-      joined(texts(split.events), static_cast<std::size_t>(-1)));
+      format::toString(reference.root), reference.planner_ticks, joined(want, mark),
+      format::toString(split.root), split.planner_ticks, split.end_ns / 1'000'000,
+      joined(got, mark), joined(texts(split.events), static_cast<std::size_t>(-1)));
   for (const std::string& d : reference.diagnostics) detail += "  unsplit diagnostic: " + d + "\n";
   for (const std::string& d : split.diagnostics) detail += "  split diagnostic: " + d + "\n";
-  for (const rt::TreeSpec& t : splitTrees) detail += "--- " + t.host + "\n" + rt::writeTree(t);
+  for (const format::TreeSpec& t : splitTrees)
+    detail += "--- " + t.host + "\n" + format::writeTree(t);
   if (!problem.empty()) {
     fail(problem);
     outcome.report += detail;

@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "canopy/runtime/status.h"
-#include "canopy/runtime/tree_spec.h"
+#include "canopy/format/status.h"
+#include "canopy/format/tree_spec.h"
 #include "program_generator.h"
 
 namespace canopy::differential {
@@ -29,14 +29,14 @@ struct NodeEvent {
 /// Compiles `source` (the scripted nodes declared by the manifest at `manifest_path`) to a
 /// bundle and returns each host's tree; the planner's first. Throws std::runtime_error with
 /// the diagnostics when the program is rejected.
-std::vector<runtime::TreeSpec> compileToTrees(const std::string& source,
-                                              const std::string& manifest_path);
+std::vector<format::TreeSpec> compileToTrees(const std::string& source,
+                                             const std::string& manifest_path);
 
 /// Identity of every node of `trees` (the split hosts, planner first), empty for nodes that
 /// are not program nodes (clients, servers, unlabelled helpers). A robot's nodes continue
 /// the identity of the planner-side client of their channel.
 std::vector<std::vector<std::vector<std::string>>> identities(
-    const std::vector<runtime::TreeSpec>& trees);
+    const std::vector<format::TreeSpec>& trees);
 
 /// The canonical form of an event sequence: inside each run of a concurrent `parallel all`,
 /// the events of children with a cut below them are moved after the others, child by child.
@@ -45,26 +45,26 @@ std::vector<std::string> canonical(const std::vector<NodeEvent>& events,
                                    const std::map<std::string, LabelInfo>& labels);
 
 /// Compiles `source` and writes its bundle to `dir`; returns the hosts' trees (planner first).
-std::vector<runtime::TreeSpec> writeSplitBundle(const std::string& source,
-                                                const std::string& manifest_path,
-                                                const std::string& dir);
+std::vector<format::TreeSpec> writeSplitBundle(const std::string& source,
+                                               const std::string& manifest_path,
+                                               const std::string& dir);
 
-/// The node events of transition logs (runtime/transition_log.h) of the hosts of `trees`
+/// The node events of transition logs (engine/transition_log.h) of the hosts of `trees`
 /// (planner first; each log names its host): a start when a node leaves IDLE, an end when it
 /// reaches SUCCESS / FAILURE / SKIPPED, a halt when it goes from RUNNING to IDLE. Ticks that
 /// change nothing leave no record, so this sees one event less than the observer only when a
 /// finished node is ticked again to the same status without being reset.
 std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
-                                      const std::vector<runtime::TreeSpec>& trees);
+                                      const std::vector<format::TreeSpec>& trees);
 
 /// Runs one tree alone at its period on a mock clock, writing a transition log to `log_file`.
 /// Returns the root's final status (RUNNING if it did not finish in `max_ticks`).
-runtime::NodeStatus runLogged(const runtime::TreeSpec& tree, const std::string& log_file,
-                              std::int64_t max_ticks);
+format::NodeStatus runLogged(const format::TreeSpec& tree, const std::string& log_file,
+                             std::int64_t max_ticks);
 
 struct RunResult {
   std::vector<NodeEvent> events;
-  runtime::NodeStatus root = runtime::NodeStatus::Idle;
+  format::NodeStatus root = format::NodeStatus::Idle;
   std::int64_t planner_ticks = 0;
   std::int64_t end_ns = 0;
   std::vector<std::string> diagnostics;
@@ -76,7 +76,7 @@ struct RunResult {
 
 /// Runs the hosts' trees joined by in-process channels until the planner's root finishes.
 /// `robots_first` ticks robots before the planner when their ticks fall at the same time.
-RunResult runHosts(const std::vector<runtime::TreeSpec>& trees, bool robots_first,
+RunResult runHosts(const std::vector<format::TreeSpec>& trees, bool robots_first,
                    std::int64_t max_planner_ticks);
 
 struct CaseOutcome {

@@ -21,7 +21,7 @@
 #include <iostream>
 #include <string>
 
-#include "canopy/runtime/testing/scripted_nodes.h"
+#include "canopy/engine/testing/scripted_nodes.h"
 #include "differential.h"
 #include "program_generator.h"
 
@@ -75,7 +75,7 @@ int main(int argc, char** argv) {
 
   const fs::path manifest =
       fs::temp_directory_path() / fmt::format("canopy_differential_nodes_{}.json", ::getpid());
-  std::ofstream(manifest) << canopy::runtime::testing::scriptedNodesManifest();
+  std::ofstream(manifest) << canopy::engine::testing::scriptedNodesManifest();
 
   const auto start = std::chrono::steady_clock::now();
   std::uint64_t failures = 0, skipped = 0;

@@ -8,26 +8,27 @@
 #include <filesystem>
 #include <fstream>
 
-#include "canopy/runtime/testing/scripted_nodes.h"
+#include "canopy/engine/testing/scripted_nodes.h"
 #include "differential.h"
 
 namespace canopy::differential {
 namespace {
 
 namespace fs = std::filesystem;
-namespace rt = canopy::runtime;
+namespace format = canopy::format;
+namespace engine = canopy::engine;
 
 class Lowering : public ::testing::Test {
  protected:
   void SetUp() override {
     manifest_ = fs::temp_directory_path() /
                 ("canopy_lowering_test_nodes_" + std::to_string(::getpid()) + ".json");
-    std::ofstream(manifest_) << rt::testing::scriptedNodesManifest();
+    std::ofstream(manifest_) << engine::testing::scriptedNodesManifest();
   }
   void TearDown() override { fs::remove(manifest_); }
 
   RunResult run(const std::string& source) {
-    const std::vector<rt::TreeSpec> trees = compileToTrees(source, manifest_.string());
+    const std::vector<format::TreeSpec> trees = compileToTrees(source, manifest_.string());
     RunResult r = runHosts(trees, false, 100);
     EXPECT_TRUE(r.finished);
     EXPECT_TRUE(r.diagnostics.empty()) << r.diagnostics.front();
@@ -56,7 +57,7 @@ TEST_F(Lowering, ASkippedLocalCallWithComputedArgumentsIsSkipped) {
 tree T(a: int, out b: int) { ScriptedAction(script = "K"); }
 tree main() { T(a = v0 + 1, b -> v1); }
 )");
-  EXPECT_EQ(r.root, rt::NodeStatus::Skipped) << "the `enter` Script must not make it SUCCESS";
+  EXPECT_EQ(r.root, format::NodeStatus::Skipped) << "the `enter` Script must not make it SUCCESS";
 }
 
 TEST_F(Lowering, ASkippedLocalCallWithALocalInitialiserIsSkipped) {
@@ -67,7 +68,7 @@ tree T() {
 }
 tree main() { T(); }
 )");
-  EXPECT_EQ(r.root, rt::NodeStatus::Skipped);
+  EXPECT_EQ(r.root, format::NodeStatus::Skipped);
 }
 
 TEST_F(Lowering, ASkippedRemoteCallWithComputedArgumentsIsSkippedForItsCaller) {
@@ -75,7 +76,7 @@ TEST_F(Lowering, ASkippedRemoteCallWithComputedArgumentsIsSkippedForItsCaller) {
 tree T(a: int, out b: int) on robot { ScriptedAction(script = "K"); }
 tree main() { r1.T(a = v0 + 1, b -> v1); }
 )");
-  EXPECT_EQ(r.root, rt::NodeStatus::Skipped) << "the `command` Script must not make it SUCCESS";
+  EXPECT_EQ(r.root, format::NodeStatus::Skipped) << "the `command` Script must not make it SUCCESS";
 }
 
 TEST_F(Lowering, ComputedArgumentsAreSetOncePerStartNotOnEveryTickOfARunningCall) {
@@ -91,7 +92,7 @@ tree main() {
   reactive sequence { T(a = v0 + 1, b -> v0); }
 }
 )");
-  EXPECT_EQ(r.root, rt::NodeStatus::Success);
+  EXPECT_EQ(r.root, format::NodeStatus::Success);
   EXPECT_EQ(r.variables.at("v0"), 12);
 }
 
@@ -106,7 +107,7 @@ tree main() {
   retry(2) { T(a = v0 + 1, b -> v0); }
 }
 )");
-  EXPECT_EQ(r.root, rt::NodeStatus::Failure);
+  EXPECT_EQ(r.root, format::NodeStatus::Failure);
   EXPECT_EQ(r.variables.at("v0"), 3);
 }
 
@@ -145,7 +146,7 @@ TEST_P(ArrayInputs, ACalleeWritingTheArrayThroughAnOutputStillReadsItsInputAsItW
   check arr[2] == 9;
 }
 )"));
-  EXPECT_EQ(r.root, rt::NodeStatus::Success) << "`a` must be the copy made when T started";
+  EXPECT_EQ(r.root, format::NodeStatus::Success) << "`a` must be the copy made when T started";
 }
 
 TEST_P(ArrayInputs, AParallelBranchWritingTheCallersArrayIsNotSeenByARunningCall) {
@@ -165,7 +166,7 @@ TEST_P(ArrayInputs, AParallelBranchWritingTheCallersArrayIsNotSeenByARunningCall
   check arr[0] == 7;
 }
 )"));
-  EXPECT_EQ(r.root, rt::NodeStatus::Success) << "`a` must not follow the caller's later write";
+  EXPECT_EQ(r.root, format::NodeStatus::Success) << "`a` must not follow the caller's later write";
 }
 
 TEST_P(ArrayInputs, AnArrayLocalStartsFromItsInitialValueOnEveryEntry) {
@@ -184,7 +185,8 @@ tree T() {
   }
 }
 )"));
-  EXPECT_EQ(r.root, rt::NodeStatus::Success) << "the second run must not see the first's writes";
+  EXPECT_EQ(r.root, format::NodeStatus::Success)
+      << "the second run must not see the first's writes";
 }
 
 INSTANTIATE_TEST_SUITE_P(LocalAndSplit, ArrayInputs, ::testing::Bool(),

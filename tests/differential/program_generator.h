@@ -5,7 +5,7 @@
 /// A generated program has a fleet of a planner and 1-3 robots (each of its own robot type, so
 /// each has its own tick period), planner variables, robot tree templates `T<k>(a: int, out b:
 /// int) on robot` (with `array_arguments`, also `xs: int[], out ys: int[]`), and a `main` built
-/// from every composite, decorator and leaf of the language, with scripted leaves (runtime/testing)
+/// from every composite, decorator and leaf of the language, with scripted leaves (engine/testing)
 /// whose outcomes and running times are their scripts. Every node carries a doc comment `/// n<k>`,
 /// its label: the backend copies it into the lowered trees, so the checker can tell which node of
 /// which tree is which program node.

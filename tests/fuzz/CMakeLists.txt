@@ -25,13 +25,13 @@ if(CANOPY_FUZZ)
   add_executable(tree_fuzzer tree_fuzzer.cpp)
   target_compile_options(tree_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(tree_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(tree_fuzzer PRIVATE canopy::runtime canopy::runtime_testing
+  target_link_libraries(tree_fuzzer PRIVATE canopy::engine canopy::engine_testing
                                             canopy::warnings)
 
   add_executable(manifest_fuzzer manifest_fuzzer.cpp)
   target_compile_options(manifest_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(manifest_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(manifest_fuzzer PRIVATE canopy::runtime canopy::warnings)
+  target_link_libraries(manifest_fuzzer PRIVATE canopy::engine canopy::warnings)
 endif()
 
 if(TARGET canopy)

@@ -10,19 +10,20 @@
 #include <string>
 #include <string_view>
 
-#include "canopy/runtime/bundle.h"
+#include "canopy/format/bundle.h"
 
-namespace rt = canopy::runtime;
+namespace format = canopy::format;
+namespace engine = canopy::engine;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  rt::BundleManifest manifest;
+  format::BundleManifest manifest;
   try {
-    manifest = rt::readManifest(text);
-  } catch (const rt::BundleError&) {
+    manifest = format::readManifest(text);
+  } catch (const format::BundleError&) {
     return 0;
   }
-  const std::string written = rt::writeManifest(manifest);
-  if (rt::writeManifest(rt::readManifest(written)) != written) std::abort();
+  const std::string written = format::writeManifest(manifest);
+  if (format::writeManifest(format::readManifest(written)) != written) std::abort();
   return 0;
 }

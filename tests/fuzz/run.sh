@@ -28,8 +28,10 @@ sanitize="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=unde
 # tests/ (and with it tests/fuzz/) is only added when CANOPY_TESTS is on, so
 # the tests are configured here but only the fuzz target is built.
 mkdir -p "$build"
+export CCACHE_BASEDIR="$root" CCACHE_NOHASHDIR=1
 CC=clang CXX=clang++ CXXFLAGS="$sanitize -fno-omit-frame-pointer" \
   cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_CXX_COMPILER_LAUNCHER="$(command -v ccache || true)" \
   -DCANOPY_FUZZ=ON -DCANOPY_TESTS=ON -DCANOPY_BENCH=OFF >"$build/configure.log" 2>&1 ||
   { cat "$build/configure.log"; exit 2; }
 cmake --build "$build" -j2 --target "$target"

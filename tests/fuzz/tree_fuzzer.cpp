@@ -15,21 +15,22 @@
 #include <string_view>
 #include <vector>
 
-#include "canopy/runtime/registry.h"
-#include "canopy/runtime/remote_channel.h"
-#include "canopy/runtime/robot_directory.h"
-#include "canopy/runtime/testing/scripted_nodes.h"
-#include "canopy/runtime/tree.h"
-#include "canopy/runtime/tree_format.h"
+#include "canopy/engine/registry.h"
+#include "canopy/engine/remote_channel.h"
+#include "canopy/engine/robot_directory.h"
+#include "canopy/engine/testing/scripted_nodes.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/tree_format.h"
 
-namespace rt = canopy::runtime;
+namespace format = canopy::format;
+namespace engine = canopy::engine;
 
 namespace {
 
-const rt::NodeRegistry& registry() {
-  static const rt::NodeRegistry* r = [] {
-    auto* out = new rt::NodeRegistry;  // lives as long as the process
-    rt::testing::registerScriptedNodes(*out);
+const engine::NodeRegistry& registry() {
+  static const engine::NodeRegistry* r = [] {
+    auto* out = new engine::NodeRegistry;  // lives as long as the process
+    engine::testing::registerScriptedNodes(*out);
     return out;
   }();
   return *r;
@@ -39,45 +40,45 @@ const rt::NodeRegistry& registry() {
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-  rt::TreeSpec spec;
+  format::TreeSpec spec;
   try {
-    spec = rt::readTree(text);
-  } catch (const rt::SpecError&) {
+    spec = format::readTree(text);
+  } catch (const format::SpecError&) {
     return 0;  // refused, with a message: the expected answer to most inputs
   }
   // What the reader accepted, the writer writes back faithfully: the text reads back to a spec
   // that writes the same text (compared as text, since a NaN constant is unequal to itself).
-  const std::string written = rt::writeTree(spec);
-  if (rt::writeTree(rt::readTree(written)) != written) std::abort();
+  const std::string written = format::writeTree(spec);
+  if (format::writeTree(format::readTree(written)) != written) std::abort();
 
-  std::vector<std::unique_ptr<rt::InProcessActionChannel>> channels;
-  rt::ChannelDirectory directory;
-  for (const rt::ChannelSpec& ch : spec.channels) {
-    channels.push_back(std::make_unique<rt::InProcessActionChannel>(ch.name));
-    if (ch.role == rt::ChannelRole::Client) {
+  std::vector<std::unique_ptr<engine::InProcessActionChannel>> channels;
+  engine::ChannelDirectory directory;
+  for (const format::ChannelSpec& ch : spec.channels) {
+    channels.push_back(std::make_unique<engine::InProcessActionChannel>(ch.name));
+    if (ch.role == format::ChannelRole::Client) {
       directory.addClient(ch.name, channels.back()->client());
     } else {
       directory.addServer(ch.name, channels.back()->server());
     }
   }
-  rt::InProcessFleet fleet;
-  rt::MockClock clock;
-  rt::TreeOptions options;
+  engine::InProcessFleet fleet;
+  engine::MockClock clock;
+  engine::TreeOptions options;
   options.robots = &fleet.directory();
   options.channel_factory = &fleet;
   options.registry = &registry();
   options.clock = &clock;
   options.channels = &directory;
-  options.on_diagnostic = [](const rt::RuntimeDiagnostic&) {};
-  std::unique_ptr<rt::Tree> tree;
+  options.on_diagnostic = [](const engine::RuntimeDiagnostic&) {};
+  std::unique_ptr<engine::Tree> tree;
   try {
-    tree = std::make_unique<rt::Tree>(spec, options);
-  } catch (const rt::LoadError&) {
+    tree = std::make_unique<engine::Tree>(spec, options);
+  } catch (const engine::LoadError&) {
     return 0;  // e.g. a user node type the registry does not have
   }
   for (int i = 0; i < 16; ++i) {
-    for (const rt::NodeSpec& n : spec.nodes) {
-      if (n.kind != rt::NodeKind::ForEach) continue;
+    for (const format::NodeSpec& n : spec.nodes) {
+      if (n.kind != format::NodeKind::ForEach) continue;
       if (i == 2) fleet.join(n.userType(), "t1");
       if (i == 4) fleet.join(n.userType(), "t2");
       if (i == 9) fleet.leave(n.userType(), "t1");

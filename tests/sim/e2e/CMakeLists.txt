@@ -10,7 +10,7 @@ gtest_discover_tests(sim_launcher_test PROPERTIES LABELS "sim" TIMEOUT 60)
 
 # The experiment runs agents of the `canopy` binary with the simulator plugin beside it.
 add_executable(sim_e2e_test sim_e2e_test.cpp)
-target_link_libraries(sim_e2e_test PRIVATE canopy::runtime nlohmann_json::nlohmann_json
+target_link_libraries(sim_e2e_test PRIVATE canopy::engine nlohmann_json::nlohmann_json
                                            GTest::gtest_main canopy::warnings)
 target_compile_definitions(sim_e2e_test PRIVATE CANOPY_BIN="$<TARGET_FILE:canopy>"
                                                 CANOPY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -106,7 +106,7 @@ TelemetrySample sample(const std::string& robot, double t, double x, double y, s
   return s;
 }
 
-const std::vector<runtime::Pose2D> kSquare = {{0, 0, 0}, {4, 0, 0}, {4, 4, 0}, {0, 4, 0}};
+const std::vector<format::Pose2D> kSquare = {{0, 0, 0}, {4, 0, 0}, {4, 4, 0}, {0, 4, 0}};
 
 TEST(FleetMonitor, ALapIsReachingEveryGoalOnceAndTheOrderIsKept) {
   FleetMonitor m({"r1", "r2"}, kSquare);

@@ -15,8 +15,8 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
-#include "canopy/runtime/bundle.h"
-#include "canopy/runtime/transition_log.h"
+#include "canopy/engine/transition_log.h"
+#include "canopy/format/bundle.h"
 
 extern char** environ;
 
@@ -151,11 +151,11 @@ TEST(SimPatrol, TwoLapsEveryRobotReachesAllFourGoalsInItsOrder) {
   // reached but, possibly, the last: the run stops on the telemetry's "goal reached", which can
   // come a tick before the server's SUCCESS is logged.
   const std::size_t reached = goalsOf(s, "r1").size();
-  const auto set = canopy::runtime::TraceSet::load({(run.report / "r1.trace").string()});
+  const auto set = canopy::engine::TraceSet::load({(run.report / "r1.trace").string()});
   int successes = 0;
   for (const auto& r : set.records()) {
     successes += set.hosts()[0].paths[r.node] == "Fallback/navigate" &&
-                 r.to == canopy::runtime::NodeStatus::Success;
+                 r.to == canopy::format::NodeStatus::Success;
   }
   EXPECT_GE(successes + 1, static_cast<int>(reached));
   EXPECT_GE(successes, 7);

@@ -9,7 +9,7 @@ add_executable(canopy_sim_unit_tests
   simulator_test.cpp
   telemetry_test.cpp
   nav_nodes_test.cpp)
-target_link_libraries(canopy_sim_unit_tests PRIVATE canopy::sim canopy::dds canopy::runtime fastrtps GTest::gtest_main
+target_link_libraries(canopy_sim_unit_tests PRIVATE canopy::sim canopy::sim_telemetry canopy::dds canopy::engine fastrtps GTest::gtest_main
                                                     canopy::warnings)
 add_dependencies(canopy_sim_unit_tests canopy_nav_sim)
 target_compile_definitions(canopy_sim_unit_tests PRIVATE

@@ -6,22 +6,22 @@
 #include <map>
 #include <thread>
 
-#include "canopy/runtime/host_context.h"
-#include "canopy/runtime/registry.h"
-#include "canopy/runtime/tree.h"
-#include "canopy/runtime/tree_spec.h"
+#include "canopy/engine/host_context.h"
+#include "canopy/engine/registry.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/tree_spec.h"
 #include "sim_test_support.h"
 
 namespace canopy::sim {
 namespace {
 
 using namespace std::chrono_literals;
-using runtime::NodeStatus;
-using runtime::TreeBuilder;
+using format::NodeStatus;
+using format::TreeBuilder;
 
 /// Counts each node's results by its name.
-struct ResultCounter final : runtime::ExecutionObserver {
-  const runtime::Tree* tree = nullptr;
+struct ResultCounter final : engine::ExecutionObserver {
+  const engine::Tree* tree = nullptr;
   std::map<std::string, std::map<NodeStatus, int>> results;
   void onTicked(std::uint32_t node, NodeStatus result) override {
     if (result != NodeStatus::Running) ++results[std::string(tree->name(node))][result];
@@ -33,28 +33,28 @@ struct ResultCounter final : runtime::ExecutionObserver {
 class NavNodes : public ::testing::Test {
  protected:
   void SetUp() override { registry_.loadPlugin(CANOPY_NAV_SIM_PLUGIN); }
-  void TearDown() override { runtime::setHostContext({}); }
+  void TearDown() override { engine::setHostContext({}); }
 
   void useRobot(const std::string& robot, const std::string& scenario = {}) {
-    runtime::HostContext context;
+    engine::HostContext context;
     context.host = robot;
     context.kind = "robot";
     context.settings["sim.world"] = test::sourcePath("examples/maps/lab.world.yaml");
     context.settings["sim.telemetry"] = "off";
     if (!scenario.empty()) context.settings["sim.scenario"] = scratch_.write("s.yaml", scenario);
-    runtime::setHostContext(context);
+    engine::setHostContext(context);
   }
 
   /// Ticks every 50 ms of mock time until the root finishes or `limit` passes.
-  NodeStatus run(TreeBuilder& builder, runtime::Duration limit = 200s) {
-    runtime::TreeOptions options;
+  NodeStatus run(TreeBuilder& builder, format::Duration limit = 200s) {
+    engine::TreeOptions options;
     options.registry = &registry_;
     options.clock = &clock_;
-    runtime::Tree tree(builder.build(), options);
+    engine::Tree tree(builder.build(), options);
     counter_.tree = &tree;
     tree.setObserver(&counter_);
     NodeStatus status = NodeStatus::Running;
-    const runtime::Duration end = clock_.now() + limit;
+    const format::Duration end = clock_.now() + limit;
     while (status == NodeStatus::Running && clock_.now() < end) {
       clock_.advance(50ms);
       status = tree.tickOnce();
@@ -66,11 +66,11 @@ class NavNodes : public ::testing::Test {
     return status;
   }
 
-  runtime::NodeRegistry registry_;
-  runtime::MockClock clock_;
+  engine::NodeRegistry registry_;
+  engine::MockClock clock_;
   ResultCounter counter_;
   test::ScratchDir scratch_;
-  runtime::Duration finished_at_{0};
+  format::Duration finished_at_{0};
 };
 
 TEST_F(NavNodes, ThePluginDeclaresTheNavModulesNodes) {
@@ -84,9 +84,9 @@ TEST_F(NavNodes, ThePluginDeclaresTheNavModulesNodes) {
       {"GoalUpdated", {"goal"}},
       {"GoalReached", {"goal", "tolerance"}}};
   for (const auto& [name, ports] : expected) {
-    const runtime::NodeTypeInfo* info = registry_.find(name);
+    const engine::NodeTypeInfo* info = registry_.find(name);
     ASSERT_NE(info, nullptr) << name;
-    EXPECT_EQ(info->placement, runtime::Placement::Robot);
+    EXPECT_EQ(info->placement, engine::Placement::Robot);
     std::vector<std::string> names;
     for (const auto& p : info->ports) names.push_back(p.name);
     EXPECT_EQ(names, ports) << name;
@@ -198,16 +198,16 @@ TEST_F(NavNodes, FollowPathFailsWhenBlockedAndClearCostmapRejectsUnknownMaps) {
 }
 
 TEST_F(NavNodes, AMissingWorldSettingIsAClearError) {
-  runtime::HostContext context;
+  engine::HostContext context;
   context.host = "r1";
-  runtime::setHostContext(context);
+  engine::setHostContext(context);
   TreeBuilder b("r1");
   b.user("low", "IsBatteryLow");
-  runtime::TreeOptions options;
+  engine::TreeOptions options;
   options.registry = &registry_;
   options.clock = &clock_;
   try {
-    runtime::Tree tree(b.build(), options);
+    engine::Tree tree(b.build(), options);
     FAIL() << "no error";
   } catch (const std::exception& e) {
     EXPECT_NE(std::string(e.what()).find("sim.world"), std::string::npos) << e.what();

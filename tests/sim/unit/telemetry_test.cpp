@@ -10,10 +10,10 @@
 #include <thread>
 
 #include "canopy/dds/process_participant.h"
-#include "canopy/runtime/host_context.h"
-#include "canopy/runtime/registry.h"
-#include "canopy/runtime/tree.h"
-#include "canopy/runtime/tree_spec.h"
+#include "canopy/engine/host_context.h"
+#include "canopy/engine/registry.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/tree_spec.h"
 #include "sim_test_support.h"
 
 namespace canopy::sim {
@@ -221,16 +221,16 @@ TEST(Telemetry, RunsOnTheAgentsParticipantWhenTheProcessHasOne) {
 TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   // r1's agent-like process: the plugin's host with telemetry on and the stepping thread on a
   // fast scaled clock; r2 is a bare publisher parked on r1's goal.
-  runtime::ScaledClock clock(std::chrono::steady_clock::now(), 4.0);
-  runtime::HostContext context;
+  engine::ScaledClock clock(std::chrono::steady_clock::now(), 4.0);
+  engine::HostContext context;
   context.host = "r1";
   context.kind = "robot";
   context.domain_id = 171;
   context.partition = "plugin_test";
   context.clock = &clock;
   context.settings["sim.world"] = test::sourcePath("examples/maps/lab.world.yaml");
-  runtime::setHostContext(context);
-  runtime::NodeRegistry registry;
+  engine::setHostContext(context);
+  engine::NodeRegistry registry;
   registry.loadPlugin(CANOPY_NAV_SIM_PLUGIN);
 
   const TelemetryOptions options{171, "plugin_test", "", 4.0};
@@ -240,16 +240,16 @@ TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   });
   TelemetryPublisher r2(options, "r2");
 
-  runtime::TreeBuilder b("r1");
+  format::TreeBuilder b("r1");
   b.opaqueSlot("path", "Path");
   b.sequence("root")
       .user("plan", "ComputePathToPose", {{"goal", "(9.0, 1.0, 0.0)"}, {"path", "$path"}})
       .user("follow", "FollowPath", {{"path", "$path"}})
       .end();
-  runtime::TreeOptions tree_options;
+  engine::TreeOptions tree_options;
   tree_options.registry = &registry;
   tree_options.clock = &clock;
-  runtime::Tree tree(b.build(), tree_options);
+  engine::Tree tree(b.build(), tree_options);
   ASSERT_TRUE(eventually([&] { return r2.matchedReaders() == 1; }));
   // Telemetry flows with no node ticked: the stepping thread runs the world.
   ASSERT_TRUE(inbox.waitFor([](const auto& v) { return v.size() >= 3; }));
@@ -260,15 +260,15 @@ TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   parked.radius = 0.2;
   parked.x = 9.0;
   parked.y = 1.0;
-  runtime::NodeStatus status = runtime::NodeStatus::Running;
+  format::NodeStatus status = format::NodeStatus::Running;
   const auto end = std::chrono::steady_clock::now() + 30s;
-  while (status == runtime::NodeStatus::Running && std::chrono::steady_clock::now() < end) {
+  while (status == format::NodeStatus::Running && std::chrono::steady_clock::now() < end) {
     parked.sim_time_ns = clock.now().count();
     r2.publish(parked);
     status = tree.tickOnce();
     std::this_thread::sleep_for(5ms);
   }
-  EXPECT_EQ(status, runtime::NodeStatus::Failure);  // blocked by r2 for 3 s
+  EXPECT_EQ(status, format::NodeStatus::Failure);  // blocked by r2 for 3 s
   std::lock_guard lock(inbox.mutex);
   double closest = 1e9;
   bool blocked_seen = false;
@@ -280,7 +280,7 @@ TEST(Telemetry, ThePluginPublishesAndSeesTheOtherRobots) {
   EXPECT_TRUE(blocked_seen);
   EXPECT_EQ(inbox.samples.back().last_event, "follow_failed blocked");
   tree.halt();
-  runtime::setHostContext({});
+  engine::setHostContext({});
 }
 
 }  // namespace

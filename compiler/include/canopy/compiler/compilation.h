@@ -12,11 +12,11 @@
 #include <string>
 #include <vector>
 
-#include "canopy/compiler/ast.h"
-#include "canopy/compiler/diagnostics.h"
-#include "canopy/compiler/parse.h"
-#include "canopy/compiler/sema.h"
+#include "canopy/compiler/sema/sema.h"
 #include "canopy/compiler/split/split_ir.h"
+#include "canopy/compiler/syntax/ast.h"
+#include "canopy/compiler/syntax/diagnostics.h"
+#include "canopy/compiler/syntax/parse.h"
 
 namespace canopy {
 

@@ -16,7 +16,7 @@
 ///         are filled; every node has a preorder `id`, its `instance`, and a
 ///         leaf naming a robot has `robot` set. No node has a host yet.
 
-#include "canopy/compiler/sema.h"
+#include "canopy/compiler/sema/sema.h"
 #include "canopy/compiler/split/split_ir.h"
 
 namespace canopy::split {

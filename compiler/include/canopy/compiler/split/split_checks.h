@@ -17,8 +17,8 @@
 /// Before: HostAssignment ran.
 /// After:  diagnostics reported; the program is unchanged.
 
-#include "canopy/compiler/diagnostics.h"
 #include "canopy/compiler/split/host_assignment.h"
+#include "canopy/compiler/syntax/diagnostics.h"
 
 namespace canopy::split {
 

@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "canopy/compiler/ast.h"
-#include "canopy/compiler/sema.h"
+#include "canopy/compiler/sema/sema.h"
+#include "canopy/compiler/syntax/ast.h"
 
 namespace canopy::split {
 

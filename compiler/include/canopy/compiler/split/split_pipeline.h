@@ -10,9 +10,9 @@
 
 #include <memory>
 
-#include "canopy/compiler/diagnostics.h"
-#include "canopy/compiler/sema.h"
+#include "canopy/compiler/sema/sema.h"
 #include "canopy/compiler/split/split_ir.h"
+#include "canopy/compiler/syntax/diagnostics.h"
 
 namespace canopy::split {
 

@@ -1,0 +1,66 @@
+#pragma once
+
+/// What `canopy agent` is told: the bundle, which host of it to run, and how to reach the other
+/// agents (docs/agents.md lists every option). The command line and a JSON config file set the
+/// same fields; the command line wins.
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "canopy/format/value.h"
+
+namespace canopy::agent {
+
+struct AgentOptions {
+  std::string bundle_dir;
+  std::string host;        ///< A host the bundle names (`--host`)...
+  std::string robot_type;  ///< ...or a robot of an open type (`--robot-type` with `--name`).
+  std::string name;
+  std::uint32_t domain = 0;
+  std::string partition;
+  std::string transport = "udp";          ///< "udp" or "shm".
+  format::Duration tick{0};               ///< 0: the bundle's period for the host.
+  std::chrono::milliseconds lease{2000};  ///< Liveliness lease of every writer.
+  std::string discovery_server;           ///< "ip:port"; empty: multicast discovery.
+  std::vector<std::string> plugins;
+  std::map<std::string, std::string, std::less<>> settings;  ///< `--set key=value`.
+  double speed = 1.0;
+  std::optional<std::int64_t> epoch;  ///< CLOCK_MONOTONIC ns; none: the agent's start.
+  std::string log;                    ///< Transition log file; empty: none.
+  bool view = false;
+  bool quiet = false;
+
+  /// The host's name: `host`, or `name` for a robot of an open type.
+  const std::string& hostName() const { return host.empty() ? name : host; }
+};
+
+/// A usage or configuration error; the agent exits 2 with its message.
+struct OptionError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+/// "50ms", "2s", "1.5s", "20us", "100ns", "1min"; a bare number is seconds. Throws OptionError.
+format::Duration parseDuration(std::string_view text);
+/// "key=value" into `settings`. Throws OptionError when there is no `=` or the key is empty.
+void addSetting(std::string_view assignment,
+                std::map<std::string, std::string, std::less<>>& settings);
+
+/// Reads a JSON object whose keys are the command-line options without their dashes
+/// (`"domain": 7`, `"robot-type": "Turtle"`, `"plugin": ["a.so"]`, `"set": {"sim.world":
+/// "w.yaml"}`) into `options`, skipping every key for which `given(key)` is true (set on the
+/// command line). Throws OptionError naming the file and the key.
+void applyConfigFile(const std::string& path, AgentOptions& options,
+                     const std::function<bool(std::string_view key)>& given);
+
+/// Checks the combination: a bundle, exactly one of --host or --robot-type with --name, a known
+/// transport, a positive speed and lease. Throws OptionError.
+void validate(const AgentOptions& options);
+
+}  // namespace canopy::agent

@@ -1,0 +1,294 @@
+#include "canopy/compiler/emit/split_printer.h"
+
+#include <fmt/format.h>
+
+#include <ostream>
+
+namespace canopy::split {
+
+std::string tickText(int64_t ns) {
+  if (ns == 0) return "default";
+  if (ns % 1000000000 == 0) return fmt::format("{}s", ns / 1000000000);
+  if (ns % 1000000 == 0) return fmt::format("{}ms", ns / 1000000);
+  if (ns % 1000 == 0) return fmt::format("{}us", ns / 1000);
+  return fmt::format("{}ns", ns);
+}
+
+namespace {
+
+std::string argsText(const std::vector<PortBinding>& args) {
+  std::string out;
+  for (const PortBinding& a : args) {
+    if (!out.empty()) out += ", ";
+    if (!a.port.empty()) out += a.port + (a.output ? " -> " : " = ");
+    out += a.value ? exprText(*a.value) : "?";
+  }
+  return out;
+}
+
+std::string withArgs(const std::string& name, const std::vector<PortBinding>& args) {
+  return args.empty() ? name : name + "(" + argsText(args) + ")";
+}
+
+std::string localsText(const Instance& inst) {
+  std::string out;
+  for (const ast::LocalVarStmt* l : inst.locals) {
+    out += out.empty() ? " {" : "; ";
+    out += "var " + l->var.name.name + ": " + l->symbol->type.str();
+    if (l->var.init) out += " = " + exprText(*l->var.init);
+  }
+  return out.empty() ? out : out + "}";
+}
+
+std::string hostKindText(const Host& h) {
+  switch (h.kind) {
+    case HostKind::Planner:
+      return "planner";
+    case HostKind::Robot:
+      return "robot " + h.robotType;
+    case HostKind::EachRobot:
+      return "every " + h.robotType + " robot";
+  }
+  return {};
+}
+
+std::string topicBase(const Channel& c) {
+  return c.commandTopic.substr(0, c.commandTopic.size() - std::string("/command").size());
+}
+
+/// A server's call reads its inputs from the command c_i and writes its
+/// outputs to the state x_i.
+std::string channelArgsText(const Node& n) {
+  std::string out;
+  for (const PortBinding& a : n.args) {
+    if (a.type.kind == TypeKind::Robot) continue;
+    if (!out.empty()) out += ", ";
+    int i = n.portsFromChannel + 1;
+    out += a.output ? fmt::format("{} -> x{}.{}", a.port, i, a.port)
+                    : fmt::format("{} = c{}.{}", a.port, i, a.port);
+  }
+  return out;
+}
+
+std::string callArgsText(const Node& n) {
+  return n.portsFromChannel >= 0 ? channelArgsText(n) : argsText(n.args);
+}
+
+}  // namespace
+
+std::string nodeLabel(const Node& n, const SplitProgram& program) {
+  switch (n.kind) {
+    case NodeKind::Composite:
+      if (n.composite == ast::CompositeKind::ParallelAll && n.args.empty()) {
+        return "Parallel(success = all)";
+      }
+      return withArgs(paperName(n.composite), n.args);
+    case NodeKind::Decorator:
+      return withArgs(paperName(n.decorator), n.args);
+    case NodeKind::IfThenElse:
+      return "IfThenElse";
+    case NodeKind::WhileDoElse:
+      return "WhileDoElse";
+    case NodeKind::ForEach: {
+      const Host& h = program.hosts.at(n.robot);
+      return fmt::format("ForEach({}: {})", n.name, h.robotType);
+    }
+    case NodeKind::Subtree:
+      return fmt::format("Subtree {}({}){}", n.name, callArgsText(n),
+                         localsText(program.instances.at(n.bodyInstance)));
+    case NodeKind::Action:
+      return fmt::format("Action {}({})", n.name, callArgsText(n));
+    case NodeKind::Condition:
+      return fmt::format("Condition {}({})", n.name, callArgsText(n));
+    case NodeKind::Check:
+      return fmt::format("Check({})", exprText(*n.expr));
+    case NodeKind::Assign:
+      return fmt::format("SetBlackboard({} = {})", exprText(*n.assignTarget), exprText(*n.expr));
+    case NodeKind::ActionClient: {
+      const Channel& c = program.channels.at(static_cast<size_t>(n.channel));
+      return fmt::format("ActionClient a{} -> {}", c.index, topicBase(c));
+    }
+    case NodeKind::ActionServer: {
+      const Channel& c = program.channels.at(static_cast<size_t>(n.channel));
+      return fmt::format("ActionServer a{}^d <- {}", c.index, topicBase(c));
+    }
+    case NodeKind::ServerSet:
+      return "ServerSet";
+  }
+  return "?";
+}
+
+namespace {
+
+void printNode(std::ostream& out, const Node& n, const SplitProgram& program, int depth) {
+  out << std::string(static_cast<size_t>(depth) * 2, ' ') << nodeLabel(n, program) << '\n';
+  for (const NodePtr& c : n.children) printNode(out, *c, program, depth + 1);
+}
+
+std::string location(const SourceRange& r, const SourceManager& sources) {
+  if (!r.valid()) return "?";
+  return fmt::format("{}:{}:{}", sources.file(r.file).path(), r.begin.line, r.begin.column);
+}
+
+void printFields(std::ostream& out, const char* what, const std::string& topic,
+                 const std::vector<Field>& fields) {
+  out << fmt::format("  {:<8}{}", what, topic);
+  if (fields.empty()) {
+    out << " {}\n";
+    return;
+  }
+  out << " {";
+  for (size_t i = 0; i < fields.size(); ++i) {
+    const Field& f = fields[i];
+    out << (i ? ", " : " ") << f.name << ": " << f.type.str();
+    if (f.source) out << (std::string(what) == "command" ? " = " : " -> ") << exprText(*f.source);
+  }
+  out << " }\n";
+}
+
+}  // namespace
+
+void printSplit(std::ostream& out, const SplitProgram& program, const SourceManager& sources) {
+  std::string roots;
+  for (const HostTree& t : program.trees) {
+    if (!t.root) continue;
+    roots += (roots.empty() ? "" : ", ") + std::string("T_") + program.hosts.at(t.host).name;
+  }
+  out << "AsyncParallel(" << roots << ")\n";
+  for (const HostTree& t : program.trees) {
+    const Host& h = program.hosts.at(t.host);
+    out << fmt::format("\nT_{} = host {} ({}, tick {})", h.name, h.name, hostKindText(h),
+                       tickText(h.tickNanoseconds));
+    if (!t.root) {
+      out << ": serves no channel\n";
+      continue;
+    }
+    out << '\n';
+    printNode(out, *t.root, program, 1);
+  }
+  for (const Channel& c : program.channels) {
+    out << fmt::format("\nchannel a{} = {{c{}, x{}, r{}}}: {} -> {}, {} at {}\n", c.index, c.index,
+                       c.index, c.index, program.hosts.at(c.client).name,
+                       program.hosts.at(c.server).name, c.label, location(c.range, sources));
+    printFields(out, "command", c.commandTopic, c.command);
+    printFields(out, "state", c.stateTopic, c.state);
+    out << fmt::format("  {:<8}{} {{ Running | Success | Failure }}\n", "status", c.statusTopic);
+  }
+}
+
+// ------------------------------------------------------------------ Graphviz
+
+namespace {
+
+std::string dotEscape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    if (c == '"' || c == '\\') out += '\\';
+    out += c;
+  }
+  return out;
+}
+
+std::string clusterId(const Host& h) {
+  std::string id;
+  for (char c : h.name) id += (c == ' ') ? '_' : c;
+  return id;
+}
+
+/// The usual BT pictures: symbols for control nodes, boxes for actions,
+/// ellipses for conditions.
+std::string dotAttributes(const Node& n, const SplitProgram& program) {
+  auto control = [](const std::string& symbol, const std::string& tooltip) {
+    return fmt::format("shape=square, label=\"{}\", tooltip=\"{}\"", symbol, dotEscape(tooltip));
+  };
+  std::string label = nodeLabel(n, program);
+  switch (n.kind) {
+    case NodeKind::Composite:
+      switch (n.composite) {
+        case ast::CompositeKind::Sequence:
+        case ast::CompositeKind::MemorySequence:
+          return control("→", label);
+        case ast::CompositeKind::ReactiveSequence:
+          return control("→ᴿ", label);
+        case ast::CompositeKind::Fallback:
+          return control("?", label);
+        case ast::CompositeKind::ReactiveFallback:
+          return control("?ᴿ", label);
+        case ast::CompositeKind::Parallel:
+        case ast::CompositeKind::ParallelAll:
+          return control("⇉", label);
+        default:
+          return control(paperName(n.composite), label);
+      }
+    case NodeKind::Decorator:
+      return fmt::format("shape=diamond, label=\"◇ {}\"", dotEscape(label));
+    case NodeKind::IfThenElse:
+      return control("if", label);
+    case NodeKind::WhileDoElse:
+      return control("while", label);
+    case NodeKind::ServerSet:
+      return control("⇉ servers", label);
+    case NodeKind::ForEach:
+      return fmt::format("shape=diamond, label=\"{}\"", dotEscape(label));
+    case NodeKind::Subtree:
+      return fmt::format("shape=box, style=dashed, label=\"{}\"", dotEscape(n.name));
+    case NodeKind::Condition:
+    case NodeKind::Check:
+      return fmt::format("shape=ellipse, label=\"{}\"", dotEscape(label));
+    case NodeKind::ActionClient:
+    case NodeKind::ActionServer:
+      return fmt::format("shape=box, style=\"rounded,bold\", label=\"{}\"", dotEscape(label));
+    case NodeKind::Action:
+    case NodeKind::Assign:
+      return fmt::format("shape=box, label=\"{}\"", dotEscape(label));
+  }
+  return {};
+}
+
+struct DotWriter {
+  std::ostream& out;
+  const SplitProgram& program;
+  std::vector<std::string> clientIds, serverIds;
+  int next = 0;
+
+  std::string emit(const Node& n, const std::string& prefix) {
+    std::string id = fmt::format("{}_n{}", prefix, next++);
+    out << fmt::format("    {} [{}];\n", id, dotAttributes(n, program));
+    if (n.kind == NodeKind::ActionClient) clientIds.at(static_cast<size_t>(n.channel)) = id;
+    if (n.kind == NodeKind::ActionServer) serverIds.at(static_cast<size_t>(n.channel)) = id;
+    for (const NodePtr& c : n.children) {
+      std::string child = emit(*c, prefix);
+      out << fmt::format("    {} -> {};\n", id, child);
+    }
+    return id;
+  }
+};
+
+}  // namespace
+
+void printDot(std::ostream& out, const SplitProgram& program) {
+  out << "digraph canopy {\n"
+         "  compound=true;\n"
+         "  node [fontname=\"Helvetica\"];\n"
+         "  edge [arrowhead=none];\n";
+  DotWriter w{out, program, std::vector<std::string>(program.channels.size()),
+              std::vector<std::string>(program.channels.size())};
+  for (const HostTree& t : program.trees) {
+    if (!t.root) continue;
+    const Host& h = program.hosts.at(t.host);
+    std::string id = clusterId(h);
+    out << fmt::format("  subgraph cluster_{} {{\n    label=\"{} ({}, tick {})\";\n", id,
+                       dotEscape(h.name), hostKindText(h), tickText(h.tickNanoseconds));
+    w.next = 0;
+    w.emit(*t.root, id);
+    out << "  }\n";
+  }
+  for (const Channel& c : program.channels) {
+    out << fmt::format(
+        "  {} -> {} [style=dashed, arrowhead=normal, constraint=false, label=\"{}\"];\n",
+        w.clientIds.at(c.index - 1), w.serverIds.at(c.index - 1), dotEscape(topicBase(c)));
+  }
+  out << "}\n";
+}
+
+}  // namespace canopy::split

@@ -1,0 +1,83 @@
+#pragma once
+
+#include <condition_variable>
+#include <functional>
+#include <map>
+#include <mutex>
+
+#include "canopy/engine/vocabulary.h"
+
+namespace canopy::engine {
+
+/// Tells a waiting tick loop that something happened (an asynchronous action finished, a message
+/// arrived) and the tree should be ticked now rather than at the next period. Thread-safe.
+class WakeSignal {
+ public:
+  void notify();
+  /// True (and clears it) if notify() was called since the last consume.
+  bool consume();
+  /// Blocks until notified or until `deadline` of std::chrono::steady_clock; consumes the
+  /// notification. Returns true when notified.
+  bool waitUntil(std::chrono::steady_clock::time_point deadline);
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool pending_ = false;
+};
+
+/// The time source of one tree and its tick loop. Time points are nanoseconds since the
+/// clock's own origin.
+class Clock {
+ public:
+  virtual ~Clock() = default;
+  virtual Duration now() const = 0;
+  /// Returns at `deadline` or earlier when `wake` is notified; true if woken.
+  virtual bool sleepUntil(Duration deadline, WakeSignal& wake) = 0;
+};
+
+/// std::chrono::steady_clock, origin at construction.
+class SteadyClock final : public Clock {
+ public:
+  SteadyClock();
+  Duration now() const override;
+  bool sleepUntil(Duration deadline, WakeSignal& wake) override;
+
+ private:
+  std::chrono::steady_clock::time_point origin_;
+};
+
+/// std::chrono::steady_clock run `speed` times faster, origin at a given steady_clock instant.
+/// Every agent of one simulation gets the same origin and speed (CLOCK_MONOTONIC is shared by
+/// the processes of a machine), so their clocks agree and a 2 s Wait lasts 2 s of simulated time.
+class ScaledClock final : public Clock {
+ public:
+  ScaledClock(std::chrono::steady_clock::time_point origin, double speed);
+  Duration now() const override;
+  bool sleepUntil(Duration deadline, WakeSignal& wake) override;
+  double speed() const { return speed_; }
+
+ private:
+  std::chrono::steady_clock::time_point origin_;
+  double speed_;
+};
+
+/// A clock tests drive by hand: time moves only through advance()/set() or while a tick loop
+/// "sleeps", which jumps straight to the deadline. Events scheduled with at() run when time
+/// reaches them, so a test can say "a message arrives at t = 30 ms" without any real waiting.
+class MockClock final : public Clock {
+ public:
+  explicit MockClock(Duration start = Duration{0}) : now_(start) {}
+  Duration now() const override { return now_; }
+  void set(Duration t);
+  void advance(Duration d) { set(now_ + d); }
+  /// Runs `event` when time reaches `t` (in set(), advance() or sleepUntil()).
+  void at(Duration t, std::function<void()> event);
+  bool sleepUntil(Duration deadline, WakeSignal& wake) override;
+
+ private:
+  Duration now_;
+  std::multimap<Duration, std::function<void()>> events_;
+};
+
+}  // namespace canopy::engine

@@ -1,0 +1,79 @@
+#include "canopy/engine/clock.h"
+
+#include <utility>
+
+namespace canopy::engine {
+
+void WakeSignal::notify() {
+  {
+    std::lock_guard lock(mutex_);
+    pending_ = true;
+  }
+  cv_.notify_one();
+}
+
+bool WakeSignal::consume() {
+  std::lock_guard lock(mutex_);
+  return std::exchange(pending_, false);
+}
+
+bool WakeSignal::waitUntil(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock lock(mutex_);
+  cv_.wait_until(lock, deadline, [this] { return pending_; });
+  return std::exchange(pending_, false);
+}
+
+SteadyClock::SteadyClock() : origin_(std::chrono::steady_clock::now()) {}
+
+Duration SteadyClock::now() const {
+  return std::chrono::duration_cast<Duration>(std::chrono::steady_clock::now() - origin_);
+}
+
+bool SteadyClock::sleepUntil(Duration deadline, WakeSignal& wake) {
+  if (deadline == Duration::max()) deadline = now() + std::chrono::hours(24);
+  return wake.waitUntil(origin_ + deadline);
+}
+
+ScaledClock::ScaledClock(std::chrono::steady_clock::time_point origin, double speed)
+    : origin_(origin), speed_(speed > 0 ? speed : 1.0) {}
+
+Duration ScaledClock::now() const {
+  const auto real = std::chrono::steady_clock::now() - origin_;
+  return Duration{static_cast<Duration::rep>(static_cast<double>(Duration(real).count()) * speed_)};
+}
+
+bool ScaledClock::sleepUntil(Duration deadline, WakeSignal& wake) {
+  if (deadline == Duration::max()) deadline = now() + std::chrono::hours(24);
+  const auto real = std::chrono::nanoseconds(
+      static_cast<std::chrono::nanoseconds::rep>(static_cast<double>(deadline.count()) / speed_));
+  return wake.waitUntil(origin_ + real);
+}
+
+void MockClock::set(Duration t) {
+  // Events run in time order, each seeing the clock at its own time.
+  while (!events_.empty() && events_.begin()->first <= t) {
+    auto event = events_.extract(events_.begin());
+    if (event.key() > now_) now_ = event.key();
+    event.mapped()();
+  }
+  if (t > now_) now_ = t;
+}
+
+void MockClock::at(Duration t, std::function<void()> event) {
+  events_.emplace(t, std::move(event));
+}
+
+bool MockClock::sleepUntil(Duration deadline, WakeSignal& wake) {
+  if (wake.consume()) return true;
+  while (!events_.empty() && events_.begin()->first <= deadline) {
+    auto event = events_.extract(events_.begin());
+    if (event.key() > now_) now_ = event.key();
+    event.mapped()();
+    if (wake.consume()) return true;
+  }
+  if (deadline == Duration::max()) return false;  // nothing will ever happen
+  if (deadline > now_) now_ = deadline;
+  return false;
+}
+
+}  // namespace canopy::engine

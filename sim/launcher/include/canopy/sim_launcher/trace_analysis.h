@@ -1,0 +1,55 @@
+#pragma once
+
+/// Reads the transition logs of a run (`canopy agent --log`, engine/transition_log.h) against
+/// the hosts' trees from the bundle, and tells what the report needs in the program's own terms:
+/// which recoveries ran on each robot, what triggered them and what they did, and when the
+/// planner's action clients failed. Node ids in a log are the tree's pre-order indices, so the
+/// TreeSpec gives each record its node's kind and leaf type.
+
+#include <string>
+#include <vector>
+
+#include "canopy/engine/transition_log.h"
+#include "canopy/format/tree_spec.h"
+
+namespace canopy::sim_launcher {
+
+/// One run of a recovery: the robot's recovery tree (the second child of its root
+/// `Fallback(task_server, recovery)`), or the recovery branch of a `recovery` node inside a task.
+struct RecoveryRun {
+  std::string robot;
+  std::string kind;     ///< "recovery tree" or "task recovery".
+  std::string node;     ///< The recovery node's path.
+  double start = 0;     ///< Simulated seconds.
+  double end = -1;      ///< -1 while still running when the log ends.
+  std::string trigger;  ///< The leaf whose result set it off, e.g. "ComputePathToPose FAILURE".
+  std::vector<std::string> actions;  ///< Leaves run, in order: "ClearCostmap(map=global)".
+  std::string result;                ///< SUCCESS / FAILURE / RUNNING.
+  /// Task recoveries: the first child ran again afterwards ("planning retried"), and its result.
+  bool retried = false;
+  std::string retry_result;
+};
+
+/// A planner action client that failed: the robot's server failed, rejected, or was lost.
+struct ClientFailure {
+  std::string robot;  ///< The channel's robot (`/r2/navigate` -> r2).
+  std::string channel;
+  std::string node;
+  double start = 0;  ///< When the failed goal was sent.
+  double t = 0;      ///< When the client returned FAILURE.
+};
+
+/// A leaf's display text: the user type with its constant ports, "ClearCostmap(map=global)".
+std::string leafText(const format::NodeSpec& node);
+
+/// The recoveries in one robot's logs (several files when the agent was restarted; each is the
+/// same tree). Throws std::runtime_error when a log does not match the tree.
+std::vector<RecoveryRun> analyzeRobotRecoveries(const std::string& robot,
+                                                const format::TreeSpec& tree,
+                                                const std::vector<std::string>& logs);
+
+/// Failures of the planner's action clients.
+std::vector<ClientFailure> analyzeClientFailures(const format::TreeSpec& tree,
+                                                 const std::string& log);
+
+}  // namespace canopy::sim_launcher

@@ -1,0 +1,138 @@
+#include "canopy/sim_launcher/fleet_monitor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace canopy::sim_launcher {
+namespace {
+
+constexpr double kTrajectoryStep = 0.02;     // metres between kept trajectory points
+constexpr double kTrajectoryInterval = 1.0;  // ... or simulated seconds, when standing still
+
+double seconds(std::int64_t ns) {
+  return static_cast<double>(ns) * 1e-9;
+}
+
+}  // namespace
+
+bool parseGoalReached(const std::string& event, double& x, double& y) {
+  return std::sscanf(event.c_str(), "goal_reached (%lf, %lf)", &x, &y) == 2;
+}
+
+FleetMonitor::FleetMonitor(std::vector<std::string> robots, std::vector<format::Pose2D> goals,
+                           double goal_tolerance)
+    : order_(std::move(robots)), goals_(std::move(goals)), tolerance_(goal_tolerance) {
+  for (const std::string& name : order_) robots_[name].name = name;
+}
+
+int FleetMonitor::goalAt(double x, double y) const {
+  int best = -1;
+  double best_distance = tolerance_;
+  for (std::size_t i = 0; i < goals_.size(); ++i) {
+    const double d = std::hypot(goals_[i].x - x, goals_[i].y - y);
+    if (d <= best_distance) {
+      best = static_cast<int>(i);
+      best_distance = d;
+    }
+  }
+  return best;
+}
+
+void FleetMonitor::addVisit(RobotRecord& r, double t, double x, double y) {
+  const int goal = goalAt(x, y);
+  r.visits.push_back({t, goal, x, y});
+  if (goal < 0 || goals_.empty()) return;
+  if (std::find(r.lap_progress.begin(), r.lap_progress.end(), goal) == r.lap_progress.end()) {
+    r.lap_progress.push_back(goal);
+  }
+  if (r.lap_progress.size() == goals_.size()) {
+    ++r.laps;
+    r.lap_progress.clear();
+  }
+}
+
+void FleetMonitor::add(const TelemetrySample& s, double received) {
+  std::lock_guard lock(mutex_);
+  const auto it = robots_.find(s.robot);
+  if (it == robots_.end()) return;
+  RobotRecord& r = it->second;
+  const double t = seconds(s.sim_time_ns);
+  // A restarted agent begins again at distance 0 and event 0: a new life.
+  const bool new_life = !r.seen || r.restarted || s.distance + 1e-9 < r.last.distance ||
+                        (s.event_seq < r.last.event_seq && s.sim_time_ns > r.last.sim_time_ns);
+  if (new_life) {
+    if (r.seen) r.distance_before = r.distance;
+    ++r.lives;
+  }
+  if (!new_life && s.event_seq != r.last.event_seq && !s.last_event.empty()) {
+    events_.push_back({t, s.robot, s.last_event});
+    double x = 0, y = 0;
+    if (parseGoalReached(s.last_event, x, y)) addVisit(r, t, x, y);
+  } else if (new_life && s.event_seq > 0 && !s.last_event.empty()) {
+    events_.push_back({t, s.robot, s.last_event});
+  }
+  const bool keep =
+      r.trajectory.empty() || new_life ||
+      std::hypot(s.x - r.trajectory.back().x, s.y - r.trajectory.back().y) >= kTrajectoryStep ||
+      t - r.trajectory.back().t >= kTrajectoryInterval;
+  if (keep) r.trajectory.push_back({t, s.x, s.y, r.lives});
+  r.distance = r.distance_before + s.distance;
+  r.current_goal = s.has_goal ? goalAt(s.goal_x, s.goal_y) : -1;
+  if (!std::isnan(received)) {
+    const double lag = std::max(0.0, received - t);
+    ++r.samples;
+    r.lag_sum += lag;
+    r.lag_max = std::max(r.lag_max, lag);
+  }
+  r.last = s;
+  r.seen = true;
+  r.restarted = false;
+}
+
+void FleetMonitor::setPowered(const std::string& robot, bool powered, double t) {
+  {
+    std::lock_guard lock(mutex_);
+    const auto it = robots_.find(robot);
+    if (it == robots_.end()) return;
+    it->second.powered = powered;
+    if (powered) it->second.restarted = true;
+  }
+  note(robot, t, powered ? "power_on (agent restarted)" : "power_off (agent killed)");
+}
+
+void FleetMonitor::note(const std::string& robot, double t, std::string text) {
+  std::lock_guard lock(mutex_);
+  events_.push_back({t, robot, std::move(text)});
+}
+
+int FleetMonitor::minLaps() const {
+  std::lock_guard lock(mutex_);
+  if (robots_.empty()) return 0;
+  int laps = INT32_MAX;
+  for (const auto& [name, r] : robots_) laps = std::min(laps, r.laps);
+  return laps;
+}
+
+bool FleetMonitor::allSeen() const {
+  std::lock_guard lock(mutex_);
+  return std::all_of(robots_.begin(), robots_.end(), [](const auto& r) { return r.second.seen; });
+}
+
+std::vector<RobotRecord> FleetMonitor::snapshot() const {
+  std::lock_guard lock(mutex_);
+  std::vector<RobotRecord> out;
+  out.reserve(order_.size());
+  for (const std::string& name : order_) out.push_back(robots_.at(name));
+  return out;
+}
+
+std::vector<RobotEvent> FleetMonitor::events() const {
+  std::lock_guard lock(mutex_);
+  std::vector<RobotEvent> out = events_;
+  std::stable_sort(out.begin(), out.end(),
+                   [](const RobotEvent& a, const RobotEvent& b) { return a.t < b.t; });
+  return out;
+}
+
+}  // namespace canopy::sim_launcher

@@ -1,0 +1,601 @@
+#include "canopy/sim_launcher/simulation.h"
+
+#include <arpa/inet.h>
+#include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <netinet/in.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <cstdlib>
+#include <exception>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <thread>
+
+#include "canopy/format/bundle.h"
+#include "canopy/sim/scenario.h"
+#include "canopy/sim/telemetry.h"
+#include "canopy/sim/world.h"
+#include "canopy/sim_launcher/agent_process.h"
+#include "canopy/sim_launcher/fleet_monitor.h"
+#include "canopy/sim_launcher/progress_view.h"
+#include "canopy/sim_launcher/run_report.h"
+#include "canopy/sim_launcher/trace_analysis.h"
+
+namespace canopy::sim_launcher {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<int> g_stop_signal{0};
+
+extern "C" void onStopSignal(int signal) {
+  g_stop_signal.store(signal);
+}
+
+/// An exception escaping a DDS thread (or any crash of the launcher) must not leave agents behind.
+[[noreturn]] void killAgentsAndAbort() {
+  killAllAgents();
+  std::abort();
+}
+
+/// A UDP port on loopback that nothing is bound to right now (the kernel's pick), or 0.
+int freeLoopbackUdpPort() {
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return 0;
+  sockaddr_in address = {};
+  address.sin_family = AF_INET;
+  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t length = sizeof address;
+  int port = 0;
+  if (::bind(fd, reinterpret_cast<sockaddr*>(&address), sizeof address) == 0 &&
+      ::getsockname(fd, reinterpret_cast<sockaddr*>(&address), &length) == 0) {
+    port = ntohs(address.sin_port);
+  }
+  ::close(fd);
+  return port;
+}
+
+/// SIGINT and SIGTERM set a flag for the run loop while the simulation runs.
+class StopSignals {
+ public:
+  StopSignals() {
+    g_stop_signal.store(0);
+    struct sigaction action = {};
+    action.sa_handler = onStopSignal;
+    sigemptyset(&action.sa_mask);
+    sigaction(SIGINT, &action, &old_int_);
+    sigaction(SIGTERM, &action, &old_term_);
+  }
+  ~StopSignals() {
+    sigaction(SIGINT, &old_int_, nullptr);
+    sigaction(SIGTERM, &old_term_, nullptr);
+  }
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  struct sigaction old_int_ = {};
+  struct sigaction old_term_ = {};
+};
+
+TelemetrySample toSample(const sim::RobotState& s) {
+  TelemetrySample t;
+  t.robot = s.robot;
+  t.sim_time_ns = s.sim_time_ns;
+  t.x = s.x, t.y = s.y, t.yaw = s.yaw;
+  t.radius = s.radius;
+  t.battery = s.battery;
+  t.charging = s.charging;
+  t.has_goal = s.has_goal;
+  t.goal_x = s.goal_x, t.goal_y = s.goal_y;
+  t.nav_state = sim::toString(s.nav_state);
+  t.distance = s.distance;
+  t.event_seq = s.event_seq;
+  t.last_event = s.last_event;
+  return t;
+}
+
+ReportMap toReportMap(const sim::OccupancyGrid& grid) {
+  ReportMap m;
+  m.width = grid.width();
+  m.height = grid.height();
+  m.resolution = grid.resolution();
+  m.origin_x = grid.origin().x();
+  m.origin_y = grid.origin().y();
+  m.blocked.reserve(grid.values().size());
+  for (std::int8_t v : grid.values()) m.blocked.push_back(v != sim::kFree);
+  return m;
+}
+
+std::vector<ReportObstacle> toReportObstacles(const sim::Scenario& scenario) {
+  std::vector<ReportObstacle> out;
+  for (const sim::ScenarioEvent& e : scenario.events) {
+    if (e.type != sim::ScenarioEvent::Type::ObstacleAdd) continue;
+    const sim::Obstacle& o = e.obstacle;
+    ReportObstacle r;
+    r.id = o.id;
+    r.disc = o.shape == sim::Obstacle::Shape::Disc;
+    r.min_x = o.min.x(), r.min_y = o.min.y(), r.max_x = o.max.x(), r.max_y = o.max.y();
+    r.cx = o.center.x(), r.cy = o.center.y(), r.radius = o.radius;
+    out.push_back(r);
+  }
+  return out;
+}
+
+/// The patrol's goals: the planner's `goals` constant (a Pose2D[] slot of its blackboard).
+std::vector<format::Pose2D> patrolGoals(const format::TreeSpec& planner) {
+  for (const format::SlotSpec& slot : planner.blackboard.slots) {
+    if (slot.name != "goals") continue;
+    if (const auto* poses = slot.initial.get<std::vector<format::Pose2D>>()) return *poses;
+  }
+  return {};
+}
+
+struct Host {
+  std::string name;
+  bool planner = false;
+  std::unique_ptr<AgentProcess> process;
+  int life = 1;
+  std::vector<std::string> logs;  ///< Transition logs, one per life.
+  double cpu_seconds = 0;         ///< Over every life.
+  long max_rss_kb = 0;
+  bool killed_at_stop = false;
+  /// Adds the resources of the run that just ended.
+  void account() {
+    if (!process || !process->lastExit()) return;
+    cpu_seconds += process->lastExit()->cpu_seconds;
+    max_rss_kb = std::max(max_rss_kb, process->lastExit()->max_rss_kb);
+  }
+};
+
+class Run {
+ public:
+  explicit Run(const SimulationOptions& o) : o_(o), out_(o.out ? *o.out : std::cout) {}
+  int execute();
+
+ private:
+  int prepare();
+  AgentCommand commandFor(Host& host);
+  bool startHost(Host& host);
+  /// Starts the discovery server when the options ask for one; false when it cannot start.
+  bool startDiscoveryServer(std::size_t robots);
+  /// Starts `hosts`, at most start_window of them not yet ready at a time, and waits until all
+  /// are ready; false on a timeout, an exit or a stop signal.
+  bool startAndWait(const std::vector<Host*>& hosts);
+  /// Whether `host` is ready; reports and returns false in `ok` when it failed.
+  bool readyOrFailed(Host& host, Clock::time_point started, bool& ok);
+  double simNow() const {
+    return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
+  }
+  void applyPowerEvents(double now);
+  std::string checkStop(double now);
+  void stopAll();
+  void writeReport(const std::string& reason, double sim_seconds);
+
+  const SimulationOptions& o_;
+  std::ostream& out_;
+  sim::WorldConfig world_;
+  format::BundleManifest manifest_;
+  format::TreeSpec planner_tree_;
+  std::map<std::string, format::TreeSpec> robot_trees_;
+  std::vector<format::Pose2D> goals_;
+  std::vector<Host> hosts_;                  ///< Robots first, the planner last.
+  std::unique_ptr<AgentProcess> discovery_;  ///< The discovery server, when one runs.
+  std::string discovery_address_;            ///< Its "ip:port"; empty: multicast.
+  double startup_seconds_ = 0;
+  std::vector<const sim::ScenarioEvent*> power_events_;
+  std::size_t next_power_event_ = 0;
+  std::unique_ptr<FleetMonitor> monitor_;
+  Clock::time_point epoch_;
+  Clock::time_point wall_start_;
+  bool failed_ = false;
+};
+
+int Run::prepare() {
+  try {
+    world_ = sim::loadWorld(o_.world, o_.scenario);
+    manifest_ = format::loadManifest(o_.bundle);
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return 2;
+  }
+  std::vector<std::string> robots;
+  for (const format::BundleHost& h : manifest_.hosts) {
+    Host host;
+    host.name = h.name;
+    host.planner = h.kind == "planner";
+    try {
+      format::LoadedBundle loaded = format::loadBundle(o_.bundle, h.name);
+      if (host.planner) {
+        planner_tree_ = std::move(loaded.tree);
+      } else {
+        robot_trees_[h.name] = std::move(loaded.tree);
+      }
+    } catch (const std::exception& e) {
+      out_ << "canopy: error: " << e.what() << '\n';
+      return 2;
+    }
+    if (!host.planner) {
+      if (!world_.robots.contains(h.name)) {
+        out_ << fmt::format("canopy: error: {}: the program's robot `{}` is not in the world\n",
+                            o_.world, h.name);
+        return 2;
+      }
+      robots.push_back(h.name);
+    }
+    hosts_.push_back(std::move(host));
+  }
+  std::stable_partition(hosts_.begin(), hosts_.end(), [](const Host& h) { return !h.planner; });
+  if (hosts_.empty() || !hosts_.back().planner) {
+    out_ << "canopy: error: the bundle has no planner\n";
+    return 2;
+  }
+  goals_ = patrolGoals(planner_tree_);
+  if (o_.laps > 0 && goals_.empty()) {
+    out_ << "canopy: error: --laps counts visits of the program's `const goals: Pose2D[]`, and "
+            "this program has none; use --duration\n";
+    return 2;
+  }
+  for (const sim::ScenarioEvent& e : world_.scenario.events) {
+    if (e.type == sim::ScenarioEvent::Type::PowerOff ||
+        e.type == sim::ScenarioEvent::Type::PowerOn) {
+      power_events_.push_back(&e);
+    }
+  }
+  monitor_ = std::make_unique<FleetMonitor>(robots, goals_);
+  std::error_code ignored;
+  fs::create_directories(fs::path(o_.report_dir) / "logs", ignored);
+  return 0;
+}
+
+AgentCommand Run::commandFor(Host& host) {
+  const std::string stem = host.life == 1 ? host.name : fmt::format("{}.{}", host.name, host.life);
+  const std::string log = (fs::path(o_.report_dir) / (stem + ".trace")).string();
+  host.logs.push_back(log);
+  AgentCommand c;
+  c.executable = o_.agent_program;
+  c.args = {
+      o_.bundle,
+      "--host",
+      host.name,
+      "--domain",
+      std::to_string(o_.domain),
+      "--speed",
+      fmt::format("{}", o_.speed),
+      "--epoch",
+      std::to_string(
+          std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
+      "--log",
+      log};
+  if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
+  if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
+  if (!discovery_address_.empty()) {
+    c.args.insert(c.args.end(), {"--discovery-server", discovery_address_});
+  }
+  if (!host.planner) {
+    for (const std::string& p : o_.plugins) c.args.insert(c.args.end(), {"--plugin", p});
+    c.args.insert(c.args.end(), {"--set", "sim.world=" + o_.world});
+    if (!o_.scenario.empty()) c.args.insert(c.args.end(), {"--set", "sim.scenario=" + o_.scenario});
+    if (!discovery_address_.empty()) {
+      c.args.insert(c.args.end(), {"--set", "sim.discovery_server=" + discovery_address_});
+    }
+  }
+  c.stdout_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stdout")).string();
+  c.stderr_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stderr")).string();
+  return c;
+}
+
+bool Run::startHost(Host& host) {
+  AgentCommand command = commandFor(host);
+  if (!host.process) {
+    host.process = std::make_unique<AgentProcess>(host.name, std::move(command));
+  } else {
+    host.process->setCommand(std::move(command));
+  }
+  try {
+    host.process->start();
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return false;
+  }
+  return true;
+}
+
+bool Run::startDiscoveryServer(std::size_t robots) {
+  using Discovery = SimulationOptions::Discovery;
+  const bool wanted =
+      o_.discovery == Discovery::Server ||
+      (o_.discovery == Discovery::Auto && static_cast<int>(robots) >= o_.discovery_threshold);
+  if (!wanted) return true;
+  if (o_.fast_discovery_server.empty()) {
+    if (o_.discovery == Discovery::Auto) {
+      out_ << "canopy sim: fast-discovery-server (Debian's fastdds-tools) is not installed; "
+              "multicast discovery\n";
+      return true;
+    }
+    out_ << "canopy: error: --discovery server needs fast-discovery-server (fastdds-tools)\n";
+    return false;
+  }
+  const int port = freeLoopbackUdpPort();
+  if (port == 0) {
+    out_ << "canopy: error: no free loopback UDP port for the discovery server\n";
+    return false;
+  }
+  discovery_address_ = fmt::format("127.0.0.1:{}", port);
+  AgentCommand c;
+  c.executable = o_.fast_discovery_server;
+  c.args = {"-i", "0", "-l", "127.0.0.1", "-p", std::to_string(port)};
+  c.stdout_path = (fs::path(o_.report_dir) / "logs" / "discovery-server.stdout").string();
+  c.stderr_path = (fs::path(o_.report_dir) / "logs" / "discovery-server.stderr").string();
+  c.ready_text = "Server is running";
+  discovery_ = std::make_unique<AgentProcess>("discovery-server", std::move(c));
+  try {
+    discovery_->start();
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return false;
+  }
+  if (!discovery_->waitReady(std::chrono::seconds(20))) {
+    out_ << fmt::format("canopy: error: the discovery server did not start; its stderr:\n{}",
+                        discovery_->stderrTail());
+    return false;
+  }
+  out_ << fmt::format("canopy sim: discovery server on {}\n", discovery_address_);
+  return true;
+}
+
+bool Run::readyOrFailed(Host& host, Clock::time_point started, bool& ok) {
+  if (host.process->ready()) return true;
+  const auto exit = host.process->poll();
+  // The planner makes every robot's channels before it is ready: allow it 2 s per robot (with
+  // 100 robot agents saturating the 2 cores it took 110 s).
+  const auto timeout = host.planner ? std::max<std::chrono::milliseconds>(
+                                          o_.ready_timeout, std::chrono::seconds(2 * hosts_.size()))
+                                    : o_.ready_timeout;
+  if (!exit && Clock::now() < started + timeout) return false;
+  out_ << fmt::format("canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}",
+                      host.name, exit ? exit->describe() : "timed out", host.process->stderrTail());
+  ok = false;
+  return false;
+}
+
+bool Run::startAndWait(const std::vector<Host*>& hosts) {
+  std::vector<std::pair<Host*, Clock::time_point>> starting;
+  std::size_t next = 0;
+  bool ok = true;
+  while (ok && (next < hosts.size() || !starting.empty())) {
+    if (g_stop_signal.load() != 0) return false;
+    std::erase_if(starting, [&](const auto& s) { return readyOrFailed(*s.first, s.second, ok); });
+    while (ok && next < hosts.size() &&
+           (o_.start_window <= 0 || static_cast<int>(starting.size()) < o_.start_window)) {
+      Host* host = hosts[next++];
+      if (!startHost(*host)) return false;
+      starting.emplace_back(host, Clock::now());
+    }
+    if (ok && !starting.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return ok;
+}
+
+void Run::applyPowerEvents(double now) {
+  while (next_power_event_ < power_events_.size()) {
+    const sim::ScenarioEvent& e = *power_events_[next_power_event_];
+    const double at = std::chrono::duration<double>(e.at).count();
+    if (at > now) return;
+    ++next_power_event_;
+    auto host = std::find_if(hosts_.begin(), hosts_.end(),
+                             [&](const Host& h) { return h.name == e.robot && !h.planner; });
+    if (host == hosts_.end()) continue;
+    if (e.type == sim::ScenarioEvent::Type::PowerOff && host->process->running()) {
+      host->process->kill();
+      host->account();
+      monitor_->setPowered(host->name, false, simNow());
+    } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->process->running()) {
+      ++host->life;
+      monitor_->setPowered(host->name, true, simNow());
+      if (!startHost(*host)) failed_ = true;
+    }
+  }
+}
+
+/// Why the run should stop now, or empty.
+std::string Run::checkStop(double now) {
+  if (g_stop_signal.load() != 0) return "interrupted";
+  if (failed_) return "error";
+  if (o_.laps > 0 && monitor_->minLaps() >= o_.laps) return "laps";
+  if (o_.duration > 0 && now >= o_.duration) return "duration";
+  if (discovery_) {
+    if (const auto exit = discovery_->poll()) {
+      // Without it no new match is made: agents that have not met yet never will.
+      monitor_->note("-", now, "discovery server ended: " + exit->describe());
+      out_ << fmt::format("canopy: error: the discovery server ended ({}); its stderr:\n{}",
+                          exit->describe(), discovery_->stderrTail(3));
+      failed_ = true;
+      return "error";
+    }
+  }
+  for (Host& h : hosts_) {
+    const auto exit = h.process->poll();
+    if (!exit) continue;
+    h.account();
+    if (h.planner) {
+      monitor_->note(h.name, now, "planner finished: " + exit->describe());
+      return exit->code == 0 && exit->signal == 0 ? "planner finished" : "planner failed";
+    }
+    monitor_->note(h.name, now, "agent ended unexpectedly: " + exit->describe());
+    out_ << fmt::format("canopy: error: the agent of `{}` ended ({}); its stderr:\n{}", h.name,
+                        exit->describe(), h.process->stderrTail());
+    failed_ = true;
+    return "error";
+  }
+  return {};
+}
+
+void Run::stopAll() {
+  // The planner first, so it cancels its goals while the robots still listen; then the robots.
+  for (bool planner : {true, false}) {
+    for (Host& h : hosts_) {
+      if (h.planner == planner && h.process && h.process->running()) h.process->signal(SIGINT);
+    }
+    // One deadline for the group: agents that hang do not add up their timeouts.
+    const auto deadline = Clock::now() + o_.stop_timeout;
+    std::vector<std::string> killed;
+    for (Host& h : hosts_) {
+      if (h.planner != planner || !h.process || !h.process->running()) continue;
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
+      if (!h.process->wait(std::max(left, std::chrono::milliseconds(0)))) {
+        h.process->kill();
+        h.killed_at_stop = true;
+        killed.push_back(h.name);
+      }
+      h.account();
+    }
+    if (!killed.empty()) {
+      out_ << fmt::format(
+          "canopy: warning: {} agent(s) did not stop within {} ms of SIGINT; "
+          "killed: {}\n",
+          killed.size(), o_.stop_timeout.count(), fmt::join(killed, ", "));
+    }
+  }
+  if (discovery_ && discovery_->running()) {
+    discovery_->signal(SIGINT);
+    if (!discovery_->wait(std::chrono::seconds(2))) discovery_->kill();
+  }
+}
+
+void Run::writeReport(const std::string& reason, double sim_seconds) {
+  RunReportInput in;
+  in.program = o_.program;
+  in.world = o_.world;
+  in.scenario = world_.scenario_path;
+  in.bundle = o_.bundle;
+  in.speed = o_.speed;
+  in.laps_target = o_.laps;
+  in.stop_reason = reason;
+  in.sim_seconds = sim_seconds;
+  in.wall_seconds = std::chrono::duration<double>(Clock::now() - wall_start_).count();
+  in.goals = goals_;
+  in.map = toReportMap(world_.map);
+  in.obstacles = toReportObstacles(world_.scenario);
+  in.records = monitor_->snapshot();
+  in.events = monitor_->events();
+  in.discovery = discovery_address_;
+  in.startup_seconds = startup_seconds_;
+  for (const RobotRecord& r : in.records) {
+    const sim::RobotConfig& config = world_.robot(r.name);
+    in.robots.push_back({r.name, config.radius, {config.dock.x, config.dock.y, config.dock.yaw}});
+  }
+  for (const Host& h : hosts_) {
+    ProcessOutcome p{h.name, "not started", h.logs};
+    if (h.process) {
+      p.exit = h.process->running()    ? "running"
+               : h.process->lastExit() ? h.process->lastExit()->describe()
+                                       : "not started";
+    }
+    p.cpu_seconds = h.cpu_seconds;
+    p.max_rss_kb = h.max_rss_kb;
+    p.killed_at_stop = h.killed_at_stop;
+    in.processes.push_back(std::move(p));
+    std::vector<std::string> logs;
+    for (const std::string& l : h.logs) {
+      if (fs::exists(l)) logs.push_back(l);
+    }
+    try {
+      if (h.planner && !logs.empty()) {
+        in.client_failures = analyzeClientFailures(planner_tree_, logs.front());
+      } else if (!h.planner) {
+        std::vector<RecoveryRun> runs =
+            analyzeRobotRecoveries(h.name, robot_trees_.at(h.name), logs);
+        in.recoveries.insert(in.recoveries.end(), runs.begin(), runs.end());
+      }
+    } catch (const std::exception& e) {
+      out_ << "canopy: warning: " << e.what() << '\n';
+    }
+  }
+  std::stable_sort(in.recoveries.begin(), in.recoveries.end(),
+                   [](const RecoveryRun& a, const RecoveryRun& b) { return a.start < b.start; });
+  writeRunReport(o_.report_dir, in);
+}
+
+int Run::execute() {
+  if (int status = prepare(); status != 0) return status;
+  StopSignals signals;
+  const std::terminate_handler previous = std::set_terminate(killAgentsAndAbort);
+  struct RestoreTerminate {
+    std::terminate_handler handler;
+    ~RestoreTerminate() { std::set_terminate(handler); }
+  } restore{previous};
+  wall_start_ = Clock::now();
+  epoch_ = wall_start_;
+  std::vector<std::string> robots;
+  for (const Host& h : hosts_) {
+    if (!h.planner) robots.push_back(h.name);
+  }
+  if (!startDiscoveryServer(robots.size())) return 1;
+  std::unique_ptr<sim::TelemetryListener> telemetry;
+  try {
+    sim::TelemetryOptions options;
+    options.domain_id = o_.domain;
+    options.partition = o_.partition;
+    options.cell_size = world_.telemetry_cell;
+    options.discovery_server = discovery_address_;
+    telemetry = std::make_unique<sim::TelemetryListener>(
+        options, [this](const sim::RobotState& s) { monitor_->add(toSample(s), simNow()); });
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return 1;
+  }
+  out_ << fmt::format("canopy sim: {} robots, speed {}, report in {}\n", robots.size(), o_.speed,
+                      o_.report_dir);
+  // The robots first (a window of them at a time: discovery is most of an agent's start-up),
+  // then the planner.
+  std::vector<Host*> robot_hosts;
+  for (Host& h : hosts_) {
+    if (!h.planner) robot_hosts.push_back(&h);
+  }
+  const auto first_start = Clock::now();
+  const bool started = startAndWait(robot_hosts) && startAndWait({&hosts_.back()});
+  startup_seconds_ = std::chrono::duration<double>(Clock::now() - first_start).count();
+  std::string reason = !started ? (g_stop_signal.load() != 0 ? "interrupted" : "error") : "";
+  ProgressView view(out_, o_.terminal, o_.laps);
+  auto last_draw = Clock::now() - std::chrono::seconds(1);
+  while (reason.empty()) {
+    const double now = simNow();
+    applyPowerEvents(now);
+    reason = checkStop(now);
+    if (Clock::now() - last_draw >= std::chrono::milliseconds(o_.terminal ? 200 : 100)) {
+      view.update(monitor_->snapshot(), now);
+      last_draw = Clock::now();
+    }
+    if (reason.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  const double sim_seconds = simNow();
+  monitor_->note("-", sim_seconds, "stop: " + reason);
+  view.finish(monitor_->snapshot(), sim_seconds);
+  stopAll();
+  telemetry.reset();
+  writeReport(reason, sim_seconds);
+  out_ << fmt::format("canopy sim: stopped ({}) after {:.1f} s simulated; report: {}\n", reason,
+                      sim_seconds, o_.report_dir);
+  out_ << fmt::format("  summary: {}/summary.txt\n  picture: {}/trajectories.svg\n", o_.report_dir,
+                      o_.report_dir);
+  return reason == "error" || reason == "planner failed" ? 1 : 0;
+}
+
+}  // namespace
+
+int runSimulation(const SimulationOptions& options) {
+  Run run(options);
+  return run.execute();
+}
+
+}  // namespace canopy::sim_launcher

@@ -1,0 +1,122 @@
+#include "nav_host.h"
+
+#include <fmt/format.h>
+
+#include <mutex>
+#include <stdexcept>
+
+#include "canopy/engine/host_context.h"
+
+namespace canopy::nav {
+
+namespace {
+
+/// Simulated time between two wake-ups of the stepping thread (the physics still steps at the
+/// world's fixed `step`; this only sets how often commands and telemetry are exchanged).
+constexpr format::Duration kStepperPeriod = std::chrono::milliseconds(20);
+
+std::string requiredSetting(std::string_view key) {
+  const auto value = engine::hostContext().setting(key);
+  if (!value || value->empty()) {
+    throw std::invalid_argument(fmt::format(
+        "canopy_nav_sim: the setting '{}' is missing (pass --set {}=FILE to the agent)", key, key));
+  }
+  return std::string(*value);
+}
+
+}  // namespace
+
+NavHost::NavHost(const engine::Clock& tree_clock) : clock_(tree_clock) {
+  const engine::HostContext& host = engine::hostContext();
+  if (host.host.empty()) {
+    throw std::invalid_argument("canopy_nav_sim: the host context names no robot");
+  }
+  const std::string world_path = requiredSetting("sim.world");
+  const std::string scenario(host.setting("sim.scenario").value_or(""));
+  sim::WorldConfig world = sim::loadWorld(world_path, scenario);
+  if (const auto seed = host.setting("sim.seed")) {
+    world.seed = static_cast<std::uint32_t>(std::stoul(std::string(*seed)));
+  }
+  const bool alone = world.robots.size() == 1;
+  const double cell = world.telemetry_cell;
+  simulator_ = std::make_unique<sim::Simulator>(std::move(world), host.host, clock_.now());
+
+  if (host.setting("sim.telemetry").value_or("on") != "off") {
+    sim::TelemetryOptions options;
+    options.domain_id = host.domain_id;
+    options.partition = host.partition;
+    options.cell_size = cell;
+    // Only for a participant of telemetry's own, i.e. when the agent shares none.
+    options.discovery_server = std::string(host.setting("sim.discovery_server").value_or(""));
+    publisher_ = std::make_unique<sim::TelemetryPublisher>(options, host.host);
+    if (host.clock != nullptr) {
+      simulator_->setStateSink([this](const sim::RobotState& s) {
+        std::lock_guard lock(queue_mutex_);
+        queue_.push_back(s);
+      });
+    } else {
+      simulator_->setStateSink([this](const sim::RobotState& s) { publish(s); });
+    }
+    if (!alone) {
+      const sim::Pose start = simulator_->pose();
+      listener_ = std::make_unique<sim::TelemetryListener>(
+          options, [this](const sim::RobotState& s) { simulator_->updateOther(s); }, start.x,
+          start.y);
+    }
+  }
+  // The agent's clock steps the world even while no navigation node runs (Wait, a lost
+  // planner), so battery, telemetry and events keep going.
+  if (host.clock != nullptr) {
+    // sleepUntil is not const, but a clock's sleep changes nothing the ticking thread reads.
+    stepper_ =
+        std::thread([this, clock = const_cast<engine::Clock*>(host.clock)] { stepLoop(*clock); });
+  }
+}
+
+NavHost::~NavHost() {
+  stop_ = true;
+  stop_signal_.notify();
+  if (stepper_.joinable()) stepper_.join();
+  listener_.reset();
+  simulator_->setStateSink({});
+  publisher_.reset();
+}
+
+void NavHost::stepLoop(engine::Clock& clock) {
+  format::Duration next = clock.now();
+  while (!stop_) {
+    simulator_->advanceTo(clock.now());
+    publishQueued();
+    next += kStepperPeriod;
+    if (next < clock.now()) next = clock.now();
+    clock.sleepUntil(next, stop_signal_);
+  }
+}
+
+void NavHost::publishQueued() {
+  if (!publisher_) return;
+  std::vector<sim::RobotState> batch;
+  {
+    std::lock_guard lock(queue_mutex_);
+    batch.swap(queue_);
+  }
+  for (const sim::RobotState& s : batch) publish(s);
+}
+
+void NavHost::publish(const sim::RobotState& state) {
+  publisher_->publish(state);
+  // The neighbourhood this robot hears follows it (cheap while it stays in its cell).
+  if (listener_) listener_->listenAround(state.x, state.y);
+}
+
+std::shared_ptr<NavHost> NavHost::acquire(const engine::Clock& tree_clock) {
+  static std::mutex mutex;
+  static std::weak_ptr<NavHost> current;
+  std::lock_guard lock(mutex);
+  if (auto host = current.lock()) return host;
+  auto host = std::make_shared<NavHost>(tree_clock);
+  current = host;
+  return host;
+}
+
+}  // namespace canopy::nav

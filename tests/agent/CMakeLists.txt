@@ -1,0 +1,15 @@
+# Whole `canopy agent` processes over real DDS (labels dds and agents): a planner and robots
+# compiled from programs/ with the node plugin work_nodes.cpp. Domain ids 130-159.
+
+add_library(canopy_agents_work_nodes MODULE work_nodes.cpp)
+target_link_libraries(canopy_agents_work_nodes PRIVATE canopy::engine canopy::dds canopy::warnings)
+
+add_executable(canopy_agents_tests agents_test.cpp)
+target_link_libraries(canopy_agents_tests PRIVATE GTest::gtest_main canopy::warnings)
+target_compile_definitions(canopy_agents_tests PRIVATE
+  CANOPY_BIN="$<TARGET_FILE:canopy>"
+  CANOPY_WORK_NODES="$<TARGET_FILE:canopy_agents_work_nodes>"
+  CANOPY_AGENT_PROGRAMS="${CMAKE_CURRENT_SOURCE_DIR}/programs")
+add_dependencies(canopy_agents_tests canopy canopy_agents_work_nodes)
+gtest_discover_tests(canopy_agents_tests PROPERTIES LABELS "dds;agents" TIMEOUT 90
+                     DISCOVERY_TIMEOUT 30)

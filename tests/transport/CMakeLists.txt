@@ -1,0 +1,31 @@
+# Protocol tests of canopy::dds over real DDS (label dds, one domain id per test) and of the same
+# protocol on the in-process channel (label unit).
+
+add_executable(canopy_dds_peer peer_main.cpp)
+target_link_libraries(canopy_dds_peer PRIVATE canopy::dds canopy::engine_testing canopy::warnings)
+
+add_executable(canopy_dds_tests dds_protocol_test.cpp)
+target_link_libraries(canopy_dds_tests PRIVATE
+  canopy::dds canopy_dds_wire canopy::engine_testing GTest::gtest_main canopy::warnings)
+target_compile_definitions(canopy_dds_tests PRIVATE
+  CANOPY_DDS_PEER="$<TARGET_FILE:canopy_dds_peer>")
+# The program `fastdds discovery` runs (Debian's fastdds-tools); its test is skipped without it.
+find_program(CANOPY_FAST_DISCOVERY_SERVER_PROGRAM fast-discovery-server)
+if(CANOPY_FAST_DISCOVERY_SERVER_PROGRAM)
+  target_compile_definitions(canopy_dds_tests PRIVATE
+    CANOPY_FAST_DISCOVERY_SERVER="${CANOPY_FAST_DISCOVERY_SERVER_PROGRAM}")
+endif()
+add_dependencies(canopy_dds_tests canopy_dds_peer)
+gtest_discover_tests(canopy_dds_tests PROPERTIES LABELS dds TIMEOUT 60 DISCOVERY_TIMEOUT 30)
+
+add_executable(canopy_channel_protocol_tests in_process_protocol_test.cpp)
+target_link_libraries(canopy_channel_protocol_tests PRIVATE
+  canopy::engine canopy::engine_testing GTest::gtest_main canopy::warnings)
+gtest_discover_tests(canopy_channel_protocol_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
+
+# The same protocol across two network namespaces joined by a veth pair (needs root: skipped
+# with a message where namespaces are not permitted).
+add_test(NAME DdsNetns.ActionRoundTripAcrossTwoNamespaces
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_round_trip.sh $<TARGET_FILE:canopy_dds_peer> 118)
+set_tests_properties(DdsNetns.ActionRoundTripAcrossTwoNamespaces PROPERTIES
+  LABELS dds SKIP_RETURN_CODE 77 TIMEOUT 90)
