@@ -31,6 +31,7 @@
 #include "canopy/engine/tree.h"
 #include "canopy/format/bundle.h"
 #include "canopy/format/tree_format.h"
+#include "canopy/transport/in_process.h"
 
 namespace {
 
@@ -95,12 +96,12 @@ std::int64_t cpuNow() {
 struct InProcessChannels {
   explicit InProcessChannels(const canopy::format::BundleManifest& manifest) {
     for (const canopy::format::BundleChannel& ch : manifest.channels) {
-      channels.push_back(std::make_unique<canopy::engine::InProcessActionChannel>(ch.name));
+      channels.push_back(std::make_unique<canopy::transport::InProcessActionChannel>(ch.name));
       directory.addClient(ch.name, channels.back()->client());
       directory.addServer(ch.name, channels.back()->server());
     }
   }
-  std::vector<std::unique_ptr<canopy::engine::InProcessActionChannel>> channels;
+  std::vector<std::unique_ptr<canopy::transport::InProcessActionChannel>> channels;
   canopy::engine::ChannelDirectory directory;
 };
 

@@ -63,49 +63,4 @@ RobotSet& RobotDirectory::robots(std::string_view type) {
   return *it->second;
 }
 
-namespace {
-
-/// A non-owning view of an in-process channel's client end, so the tree can own "its" endpoint
-/// while the channel outlives it (a robot that rejoins gets the same channel).
-class ClientView final : public ActionClientEndpoint {
- public:
-  explicit ClientView(ActionClientEndpoint& inner) : inner_(inner) {}
-  ~ClientView() override { inner_.setWakeCallback({}); }
-  void send(GoalMessage message) override { inner_.send(std::move(message)); }
-  bool poll(ReplyMessage& out) override { return inner_.poll(out); }
-  void setWakeCallback(std::function<void()> wake) override {
-    inner_.setWakeCallback(std::move(wake));
-  }
-
- private:
-  ActionClientEndpoint& inner_;
-};
-
-}  // namespace
-
-InProcessActionChannel& InProcessFleet::channel(const std::string& name) {
-  std::lock_guard lock(mutex_);
-  auto& slot = channels_[name];
-  if (!slot) slot = std::make_unique<InProcessActionChannel>(name);
-  return *slot;
-}
-
-ChannelDirectory InProcessFleet::serverDirectory(const std::vector<std::string>& names) {
-  ChannelDirectory d;
-  for (const std::string& name : names) d.addServer(name, channel(name).server());
-  return d;
-}
-
-std::size_t InProcessFleet::clientsMade() const {
-  std::lock_guard lock(mutex_);
-  return clients_made_;
-}
-
-std::unique_ptr<ActionClientEndpoint> InProcessFleet::makeClient(const std::string& name) {
-  InProcessActionChannel& c = channel(name);
-  std::lock_guard lock(mutex_);
-  ++clients_made_;
-  return std::make_unique<ClientView>(c.client());
-}
-
 }  // namespace canopy::engine

@@ -21,6 +21,7 @@
 #include "canopy/engine/robot_directory.h"
 #include "canopy/engine/tree.h"
 #include "canopy/format/tree_format.h"
+#include "canopy/transport/in_process.h"
 
 namespace canopy {
 namespace {
@@ -162,15 +163,15 @@ TEST_P(EveryProgram, CompilesLoadsAndTicks) {
 
   const BundleManifest manifest = loadManifest(dir);
   EXPECT_EQ(writeManifest(manifest), readAll(dir / "manifest.json")) << "manifest round trip";
-  std::vector<std::unique_ptr<InProcessActionChannel>> channels;
+  std::vector<std::unique_ptr<transport::InProcessActionChannel>> channels;
   ChannelDirectory directory;
   for (const BundleChannel& ch : manifest.channels) {
-    channels.push_back(std::make_unique<InProcessActionChannel>());
+    channels.push_back(std::make_unique<transport::InProcessActionChannel>());
     directory.addClient(ch.name, channels.back()->client());
     directory.addServer(ch.name, channels.back()->server());
   }
   // Robots of open types join as `<type>_1`; the planner's ForEach reaches them in process.
-  InProcessFleet fleet;
+  transport::InProcessFleet fleet;
   std::vector<std::pair<std::string, LoadedBundle>> trees;
   for (const BundleHost& h : manifest.hosts) {
     if (h.tree.empty()) continue;
@@ -343,7 +344,7 @@ TEST(Bundle, FleetJoinRunsWithRobotsJoiningAndLeaving) {
   Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/fleet-join/fleet-join.task");
   const fs::path dir = tempDir("fleet_join_run");
   ASSERT_EQ(lower::writeBundle(c.bundle, dir.string()), "");
-  InProcessFleet fleet;
+  transport::InProcessFleet fleet;
   MockClock clock;
   NodeRegistry registry;
   LoadedBundle planner = loadBundle(dir, "tpu");
@@ -509,7 +510,7 @@ tree main() {
   ASSERT_EQ(lower::writeBundle(c.bundle, (dir / "b").string()), "");
   NodeRegistry registry;
   MockClock clock;
-  InProcessFleet fleet;
+  transport::InProcessFleet fleet;
   ChannelDirectory plannerChannels, robotChannels;
   LoadedBundle tpu = loadBundle(dir / "b", "tpu");
   LoadedBundle r1 = loadBundle(dir / "b", "r1");
@@ -598,7 +599,7 @@ tree main() {
   ASSERT_EQ(lower::writeBundle(c.bundle, (dir / "b").string()), "");
   NodeRegistry registry;
   MockClock clock;
-  InProcessFleet fleet;
+  transport::InProcessFleet fleet;
   ChannelDirectory plannerChannels;
   plannerChannels.addClient("/r1/spin", fleet.channel("/r1/spin").client());
   LoadedBundle tpu = loadBundle(dir / "b", "tpu");

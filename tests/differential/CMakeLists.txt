@@ -3,7 +3,7 @@
 add_executable(canopy_differential
   differential_main.cpp differential.cpp program_generator.cpp)
 target_link_libraries(canopy_differential PRIVATE
-  canopy::lower canopy::engine canopy::engine_testing fmt::fmt canopy::warnings)
+  canopy::lower canopy::engine canopy::engine_testing canopy::transport fmt::fmt canopy::warnings)
 
 # Every shape the generator knows: robots shared by parallel branches, templates that leave
 # outputs unwritten, inputs aliased with outputs, and the planner variables' final values.
@@ -76,7 +76,7 @@ target_link_libraries(canopy_differential_scripted_nodes PRIVATE
 
 add_executable(canopy_differential_dds dds_sample_main.cpp differential.cpp program_generator.cpp)
 target_link_libraries(canopy_differential_dds PRIVATE
-  canopy::lower canopy::engine canopy::engine_testing fmt::fmt canopy::warnings)
+  canopy::lower canopy::engine canopy::engine_testing canopy::transport fmt::fmt canopy::warnings)
 add_dependencies(canopy_differential_dds canopy canopy_differential_scripted_nodes)
 foreach(part 1 2)
   math(EXPR domain "159 + ${part}")
@@ -90,13 +90,13 @@ endforeach()
 
 add_executable(differential_canonical_test canonical_test.cpp differential.cpp)
 target_link_libraries(differential_canonical_test PRIVATE
-  canopy::lower canopy::engine canopy::engine_testing fmt::fmt GTest::gtest_main
+  canopy::lower canopy::engine canopy::engine_testing canopy::transport fmt::fmt GTest::gtest_main
   canopy::warnings)
 gtest_discover_tests(differential_canonical_test PROPERTIES LABELS "differential;unit")
 
 # Calls with computed arguments, lowered on the caller's host and split (lowering_test.cpp).
 add_executable(differential_lowering_test lowering_test.cpp differential.cpp)
 target_link_libraries(differential_lowering_test PRIVATE
-  canopy::lower canopy::engine canopy::engine_testing fmt::fmt GTest::gtest_main
+  canopy::lower canopy::engine canopy::engine_testing canopy::transport fmt::fmt GTest::gtest_main
   canopy::warnings)
 gtest_discover_tests(differential_lowering_test PROPERTIES LABELS "differential;unit")

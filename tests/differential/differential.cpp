@@ -19,6 +19,7 @@
 #include "canopy/engine/transition_log.h"
 #include "canopy/engine/tree.h"
 #include "canopy/format/tree_format.h"
+#include "canopy/transport/in_process.h"
 
 namespace canopy::differential {
 
@@ -299,13 +300,13 @@ RunResult runHosts(const std::vector<format::TreeSpec>& trees, bool robots_first
   engine::NodeRegistry registry;
   engine::testing::registerScriptedNodes(registry);
   engine::MockClock clock;
-  std::map<std::string, std::unique_ptr<engine::InProcessActionChannel>> channels;
+  std::map<std::string, std::unique_ptr<transport::InProcessActionChannel>> channels;
   engine::ChannelDirectory directory;
   for (const format::TreeSpec& t : trees) {
     for (const format::ChannelSpec& ch : t.channels) {
       auto& c = channels[ch.name];
       if (!c) {
-        c = std::make_unique<engine::InProcessActionChannel>(ch.name);
+        c = std::make_unique<transport::InProcessActionChannel>(ch.name);
         directory.addClient(ch.name, c->client());
         directory.addServer(ch.name, c->server());
       }

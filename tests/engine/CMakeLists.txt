@@ -10,7 +10,7 @@ add_executable(canopy_engine_tests
   clock_test.cpp
 )
 target_link_libraries(canopy_engine_tests PRIVATE
-  canopy::engine canopy::engine_testing GTest::gtest_main canopy::warnings)
+  canopy::engine canopy::engine_testing canopy::transport GTest::gtest_main canopy::warnings)
 include(GoogleTest)
 gtest_discover_tests(canopy_engine_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
 

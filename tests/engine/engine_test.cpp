@@ -9,6 +9,7 @@
 #include "canopy/engine/transition_log.h"
 #include "canopy/engine/tree.h"
 #include "canopy/engine/tree_view.h"
+#include "canopy/transport/in_process.h"
 #include "test_support.h"
 
 namespace canopy::engine {
@@ -489,7 +490,7 @@ TreeSpec forEachRobot(const std::string& name, const std::string& script) {
 }
 
 struct FleetFixture : EngineFixture {
-  InProcessFleet fleet;
+  transport::InProcessFleet fleet;
   std::unique_ptr<Tree> planner;
   std::map<std::string, ChannelDirectory> robot_channels;
   std::map<std::string, std::unique_ptr<Tree>> robots;
@@ -644,7 +645,7 @@ TEST(ForEach, HaltingTheTreeHaltsEveryInstance) {
 
 TEST(ForEach, NeedsAChannelFactoryWhenItHasRobotsAndChannels) {
   EngineFixture f;
-  InProcessFleet fleet;
+  transport::InProcessFleet fleet;
   TreeOptions o;
   o.registry = &f.registry;
   o.robots = &fleet.directory();

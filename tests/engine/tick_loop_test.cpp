@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "canopy/engine/remote_channel.h"
+#include "canopy/transport/in_process.h"
 #include "test_support.h"
 
 namespace canopy::engine {
@@ -69,7 +70,7 @@ TEST(TickLoop, StopsAtTheTimeLimit) {
 
 TEST(TickLoop, AReplyArrivingBetweenPeriodsIsHandledAtOnce) {
   EngineFixture f;
-  InProcessActionChannel channel;
+  transport::InProcessActionChannel channel;
   ChannelDirectory directory;
   directory.addClient("/r1/nav", channel.client());
   TreeBuilder b("planner");

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "canopy/transport/in_process.h"
 #include "test_support.h"
 
 namespace canopy::engine {
@@ -177,7 +178,7 @@ TEST(TransitionLog, InstanceDeclarationsAreCheckedAndVersionOneLogsStillRead) {
 
 /// Two trees in one process joined by the in-process channel `/r1/nav`.
 struct LinkedTrees : EngineFixture {
-  InProcessActionChannel channel;
+  transport::InProcessActionChannel channel;
   ChannelDirectory directory;
   LinkedTrees() {
     directory.addClient("/r1/nav", channel.client());
@@ -257,7 +258,7 @@ TEST(RemoteChannel, AFailedGoalRunsTheRobotsRecovery) {
 
 TEST(RemoteChannel, MalformedGoalsAreRejectedAndReported) {
   EngineFixture f;
-  InProcessActionChannel channel;
+  transport::InProcessActionChannel channel;
   ChannelDirectory directory;
   directory.addServer("/r1/nav", channel.server());
   TreeBuilder robot("robot1");

@@ -25,7 +25,7 @@ if(CANOPY_FUZZ)
   add_executable(tree_fuzzer tree_fuzzer.cpp)
   target_compile_options(tree_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
   target_link_options(tree_fuzzer PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(tree_fuzzer PRIVATE canopy::engine canopy::engine_testing
+  target_link_libraries(tree_fuzzer PRIVATE canopy::engine canopy::engine_testing canopy::transport
                                             canopy::warnings)
 
   add_executable(manifest_fuzzer manifest_fuzzer.cpp)

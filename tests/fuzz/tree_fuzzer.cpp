@@ -21,6 +21,7 @@
 #include "canopy/engine/testing/scripted_nodes.h"
 #include "canopy/engine/tree.h"
 #include "canopy/format/tree_format.h"
+#include "canopy/transport/in_process.h"
 
 namespace format = canopy::format;
 namespace engine = canopy::engine;
@@ -51,17 +52,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string written = format::writeTree(spec);
   if (format::writeTree(format::readTree(written)) != written) std::abort();
 
-  std::vector<std::unique_ptr<engine::InProcessActionChannel>> channels;
+  std::vector<std::unique_ptr<transport::InProcessActionChannel>> channels;
   engine::ChannelDirectory directory;
   for (const format::ChannelSpec& ch : spec.channels) {
-    channels.push_back(std::make_unique<engine::InProcessActionChannel>(ch.name));
+    channels.push_back(std::make_unique<transport::InProcessActionChannel>(ch.name));
     if (ch.role == format::ChannelRole::Client) {
       directory.addClient(ch.name, channels.back()->client());
     } else {
       directory.addServer(ch.name, channels.back()->server());
     }
   }
-  engine::InProcessFleet fleet;
+  transport::InProcessFleet fleet;
   engine::MockClock clock;
   engine::TreeOptions options;
   options.robots = &fleet.directory();

@@ -20,7 +20,7 @@ gtest_discover_tests(canopy_dds_tests PROPERTIES LABELS dds TIMEOUT 60 DISCOVERY
 
 add_executable(canopy_channel_protocol_tests in_process_protocol_test.cpp)
 target_link_libraries(canopy_channel_protocol_tests PRIVATE
-  canopy::engine canopy::engine_testing GTest::gtest_main canopy::warnings)
+  canopy::engine canopy::engine_testing canopy::transport GTest::gtest_main canopy::warnings)
 gtest_discover_tests(canopy_channel_protocol_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
 
 # The same protocol across two network namespaces joined by a veth pair (needs root: skipped

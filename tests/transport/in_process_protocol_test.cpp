@@ -1,4 +1,4 @@
-// The protocol of docs/protocol.md on InProcessActionChannel: the same cases as
+// The protocol of docs/protocol.md on transport::InProcessActionChannel: the same cases as
 // dds_protocol_test.cpp, with a server tree in this process, so they run in microseconds.
 
 #include <gtest/gtest.h>
@@ -8,6 +8,7 @@
 #include "canopy/engine/testing/scripted_nodes.h"
 #include "canopy/engine/tree.h"
 #include "canopy/format/tree_spec.h"
+#include "canopy/transport/in_process.h"
 
 namespace canopy::engine {
 
@@ -54,7 +55,7 @@ struct ServerSide {
   }
   NodeRegistry registry;
   MockClock clock;
-  InProcessActionChannel channel{kChannel};
+  transport::InProcessActionChannel channel{kChannel};
   ChannelDirectory directory;
   std::unique_ptr<Tree> tree;
   std::vector<Value> last_state;
@@ -218,7 +219,7 @@ TEST(InProcessProtocol, CancelingAnAdoptedGoalHaltsTheServersSubtree) {
 TEST(InProcessProtocol, AClientTreeFailsWhenItsServerIsLost) {
   NodeRegistry registry;
   MockClock clock;
-  InProcessActionChannel channel{kChannel};
+  transport::InProcessActionChannel channel{kChannel};
   ChannelDirectory directory;
   directory.addClient(kChannel, channel.client());
   TreeBuilder b("planner");

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "canopy/dds/qos.h"
+#include "canopy/transport/protocol.h"
 #include "canopy_actionPubSubTypes.h"
 #include "participant_impl.h"
 #include "wire_values.h"
@@ -184,22 +185,22 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
       std::string reason;
       ReplyMessage reply;
       if ((sample.goal_id() >> 32) != session) {
-        engine::logDroppedMessage(
+        transport::logDroppedMessage(
             channel, fmt::format("status for goal {:#x} of another client", sample.goal_id()));
         continue;
       }
       if (reason = digestMismatch(sample.bundle_digest(), contract.bundle_digest);
           !reason.empty()) {
-        engine::logDroppedMessage(
+        transport::logDroppedMessage(
             channel, fmt::format("status for goal {:#x}: {}", sample.goal_id(), reason));
         continue;
       }
       if (sample.status() >= kStatusCount) {
-        engine::logDroppedMessage(channel, fmt::format("unknown status {}", sample.status()));
+        transport::logDroppedMessage(channel, fmt::format("unknown status {}", sample.status()));
         continue;
       }
       if (!detail::fromWire(sample.state(), reply.state, reason)) {
-        engine::logDroppedMessage(channel, fmt::format("status carries {}", reason));
+        transport::logDroppedMessage(channel, fmt::format("status carries {}", reason));
         continue;
       }
       reply.goal_id = sample.goal_id() & 0xffffffffu;
@@ -217,7 +218,7 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
         }
       }
       if (!reason.empty()) {
-        engine::logDroppedMessage(channel, reason);
+        transport::logDroppedMessage(channel, reason);
         continue;
       }
       deliver(std::move(reply));
@@ -248,8 +249,8 @@ struct DdsActionClient::Impl final : fdds::DataReaderListener {
         }
       }
       if (!reason.empty()) {
-        engine::logDroppedMessage(channel,
-                                  fmt::format("state of goal {:#x}: {}", sample.goal_id(), reason));
+        transport::logDroppedMessage(
+            channel, fmt::format("state of goal {:#x}: {}", sample.goal_id(), reason));
         continue;
       }
       deliver(std::move(reply));
@@ -299,7 +300,7 @@ void DdsActionClient::send(GoalMessage message) {
     impl_->sent.bytes += serializedSize(impl_->participant->command_type, sample);
   }
   if (!impl_->command_writer->write(&sample)) {
-    engine::logDroppedMessage(
+    transport::logDroppedMessage(
         impl_->channel, fmt::format("could not write the command of goal {}", message.goal_id));
   }
 }
@@ -347,8 +348,8 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
   std::mutex mutex;  // guards everything below
   std::deque<Arrived> goals;
   std::function<void()> wake;
-  engine::ServerGoalFilter filter;
-  engine::ServerResync resync;
+  transport::ServerGoalFilter filter;
+  transport::ServerResync resync;
   TrafficCounters sent;
   // Samples held for ParticipantOptions::status_coalescing: the newest non-terminal status and
   // state of each goal.
@@ -371,8 +372,8 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
     while (reader->take_next_sample(&sample, &info) == ReturnCode_t::RETCODE_OK) {
       if (!info.valid_data) continue;
       if (sample.kind() != kStart && sample.kind() != kCancel) {
-        engine::logDroppedMessage(channel, fmt::format("command {} has unknown kind {}",
-                                                       sample.goal_id(), sample.kind()));
+        transport::logDroppedMessage(channel, fmt::format("command {} has unknown kind {}",
+                                                          sample.goal_id(), sample.kind()));
         continue;
       }
       GoalMessage goal;
@@ -386,7 +387,7 @@ struct DdsActionServer::Impl final : fdds::DataReaderListener {
         }
       }
       if (!reason.empty()) {
-        engine::logDroppedMessage(
+        transport::logDroppedMessage(
             channel, fmt::format("command of goal {:#x}: {}", sample.goal_id(), reason));
         continue;
       }
@@ -469,8 +470,8 @@ void DdsActionServer::Impl::writeState(std::uint64_t goal_id,
   ++sent.messages;
   sent.bytes += serializedSize(participant->state_type, sample);
   if (!state_writer->write(&sample)) {
-    engine::logDroppedMessage(channel,
-                              fmt::format("could not write the state of goal {:#x}", goal_id));
+    transport::logDroppedMessage(channel,
+                                 fmt::format("could not write the state of goal {:#x}", goal_id));
   }
 }
 
@@ -484,8 +485,8 @@ void DdsActionServer::Impl::writeStatus(std::uint64_t goal_id, std::uint8_t stat
   ++sent.messages;
   sent.bytes += serializedSize(participant->status_type, sample);
   if (!status_writer->write(&sample)) {
-    engine::logDroppedMessage(channel,
-                              fmt::format("could not write the status of goal {:#x}", goal_id));
+    transport::logDroppedMessage(channel,
+                                 fmt::format("could not write the status of goal {:#x}", goal_id));
   }
 }
 
@@ -575,26 +576,26 @@ void DdsActionServer::send(ReplyMessage message) {
 bool DdsActionServer::poll(GoalMessage& out) {
   for (;;) {
     std::string reason;
-    engine::ServerGoalFilter::Verdict verdict;
+    transport::ServerGoalFilter::Verdict verdict;
     std::lock_guard lock(impl_->mutex);
     if (impl_->goals.empty()) return false;
     out = std::move(impl_->goals.front().message);
     const bool may_adopt = impl_->goals.front().may_adopt;
     impl_->goals.pop_front();
     verdict = impl_->filter.admit(out, reason);
-    if (verdict == engine::ServerGoalFilter::Verdict::Deliver) {
+    if (verdict == transport::ServerGoalFilter::Verdict::Deliver) {
       if (out.kind == GoalMessageKind::Cancel) {
         impl_->resync.translateCancel(out);
         return true;
       }
       ReplyMessage mirror;
       if (!impl_->resync.adopt(out, may_adopt, mirror, reason)) return true;
-      engine::logChannelNote(impl_->channel, reason);
+      transport::logChannelNote(impl_->channel, reason);
       impl_->write(mirror);
       continue;
     }
-    engine::logDroppedMessage(impl_->channel, reason);
-    if (verdict == engine::ServerGoalFilter::Verdict::AnswerCanceled) {
+    transport::logDroppedMessage(impl_->channel, reason);
+    if (verdict == transport::ServerGoalFilter::Verdict::AnswerCanceled) {
       impl_->write(ReplyMessage{out.goal_id, ReplyKind::Canceled, {}});
     }
   }

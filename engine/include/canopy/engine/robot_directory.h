@@ -17,8 +17,8 @@
 ///
 /// Who feeds it. In a process the agent owns one RobotDirectory, fills it from DDS (a robot is
 /// live while its participant asserts liveliness; named robots of the type count too), passes
-/// it and a ChannelFactory making DDS clients in TreeOptions. Tests use InProcessFleet below,
-/// which also provides the channels.
+/// it and a ChannelFactory making DDS clients in TreeOptions. Tests use transport::InProcessFleet
+/// (canopy/transport/in_process.h), which also provides the channels.
 ///
 /// The robots' side: every robot of a type whose manifest entry has a tree (`types/<T>.tree`)
 /// runs it, loaded with loadBundleForRobot(dir, T, name) — a robot that joins runs only that
@@ -101,34 +101,6 @@ class ChannelFactory {
   virtual ~ChannelFactory() = default;
   /// A client for channel `name` (e.g. "/t7/go_to"). Throws std::runtime_error when it cannot.
   virtual std::unique_ptr<ActionClientEndpoint> makeClient(const std::string& name) = 0;
-};
-
-/// For tests and simulations in one process: a RobotDirectory plus in-process channels. A
-/// robot's tree takes its server endpoints from serverDirectory(robot) (channels are created
-/// on first use, by either side), and the planner's ForEach gets the client ends through the
-/// factory. join()/leave() change the robot's type's live set.
-class InProcessFleet final : public ChannelFactory {
- public:
-  InProcessFleet() = default;
-  RobotDirectory& directory() { return directory_; }
-  void join(std::string_view type, std::string_view robot) { directory_.robots(type).add(robot); }
-  void leave(std::string_view type, std::string_view robot) {
-    directory_.robots(type).remove(robot);
-  }
-  /// The in-process channel named `name`, created on first use.
-  InProcessActionChannel& channel(const std::string& name);
-  /// A ChannelDirectory with the server end of every channel in `names`.
-  ChannelDirectory serverDirectory(const std::vector<std::string>& names);
-  /// How many clients the factory has handed out (tests check instances were built).
-  std::size_t clientsMade() const;
-
-  std::unique_ptr<ActionClientEndpoint> makeClient(const std::string& name) override;
-
- private:
-  mutable std::mutex mutex_;
-  RobotDirectory directory_;
-  std::map<std::string, std::unique_ptr<InProcessActionChannel>> channels_;
-  std::size_t clients_made_ = 0;
 };
 
 }  // namespace canopy::engine
