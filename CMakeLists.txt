@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(canopy VERSION 0.1.0 DESCRIPTION "Behavior trees for robot fleets, split over DDS" LANGUAGES CXX)
+project(canopy VERSION 0.2.0 DESCRIPTION "Behavior trees for robot fleets, split over DDS" LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

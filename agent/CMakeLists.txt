@@ -20,5 +20,4 @@ target_link_libraries(canopy_agent PUBLIC CLI11::CLI11)
 
 # canopy-agent: the program a robot runs.
 add_executable(canopy-agent src/main.cpp)
-target_link_libraries(canopy-agent PRIVATE canopy::agent canopy::warnings)
-target_compile_definitions(canopy-agent PRIVATE CANOPY_VERSION="${PROJECT_VERSION}")
+target_link_libraries(canopy-agent PRIVATE canopy::agent canopy::version canopy::warnings)

@@ -5,6 +5,7 @@
 #include <iostream>
 #include <map>
 
+#include "canopy/format/version.h"
 #include "commands.h"
 
 namespace {
@@ -30,7 +31,7 @@ struct Args {
 int run(int argc, char** argv) {
   CLI::App app(kOverview, "canopy");
   app.require_subcommand(0, 1);
-  app.set_version_flag("--version", "canopy 0.1.0");
+  app.set_version_flag("--version", "canopy " CANOPY_VERSION);
   std::map<std::string, canopy::cli::Command> commands;
   commands["check"] = canopy::cli::addCheck(app);
   commands["compile"] = canopy::cli::addCompile(app);

@@ -26,3 +26,12 @@ target_compile_features(canopy_format PUBLIC cxx_std_20)
 # Calls between the library's own functions would otherwise go through the PLT (ELF
 # interposition), which blocks inlining on the load path (docs/performance.md).
 target_compile_options(canopy_format PRIVATE -fno-semantic-interposition)
+
+# canopy/format/version.h, generated from the project's one version (cmake/version.h.in) and
+# installed with these headers. Its own target in the build tree, so a version bump recompiles the
+# two programs that print it, not everything that includes the format.
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in
+               ${CMAKE_CURRENT_BINARY_DIR}/include/canopy/format/version.h @ONLY)
+add_library(canopy_version INTERFACE)
+add_library(canopy::version ALIAS canopy_version)
+target_include_directories(canopy_version INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)

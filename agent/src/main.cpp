@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include "canopy/agent/command_line.h"
+#include "canopy/format/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app("Run one host of a bundle (the planner or a robot) over DDS", "canopy-agent");
