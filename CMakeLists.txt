@@ -15,6 +15,7 @@ option(CANOPY_TESTS "Build the tests" ON)
 option(CANOPY_BENCH "Build the benchmarks" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(CanopyWarnings)
 
 find_package(fmt REQUIRED CONFIG)
@@ -37,6 +38,9 @@ add_subdirectory(agent)       # one host as a process: canopy-agent
 add_subdirectory(sim)         # the simulated fleet: world, telemetry, nav plugin, launcher
 add_subdirectory(cli)         # the canopy program
 add_subdirectory(examples/user-nodes)
+
+# What is installed, and the CMake and pkg-config packages (docs/installing.md).
+include(CanopyInstall)
 
 if(CANOPY_TESTS)
   add_subdirectory(tests)

@@ -20,7 +20,7 @@ add_library(canopy_engine SHARED
   src/user_node.cpp
 )
 add_library(canopy::engine ALIAS canopy_engine)
-target_include_directories(canopy_engine PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(canopy_engine PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(canopy_engine
   PUBLIC canopy::format fmt::fmt
   PRIVATE nlohmann_json::nlohmann_json canopy::warnings ${CMAKE_DL_LIBS})

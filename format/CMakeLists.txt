@@ -17,7 +17,7 @@ add_library(canopy_format SHARED
   src/value.cpp
 )
 add_library(canopy::format ALIAS canopy_format)
-target_include_directories(canopy_format PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+target_include_directories(canopy_format PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(canopy_format
   PUBLIC fmt::fmt
