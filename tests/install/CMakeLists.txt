@@ -6,6 +6,6 @@
 add_test(NAME install/external-plugin
          COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/external_plugin_test.sh
                  ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/work ${CMAKE_COMMAND}
-                 ${CMAKE_CXX_COMPILER} ${PROJECT_VERSION} 200)
+                 ${CMAKE_CXX_COMPILER} ${PROJECT_VERSION} 200 ${CMAKE_INSTALL_LIBDIR})
 # Three agents at --speed 5 after a compile: alone, like the other simulated runs.
 set_tests_properties(install/external-plugin PROPERTIES LABELS "install" TIMEOUT 300 RUN_SERIAL TRUE)
