@@ -39,8 +39,9 @@ add_subdirectory(sim)         # the simulated fleet: world, telemetry, nav plugi
 add_subdirectory(cli)         # the canopy program
 add_subdirectory(examples/user-nodes)
 
-# What is installed, and the CMake and pkg-config packages (docs/installing.md).
+# What is installed, the CMake and pkg-config packages, the .deb (docs/installing.md).
 include(CanopyInstall)
+include(CanopyPackaging)
 
 if(CANOPY_TESTS)
   add_subdirectory(tests)
