@@ -9,7 +9,9 @@
 # The manifest's path is the target's CANOPY_NODE_MANIFEST property:
 #
 #   canopy check --nodes $<TARGET_PROPERTY:lift_nodes,CANOPY_NODE_MANIFEST> prog.task
-#   canopy sim --nodes ... --plugin $<TARGET_FILE:lift_nodes> prog.task
+#   canopy sim prog.task --nodes ... --plugin $<TARGET_FILE:lift_nodes>
+#
+# (the program first: --nodes and --plugin each take several values).
 function(canopy_add_node_plugin name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "MANIFEST" "SOURCES")
   if(NOT arg_SOURCES)

@@ -4,7 +4,7 @@
 #
 #   cmake -S . -B build -DCMAKE_PREFIX_PATH=/opt/canopy && cmake --build build
 #   canopy check --nodes build/nodes.json programs/lift-round.task
-#   canopy sim --nodes build/nodes.json --plugin build/liblift_nodes.so programs/lift-round.task --laps 1 --speed 5
+#   canopy sim programs/lift-round.task --nodes build/nodes.json --plugin build/liblift_nodes.so --laps 1 --speed 5
 cmake_minimum_required(VERSION 3.25)
 project(lifter LANGUAGES CXX)
 
