@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(canopy VERSION 0.1.0 DESCRIPTION "Behavior trees for robot fleets, split over DDS" LANGUAGES CXX)
+project(canopy VERSION 0.2.0 DESCRIPTION "Behavior trees for robot fleets, split over DDS" LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -15,6 +15,7 @@ option(CANOPY_TESTS "Build the tests" ON)
 option(CANOPY_BENCH "Build the benchmarks" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(GNUInstallDirs)
 include(CanopyWarnings)
 
 find_package(fmt REQUIRED CONFIG)
@@ -37,6 +38,10 @@ add_subdirectory(agent)       # one host as a process: canopy-agent
 add_subdirectory(sim)         # the simulated fleet: world, telemetry, nav plugin, launcher
 add_subdirectory(cli)         # the canopy program
 add_subdirectory(examples/user-nodes)
+
+# What is installed, the CMake and pkg-config packages, the .deb (docs/installing.md).
+include(CanopyInstall)
+include(CanopyPackaging)
 
 if(CANOPY_TESTS)
   add_subdirectory(tests)
