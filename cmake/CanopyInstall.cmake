@@ -23,7 +23,7 @@ set_target_properties(canopy_nav_sim PROPERTIES INSTALL_RPATH "$ORIGIN/${plugin_
 # The shared libraries carry the version in their SONAME. Before 1.0 every minor release may
 # change the ABI, so the SONAME is MAJOR.MINOR (libcanopy_engine.so.0.2): a plugin built against
 # 0.2 refuses to load into 0.3 instead of crashing in it.
-set_target_properties(canopy_format canopy_engine canopy_dds PROPERTIES
+set_target_properties(canopy_format canopy_engine canopy_transport canopy_dds PROPERTIES
   VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
   INSTALL_RPATH "$ORIGIN")
@@ -34,13 +34,13 @@ set_target_properties(canopy PROPERTIES EXPORT_NAME canopy)
 install(TARGETS canopy canopy-agent
   EXPORT canopyTargets
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
-# format and engine are what a plugin links; dds only runs (the agent and the nav plugin need it),
-# so it has no link name and no headers.
+# format and engine are what a plugin links; transport and dds only run (the agent and the nav
+# plugin need them), so they have no link name and no headers.
 install(TARGETS canopy_format canopy_engine
   EXPORT canopyTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT dev
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(TARGETS canopy_dds
+install(TARGETS canopy_transport canopy_dds
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_SKIP)
 install(TARGETS canopy_nav_sim
   LIBRARY DESTINATION ${CANOPY_INSTALL_PLUGINDIR} COMPONENT runtime)
