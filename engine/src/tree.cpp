@@ -417,36 +417,33 @@ void Tree::linkExpression(const TreeSpec& spec, const NodeSpec& ns, Node& node,
   }
   for (std::size_t pc = 0; pc < e.code.size(); ++pc) {
     Instr in = e.code[pc];
-    switch (in.op) {
-      case Op::PushString:
+    // Slot operands become arena offsets; the slot's base type rides along so int ops can
+    // tell durations (std::chrono) from plain integers and array ops know their elements.
+    switch (format::instructionInfo(in.op).operand) {
+      case format::Operand::String:
         in.arg += string_base;
         break;
-      case Op::Pop:
-        in.arg = widths[pc];
+      case format::Operand::ScalarSlot:
+      case format::Operand::ElementSlot:
+      case format::Operand::ArraySlot:
+        in.slot_base = spec.blackboard.slots[static_cast<std::size_t>(in.arg)].type.base;
+        in.arg = static_cast<std::int32_t>(blackboard_->offset(in.arg));
         break;
-      case Op::Jump:
-      case Op::JumpIfFalse:
-      case Op::AndJump:
-      case Op::OrJump:
-        break;
-      case Op::Field:
-        break;
-      case Op::CopyArray:
+      case format::Operand::ArrayPair:
         // Verified like every instruction: its source slot is part of an expression's shape
         // and of the seal's fingerprint (tree_spec.cpp).
-        in.reserved0 = static_cast<std::uint8_t>(
-            spec.blackboard.slots[static_cast<std::size_t>(in.arg)].type.base);
+        in.slot_base = spec.blackboard.slots[static_cast<std::size_t>(in.arg)].type.base;
         in.arg = static_cast<std::int32_t>(blackboard_->offset(in.arg));
         in.imm = static_cast<std::int64_t>(blackboard_->offset(static_cast<std::int32_t>(in.imm)));
         break;
-      default:
-        if (in.op >= Op::LoadBool && in.op <= Op::LenArray) {
-          // Slot operands become arena offsets; the slot's base type rides along so int ops
-          // can tell durations (std::chrono) from plain integers.
-          in.reserved0 = static_cast<std::uint8_t>(
-              spec.blackboard.slots[static_cast<std::size_t>(in.arg)].type.base);
-          in.arg = static_cast<std::int32_t>(blackboard_->offset(in.arg));
-        }
+      case format::Operand::None:
+        if (in.op == Op::Pop) in.arg = widths[pc];
+        break;
+      case format::Operand::Bool:
+      case format::Operand::Int:
+      case format::Operand::Float:
+      case format::Operand::Field:
+      case format::Operand::Jump:
         break;
     }
     code_.push_back(in);
@@ -1343,6 +1340,10 @@ void copyArray(BaseType element, std::byte* to, const std::byte* from) {
 
 }  // namespace
 
+// One case per row of instructions.def and no default: with -Wswitch an error here, an
+// instruction added to the table without its case here fails the build, whatever the flags.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic error "-Wswitch"
 Tree::EvalError Tree::evaluate(const Node& n) {
   Cell* sp = stack_.data();
   const Instr* pc = code_.data() + n.a;
@@ -1422,7 +1423,7 @@ Tree::EvalError Tree::evaluate(const Node& n) {
             break;
           }
           case Op::IndexInt: {
-            if (static_cast<BaseType>(in.reserved0) == BaseType::Duration) {
+            if (in.slot_base == BaseType::Duration) {
               const Duration* d = fetch(std::type_identity<Duration>{});
               if (!d) return EvalError::IndexOutOfRange;
               sp[-1].i = d->count();
@@ -1482,7 +1483,7 @@ Tree::EvalError Tree::evaluate(const Node& n) {
             break;
           }
           case Op::StoreIndexInt: {
-            if (static_cast<BaseType>(in.reserved0) == BaseType::Duration) {
+            if (in.slot_base == BaseType::Duration) {
               Duration* d = place(std::type_identity<Duration>{});
               if (!d) return EvalError::IndexOutOfRange;
               *d = Duration{value->i};
@@ -1517,7 +1518,7 @@ Tree::EvalError Tree::evaluate(const Node& n) {
       case Op::LenArray: {
         std::byte* const slot = base + in.arg;
         std::int64_t length = 0;
-        switch (static_cast<BaseType>(in.reserved0)) {
+        switch (in.slot_base) {
           case BaseType::Bool:
             length = static_cast<std::int64_t>(
                 std::launder(reinterpret_cast<const std::vector<bool>*>(slot))->size());
@@ -1736,11 +1737,12 @@ Tree::EvalError Tree::evaluate(const Node& n) {
         sp -= in.arg;
         break;
       case Op::CopyArray:
-        copyArray(static_cast<BaseType>(in.reserved0), base + in.arg, base + in.imm);
+        copyArray(in.slot_base, base + in.arg, base + in.imm);
         break;
     }
   }
   return EvalError::None;
 }
+#pragma GCC diagnostic pop
 
 }  // namespace canopy::engine

@@ -16,115 +16,72 @@ namespace canopy::format {
 
 namespace {
 
-/// What an instruction's operand is, in the assembly text.
-enum class Operand : std::uint8_t { None, Bool, Int, Float, String, Slot, SlotPair, Field, Jump };
+/// The row of an opcode that may not be one (code built by hand), for error messages.
+std::string_view mnemonicOf(Op op) {
+  return isInstruction(op) ? instructionInfo(op).mnemonic : std::string_view("unknown opcode");
+}
 
-struct OpInfo {
-  Op op;
-  std::string_view mnemonic;
-  Operand operand;
-};
-
-constexpr std::array<OpInfo, 71> kOps = {{
-    {Op::PushBool, "push.b", Operand::Bool},
-    {Op::PushInt, "push.i", Operand::Int},
-    {Op::PushFloat, "push.f", Operand::Float},
-    {Op::PushString, "push.s", Operand::String},
-    {Op::LoadBool, "load", Operand::Slot},
-    {Op::LoadInt, "load", Operand::Slot},
-    {Op::LoadFloat, "load", Operand::Slot},
-    {Op::LoadPose, "load", Operand::Slot},
-    {Op::LoadString, "load", Operand::Slot},
-    {Op::StoreBool, "store", Operand::Slot},
-    {Op::StoreInt, "store", Operand::Slot},
-    {Op::StoreFloat, "store", Operand::Slot},
-    {Op::StorePose, "store", Operand::Slot},
-    {Op::StoreString, "store", Operand::Slot},
-    {Op::IndexBool, "index", Operand::Slot},
-    {Op::IndexInt, "index", Operand::Slot},
-    {Op::IndexFloat, "index", Operand::Slot},
-    {Op::IndexPose, "index", Operand::Slot},
-    {Op::IndexString, "index", Operand::Slot},
-    {Op::StoreIndexBool, "store.index", Operand::Slot},
-    {Op::StoreIndexInt, "store.index", Operand::Slot},
-    {Op::StoreIndexFloat, "store.index", Operand::Slot},
-    {Op::StoreIndexPose, "store.index", Operand::Slot},
-    {Op::StoreIndexString, "store.index", Operand::Slot},
-    {Op::LenArray, "len", Operand::Slot},
-    {Op::LenString, "len.s", Operand::None},
-    {Op::Field, "field", Operand::Field},
-    {Op::MakePose, "pose", Operand::None},
-    {Op::IntToFloat, "itof", Operand::None},
-    {Op::FloatToInt, "ftoi", Operand::None},
-    {Op::AddI, "add.i", Operand::None},
-    {Op::SubI, "sub.i", Operand::None},
-    {Op::MulI, "mul.i", Operand::None},
-    {Op::DivI, "div.i", Operand::None},
-    {Op::ModI, "mod.i", Operand::None},
-    {Op::NegI, "neg.i", Operand::None},
-    {Op::AbsI, "abs.i", Operand::None},
-    {Op::MinI, "min.i", Operand::None},
-    {Op::MaxI, "max.i", Operand::None},
-    {Op::AddF, "add.f", Operand::None},
-    {Op::SubF, "sub.f", Operand::None},
-    {Op::MulF, "mul.f", Operand::None},
-    {Op::DivF, "div.f", Operand::None},
-    {Op::ModF, "mod.f", Operand::None},
-    {Op::NegF, "neg.f", Operand::None},
-    {Op::AbsF, "abs.f", Operand::None},
-    {Op::MinF, "min.f", Operand::None},
-    {Op::MaxF, "max.f", Operand::None},
-    {Op::EqI, "eq.i", Operand::None},
-    {Op::NeI, "ne.i", Operand::None},
-    {Op::LtI, "lt.i", Operand::None},
-    {Op::LeI, "le.i", Operand::None},
-    {Op::GtI, "gt.i", Operand::None},
-    {Op::GeI, "ge.i", Operand::None},
-    {Op::EqF, "eq.f", Operand::None},
-    {Op::NeF, "ne.f", Operand::None},
-    {Op::LtF, "lt.f", Operand::None},
-    {Op::LeF, "le.f", Operand::None},
-    {Op::GtF, "gt.f", Operand::None},
-    {Op::GeF, "ge.f", Operand::None},
-    {Op::EqB, "eq.b", Operand::None},
-    {Op::NeB, "ne.b", Operand::None},
-    {Op::EqS, "eq.s", Operand::None},
-    {Op::NeS, "ne.s", Operand::None},
-    {Op::Not, "not", Operand::None},
-    {Op::Jump, "jump", Operand::Jump},
-    {Op::JumpIfFalse, "jfalse", Operand::Jump},
-    {Op::AndJump, "and.jump", Operand::Jump},
-    {Op::OrJump, "or.jump", Operand::Jump},
-    {Op::Pop, "pop", Operand::None},
-    {Op::CopyArray, "copy", Operand::SlotPair},
-}};
-
-constexpr bool tableMatchesOps() {
-  for (std::size_t i = 0; i < kOps.size(); ++i) {
-    if (static_cast<std::size_t>(kOps[i].op) != i) return false;
+/// kSlotTyped[op][t]: the op of op's mnemonic whose slot holds t, or op itself for an op
+/// without typed variants; kInstructionCount where the family has no variant for t.
+constexpr auto kSlotTyped = [] {
+  constexpr std::size_t kTypes = static_cast<std::size_t>(StackType::Any) + 1;
+  std::array<std::array<std::uint8_t, kTypes>, kInstructionCount> table{};
+  for (std::size_t op = 0; op < kInstructionCount; ++op) {
+    const InstructionInfo& row = kInstructions[op];
+    for (std::size_t t = 0; t < kTypes; ++t) {
+      table[op][t] = row.slot == StackType::None ? static_cast<std::uint8_t>(op)
+                                                 : static_cast<std::uint8_t>(kInstructionCount);
+    }
+    if (row.slot == StackType::None) continue;
+    for (const InstructionInfo& variant : kInstructions) {
+      if (variant.mnemonic == row.mnemonic) {
+        table[op][static_cast<std::size_t>(variant.slot)] = static_cast<std::uint8_t>(variant.op);
+      }
+    }
   }
-  return static_cast<std::size_t>(Op::CopyArray) + 1 == kOps.size();
-}
-static_assert(tableMatchesOps(), "kOps must list every Op in declaration order");
+  return table;
+}();
 
-const OpInfo& info(Op op) {
-  const OpInfo& i = kOps[static_cast<std::size_t>(op)];
-  return i;
+/// The rows agree with what the assembler, the verifier and the engine assume of them.
+constexpr bool tableIsConsistent() {
+  for (std::size_t i = 0; i < kInstructionCount; ++i) {
+    const InstructionInfo& row = kInstructions[i];
+    if (static_cast<std::size_t>(row.op) != i || row.mnemonic.empty()) return false;
+    const bool typed_slot =
+        row.operand == Operand::ScalarSlot || row.operand == Operand::ElementSlot;
+    if (typed_slot != (row.slot != StackType::None) || row.slot == StackType::Any) return false;
+    if ((row.flow != Flow::Next) != (row.operand == Operand::Jump)) return false;
+    // Pops are packed at the front, so the verifier can pop from the last one down.
+    for (std::size_t k = 1; k < row.pops.size(); ++k) {
+      if (row.pops[k - 1] == StackType::None && row.pops[k] != StackType::None) return false;
+    }
+    if (row.push == StackType::Any) return false;
+    // One mnemonic is one family: same operand, and one variant per slot type.
+    for (std::size_t j = 0; j < i; ++j) {
+      if (kInstructions[j].mnemonic != row.mnemonic) continue;
+      if (kInstructions[j].operand != row.operand || !typed_slot ||
+          kInstructions[j].slot == row.slot) {
+        return false;
+      }
+    }
+  }
+  return true;
 }
+static_assert(tableIsConsistent(), "instructions.def: a row breaks the table's rules");
 
 /// The op of a mnemonic (the first typed variant for slot families), or nullptr. Once per
 /// instruction when a tree file is read: buckets by length and first and last letters instead
 /// of hashing the whole word.
-const OpInfo* findMnemonic(std::string_view m) {
+const InstructionInfo* findMnemonic(std::string_view m) {
   struct Table {
     std::array<std::array<std::int8_t, 6>, 256> buckets{};
     Table() {
       for (auto& b : buckets) b.fill(-1);
-      for (const OpInfo& i : kOps) {
+      for (const InstructionInfo& i : kInstructions) {
         auto& b = buckets[slot(i.mnemonic)];
         bool placed = false;
         for (auto& entry : b) {
-          if (entry >= 0 && kOps[static_cast<std::size_t>(entry)].mnemonic == i.mnemonic) {
+          if (entry >= 0 && kInstructions[static_cast<std::size_t>(entry)].mnemonic == i.mnemonic) {
             placed = true;  // a later typed variant of the same mnemonic
             break;
           }
@@ -147,8 +104,8 @@ const OpInfo* findMnemonic(std::string_view m) {
   if (m.empty()) return nullptr;
   for (const std::int8_t k : table.buckets[Table::slot(m)]) {
     if (k < 0) break;
-    if (detail::sameWord(kOps[static_cast<std::size_t>(k)].mnemonic, m)) {
-      return &kOps[static_cast<std::size_t>(k)];
+    if (detail::sameWord(kInstructions[static_cast<std::size_t>(k)].mnemonic, m)) {
+      return &kInstructions[static_cast<std::size_t>(k)];
     }
   }
   return nullptr;
@@ -156,48 +113,20 @@ const OpInfo* findMnemonic(std::string_view m) {
 
 constexpr std::array<std::string_view, 3> kFields = {"x", "y", "yaw"};
 
-/// Value types of the machine; durations are ints.
-enum class VT : std::uint8_t { Bool, Int, Float, Pose, String };
+using ST = StackType;
 
-constexpr std::string_view vtName(VT t) {
-  constexpr std::array<std::string_view, 5> names = {"bool", "int", "float", "pose", "string"};
-  return names[static_cast<int>(t)];
+constexpr std::string_view typeName(ST t) {
+  constexpr std::array<std::string_view, 7> names = {"nothing", "bool",   "int", "float",
+                                                     "pose",    "string", "any"};
+  return names[static_cast<std::size_t>(t)];
 }
 
-int width(VT t) {
-  return t == VT::Pose ? 3 : 1;
+int width(ST t) {
+  return t == ST::Pose ? 3 : 1;
 }
 
-std::optional<VT> scalarVT(BaseType b) {
-  switch (b) {
-    case BaseType::Bool:
-      return VT::Bool;
-    case BaseType::Int:
-    case BaseType::Duration:
-      return VT::Int;
-    case BaseType::Float:
-      return VT::Float;
-    case BaseType::Pose2D:
-      return VT::Pose;
-    case BaseType::String:
-      return VT::String;
-    case BaseType::Opaque:
-      return std::nullopt;
-  }
-  return std::nullopt;
-}
-
-/// The typed op of a slot-operand family for a value type, e.g. Load + Float -> LoadFloat.
-Op typedOp(Op family_first, VT t) {
-  constexpr std::array<int, 5> offset = {0, 1, 2, 3, 4};  // Bool Int Float Pose String
-  return static_cast<Op>(static_cast<int>(family_first) + offset[static_cast<int>(t)]);
-}
-
-VT familyType(Op op, Op family_first) {
-  return static_cast<VT>(static_cast<int>(op) - static_cast<int>(family_first));
-}
-
-/// Checks a program by abstract interpretation over the stack of value types.
+/// Checks a program by abstract interpretation over the stack of value types, each
+/// instruction by its row of instructions.def.
 class Verifier {
  public:
   Verifier(const Expression& e, const BlackboardSpec& bb, std::vector<std::int32_t>* widths)
@@ -207,21 +136,23 @@ class Verifier {
     const std::size_t n = e_.code.size();
     if (widths_) widths_->assign(n, 0);
     bool jumps = false;
-    for (const Instr& in : e_.code) jumps |= in.op >= Op::Jump && in.op <= Op::OrJump;
+    for (const Instr& in : e_.code) {
+      jumps |= isInstruction(in.op) && instructionInfo(in.op).flow != Flow::Next;
+    }
     if (!jumps) {
       // Straight-line code (most conditions): one reusable stack, no join-point table.
-      thread_local std::vector<VT> scratch;
+      thread_local std::vector<ST> scratch;
       scratch.clear();
       for (pc_ = 0; pc_ < n; ++pc_) step(scratch);
       return finish(scratch, use);
     }
     incoming_.assign(n + 1, std::nullopt);
-    std::optional<std::vector<VT>> stack = std::vector<VT>{};
+    std::optional<std::vector<ST>> stack = std::vector<ST>{};
     for (pc_ = 0; pc_ < n; ++pc_) {
       stack = merge(std::move(stack), pc_);
       if (!stack) fail("unreachable instruction");
       step(*stack);
-      if (e_.code[pc_].op == Op::Jump) stack.reset();
+      if (instructionInfo(e_.code[pc_].op).flow == Flow::Jump) stack.reset();
     }
     stack = merge(std::move(stack), n);
     if (!stack) throw SpecError("expression: the end is unreachable");
@@ -229,8 +160,8 @@ class Verifier {
   }
 
  private:
-  int finish(const std::vector<VT>& stack, ExpressionUse use) const {
-    if (use == ExpressionUse::Condition && (stack.size() != 1 || stack.front() != VT::Bool)) {
+  int finish(const std::vector<ST>& stack, ExpressionUse use) const {
+    if (use == ExpressionUse::Condition && (stack.size() != 1 || stack.front() != ST::Bool)) {
       throw SpecError(
           fmt::format("expression: a condition must leave one bool, leaves {}", describe(stack)));
     }
@@ -241,14 +172,14 @@ class Verifier {
     return max_depth_;
   }
 
-  static std::string describe(const std::vector<VT>& s) {
+  static std::string describe(const std::vector<ST>& s) {
     if (s.empty()) return "nothing";
     std::string out;
-    for (VT t : s) out += fmt::format("{}{}", out.empty() ? "" : " ", vtName(t));
+    for (ST t : s) out += fmt::format("{}{}", out.empty() ? "" : " ", typeName(t));
     return out;
   }
 
-  std::optional<std::vector<VT>> merge(std::optional<std::vector<VT>> current, std::size_t at) {
+  std::optional<std::vector<ST>> merge(std::optional<std::vector<ST>> current, std::size_t at) {
     if (incoming_.empty()) return current;
     auto& in = incoming_[at];
     if (!in) return current;
@@ -261,22 +192,22 @@ class Verifier {
 
   [[noreturn]] void fail(const std::string& problem) const {
     const std::string_view name =
-        pc_ < e_.code.size() ? info(e_.code[pc_].op).mnemonic : std::string_view("end");
+        pc_ < e_.code.size() ? mnemonicOf(e_.code[pc_].op) : std::string_view("end");
     throw SpecError(fmt::format("expression instruction {} ({}): {}", pc_, name, problem));
   }
 
-  VT pop(std::vector<VT>& s) {
+  ST pop(std::vector<ST>& s) {
     if (s.empty()) fail("stack underflow");
-    const VT t = s.back();
+    const ST t = s.back();
     s.pop_back();
     depth_ -= width(t);
     return t;
   }
-  void pop(std::vector<VT>& s, VT expected) {
-    const VT t = pop(s);
-    if (t != expected) fail(fmt::format("expects {}, finds {}", vtName(expected), vtName(t)));
+  void pop(std::vector<ST>& s, ST expected) {
+    const ST t = pop(s);
+    if (t != expected) fail(fmt::format("expects {}, finds {}", typeName(expected), typeName(t)));
   }
-  void push(std::vector<VT>& s, VT t) {
+  void push(std::vector<ST>& s, ST t) {
     s.push_back(t);
     depth_ += width(t);
     if (depth_ > max_depth_) max_depth_ = depth_;
@@ -288,25 +219,18 @@ class Verifier {
     }
     return bb_.slots[static_cast<std::size_t>(index)];
   }
-  VT scalarSlot(const Instr& in, Op family) {
+  void typedSlot(const Instr& in, const InstructionInfo& row) {
     const SlotSpec& s = slot(in.arg);
-    const auto t = scalarVT(s.type.base);
-    if (s.type.is_array || !t) fail(fmt::format("slot '{}' is not a scalar", s.name));
-    if (familyType(in.op, family) != *t) {
-      fail(fmt::format("slot '{}' holds {}", s.name, typeName(s.type)));
+    const bool element = row.operand == Operand::ElementSlot;
+    if (element && !s.type.is_array) fail(fmt::format("slot '{}' is not an array", s.name));
+    if (!element && (s.type.is_array || s.type.base == BaseType::Opaque)) {
+      fail(fmt::format("slot '{}' is not a scalar", s.name));
     }
-    return *t;
-  }
-  VT arraySlot(const Instr& in, Op family) {
-    const SlotSpec& s = slot(in.arg);
-    if (!s.type.is_array) fail(fmt::format("slot '{}' is not an array", s.name));
-    const VT t = *scalarVT(s.type.base);
-    if (familyType(in.op, family) != t) {
-      fail(fmt::format("slot '{}' holds {}", s.name, typeName(s.type)));
+    if (stackTypeOf(s.type.base) != row.slot) {
+      fail(fmt::format("slot '{}' holds {}", s.name, format::typeName(s.type)));
     }
-    return t;
   }
-  void jump(const Instr& in, const std::vector<VT>& s) {
+  void jump(const Instr& in, const std::vector<ST>& s) {
     if (in.arg < 1 || pc_ + static_cast<std::size_t>(in.arg) > e_.code.size()) {
       fail(fmt::format("jump distance {} leaves the code", in.arg));
     }
@@ -314,186 +238,82 @@ class Verifier {
     if (target && *target != s) fail("stack differs where jumps meet");
     target = s;
   }
-  void binary(std::vector<VT>& s, VT operand, VT result) {
-    pop(s, operand);
-    pop(s, operand);
-    push(s, result);
-  }
 
-  void step(std::vector<VT>& s) {
-    const Instr& in = e_.code[pc_];
-    if (static_cast<std::size_t>(in.op) >= kOps.size()) fail("unknown opcode");
-    switch (in.op) {
-      case Op::PushBool:
-        push(s, VT::Bool);
+  void checkOperand(const Instr& in, const InstructionInfo& row) {
+    switch (row.operand) {
+      case Operand::None:
+      case Operand::Bool:
+      case Operand::Int:
+      case Operand::Float:
+      case Operand::Jump:  // checked where the jump is taken
         break;
-      case Op::PushInt:
-        push(s, VT::Int);
-        break;
-      case Op::PushFloat:
-        push(s, VT::Float);
-        break;
-      case Op::PushString:
+      case Operand::String:
         if (in.arg < 0 || static_cast<std::size_t>(in.arg) >= e_.strings.size()) {
           fail("string constant does not exist");
         }
-        push(s, VT::String);
         break;
-      case Op::LoadBool:
-      case Op::LoadInt:
-      case Op::LoadFloat:
-      case Op::LoadPose:
-      case Op::LoadString:
-        push(s, scalarSlot(in, Op::LoadBool));
+      case Operand::ScalarSlot:
+      case Operand::ElementSlot:
+        typedSlot(in, row);
         break;
-      case Op::StoreBool:
-      case Op::StoreInt:
-      case Op::StoreFloat:
-      case Op::StorePose:
-      case Op::StoreString:
-        pop(s, scalarSlot(in, Op::StoreBool));
-        break;
-      case Op::IndexBool:
-      case Op::IndexInt:
-      case Op::IndexFloat:
-      case Op::IndexPose:
-      case Op::IndexString: {
-        const VT t = arraySlot(in, Op::IndexBool);
-        pop(s, VT::Int);
-        push(s, t);
+      case Operand::ArraySlot: {
+        const SlotSpec& s = slot(in.arg);
+        if (!s.type.is_array) fail(fmt::format("slot '{}' is not an array", s.name));
         break;
       }
-      case Op::StoreIndexBool:
-      case Op::StoreIndexInt:
-      case Op::StoreIndexFloat:
-      case Op::StoreIndexPose:
-      case Op::StoreIndexString: {
-        const VT t = arraySlot(in, Op::StoreIndexBool);
-        pop(s, t);
-        pop(s, VT::Int);
-        break;
-      }
-      case Op::LenArray: {
-        const SlotSpec& sl = slot(in.arg);
-        if (!sl.type.is_array) fail(fmt::format("slot '{}' is not an array", sl.name));
-        push(s, VT::Int);
-        break;
-      }
-      case Op::LenString:
-        pop(s, VT::String);
-        push(s, VT::Int);
-        break;
-      case Op::Field:
-        if (in.arg < 0 || in.arg > 2) fail("field must be 0 (x), 1 (y) or 2 (yaw)");
-        pop(s, VT::Pose);
-        push(s, VT::Float);
-        break;
-      case Op::MakePose:
-        pop(s, VT::Float);
-        pop(s, VT::Float);
-        pop(s, VT::Float);
-        push(s, VT::Pose);
-        break;
-      case Op::IntToFloat:
-        pop(s, VT::Int);
-        push(s, VT::Float);
-        break;
-      case Op::FloatToInt:
-        pop(s, VT::Float);
-        push(s, VT::Int);
-        break;
-      case Op::AddI:
-      case Op::SubI:
-      case Op::MulI:
-      case Op::DivI:
-      case Op::ModI:
-      case Op::MinI:
-      case Op::MaxI:
-        binary(s, VT::Int, VT::Int);
-        break;
-      case Op::NegI:
-      case Op::AbsI:
-        pop(s, VT::Int);
-        push(s, VT::Int);
-        break;
-      case Op::AddF:
-      case Op::SubF:
-      case Op::MulF:
-      case Op::DivF:
-      case Op::ModF:
-      case Op::MinF:
-      case Op::MaxF:
-        binary(s, VT::Float, VT::Float);
-        break;
-      case Op::NegF:
-      case Op::AbsF:
-        pop(s, VT::Float);
-        push(s, VT::Float);
-        break;
-      case Op::EqI:
-      case Op::NeI:
-      case Op::LtI:
-      case Op::LeI:
-      case Op::GtI:
-      case Op::GeI:
-        binary(s, VT::Int, VT::Bool);
-        break;
-      case Op::EqF:
-      case Op::NeF:
-      case Op::LtF:
-      case Op::LeF:
-      case Op::GtF:
-      case Op::GeF:
-        binary(s, VT::Float, VT::Bool);
-        break;
-      case Op::EqB:
-      case Op::NeB:
-        binary(s, VT::Bool, VT::Bool);
-        break;
-      case Op::EqS:
-      case Op::NeS:
-        binary(s, VT::String, VT::Bool);
-        break;
-      case Op::Not:
-        pop(s, VT::Bool);
-        push(s, VT::Bool);
-        break;
-      case Op::Jump:
-        jump(in, s);
-        break;
-      case Op::JumpIfFalse:
-        pop(s, VT::Bool);
-        jump(in, s);
-        break;
-      case Op::AndJump:
-      case Op::OrJump:
-        if (s.empty() || s.back() != VT::Bool) fail("expects a bool on top");
-        jump(in, s);
-        pop(s, VT::Bool);
-        break;
-      case Op::Pop: {
-        const VT t = pop(s);
-        if (widths_) (*widths_)[pc_] = width(t);
-        break;
-      }
-      case Op::CopyArray:
+      case Operand::ArrayPair:
         if (std::string problem = detail::copyArrayProblem(in, bb_); !problem.empty()) {
           fail(problem);
         }
         break;
+      case Operand::Field:
+        if (in.arg < 0 || in.arg > 2) fail("field must be 0 (x), 1 (y) or 2 (yaw)");
+        break;
     }
+  }
+
+  void step(std::vector<ST>& s) {
+    const Instr& in = e_.code[pc_];
+    if (!isInstruction(in.op)) fail("unknown opcode");
+    const InstructionInfo& row = instructionInfo(in.op);
+    checkOperand(in, row);
+    if (row.flow == Flow::ShortCircuit) {
+      // The jump keeps the bool it tests; falling through pops it.
+      if (s.empty() || s.back() != ST::Bool) fail("expects a bool on top");
+      jump(in, s);
+    }
+    for (std::size_t k = row.pops.size(); k-- > 0;) {
+      const ST expected = row.pops[k];
+      if (expected == ST::None) continue;
+      if (expected != ST::Any) {
+        pop(s, expected);
+        continue;
+      }
+      const ST t = pop(s);
+      if (widths_) (*widths_)[pc_] = width(t);
+    }
+    if (row.push != ST::None) push(s, row.push);
+    if (row.flow == Flow::Jump || row.flow == Flow::Branch) jump(in, s);
   }
 
   const Expression& e_;
   const BlackboardSpec& bb_;
   std::vector<std::int32_t>* widths_;
-  std::vector<std::optional<std::vector<VT>>> incoming_;
+  std::vector<std::optional<std::vector<ST>>> incoming_;
   std::size_t pc_ = 0;
   int depth_ = 0;
   int max_depth_ = 0;
 };
 
 }  // namespace
+
+std::optional<Op> slotTyped(Op op, BaseType base) {
+  if (!isInstruction(op)) return std::nullopt;
+  const std::uint8_t typed =
+      kSlotTyped[static_cast<std::size_t>(op)][static_cast<std::size_t>(stackTypeOf(base))];
+  if (typed == kInstructionCount) return std::nullopt;
+  return static_cast<Op>(typed);
+}
 
 std::string detail::copyArrayProblem(const Instr& in, const BlackboardSpec& blackboard) {
   const auto exists = [&](std::int64_t index) {
@@ -537,7 +357,7 @@ Expression detail::assembleExpression(std::string_view text, const BlackboardSpe
   while (!sc.atEnd()) {
     const std::string_view mnemonic = sc.word();
     if (mnemonic.empty()) throw SpecError(fmt::format("expression: unexpected '{}'", sc.peek()));
-    const OpInfo* found = findMnemonic(mnemonic);
+    const InstructionInfo* found = findMnemonic(mnemonic);
     if (!found) throw SpecError(fmt::format("expression: unknown instruction '{}'", mnemonic));
     Instr in{found->op};
     auto where = [&] { return fmt::format("expression instruction {} ({})", index, mnemonic); };
@@ -578,18 +398,19 @@ Expression detail::assembleExpression(std::string_view text, const BlackboardSpe
         in.arg = static_cast<std::int32_t>(e.strings.size());
         e.strings.push_back(sc.quoted());
         break;
-      case Operand::Slot: {
-        const std::int32_t slot = slotOperand();
-        in.arg = slot;
-        if (found->op != Op::LenArray) {
-          const SlotSpec& s = blackboard.slots[static_cast<std::size_t>(slot)];
-          const auto t = scalarVT(s.type.base);
-          if (!t) throw SpecError(fmt::format("{}: slot '{}' is opaque", where(), s.name));
-          in.op = typedOp(found->op, *t);
-        }
+      case Operand::ScalarSlot:
+      case Operand::ElementSlot: {
+        in.arg = slotOperand();
+        const SlotSpec& s = blackboard.slots[static_cast<std::size_t>(in.arg)];
+        const std::optional<Op> typed = slotTyped(found->op, s.type.base);
+        if (!typed) throw SpecError(fmt::format("{}: slot '{}' is opaque", where(), s.name));
+        in.op = *typed;
         break;
       }
-      case Operand::SlotPair:
+      case Operand::ArraySlot:
+        in.arg = slotOperand();
+        break;
+      case Operand::ArrayPair:
         in.arg = slotOperand();
         in.imm = slotOperand();
         break;
@@ -621,7 +442,11 @@ std::string disassembleExpression(const Expression& expr, const BlackboardSpec& 
   std::string out;
   for (const Instr& in : expr.code) {
     if (!out.empty()) out += "; ";
-    const OpInfo& i = info(in.op);
+    if (!isInstruction(in.op)) {
+      throw SpecError(
+          fmt::format("expression: opcode {} is no instruction", static_cast<int>(in.op)));
+    }
+    const InstructionInfo& i = instructionInfo(in.op);
     out += i.mnemonic;
     switch (i.operand) {
       case Operand::None:
@@ -640,11 +465,13 @@ std::string disassembleExpression(const Expression& expr, const BlackboardSpec& 
         out += ' ';
         detail::appendQuoted(out, expr.strings.at(static_cast<std::size_t>(in.arg)));
         break;
-      case Operand::Slot:
+      case Operand::ScalarSlot:
+      case Operand::ElementSlot:
+      case Operand::ArraySlot:
         out += ' ';
         out += blackboard.slots.at(static_cast<std::size_t>(in.arg)).name;
         break;
-      case Operand::SlotPair:
+      case Operand::ArrayPair:
         out += ' ';
         out += blackboard.slots.at(static_cast<std::size_t>(in.arg)).name;
         out += ' ';

@@ -390,7 +390,9 @@ class Fingerprint {
       add(pack(e.code.size(), e.strings.size()));
       for (const Instr& in : e.code) {
         // Every field, the immediate too: an instruction may keep an index there.
-        add(pack(static_cast<int>(in.op) | (in.reserved0 << 8) | (in.reserved1 << 16), in.arg));
+        add(pack(
+            static_cast<int>(in.op) | (static_cast<int>(in.slot_base) << 8) | (in.padding << 16),
+            in.arg));
         add(static_cast<std::uint64_t>(in.imm));
       }
     }

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <string>
+
 #include "canopy/format/tree_format.h"
 #include "test_support.h"
 
@@ -236,6 +239,118 @@ TEST(Expression, DisassemblyReadsBackToTheSameCode) {
   const Expression e = assembleExpression(text, bb);
   EXPECT_EQ(disassembleExpression(e, bb), text);
   EXPECT_EQ(assembleExpression(disassembleExpression(e, bb), bb), e);
+}
+
+/// Code that leaves a value of type `t`.
+std::string pushOf(StackType t) {
+  switch (t) {
+    case StackType::Bool:
+      return "push.b true";
+    case StackType::Float:
+      return "push.f 1.0";
+    case StackType::Pose:
+      return "push.f 0.0; push.f 0.0; push.f 0.0; pose";
+    case StackType::String:
+      return "push.s \"z\"";
+    default:
+      return "push.i 1";
+  }
+}
+
+/// A slot of the fixture for an instruction's operand: a scalar or an array of `t`.
+std::string slotFor(Operand operand, StackType t) {
+  if (operand == Operand::ArraySlot) return "speeds";
+  if (operand == Operand::ArrayPair) return "copy_f speeds";
+  const bool array = operand == Operand::ElementSlot;
+  switch (t) {
+    case StackType::Bool:
+      return array ? "flags" : "flag";
+    case StackType::Int:
+      return array ? "waits" : "i";  // a Duration array: the int ops' other half
+    case StackType::Float:
+      return array ? "speeds" : "x";
+    case StackType::Pose:
+      return array ? "goals" : "p";
+    default:
+      return array ? "names" : "name";
+  }
+}
+
+/// Every row of instructions.def, on its own: the assembler finds it by its mnemonic (the
+/// typed variant by its slot), the verifier types it by the row, the disassembler writes it
+/// back, and the engine runs it. A row the rest does not follow fails here.
+TEST(Expression, EveryInstructionOfTheTableAssemblesVerifiesDisassemblesAndRuns) {
+  ExpressionFixture f;
+  const BlackboardSpec& bb = f.builder.blackboard();
+  ASSERT_EQ(kInstructions.size(), kInstructionCount);
+  for (const InstructionInfo& row : kInstructions) {
+    SCOPED_TRACE(std::string(row.mnemonic));
+    std::string code;
+    for (const StackType t : row.pops) {
+      if (t != StackType::None) code += pushOf(t) + "; ";
+    }
+    const std::size_t at = static_cast<std::size_t>(std::count(code.begin(), code.end(), ';'));
+    code += row.mnemonic;
+    switch (row.operand) {
+      case Operand::None:
+        break;
+      case Operand::Bool:
+        code += " true";
+        break;
+      case Operand::Int:
+        code += " 3";
+        break;
+      case Operand::Float:
+        code += " 0.5";
+        break;
+      case Operand::String:
+        code += " \"s\"";
+        break;
+      case Operand::ScalarSlot:
+      case Operand::ElementSlot:
+      case Operand::ArraySlot:
+      case Operand::ArrayPair:
+        code += " " + slotFor(row.operand, row.slot);
+        break;
+      case Operand::Field:
+        code += " yaw";
+        break;
+      case Operand::Jump:
+        // A short circuit's jump keeps its bool, which the fall-through pushes again.
+        code += row.flow == Flow::ShortCircuit ? " +2; push.b false" : " +1";
+        break;
+    }
+    if (row.push != StackType::None || row.flow == Flow::ShortCircuit) code += "; pop";
+    const Expression e = assembleExpression(code, bb);
+    ASSERT_EQ(e.code.at(at).op, row.op) << code;
+    EXPECT_NO_THROW(verifyExpression(e, bb, ExpressionUse::Script)) << code;
+    EXPECT_EQ(assembleExpression(disassembleExpression(e, bb), bb), e) << code;
+    f.script(code);
+    EXPECT_EQ(f.last, S::Success) << code;
+  }
+}
+
+TEST(Expression, SlotOpsTakeTheVariantOfTheSlotsType) {
+  EXPECT_EQ(slotTyped(Op::LoadBool, BaseType::Duration), Op::LoadInt);
+  EXPECT_EQ(slotTyped(Op::LoadFloat, BaseType::String), Op::LoadString);
+  EXPECT_EQ(slotTyped(Op::StoreIndexBool, BaseType::Pose2D), Op::StoreIndexPose);
+  EXPECT_EQ(slotTyped(Op::IndexBool, BaseType::Opaque), std::nullopt);
+  EXPECT_EQ(slotTyped(Op::AddI, BaseType::Float), Op::AddI);  // no typed variants
+  EXPECT_EQ(slotTyped(Op::LenArray, BaseType::Opaque), Op::LenArray);
+}
+
+TEST(Expression, AnOpcodeOutsideTheTableIsRefusedByName) {
+  ExpressionFixture f;
+  const BlackboardSpec& bb = f.builder.blackboard();
+  Expression e = assembleExpression("push.b true", bb);
+  e.code[0].op = static_cast<Op>(kInstructionCount + 100);
+  try {
+    verifyExpression(e, bb, ExpressionUse::Condition);
+    ADD_FAILURE() << "accepted";
+  } catch (const SpecError& error) {
+    EXPECT_STREQ(error.what(), "expression instruction 0 (unknown opcode): unknown opcode");
+  }
+  EXPECT_THROW(disassembleExpression(e, bb), SpecError);
 }
 
 }  // namespace

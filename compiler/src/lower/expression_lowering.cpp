@@ -331,6 +331,24 @@ void push(Expression& out, Op op, std::int32_t arg = 0, std::int64_t imm = 0) {
   throw LoweringError(at, "unsupported in this version: " + what);
 }
 
+/// The variant of slot op `family` (e.g. Op::LoadBool) for `slot`'s type.
+Op slotOp(const format::BlackboardSpec& blackboard, Op family, std::int32_t slot, SourceRange at) {
+  const format::SlotSpec& s = blackboard.slots.at(static_cast<std::size_t>(slot));
+  const std::optional<Op> op = format::slotTyped(family, s.type.base);
+  if (!op) unsupported(at, fmt::format("an opaque value (`{}`) in an expression", s.name));
+  return *op;
+}
+
+/// Whether every op of `ops` takes two values of type `t`.
+template <std::size_t N>
+constexpr bool binaryOpsTake(const Op (&ops)[N], format::StackType t) {
+  for (const Op op : ops) {
+    const auto& pops = format::instructionInfo(op).pops;
+    if (pops[0] != t || pops[1] != t || pops[2] != format::StackType::None) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 void ExpressionLowering::emitConstant(const Value& v, SourceRange at, Expression& out) {
@@ -394,9 +412,7 @@ ExpressionLowering::Cell ExpressionLowering::emit(const ast::Expr& e, uint32_t i
       if (e.type.isArray()) unsupported(e.range, "an array used as a value");
       const NameBinding b = names_.resolve(e.as<ast::NameExpr>(), instance);
       const Cell c = cellOf(e.type);
-      static constexpr Op kLoads[] = {Op::LoadBool, Op::LoadInt, Op::LoadFloat, Op::LoadString,
-                                      Op::LoadPose};
-      push(out, kLoads[static_cast<int>(c)], b.slot);
+      push(out, slotOp(blackboard_, Op::LoadBool, b.slot, e.range), b.slot);
       return c;
     }
     case ast::ExprKind::Member: {
@@ -410,9 +426,7 @@ ExpressionLowering::Cell ExpressionLowering::emit(const ast::Expr& e, uint32_t i
       const std::int32_t slot = arraySlot(*x.base, instance);
       emit(*x.index, instance, out);
       const Cell c = cellOf(e.type);
-      static constexpr Op kIndex[] = {Op::IndexBool, Op::IndexInt, Op::IndexFloat, Op::IndexString,
-                                      Op::IndexPose};
-      push(out, kIndex[static_cast<int>(c)], slot);
+      push(out, slotOp(blackboard_, Op::IndexBool, slot, e.range), slot);
       return c;
     }
     case ast::ExprKind::Unary: {
@@ -463,10 +477,13 @@ ExpressionLowering::Cell ExpressionLowering::emitBinary(const ast::BinaryExpr& b
   if (lk == TypeKind::Pose2D) unsupported(b.range, "comparing or combining Pose2D values");
   emitAs(*b.lhs, operand, instance, out);
   emitAs(*b.rhs, operand, instance, out);
+  // In ast::BinaryOp's order; arithmetic first, then comparisons (checked below).
   static constexpr Op kInt[] = {Op::MulI, Op::DivI, Op::ModI, Op::AddI, Op::SubI, Op::LtI,
                                 Op::LeI,  Op::GtI,  Op::GeI,  Op::EqI,  Op::NeI};
   static constexpr Op kFloat[] = {Op::MulF, Op::DivF, Op::ModF, Op::AddF, Op::SubF, Op::LtF,
                                   Op::LeF,  Op::GtF,  Op::GeF,  Op::EqF,  Op::NeF};
+  static_assert(binaryOpsTake(kInt, format::StackType::Int));
+  static_assert(binaryOpsTake(kFloat, format::StackType::Float));
   const int index = static_cast<int>(b.op);
   push(out, floats ? kFloat[index] : kInt[index]);
   if (index >= static_cast<int>(B::Lt)) return Cell::Bool;
@@ -509,29 +526,9 @@ ExpressionLowering::Cell ExpressionLowering::emitCall(const ast::CallExpr& c, ui
 void ExpressionLowering::emitStore(std::int32_t slot, SourceRange at, Expression& out,
                                    bool indexed) {
   const format::ValueType t = blackboard_.slots.at(static_cast<std::size_t>(slot)).type;
-  Op op = Op::StoreBool;
-  switch (t.base) {
-    case BaseType::Bool:
-      op = indexed ? Op::StoreIndexBool : Op::StoreBool;
-      break;
-    case BaseType::Int:
-    case BaseType::Duration:
-      op = indexed ? Op::StoreIndexInt : Op::StoreInt;
-      break;
-    case BaseType::Float:
-      op = indexed ? Op::StoreIndexFloat : Op::StoreFloat;
-      break;
-    case BaseType::String:
-      op = indexed ? Op::StoreIndexString : Op::StoreString;
-      break;
-    case BaseType::Pose2D:
-      op = indexed ? Op::StoreIndexPose : Op::StorePose;
-      break;
-    case BaseType::Opaque:
-      unsupported(at, "assigning an opaque value");
-  }
+  if (t.base == BaseType::Opaque) unsupported(at, "assigning an opaque value");
   if (t.is_array && !indexed) unsupported(at, "assigning a whole array");
-  push(out, op, slot);
+  push(out, slotOp(blackboard_, indexed ? Op::StoreIndexBool : Op::StoreBool, slot, at), slot);
 }
 
 void ExpressionLowering::appendStore(Expression& script, std::int32_t slot, const Type& type,

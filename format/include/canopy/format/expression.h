@@ -17,6 +17,8 @@
 /// of range — stop the evaluation: the node returns FAILURE and the engine reports the problem
 /// once per node.
 ///
+/// The instruction set is listed once, in instructions.def; `kInstructions` is its table.
+///
 /// Assembly text (the tree file and TreeBuilder use it; the disassembler writes it back
 /// identically): instructions separated by ';'. Operands are slot names, literals or a forward
 /// jump distance "+N" (N = 1 is the next instruction).
@@ -37,101 +39,130 @@
 /// Example, `battery < 0.2 && !docked`:
 ///   load battery; push.f 0.2; lt.f; and.jump +3; load docked; not
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+#include "canopy/format/value.h"
 
 namespace canopy::format {
 
 struct BlackboardSpec;
 
+/// The instructions, in opcode order: one row each in instructions.def.
 enum class Op : std::uint8_t {
-  PushBool,
-  PushInt,
-  PushFloat,
-  PushString,
-  LoadBool,
-  LoadInt,
-  LoadFloat,
-  LoadPose,
-  LoadString,
-  StoreBool,
-  StoreInt,
-  StoreFloat,
-  StorePose,
-  StoreString,
-  IndexBool,
-  IndexInt,
-  IndexFloat,
-  IndexPose,
-  IndexString,
-  StoreIndexBool,
-  StoreIndexInt,
-  StoreIndexFloat,
-  StoreIndexPose,
-  StoreIndexString,
-  LenArray,
-  LenString,
-  Field,
-  MakePose,
-  IntToFloat,
-  FloatToInt,
-  AddI,
-  SubI,
-  MulI,
-  DivI,
-  ModI,
-  NegI,
-  AbsI,
-  MinI,
-  MaxI,
-  AddF,
-  SubF,
-  MulF,
-  DivF,
-  ModF,
-  NegF,
-  AbsF,
-  MinF,
-  MaxF,
-  EqI,
-  NeI,
-  LtI,
-  LeI,
-  GtI,
-  GeI,
-  EqF,
-  NeF,
-  LtF,
-  LeF,
-  GtF,
-  GeF,
-  EqB,
-  NeB,
-  EqS,
-  NeS,
-  Not,
-  Jump,
-  JumpIfFalse,
-  AndJump,
-  OrJump,
-  Pop,
-  CopyArray,
+#define CANOPY_INSTRUCTION(op, ...) op,
+#include "canopy/format/instructions.def"
 };
 
-/// One instruction, 16 bytes. `arg` is a slot index (load/store/index/len, CopyArray's
-/// destination), a string-table index (PushString), a field number 0..2 (Field) or a forward
-/// jump distance (jumps). `imm` holds PushBool/PushInt's value, PushFloat's bits
-/// (std::bit_cast<double>) or CopyArray's source slot.
+inline constexpr std::size_t kInstructionCount = [] {
+  std::size_t n = 0;
+#define CANOPY_INSTRUCTION(...) ++n;
+#include "canopy/format/instructions.def"
+  return n;
+}();
+
+/// What an instruction's operand is (instructions.def explains each).
+enum class Operand : std::uint8_t {
+  None,
+  Bool,
+  Int,
+  Float,
+  String,
+  ScalarSlot,
+  ElementSlot,
+  ArraySlot,
+  ArrayPair,
+  Field,
+  Jump,
+};
+
+/// A value on the machine's stack; durations are ints, a Pose is one value of three cells.
+/// None: no value; Any: whatever is on top (Pop).
+enum class StackType : std::uint8_t { None, Bool, Int, Float, Pose, String, Any };
+
+/// Where control goes after an instruction (instructions.def explains each).
+enum class Flow : std::uint8_t { Next, Jump, Branch, ShortCircuit };
+
+/// One row of instructions.def.
+struct InstructionInfo {
+  Op op;
+  std::string_view mnemonic;
+  Operand operand;
+  StackType slot;  ///< What a ScalarSlot or ElementSlot op needs its slot to hold.
+  Flow flow;
+  StackType push;
+  std::array<StackType, 3> pops;  ///< The top of the stack last; unused entries are None.
+};
+
+inline constexpr std::array<InstructionInfo, kInstructionCount> kInstructions = [] {
+  using enum StackType;
+  using enum Flow;
+  return std::array<InstructionInfo, kInstructionCount>{{
+#define CANOPY_INSTRUCTION(op_, mnemonic_, operand_, slot_, flow_, push_, ...) \
+  {Op::op_, mnemonic_, Operand::operand_, slot_, flow_, push_, {__VA_ARGS__}},
+#include "canopy/format/instructions.def"
+  }};
+}();
+
+/// Whether `op` is an opcode of the instruction set (an `Instr` built by hand may hold any
+/// byte).
+constexpr bool isInstruction(Op op) {
+  return static_cast<std::size_t>(op) < kInstructionCount;
+}
+
+/// The row of `op`; `op` must be an instruction.
+constexpr const InstructionInfo& instructionInfo(Op op) {
+  return kInstructions[static_cast<std::size_t>(op)];
+}
+
+/// The stack type of a scalar blackboard value, or None for an opaque one.
+constexpr StackType stackTypeOf(BaseType base) {
+  switch (base) {
+    case BaseType::Bool:
+      return StackType::Bool;
+    case BaseType::Int:
+    case BaseType::Duration:
+      return StackType::Int;
+    case BaseType::Float:
+      return StackType::Float;
+    case BaseType::Pose2D:
+      return StackType::Pose;
+    case BaseType::String:
+      return StackType::String;
+    case BaseType::Opaque:
+      return StackType::None;
+  }
+  return StackType::None;
+}
+
+/// The variant of slot op `op` (any of its family, e.g. LoadBool) for a slot whose values are
+/// `base`: (LoadBool, Float) -> LoadFloat, (StoreIndexBool, Duration) -> StoreIndexInt; `op`
+/// itself when it is no typed slot op; nullopt when the family has no variant for `base`
+/// (an opaque slot).
+std::optional<Op> slotTyped(Op op, BaseType base);
+
+/// One instruction, 16 bytes. `arg` is a slot index (slot operands, ArrayPair's destination),
+/// a string-table index (PushString), a field number 0..2 (Field) or a forward jump distance
+/// (jumps). `imm` holds PushBool/PushInt's value, PushFloat's bits (std::bit_cast<double>) or
+/// ArrayPair's source slot.
 struct Instr {
   Op op;
-  std::uint8_t reserved0 = 0;
-  std::uint16_t reserved1 = 0;
+  /// The slot operand's base type, for the engine: it fills it when it links verified code,
+  /// so the int ops it runs can tell a Duration slot (std::chrono) from a plain int, and
+  /// ArraySlot and ArrayPair ops know their element type. The format itself neither writes
+  /// nor reads it (a slot's index already names its type); it is Bool (0) in a TreeSpec.
+  BaseType slot_base = BaseType::Bool;
+  std::uint16_t padding = 0;  ///< Always 0: no uninitialised bytes in a compared instruction.
   std::int32_t arg = 0;
   std::int64_t imm = 0;
   friend bool operator==(const Instr&, const Instr&) = default;
 };
+static_assert(sizeof(Instr) == 16);
 
 struct Expression {
   std::vector<Instr> code;
