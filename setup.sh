@@ -23,6 +23,7 @@ packages=(
   graphviz                                       # canopy graph
   ccache                                         # cheap rebuilds, CI's clean clone included
   iproute2                                       # network namespaces for the cut-link tests
+  libssl-dev libsimdjson-dev                     # bundles: SHA-256 (libcrypto), the manifest
 )
 
 usage() {

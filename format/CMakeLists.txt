@@ -6,6 +6,9 @@
 # Shared, like the engine: the `canopy` program links the compiler and the engine, and both
 # need the one copy of these types.
 
+find_package(OpenSSL REQUIRED)
+find_package(simdjson REQUIRED)
+
 add_library(canopy_format SHARED
   src/bundle.cpp
   src/expression.cpp
@@ -21,7 +24,7 @@ target_include_directories(canopy_format PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/incl
                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(canopy_format
   PUBLIC fmt::fmt
-  PRIVATE nlohmann_json::nlohmann_json canopy::warnings)
+  PRIVATE nlohmann_json::nlohmann_json OpenSSL::Crypto simdjson::simdjson canopy::warnings)
 target_compile_features(canopy_format PUBLIC cxx_std_20)
 # Calls between the library's own functions would otherwise go through the PLT (ELF
 # interposition), which blocks inlining on the load path (docs/performance.md).

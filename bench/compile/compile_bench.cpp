@@ -7,7 +7,6 @@
 //   compile_bench --load DIR HOST             one process: loadBundle, then loadBundle + Tree
 //   compile_bench --phases DIR HOST [REPS]    one process: the load's phases, CPU min/median
 //   compile_bench --loop DIR HOST REPS        loadBundle + Tree REPS times (for perf record)
-//   CANOPY_SHA256_PORTABLE=1 compile_bench    the same without the SHA extensions
 
 #include <fmt/format.h>
 #include <sys/resource.h>
@@ -301,7 +300,6 @@ int main(int argc, char** argv) {
               median(first), median(warm), median(warmCpu));
   std::printf("load + instantiate the Tree: first %.2f ms, warm %.2f ms (CPU %.2f ms)\n",
               median(treeFirst), median(treeWarm), median(treeWarmCpu));
-  std::printf("(medians of %d processes; sha256: %s)\n", runs,
-              canopy::format::sha256Accelerated() ? "SHA extensions" : "portable");
+  std::printf("(medians of %d processes)\n", runs);
   return 0;
 }

@@ -1,6 +1,8 @@
 #include "canopy/format/bundle.h"
 
 #include <fmt/format.h>
+#include <openssl/evp.h>
+#include <simdjson.h>
 
 #include <array>
 #include <cstdlib>
@@ -8,14 +10,10 @@
 #include <fstream>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "canopy/format/tree_format.h"
 #include "text_util.h"
-
-#if defined(__x86_64__) && defined(__GNUC__)
-#include <cpuid.h>
-#include <immintrin.h>
-#endif
 
 namespace canopy::format {
 
@@ -26,158 +24,32 @@ BundleError::BundleError(std::string file, const std::string& problem)
 
 namespace {
 
-constexpr std::array<std::uint32_t, 64> kRoundConstants = {
-    0x428a2f98, 0x71374491, 0xb5c0fbcf, 0xe9b5dba5, 0x3956c25b, 0x59f111f1, 0x923f82a4, 0xab1c5ed5,
-    0xd807aa98, 0x12835b01, 0x243185be, 0x550c7dc3, 0x72be5d74, 0x80deb1fe, 0x9bdc06a7, 0xc19bf174,
-    0xe49b69c1, 0xefbe4786, 0x0fc19dc6, 0x240ca1cc, 0x2de92c6f, 0x4a7484aa, 0x5cb0a9dc, 0x76f988da,
-    0x983e5152, 0xa831c66d, 0xb00327c8, 0xbf597fc7, 0xc6e00bf3, 0xd5a79147, 0x06ca6351, 0x14292967,
-    0x27b70a85, 0x2e1b2138, 0x4d2c6dfc, 0x53380d13, 0x650a7354, 0x766a0abb, 0x81c2c92e, 0x92722c85,
-    0xa2bfe8a1, 0xa81a664b, 0xc24b8b70, 0xc76c51a3, 0xd192e819, 0xd6990624, 0xf40e3585, 0x106aa070,
-    0x19a4c116, 0x1e376c08, 0x2748774c, 0x34b0bcb5, 0x391c0cb3, 0x4ed8aa4a, 0x5b9cca4f, 0x682e6ff3,
-    0x748f82ee, 0x78a5636f, 0x84c87814, 0x8cc70208, 0x90befffa, 0xa4506ceb, 0xbef9a3f7, 0xc67178f2};
-
-constexpr std::uint32_t rotr(std::uint32_t x, int n) {
-  return (x >> n) | (x << (32 - n));
+/// SHA-256 fetched from OpenSSL's default provider once: EVP_sha256() would look the
+/// algorithm up again on every call (OpenSSL 3's implicit fetch).
+const EVP_MD* sha256Algorithm() {
+  static const std::unique_ptr<EVP_MD, decltype(&EVP_MD_free)> md(
+      EVP_MD_fetch(nullptr, "SHA256", nullptr), &EVP_MD_free);
+  if (!md) throw std::runtime_error("OpenSSL has no SHA-256 (EVP_MD_fetch failed)");
+  return md.get();
 }
-
-/// The portable block loop: the message schedule lives in a 16-word ring, filled as the rounds
-/// need it.
-void compressPortable(std::uint32_t* h, const unsigned char* data, std::size_t blocks) {
-  for (; blocks > 0; --blocks, data += 64) {
-    std::uint32_t w[16];
-    for (int i = 0; i < 16; ++i) {
-      w[i] = (std::uint32_t{data[4 * i]} << 24) | (std::uint32_t{data[4 * i + 1]} << 16) |
-             (std::uint32_t{data[4 * i + 2]} << 8) | std::uint32_t{data[4 * i + 3]};
-    }
-    std::uint32_t a = h[0], b = h[1], c = h[2], d = h[3], e = h[4], f = h[5], g = h[6], k = h[7];
-    for (int i = 0; i < 64; ++i) {
-      if (i >= 16) {
-        const std::uint32_t w15 = w[(i - 15) & 15], w2 = w[(i - 2) & 15];
-        const std::uint32_t s0 = rotr(w15, 7) ^ rotr(w15, 18) ^ (w15 >> 3);
-        const std::uint32_t s1 = rotr(w2, 17) ^ rotr(w2, 19) ^ (w2 >> 10);
-        w[i & 15] += s0 + w[(i - 7) & 15] + s1;
-      }
-      const std::uint32_t t1 = k + (rotr(e, 6) ^ rotr(e, 11) ^ rotr(e, 25)) + ((e & f) ^ (~e & g)) +
-                               kRoundConstants[i] + w[i & 15];
-      const std::uint32_t t2 =
-          (rotr(a, 2) ^ rotr(a, 13) ^ rotr(a, 22)) + ((a & b) ^ (a & c) ^ (b & c));
-      k = g;
-      g = f;
-      f = e;
-      e = d + t1;
-      d = c;
-      c = b;
-      b = a;
-      a = t1 + t2;
-    }
-    h[0] += a, h[1] += b, h[2] += c, h[3] += d, h[4] += e, h[5] += f, h[6] += g, h[7] += k;
-  }
-}
-
-#if defined(__x86_64__) && defined(__GNUC__)
-/// The x86 SHA extensions (SHA-NI): four rounds per two sha256rnds2, the schedule from
-/// sha256msg1/msg2. About 5-8x the portable loop; chosen at run time (cpuid), since a bundle
-/// is loaded on whatever machine runs the agent.
-__attribute__((target("sha,sse4.1,ssse3"))) void compressShaNi(std::uint32_t* h,
-                                                               const unsigned char* data,
-                                                               std::size_t blocks) {
-  const __m128i byteswap = _mm_set_epi64x(0x0c0d0e0f08090a0bULL, 0x0405060700010203ULL);
-  __m128i tmp = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h));         // a b c d
-  __m128i state1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(h + 4));  // e f g h
-  tmp = _mm_shuffle_epi32(tmp, 0xB1);
-  state1 = _mm_shuffle_epi32(state1, 0x1B);
-  __m128i state0 = _mm_alignr_epi8(tmp, state1, 8);  // ABEF
-  state1 = _mm_blend_epi16(state1, tmp, 0xF0);       // CDGH
-  for (; blocks > 0; --blocks, data += 64) {
-    const __m128i abef = state0, cdgh = state1;
-    __m128i m[4];
-#pragma GCC unroll 16
-    for (int group = 0; group < 16; ++group) {
-      __m128i& cur = m[group & 3];
-      if (group < 4) {
-        cur = _mm_shuffle_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + 16 * group)),
-                               byteswap);
-      } else {
-        // W[t] = s1(W[t-2]) + W[t-7] + s0(W[t-15]) + W[t-16], four lanes at a time.
-        const __m128i& m1 = m[(group - 1) & 3];
-        const __m128i& m2 = m[(group - 2) & 3];
-        const __m128i& m3 = m[(group - 3) & 3];
-        cur = _mm_sha256msg2_epu32(
-            _mm_add_epi32(_mm_sha256msg1_epu32(cur, m3), _mm_alignr_epi8(m1, m2, 4)), m1);
-      }
-      __m128i msg = _mm_add_epi32(
-          cur, _mm_loadu_si128(reinterpret_cast<const __m128i*>(&kRoundConstants[4 * group])));
-      state1 = _mm_sha256rnds2_epu32(state1, state0, msg);
-      msg = _mm_shuffle_epi32(msg, 0x0E);
-      state0 = _mm_sha256rnds2_epu32(state0, state1, msg);
-    }
-    state0 = _mm_add_epi32(state0, abef);
-    state1 = _mm_add_epi32(state1, cdgh);
-  }
-  tmp = _mm_shuffle_epi32(state0, 0x1B);        // FEBA
-  state1 = _mm_shuffle_epi32(state1, 0xB1);     // DCHG
-  state0 = _mm_blend_epi16(tmp, state1, 0xF0);  // DCBA
-  state1 = _mm_alignr_epi8(state1, tmp, 8);     // HGFE
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(h), state0);
-  _mm_storeu_si128(reinterpret_cast<__m128i*>(h + 4), state1);
-}
-
-bool cpuHasShaNi() {
-  unsigned a = 0, b = 0, c = 0, d = 0;
-  if (!__get_cpuid(1, &a, &b, &c, &d)) return false;
-  const bool ssse3 = c & (1u << 9), sse41 = c & (1u << 19);
-  if (!__get_cpuid_count(7, 0, &a, &b, &c, &d)) return false;
-  return ssse3 && sse41 && (b & (1u << 29));
-}
-#endif
-
-using CompressFn = void (*)(std::uint32_t*, const unsigned char*, std::size_t);
-
-CompressFn pickCompress() {
-#if defined(__x86_64__) && defined(__GNUC__)
-  if (std::getenv("CANOPY_SHA256_PORTABLE") == nullptr && cpuHasShaNi()) return compressShaNi;
-#endif
-  return compressPortable;
-}
-
-std::string sha256With(CompressFn compress, std::string_view data) {
-  std::uint32_t h[8] = {0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a,
-                        0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19};
-  const auto* bytes = reinterpret_cast<const unsigned char*>(data.data());
-  const std::size_t full = data.size() / 64;
-  compress(h, bytes, full);
-  // The tail, the 0x80 marker and the bit length, in one or two blocks.
-  std::array<unsigned char, 128> tail{};
-  const std::size_t rest = data.size() % 64;
-  if (rest) std::memcpy(tail.data(), bytes + 64 * full, rest);
-  tail[rest] = 0x80;
-  const std::size_t blocks = rest < 56 ? 1 : 2;
-  const std::uint64_t bits = static_cast<std::uint64_t>(data.size()) * 8;
-  for (int i = 0; i < 8; ++i)
-    tail[blocks * 64 - 1 - i] = static_cast<unsigned char>(bits >> (8 * i));
-  compress(h, tail.data(), blocks);
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out(64, '0');
-  for (int i = 0; i < 8; ++i) {
-    for (int j = 0; j < 8; ++j) out[8 * i + j] = kHex[(h[i] >> (28 - 4 * j)) & 0xf];
-  }
-  return out;
-}
-
-const CompressFn kCompress = pickCompress();
 
 }  // namespace
 
 std::string sha256Hex(std::string_view data) {
-  return sha256With(kCompress, data);
-}
-
-std::string sha256HexPortable(std::string_view data) {
-  return sha256With(compressPortable, data);
-}
-
-bool sha256Accelerated() {
-  return kCompress != compressPortable;
+  std::array<unsigned char, 32> digest{};
+  unsigned int length = 0;
+  if (EVP_Digest(data.data(), data.size(), digest.data(), &length, sha256Algorithm(), nullptr) !=
+          1 ||
+      length != digest.size()) {
+    throw std::runtime_error("SHA-256: OpenSSL's EVP_Digest failed");
+  }
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out(2 * digest.size(), '0');
+  for (std::size_t i = 0; i < digest.size(); ++i) {
+    out[2 * i] = kHex[digest[i] >> 4];
+    out[2 * i + 1] = kHex[digest[i] & 0xf];
+  }
+  return out;
 }
 
 // ------------------------------------------------------------------ manifest JSON
@@ -201,80 +73,87 @@ json treeJson(const std::string& path) {
   return path.empty() ? json(nullptr) : json(path);
 }
 
-/// Reads the manifest's fields with errors that say which key is wrong. A value is its index
-/// in the parsed document (detail::JsonDocument: one pass, strings viewed in the text).
+/// Reads the manifest's fields with errors that say which key is wrong, over simdjson's DOM
+/// (docs/performance.md, "The manifest": it parses the 80 KB manifest of the 10,000-node
+/// bench in a third of the time nlohmann-json's SAX parser takes with a handler that keeps
+/// nothing). simdjson is strict RFC 8259: UTF-8 validated, no trailing commas, one value.
 class ManifestReader {
  public:
-  using Kind = detail::JsonDocument::Kind;
+  using Value = simdjson::dom::element;
+  using Type = simdjson::dom::element_type;
 
   explicit ManifestReader(std::string_view text) {
-    if (!doc_.parse(text)) fail("not valid JSON (truncated or corrupted?)");
+    // A parser of its own (a reused one measured no faster: docs/performance.md); it copies
+    // the text into a padded buffer, which simdjson's SIMD loads need.
+    if (const auto error = parser_.parse(text.data(), text.size()).get(root_)) {
+      fail(fmt::format("not valid JSON (truncated or corrupted?): {}",
+                       simdjson::error_message(error)));
+    }
   }
 
   [[noreturn]] static void fail(const std::string& problem) {
     throw BundleError(kManifestFile, problem);
   }
 
-  const detail::JsonDocument::Value& value(std::uint32_t v) const { return doc_.at(v); }
-  bool has(std::uint32_t j, const char* key) const { return doc_.member(j, key) != 0; }
+  Value root() const { return root_; }
 
-  /// The children of array `v`, as indices.
-  std::vector<std::uint32_t> elements(std::uint32_t v) const {
-    std::vector<std::uint32_t> out;
-    for (std::uint32_t c = v + 1; c < doc_.at(v).end; c = doc_.at(c).end) out.push_back(c);
-    return out;
-  }
-
-  std::uint32_t at(std::uint32_t j, const char* key, const std::string& where) const {
-    const std::uint32_t v = doc_.member(j, key);
-    if (v == 0) fail(fmt::format("{} has no `{}`", where, key));
+  /// Member `key` of `j` (the first if repeated), when `j` is an object that has it.
+  static std::optional<Value> member(Value j, const char* key) {
+    simdjson::dom::object object;
+    Value v;
+    if (j.get(object) || object.at_key(key).get(v)) return std::nullopt;
     return v;
   }
-  std::string text(std::uint32_t j, const char* key, const std::string& where) const {
-    const auto& v = doc_.at(at(j, key, where));
-    if (v.kind != Kind::String) fail(fmt::format("{}: `{}` must be a string", where, key));
-    return detail::JsonDocument::string(v);
+  static bool has(Value j, const char* key) { return member(j, key).has_value(); }
+
+  static Value at(Value j, const char* key, const std::string& where) {
+    const std::optional<Value> v = member(j, key);
+    if (!v) fail(fmt::format("{} has no `{}`", where, key));
+    return *v;
   }
-  std::string optionalText(std::uint32_t j, const char* key, const std::string& where) const {
-    const auto& v = doc_.at(at(j, key, where));
-    if (v.kind == Kind::Null) return {};
-    if (v.kind != Kind::String) {
-      fail(fmt::format("{}: `{}` must be a string or null", where, key));
-    }
-    return detail::JsonDocument::string(v);
+  static std::string text(Value j, const char* key, const std::string& where) {
+    std::string_view s;
+    if (at(j, key, where).get(s)) fail(fmt::format("{}: `{}` must be a string", where, key));
+    return std::string(s);
   }
-  std::int64_t integer(std::uint32_t j, const char* key, const std::string& where) const {
-    const auto i = detail::JsonDocument::integer(doc_.at(at(j, key, where)));
-    if (!i) fail(fmt::format("{}: `{}` must be an integer", where, key));
-    return *i;
+  static std::string optionalText(Value j, const char* key, const std::string& where) {
+    const Value v = at(j, key, where);
+    if (v.is_null()) return {};
+    std::string_view s;
+    if (v.get(s)) fail(fmt::format("{}: `{}` must be a string or null", where, key));
+    return std::string(s);
   }
-  bool boolean(std::uint32_t j, const char* key, const std::string& where) const {
-    const auto& v = doc_.at(at(j, key, where));
-    if (v.kind != Kind::Bool) fail(fmt::format("{}: `{}` must be true or false", where, key));
-    return v.flag;
+  /// A number written without fraction or exponent that fits in 64 bits.
+  static std::int64_t integer(Value j, const char* key, const std::string& where) {
+    std::int64_t i = 0;
+    if (at(j, key, where).get(i)) fail(fmt::format("{}: `{}` must be an integer", where, key));
+    return i;
   }
-  std::vector<std::uint32_t> array(std::uint32_t j, const char* key,
-                                   const std::string& where) const {
-    const std::uint32_t v = at(j, key, where);
-    if (doc_.at(v).kind != Kind::Array) fail(fmt::format("{}: `{}` must be an array", where, key));
-    return elements(v);
+  static bool boolean(Value j, const char* key, const std::string& where) {
+    bool b = false;
+    if (at(j, key, where).get(b)) fail(fmt::format("{}: `{}` must be true or false", where, key));
+    return b;
+  }
+  static simdjson::dom::array array(Value j, const char* key, const std::string& where) {
+    simdjson::dom::array a;
+    if (at(j, key, where).get(a)) fail(fmt::format("{}: `{}` must be an array", where, key));
+    return a;
   }
 
-  std::vector<BundleField> fields(std::uint32_t j, const char* key,
-                                  const std::string& where) const {
+  static std::vector<BundleField> fields(Value j, const char* key, const std::string& where) {
     std::vector<BundleField> out;
-    const std::vector<std::uint32_t> items = array(j, key, where);
-    if (items.empty()) return out;
+    const simdjson::dom::array items = array(j, key, where);
+    if (items.size() == 0) return out;
     out.reserve(items.size());
     const std::string at_field = fmt::format("{} {} field", where, key);
-    for (const std::uint32_t f : items) {
+    for (const Value f : items) {
       BundleField field;
       field.name = text(f, "name", at_field);
-      const std::uint32_t type_at = doc_.member(f, "type");
-      const std::string type =
-          type_at != 0 && doc_.at(type_at).kind == Kind::String
-              ? detail::JsonDocument::string(doc_.at(type_at))
-              : text(f, "type", at_field + " `" + field.name + "`");  // fails, naming the field
+      std::string_view type;
+      const std::optional<Value> type_at = member(f, "type");
+      if (!type_at || type_at->get(type)) {
+        text(f, "type", at_field + " `" + field.name + "`");  // fails, naming the field
+      }
       const std::optional<ValueType> t = typeFromName(type);
       if (!t) fail(fmt::format("{} `{}` has unknown type `{}`", at_field, field.name, type));
       field.type = *t;
@@ -285,7 +164,8 @@ class ManifestReader {
   }
 
  private:
-  detail::JsonDocument doc_;
+  simdjson::dom::parser parser_;
+  Value root_;  ///< In parser_'s document.
 };
 
 }  // namespace
@@ -339,8 +219,8 @@ std::string writeManifest(const BundleManifest& m) {
 
 BundleManifest readManifest(std::string_view text) {
   const ManifestReader r(text);
-  constexpr std::uint32_t root = 0;
-  if (r.value(root).kind != ManifestReader::Kind::Object) {
+  const ManifestReader::Value root = r.root();
+  if (root.type() != ManifestReader::Type::OBJECT) {
     ManifestReader::fail("the manifest has no `canopy_bundle`");
   }
   BundleManifest m;
@@ -352,10 +232,10 @@ BundleManifest readManifest(std::string_view text) {
   }
   m.format = static_cast<std::uint32_t>(version);
   m.compiler = r.text(root, "compiler", "the manifest");
-  for (const std::uint32_t s : r.array(root, "sources", "the manifest")) {
+  for (const ManifestReader::Value s : r.array(root, "sources", "the manifest")) {
     m.sources.push_back({r.text(s, "path", "a source"), r.text(s, "sha256", "a source")});
   }
-  for (const std::uint32_t h : r.array(root, "hosts", "the manifest")) {
+  for (const ManifestReader::Value h : r.array(root, "hosts", "the manifest")) {
     BundleHost host;
     host.name = r.text(h, "name", "a host");
     const std::string where = "host `" + host.name + "`";
@@ -370,7 +250,7 @@ BundleManifest readManifest(std::string_view text) {
     host.tree_sha256 = r.optionalText(h, "tree_sha256", where);
     m.hosts.push_back(std::move(host));
   }
-  for (const std::uint32_t t : r.array(root, "robot_types", "the manifest")) {
+  for (const ManifestReader::Value t : r.array(root, "robot_types", "the manifest")) {
     BundleRobotType type;
     type.name = r.text(t, "name", "a robot type");
     const std::string where = "robot type `" + type.name + "`";
@@ -381,23 +261,23 @@ BundleManifest readManifest(std::string_view text) {
     type.tree_sha256 = r.optionalText(t, "tree_sha256", where);
     m.robot_types.push_back(std::move(type));
   }
-  const std::vector<std::uint32_t> channels = r.array(root, "channels", "the manifest");
+  const simdjson::dom::array channels = r.array(root, "channels", "the manifest");
   m.channels.reserve(channels.size());
-  for (const std::uint32_t c : channels) {
+  for (const ManifestReader::Value c : channels) {
     BundleChannel ch;
     ch.index = static_cast<std::uint32_t>(r.integer(c, "index", "a channel"));
     const std::string where = fmt::format("channel {}", ch.index);
     ch.name = r.text(c, "name", where);
     ch.client = r.text(c, "client", where);
     ch.server = r.text(c, "server", where);
-    const std::uint32_t topics = r.at(c, "topics", where);
+    const ManifestReader::Value topics = r.at(c, "topics", where);
     const std::string at_topics = where + " topics";
     ch.command_topic = r.text(topics, "command", at_topics);
     ch.state_topic = r.text(topics, "state", at_topics);
     ch.status_topic = r.text(topics, "status", at_topics);
     ch.command = r.fields(c, "command", where);
     ch.state = r.fields(c, "state", where);
-    const std::uint32_t qos = r.at(c, "qos", where);
+    const ManifestReader::Value qos = r.at(c, "qos", where);
     const std::string at_qos = where + " qos";
     ch.qos.reliable = r.text(qos, "reliability", at_qos) == "reliable";
     ch.qos.keep_last = static_cast<std::uint32_t>(r.integer(qos, "depth", at_qos));

@@ -1,7 +1,6 @@
 #pragma once
 
-/// Shared lexical helpers of the tree format, the expression assembler, TreeBuilder and the
-/// bundle manifest's reader.
+/// Shared lexical helpers of the tree format, the expression assembler and TreeBuilder.
 
 #include <array>
 #include <cstdint>
@@ -87,47 +86,6 @@ class Scanner {
 
   std::string_view text_;
   std::size_t pos_ = 0;
-};
-
-/// A JSON text (RFC 8259, strictly: UTF-8, no trailing commas, one value) parsed into one
-/// array of values in document order; strings are views into the text, decoded only when
-/// they hold escapes. Reading the bundle manifest with nlohmann-json's DOM cost more than
-/// parsing the 10,000-node tree it describes (docs/performance.md); this parses it ~8x faster.
-/// The text must outlive the document.
-class JsonDocument {
- public:
-  enum class Kind : std::uint8_t { Null, Bool, Number, String, Array, Object };
-  struct Value {
-    Kind kind = Kind::Null;
-    bool flag = false;      ///< Bool: its value. Number: integral (no fraction or exponent).
-    bool escaped = false;   ///< String: `text` holds escapes; read it with string().
-    std::uint32_t end = 0;  ///< One past the last value inside this one (pre-order).
-    std::string_view key;   ///< A member's key as written (escapes undecoded); empty otherwise.
-    std::string_view text;  ///< Number: the token. String: between the quotes.
-  };
-
-  /// Parses `text`; false when it is not exactly one valid JSON value.
-  bool parse(std::string_view text);
-
-  /// Value 0 is the root. The children of an array or object i are c = i+1, then
-  /// c = at(c).end, while c < at(i).end.
-  const Value& at(std::uint32_t i) const { return values_[i]; }
-  /// Member `key` of object `object` (the first if repeated), or 0: the root is no member.
-  std::uint32_t member(std::uint32_t object, std::string_view key) const;
-  /// A string value's text, decoded.
-  static std::string string(const Value& v);
-  /// An integral number that fits in 64 bits.
-  static std::optional<std::int64_t> integer(const Value& v);
-
- private:
-  bool value(std::string_view key, int depth);
-  bool stringToken(std::string_view& out, bool& escaped);
-  bool number();
-  void skipSpaces();
-
-  std::string_view text_;
-  std::size_t pos_ = 0;
-  std::vector<Value> values_;
 };
 
 }  // namespace canopy::format::detail

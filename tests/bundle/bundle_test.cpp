@@ -132,6 +132,14 @@ void registerDoubles(const Program& program, const TreeSpec& tree, NodeRegistry&
   }
 }
 
+/// simdjson's reason after the manifest reader's "not valid JSON" prefix, or empty when the
+/// message is another.
+std::string notJsonBecause(const std::string& message) {
+  const std::string prefix = "manifest.json: not valid JSON (truncated or corrupted?): ";
+  if (message.rfind(prefix, 0) != 0) return "";
+  return message.substr(prefix.size());
+}
+
 std::string writeAndLoadError(const fs::path& dir, const std::string& host) {
   try {
     loadBundle(dir, host);
@@ -264,6 +272,15 @@ TEST(Bundle, Sha256MatchesTheStandardVectors) {
   EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   EXPECT_EQ(sha256Hex(std::string(1000, 'a')),
             "41edece42d63e8d9bf515a9ba6932e1c20cbc9f5a5d134645adb5db1b9737ea3");
+  // 56 bytes: the length no longer fits in the last block; 112: two blocks of message, then
+  // a block of padding alone; a million bytes: many blocks in one call.
+  EXPECT_EQ(sha256Hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
+            "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  EXPECT_EQ(sha256Hex("abcdefghbcdefghicdefghijdefghijkefghijklfghijklmghijklmnhijklmno"
+                      "ijklmnopjklmnopqklmnopqrlmnopqrsmnopqrstnopqrstu"),
+            "cf5b16a778af8380036ce59e7b0492370b249b11e8f07a51afac45037afee9d1");
+  EXPECT_EQ(sha256Hex(std::string(1'000'000, 'a')),
+            "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
 /// Compiles `path` (as given) with the working directory set to `cwd`.
@@ -564,22 +581,6 @@ tree main() {
   EXPECT_EQ(robot.status(), NodeStatus::Running);
 }
 
-TEST(Bundle, Sha256AcceleratedAndPortableAgreeOnEveryLength) {
-  std::string data;
-  std::uint32_t x = 12345;
-  for (int i = 0; i < 2000; ++i) {
-    x = x * 1103515245u + 12345u;
-    data.push_back(static_cast<char>(x >> 16));
-  }
-  for (std::size_t n = 0; n <= data.size(); n += (n < 300 ? 1 : 97)) {
-    const std::string_view part(data.data(), n);
-    ASSERT_EQ(sha256Hex(part), sha256HexPortable(part)) << n << " bytes";
-  }
-  EXPECT_EQ(sha256HexPortable("abc"),
-            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
-  std::printf("sha256: %s\n", sha256Accelerated() ? "SHA extensions" : "portable");
-}
-
 TEST(Bundle, ANamedRobotOfTheTypeRunsTheTypesTreeBesideItsOwn) {
   const fs::path dir = tempDir("named_each");
   fs::create_directories(dir / "src");
@@ -691,8 +692,7 @@ TEST_F(Corruption, TruncatedTreeFile) {
 TEST_F(Corruption, TruncatedManifest) {
   const std::string text = readAll(dir_ / "manifest.json");
   std::ofstream(dir_ / "manifest.json", std::ios::binary) << text.substr(0, text.size() / 2);
-  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
-            "manifest.json: not valid JSON (truncated or corrupted?)");
+  EXPECT_EQ(notJsonBecause(writeAndLoadError(dir_, "r1")), "A string is opened, but never closed.");
 }
 
 TEST_F(Corruption, FlippedByte) {
@@ -748,20 +748,20 @@ TEST_F(Corruption, AFloatWhereTheManifestNeedsAnInteger) {
 
 TEST_F(Corruption, ATrailingCommaInTheManifest) {
   edit("manifest.json", "\"canopy_bundle\": 1,", "\"canopy_bundle\": 1,,");
-  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
-            "manifest.json: not valid JSON (truncated or corrupted?)");
+  EXPECT_EQ(notJsonBecause(writeAndLoadError(dir_, "r1")),
+            "The JSON document has an improper structure: missing or superfluous commas, braces, "
+            "missing keys, etc.");
 }
 
 TEST_F(Corruption, InvalidUtf8InTheManifest) {
   edit("manifest.json", "\"compiler\": \"canopy",
        "\"compiler\": \"\xC3\x28"
        "canopy");
-  EXPECT_EQ(writeAndLoadError(dir_, "r1"),
-            "manifest.json: not valid JSON (truncated or corrupted?)");
+  EXPECT_EQ(notJsonBecause(writeAndLoadError(dir_, "r1")), "The input is not valid UTF-8");
 }
 
-// The manifest reader is canopy's own (format/src/text_util.h, JsonDocument): it must read
-// what nlohmann-json writes, escapes and all, and refuse what is not JSON.
+// The manifest is read with simdjson and written with nlohmann-json: the reader must read what
+// the writer writes, escapes and all, and refuse what is not JSON, saying why.
 TEST(Manifest, EscapesAndUnicodeReadBackAsWritten) {
   BundleManifest m;
   m.compiler = "canopy \"0.1\"\\\n\t\x01 caf\xC3\xA9 \xF0\x9F\xA4\x96 /";
@@ -809,8 +809,7 @@ TEST(Manifest, WhatIsNotJsonIsRejected) {
       readManifest(bad);
       ADD_FAILURE() << "accepted: " << bad.substr(0, 60);
     } catch (const BundleError& e) {
-      EXPECT_EQ(std::string(e.what()), "manifest.json: not valid JSON (truncated or corrupted?)")
-          << bad.substr(0, 60);
+      EXPECT_NE(notJsonBecause(e.what()), "") << e.what() << bad.substr(0, 60);
     }
   }
   try {

@@ -1,8 +1,8 @@
 // libFuzzer target for a bundle's manifest (docs/bundle-format.md), which every agent reads
-// first: the input bytes are one manifest.json. readManifest parses it with the runtime's own
-// strict JSON reader; a manifest it accepts must write back to text that reads back to the
-// same manifest. A BundleError is the expected answer to bad input; any crash, sanitizer
-// report, leak, hang or broken round trip is a bug.
+// first: the input bytes are one manifest.json. readManifest parses it with simdjson (strict
+// RFC 8259) and checks every field; a manifest it accepts must write back to text that reads
+// back to the same manifest. A BundleError is the expected answer to bad input; any crash,
+// sanitizer report, leak, hang or broken round trip is a bug.
 
 #include <cstddef>
 #include <cstdint>

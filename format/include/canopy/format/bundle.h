@@ -107,12 +107,9 @@ std::string writeManifest(const BundleManifest& manifest);
 /// (file "manifest.json").
 BundleManifest readManifest(std::string_view text);
 
-/// Lower-case hex SHA-256 (FIPS 180-4) of `data`. Uses the x86 SHA extensions when the CPU
-/// has them (unless CANOPY_SHA256_PORTABLE is set in the environment), else a portable loop.
+/// Lower-case hex SHA-256 (FIPS 180-4) of `data`, computed by OpenSSL (libcrypto's EVP
+/// interface, which picks the CPU's SHA extensions itself when it has them).
 std::string sha256Hex(std::string_view data);
-/// The same with the portable loop, and whether sha256Hex uses the SHA extensions (tests).
-std::string sha256HexPortable(std::string_view data);
-bool sha256Accelerated();
 
 struct LoadedBundle {
   BundleManifest manifest;
