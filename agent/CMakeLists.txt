@@ -5,6 +5,7 @@ add_library(canopy_agent STATIC
   src/agent.cpp
   src/agent_options.cpp
   src/command_line.cpp
+  src/json_config.cpp
   src/bundle_identity.cpp
   src/shutdown_signal.cpp
   src/supervised_client.cpp)

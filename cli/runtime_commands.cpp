@@ -1,30 +1,24 @@
 // `canopy trace` and `canopy nodes`: thin layers over the runtime library's
 // transition-log reader and node registry.
 
-#include <charconv>
 #include <iostream>
 
 #include "canopy/engine/registry.h"
 #include "canopy/engine/transition_log.h"
+#include "canopy/format/duration.h"
 #include "commands.h"
 
 namespace canopy::cli {
 namespace {
 
-/// "1.5" (seconds), "1.5s", "250ms", "20us", "100ns" -> nanoseconds.
-bool parseTime(const std::string& text, format::Duration& out) {
-  double value = 0;
-  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || value < 0) return false;
-  std::string_view unit(end, static_cast<size_t>(text.data() + text.size() - end));
-  double scale = unit.empty() || unit == "s" ? 1e9
-                 : unit == "ms"              ? 1e6
-                 : unit == "us"              ? 1e3
-                 : unit == "ns"              ? 1
-                 : unit == "min"             ? 60e9
-                                             : -1;
-  if (scale < 0) return false;
-  out = format::Duration(static_cast<int64_t>(value * scale));
+/// An option's time (format/duration.h): "1.5" (seconds), "250ms", "2min". Prints why not.
+bool parseTime(const char* option, const std::string& text, format::Duration& out) {
+  const format::DurationParse parsed = format::parseDuration(text, format::DurationSyntax::Option);
+  if (!parsed) {
+    std::cerr << "canopy: error: " << option << ": " << parsed.error << '\n';
+    return false;
+  }
+  out = *parsed.value;
   return true;
 }
 
@@ -35,7 +29,7 @@ Command addTrace(CLI::App& app) {
   cmd->footer(
       "A transition log has one record per status change of a host's tree (see\n"
       "engine/include/canopy/engine/transition_log.h). Several logs (one per host)\n"
-      "are merged by time. Times are seconds, or take a unit: 1.5s, 250ms, 20us.\n"
+      "are merged by time. Times are seconds, or take a unit: 1.5s, 250ms, 20us, 2min.\n"
       "A `for each` runs one instance of its body per robot: their records show the\n"
       "robot in the path, `main/ForEach[t1]/Shuttle#1/go_to`, and --robot keeps one.\n"
       "Examples:\n"
@@ -68,22 +62,15 @@ Command addTrace(CLI::App& app) {
     filter.host = o->host;
     filter.node = o->node;
     filter.robot = o->robot;
-    for (auto [text, slot] : {std::pair{&o->from, &filter.from}, std::pair{&o->to, &filter.to}}) {
-      if (!text->empty() && !parseTime(*text, *slot)) {
-        std::cerr << "canopy: error: `" << *text << "` is not a time (try 1.5 or 250ms)\n";
-        return 2;
-      }
-    }
+    if (!o->from.empty() && !parseTime("--from", o->from, filter.from)) return 2;
+    if (!o->to.empty() && !parseTime("--to", o->to, filter.to)) return 2;
     if (!o->host.empty() && traces.findHost(o->host) < 0) {
       std::cerr << "canopy: error: no log for host `" << o->host << "`\n";
       return 2;
     }
     if (!o->at.empty()) {
       format::Duration at;
-      if (!parseTime(o->at, at)) {
-        std::cerr << "canopy: error: `" << o->at << "` is not a time (try 1.5 or 250ms)\n";
-        return 2;
-      }
+      if (!parseTime("--at", o->at, at)) return 2;
       for (size_t h = 0; h < traces.hosts().size(); ++h) {
         if (!o->host.empty() && traces.hosts()[h].name != o->host) continue;
         std::cout << traces.hosts()[h].name << ":\n" << traces.formatState(static_cast<int>(h), at);

@@ -3,7 +3,6 @@
 
 #include <unistd.h>
 
-#include <charconv>
 #include <chrono>
 #include <ctime>
 #include <filesystem>
@@ -11,6 +10,7 @@
 
 #include "canopy/compiler/compilation.h"
 #include "canopy/compiler/lower/bundle_writer.h"
+#include "canopy/format/duration.h"
 #include "canopy/sim_launcher/simulation.h"
 #include "commands.h"
 
@@ -21,19 +21,6 @@ namespace fs = std::filesystem;
 
 constexpr const char* kNavPlugin = "libcanopy_nav_sim.so";
 constexpr const char* kAgentProgram = "canopy-agent";
-
-/// "90", "90s", "1.5min", "500ms" -> seconds; negative on a bad text.
-double parseSeconds(const std::string& text) {
-  double value = 0;
-  auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (ec != std::errc() || value < 0) return -1;
-  const std::string_view unit(end, static_cast<size_t>(text.data() + text.size() - end));
-  if (unit.empty() || unit == "s") return value;
-  if (unit == "ms") return value / 1000;
-  if (unit == "min") return value * 60;
-  if (unit == "h") return value * 3600;
-  return -1;
-}
 
 /// The simulator's node plugin: beside this `canopy` in the build tree, or installed next to it.
 /// A file the build puts in `build_dir` (a folder of the build tree beside cli/) and an install
@@ -197,11 +184,14 @@ Command addSim(CLI::App& app) {
     s.world = fs::absolute(s.world).string();
     if (!o->scenario.empty()) s.scenario = fs::absolute(o->scenario).string();
     if (!o->duration.empty()) {
-      s.duration = parseSeconds(o->duration);
-      if (s.duration <= 0) {
-        std::cerr << "canopy: error: `" << o->duration << "` is not a duration (try 90s or 2min)\n";
+      const format::DurationParse d =
+          format::parseDuration(o->duration, format::DurationSyntax::Option);
+      if (!d || *d.value <= format::Duration{0}) {
+        std::cerr << "canopy: error: --duration: "
+                  << (d ? "`" + o->duration + "` is not above 0" : d.error) << '\n';
         return 2;
       }
+      s.duration = std::chrono::duration<double>(*d.value).count();
     }
     s.report_dir = o->report.empty() ? newReportDir(o->program) : o->report;
     fs::create_directories(s.report_dir, error);

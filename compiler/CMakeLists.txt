@@ -20,7 +20,9 @@ add_library(canopy::syntax ALIAS canopy_syntax)
 
 # canopy::parse — the ANTLR wall: the only library that sees generated code.
 add_library(canopy_parse STATIC src/syntax/parse/AstBuilder.cpp src/syntax/parse/TokenScanner.cpp)
-target_link_libraries(canopy_parse PUBLIC canopy::syntax PRIVATE canopy::grammar canopy::warnings)
+# The format gives it the one duration syntax (canopy/format/duration.h).
+target_link_libraries(canopy_parse PUBLIC canopy::syntax
+  PRIVATE canopy::grammar canopy::format canopy::warnings)
 add_library(canopy::parse ALIAS canopy_parse)
 
 # canopy::compiler — from source text to a checked, split program and its exports.

@@ -78,7 +78,7 @@ BANG     : '!';
 
 // A number with a unit is a duration: 500ms, 2s, 1.5min. Longest match makes
 // `500ms` one token rather than `500` followed by `ms`.
-DURATION : DIGITS ('.' DIGITS)? ('us' | 'ms' | 's' | 'min' | 'h');
+DURATION : DIGITS ('.' DIGITS)? ('ns' | 'us' | 'ms' | 's' | 'min' | 'h');
 FLOAT    : DIGITS '.' DIGITS EXPONENT? | DIGITS EXPONENT;
 INT      : DIGITS;
 STRING   : '"' (ESC | ~["\\\r\n])* '"';

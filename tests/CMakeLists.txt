@@ -4,7 +4,7 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 foreach(dir
-    compiler/unit compiler/parse compiler/golden compiler/diagnostics compiler/formatter
+    format compiler/unit compiler/parse compiler/golden compiler/diagnostics compiler/formatter
     compiler/hostile compiler/split compiler/emit
     engine engine/conformance transport agent sim/unit
     bundle differential fuzz examples style sim/e2e)

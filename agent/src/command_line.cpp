@@ -3,12 +3,76 @@
 
 #include "canopy/agent/command_line.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <iostream>
-#include <set>
 
 #include "canopy/agent/agent.h"
+#include "json_config.h"
 
 namespace canopy::agent {
+namespace {
+
+/// The options a config file may set, by the key that names them (the long name without
+/// dashes).
+class ConfigKeys {
+ public:
+  explicit ConfigKeys(std::vector<CLI::Option*> options) : options_(std::move(options)) {}
+
+  CLI::Option* find(const std::string& key) const {
+    for (CLI::Option* o : options_) {
+      const auto& names = o->get_lnames();
+      if (std::find(names.begin(), names.end(), key) != names.end()) return o;
+    }
+    return nullptr;
+  }
+
+  std::string list() const {
+    std::string out;
+    for (const CLI::Option* o : options_) out += (out.empty() ? "" : ", ") + o->get_lnames()[0];
+    return out;
+  }
+
+ private:
+  std::vector<CLI::Option*> options_;
+};
+
+/// Sets every option of `keys` that the command line did not give from the file at `path`,
+/// through the option's own conversion and checks, as CLI11's `set_config` does for a
+/// top-level app (CLI11 2.1 reads no config file for a subcommand, and `canopy agent` is one).
+/// Throws OptionError naming the file and the key.
+void applyConfigFile(const std::string& path, const ConfigKeys& keys) {
+  std::vector<CLI::ConfigItem> items;
+  try {
+    items = JsonConfig().from_file(path);
+  } catch (const CLI::FileError&) {
+    throw OptionError(fmt::format("{}: cannot read the config file", path));
+  } catch (const CLI::ConfigError& e) {
+    throw OptionError(fmt::format("{}: {}", path, e.what()));
+  }
+  for (const CLI::ConfigItem& item : items) {
+    CLI::Option* option = keys.find(item.name);
+    if (option == nullptr) {
+      throw OptionError(
+          fmt::format("{}: unknown key `{}` (the keys are {})", path, item.name, keys.list()));
+    }
+    if (option->count() > 0) continue;  // The command line wins.
+    try {
+      if (option->get_expected_min() == 0) {
+        if (item.inputs.size() != 1) throw CLI::ConversionError::TooManyInputsFlag(item.name);
+        option->add_result(option->get_flag_value(item.name, item.inputs[0]));
+      } else {
+        option->add_result(item.inputs);
+      }
+      option->run_callback();
+    } catch (const CLI::Error& e) {
+      throw OptionError(fmt::format("{}: `{}`: {}", path, item.name, e.what()));
+    }
+  }
+}
+
+}  // namespace
 
 std::function<int()> addCommandLine(CLI::App* cmd) {
   cmd->footer(
@@ -28,6 +92,7 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
   };
   auto o = std::make_shared<Options>();
   auto& a = o->agent;
+  const std::vector<CLI::Option*> before = cmd->get_options();
   cmd->add_option("bundle", a.bundle_dir, "The bundle directory `canopy compile -o` wrote")
       ->required();
   cmd->add_option("--host", a.host, "A host the bundle names (planner or robot)");
@@ -48,24 +113,28 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
   cmd->add_option("--epoch", o->epoch,
                   "Clock origin as CLOCK_MONOTONIC nanoseconds (default: the agent's start)");
   cmd->add_option("--log", a.log, "Write the transition log to this file");
-  cmd->add_option("--config", o->config, "A JSON object with the same keys, without dashes");
   cmd->add_flag("--view", a.view, "A compact live view of the tree on the console");
   cmd->add_flag("--quiet", a.quiet, "Only errors on stderr");
-  return [cmd, o] {
+  std::vector<CLI::Option*> configurable;
+  for (CLI::Option* option : cmd->get_options()) {
+    if (std::find(before.begin(), before.end(), option) == before.end() &&
+        !option->get_lnames().empty()) {
+      configurable.push_back(option);
+    }
+  }
+  cmd->add_option("--config", o->config,
+                  "A JSON object of these options' values, keyed by their names without dashes");
+  return [cmd, o, keys = ConfigKeys(std::move(configurable))] {
     auto& options = o->agent;
     try {
-      if (!o->tick.empty()) options.tick = agent::parseDuration(o->tick);
+      if (!o->config.empty()) applyConfigFile(o->config, keys);
+      if (!o->tick.empty()) options.tick = parseOptionDuration("--tick", o->tick);
       if (!o->lease.empty()) {
-        options.lease =
-            std::chrono::duration_cast<std::chrono::milliseconds>(agent::parseDuration(o->lease));
+        options.lease = std::chrono::duration_cast<std::chrono::milliseconds>(
+            parseOptionDuration("--lease", o->lease));
       }
       if (cmd->count("--epoch") > 0) options.epoch = o->epoch;
-      for (const auto& s : o->settings) agent::addSetting(s, options.settings);
-      if (!o->config.empty()) {
-        agent::applyConfigFile(o->config, options, [cmd](std::string_view key) {
-          return cmd->count("--" + std::string(key)) > 0;
-        });
-      }
+      for (const auto& s : o->settings) addSetting(s, options.settings);
     } catch (const std::exception& e) {
       std::cerr << "canopy-agent: error: " << e.what() << '\n';
       return 2;

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "canopy/format/detail/type_dispatch.h"
+#include "canopy/format/duration.h"
 #include "canopy/format/tree_spec.h"
 
 namespace canopy::format::detail {
@@ -20,19 +21,6 @@ std::string formatDouble(double value) {
   std::string text(buffer, result.ptr);
   if (text.find_first_of(".e") == std::string::npos) text += ".0";
   return text;
-}
-
-std::string formatDuration(Duration value) {
-  const std::int64_t ns = value.count();
-  struct Unit {
-    std::int64_t size;
-    const char* suffix;
-  };
-  constexpr Unit kUnits[] = {{1'000'000'000, "s"}, {1'000'000, "ms"}, {1'000, "us"}};
-  for (const Unit& u : kUnits) {
-    if (ns != 0 && ns % u.size == 0) return fmt::format("{}{}", ns / u.size, u.suffix);
-  }
-  return fmt::format("{}ns", ns);
 }
 
 void appendQuoted(std::string& out, std::string_view text) {
@@ -208,19 +196,12 @@ Value Scanner::number(std::string_view token, std::optional<ValueType> expected)
     if (want_float) return Value(static_cast<double>(integer));
     return Value(integer);
   }
-  if (ec == std::errc() && ptr != begin) {
-    const std::string_view unit(ptr, static_cast<std::size_t>(end - ptr));
-    std::int64_t scale = 0;
-    if (unit == "ns") scale = 1;
-    if (unit == "us") scale = 1'000;
-    if (unit == "ms") scale = 1'000'000;
-    if (unit == "s") scale = 1'000'000'000;
-    if (unit == "min") scale = 60'000'000'000;
-    std::int64_t ns = 0;
-    if (scale != 0 && __builtin_mul_overflow(integer, scale, &ns)) {
-      throw SpecError(fmt::format("'{}' is out of range", token));
-    }
-    if (scale != 0) return Value(Duration{ns});
+  // Only a token ending in a letter can be a duration: floats skip the duration parser.
+  if (const char last = token.back();
+      (last >= 'a' && last <= 'z') || (last >= 'A' && last <= 'Z')) {
+    DurationParse duration = parseDuration(token);
+    if (duration) return Value(*duration.value);
+    if (duration.problem != DurationProblem::Syntax) throw SpecError(std::move(duration.error));
   }
   double floating = 0;
   auto [fptr, fec] = std::from_chars(begin, end, floating);

@@ -17,8 +17,6 @@ namespace canopy::format::detail {
 /// Shortest text that reads back as the same double, always recognisable as a float
 /// ("1.0", "0.2", "1e+20", "inf", "-inf", "nan").
 std::string formatDouble(double value);
-/// Largest exact unit: "1500us", "2s", "0ns".
-std::string formatDuration(Duration value);
 void appendQuoted(std::string& out, std::string_view text);
 /// Literal syntax: true 42 0.5 "text" 100ms (1, 2, 0.5) [1, 2] [:int] (an empty array).
 std::string formatValue(const Value& value);

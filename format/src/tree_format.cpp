@@ -12,6 +12,7 @@
 
 #include "canopy/format/detail/expression_detail.h"
 #include "canopy/format/detail/spec_check.h"
+#include "canopy/format/duration.h"
 #include "text_util.h"
 
 namespace canopy::format {
@@ -55,7 +56,7 @@ void writeNode(std::string& out, const TreeSpec& spec, const NodeSpec& n, int de
   for (const KindParam& p : k.params) {
     const std::int64_t v = paramValue(n, p);
     if (p.field == ParamField::Duration) {
-      out += fmt::format(" {}={}", p.key, detail::formatDuration(Duration{v}));
+      out += fmt::format(" {}={}", p.key, formatDuration(Duration{v}));
     } else if (p.field == ParamField::Flag) {
       out += fmt::format(" {}={}", p.key, v ? "true" : "false");
     } else {
@@ -93,7 +94,7 @@ std::string writeTree(const TreeSpec& spec) {
   std::string out;
   out.reserve(spec.nodes.size() * 48 + 256);
   out += kHeader;
-  out += "\nhost " + spec.host + "\nperiod " + detail::formatDuration(spec.tick_period) + "\n";
+  out += "\nhost " + spec.host + "\nperiod " + formatDuration(spec.tick_period) + "\n";
   for (const SlotSpec& s : spec.blackboard.slots) {
     out += s.is_parameter ? "param " : "slot ";
     out += s.name + " " + typeName(s.type);

@@ -242,7 +242,31 @@ TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
     ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
                              (scratch_ / "bad.json").string()});
     EXPECT_EQ(p.wait(kStart), 2);
-    EXPECT_TRUE(p.waitForError("bad.json: `domain` must be a number", 1s)) << p.errText();
+    // CLI11 converts a config value as it does a command-line one.
+    EXPECT_TRUE(p.waitForError("bad.json: `domain`: ", 1s)) << p.errText();
+    EXPECT_NE(p.errText().find("seven"), std::string::npos) << p.errText();
+  }
+  {
+    std::ofstream(scratch_ / "typo.json") << R"({"domain": 7, "tik": "10ms"})";
+    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
+                             (scratch_ / "typo.json").string()});
+    EXPECT_EQ(p.wait(kStart), 2);
+    EXPECT_TRUE(p.waitForError("typo.json: unknown key `tik` (the keys are host, robot-type", 1s))
+        << p.errText();
+  }
+  {
+    std::ofstream(scratch_ / "tick.json") << R"({"tick": "10 ms"})";
+    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
+                             (scratch_ / "tick.json").string()});
+    EXPECT_EQ(p.wait(kStart), 2);
+    EXPECT_TRUE(p.waitForError("--tick: `10 ms` is not a duration", 1s)) << p.errText();
+  }
+  {
+    std::ofstream(scratch_ / "list.json") << R"({"view": [true, false]})";
+    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
+                             (scratch_ / "list.json").string()});
+    EXPECT_EQ(p.wait(kStart), 2);
+    EXPECT_TRUE(p.waitForError("list.json: `view`: ", 1s)) << p.errText();
   }
 }
 

@@ -39,6 +39,7 @@
 #include "canopy/engine/registry.h"
 #include "canopy/engine/testing/scripted_nodes.h"
 #include "canopy/engine/tree.h"
+#include "canopy/format/duration.h"
 #include "canopy/format/tree_format.h"
 
 namespace format = canopy::format;
@@ -160,19 +161,9 @@ class EventRecorder final : public engine::ExecutionObserver {
 };
 
 format::Duration parseTime(const std::string& text, const std::string& where) {
-  std::int64_t value = 0;
-  std::size_t used = 0;
-  try {
-    value = std::stoll(text, &used);
-  } catch (const std::exception&) {
-    throw std::runtime_error(fmt::format("{}: '{}' is not a time such as 150ms", where, text));
-  }
-  const std::string unit = text.substr(used);
-  if (unit == "ms") return std::chrono::milliseconds(value);
-  if (unit == "s") return std::chrono::seconds(value);
-  if (unit == "us") return std::chrono::microseconds(value);
-  if (unit == "ns") return format::Duration(value);
-  throw std::runtime_error(fmt::format("{}: '{}' is not a time such as 150ms", where, text));
+  const format::DurationParse parsed = format::parseDuration(text);
+  if (!parsed) throw std::runtime_error(fmt::format("{}: {}", where, parsed.error));
+  return *parsed.value;
 }
 
 /// The planner's tree of a `.task` case, its nodes named by their doc comments.

@@ -2,11 +2,10 @@
 
 /// What `canopy agent` is told: the bundle, which host of it to run, and how to reach the other
 /// agents (docs/agents.md lists every option). The command line and a JSON config file set the
-/// same fields; the command line wins.
+/// same fields (command_line.h); the command line wins.
 
 #include <chrono>
 #include <cstdint>
-#include <functional>
 #include <map>
 #include <optional>
 #include <stdexcept>
@@ -46,18 +45,12 @@ struct OptionError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// "50ms", "2s", "1.5s", "20us", "100ns", "1min"; a bare number is seconds. Throws OptionError.
-format::Duration parseDuration(std::string_view text);
+/// An option's duration: "50ms", "2s", "1.5min" (format/duration.h), a bare number is seconds;
+/// not negative. Throws OptionError naming `option`.
+format::Duration parseOptionDuration(std::string_view option, std::string_view text);
 /// "key=value" into `settings`. Throws OptionError when there is no `=` or the key is empty.
 void addSetting(std::string_view assignment,
                 std::map<std::string, std::string, std::less<>>& settings);
-
-/// Reads a JSON object whose keys are the command-line options without their dashes
-/// (`"domain": 7`, `"robot-type": "Turtle"`, `"plugin": ["a.so"]`, `"set": {"sim.world":
-/// "w.yaml"}`) into `options`, skipping every key for which `given(key)` is true (set on the
-/// command line). Throws OptionError naming the file and the key.
-void applyConfigFile(const std::string& path, AgentOptions& options,
-                     const std::function<bool(std::string_view key)>& given);
 
 /// Checks the combination: a bundle, exactly one of --host or --robot-type with --name, a known
 /// transport, a positive speed and lease. Throws OptionError.

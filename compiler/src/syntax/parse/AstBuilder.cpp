@@ -13,6 +13,7 @@
 #include "CanopyParser.h"
 #include "TokenScanner.h"
 #include "canopy/compiler/syntax/parse.h"
+#include "canopy/format/duration.h"
 
 namespace canopy {
 namespace {
@@ -756,20 +757,14 @@ class AstBuilder {
   ast::ExprPtr buildDuration(P::DurationLitContext* ctx) {
     auto e = std::make_unique<ast::DurationLit>();
     e->spelling = singleTokenText(ctx);
-    std::string text = withoutUnderscores(e->spelling);
-    size_t unitAt = text.find_first_not_of("0123456789.");
-    std::string_view unit = std::string_view(text).substr(unitAt);
-    double scale = unit == "us"    ? 1e3
-                   : unit == "ms"  ? 1e6
-                   : unit == "s"   ? 1e9
-                   : unit == "min" ? 60e9
-                                   : 3600e9;
-    double ns = std::strtod(text.substr(0, unitAt).c_str(), nullptr) * scale;
-    if (!(ns < 9.2e18)) {
-      diags_.report(DiagCode::E0007, range(ctx), "duration `{}` is too long", e->spelling);
-      ns = 0;
+    // The lexer matched the syntax; what is left to refuse is a value out of range or finer
+    // than a nanosecond.
+    const format::DurationParse parsed = format::parseDuration(e->spelling);
+    if (parsed) {
+      e->nanoseconds = parsed.value->count();
+    } else {
+      diags_.report(DiagCode::E0007, range(ctx), "{}", parsed.error);
     }
-    e->nanoseconds = static_cast<int64_t>(std::llround(ns));
     return e;
   }
 

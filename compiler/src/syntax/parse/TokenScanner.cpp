@@ -130,7 +130,7 @@ class Scanner {
   }
   size_t unitLength(size_t i) const {
     if (startsWith(i, "min")) return 3;
-    if (startsWith(i, "ms") || startsWith(i, "us")) return 2;
+    if (startsWith(i, "ns") || startsWith(i, "us") || startsWith(i, "ms")) return 2;
     if (at(i) == 's' || at(i) == 'h') return 1;
     return 0;
   }
