@@ -39,9 +39,10 @@ add_library(canopy_compiler STATIC
   src/emit/split_printer.cpp
   src/emit/btcpp_xml.cpp
 )
+# The format gives the split its channel names (canopy/format/channel_names.h).
 target_link_libraries(canopy_compiler
   PUBLIC canopy::syntax canopy::parse
-  PRIVATE canopy::warnings canopy::stdlib_modules nlohmann_json::nlohmann_json)
+  PRIVATE canopy::format canopy::warnings canopy::stdlib_modules nlohmann_json::nlohmann_json)
 add_library(canopy::compiler ALIAS canopy_compiler)
 
 # canopy::lower — a split program -> canopy::format TreeSpecs -> a bundle directory. Stands on

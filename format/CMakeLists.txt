@@ -8,6 +8,7 @@
 
 add_library(canopy_format SHARED
   src/bundle.cpp
+  src/channel_names.cpp
   src/duration.cpp
   src/expression.cpp
   src/node_kind.cpp

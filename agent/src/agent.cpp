@@ -23,6 +23,7 @@
 #include "canopy/engine/tree.h"
 #include "canopy/engine/tree_view.h"
 #include "canopy/format/bundle.h"
+#include "canopy/format/channel_names.h"
 #include "shutdown_signal.h"
 #include "supervised_client.h"
 

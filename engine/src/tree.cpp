@@ -11,7 +11,7 @@
 #include "canopy/engine/robot_directory.h"
 #include "canopy/engine/transition_log.h"
 #include "canopy/engine/user_node.h"
-#include "canopy/format/bundle.h"
+#include "canopy/format/channel_names.h"
 #include "canopy/format/detail/expression_detail.h"
 #include "canopy/format/detail/spec_check.h"
 

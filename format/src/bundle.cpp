@@ -9,6 +9,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 
+#include "canopy/format/channel_names.h"
 #include "canopy/format/tree_format.h"
 #include "text_util.h"
 
@@ -479,11 +480,11 @@ void checkChannels(const std::string& file, const TreeSpec& tree, const BundleMa
                                           found->role == ChannelRole::Client ? "client" : "server",
                                           client ? "client" : "server"));
     }
-    for (const auto& [topic, suffix] : {std::pair{&c.command_topic, std::string_view("/command")},
-                                        std::pair{&c.state_topic, std::string_view("/state")},
-                                        std::pair{&c.status_topic, std::string_view("/status")}}) {
-      if (topic->size() != c.name.size() + suffix.size() || !topic->starts_with(c.name) ||
-          !topic->ends_with(suffix)) {
+    const ChannelTopics topics = channelTopics(c.name);
+    for (const auto& [topic, derived] :
+         {std::pair{&c.command_topic, &topics.command}, std::pair{&c.state_topic, &topics.state},
+          std::pair{&c.status_topic, &topics.status}}) {
+      if (*topic != *derived) {
         throw BundleError(kManifestFile,
                           fmt::format("channel {} topic `{}` does not match the channel `{}` of {}",
                                       c.index, *topic, c.name, file));
@@ -526,16 +527,6 @@ void checkHost(const std::string& file, const TreeSpec& tree, std::string_view h
 }
 
 }  // namespace
-
-std::string robotChannelName(std::string_view name, std::string_view robot) {
-  if (!name.starts_with('~')) return std::string(name);
-  std::string out;
-  out.reserve(name.size() + robot.size());
-  out.push_back('/');
-  out.append(robot);
-  out.append(name.substr(1));
-  return out;
-}
 
 BundleManifest loadManifest(const std::filesystem::path& dir) {
   return readManifest(FileText(dir, kManifestFile).view());

@@ -52,10 +52,6 @@ std::string hostKindText(const Host& h) {
   return {};
 }
 
-std::string topicBase(const Channel& c) {
-  return c.commandTopic.substr(0, c.commandTopic.size() - std::string("/command").size());
-}
-
 /// A server's call reads its inputs from the command c_i and writes its
 /// outputs to the state x_i.
 std::string channelArgsText(const Node& n) {
@@ -106,11 +102,11 @@ std::string nodeLabel(const Node& n, const SplitProgram& program) {
       return fmt::format("SetBlackboard({} = {})", exprText(*n.assignTarget), exprText(*n.expr));
     case NodeKind::ActionClient: {
       const Channel& c = program.channels.at(static_cast<size_t>(n.channel));
-      return fmt::format("ActionClient a{} -> {}", c.index, topicBase(c));
+      return fmt::format("ActionClient a{} -> {}", c.index, c.channelName);
     }
     case NodeKind::ActionServer: {
       const Channel& c = program.channels.at(static_cast<size_t>(n.channel));
-      return fmt::format("ActionServer a{}^d <- {}", c.index, topicBase(c));
+      return fmt::format("ActionServer a{}^d <- {}", c.index, c.channelName);
     }
     case NodeKind::ServerSet:
       return "ServerSet";
@@ -286,7 +282,7 @@ void printDot(std::ostream& out, const SplitProgram& program) {
   for (const Channel& c : program.channels) {
     out << fmt::format(
         "  {} -> {} [style=dashed, arrowhead=normal, constraint=false, label=\"{}\"];\n",
-        w.clientIds.at(c.index - 1), w.serverIds.at(c.index - 1), dotEscape(topicBase(c)));
+        w.clientIds.at(c.index - 1), w.serverIds.at(c.index - 1), dotEscape(c.channelName));
   }
   out << "}\n";
 }

@@ -104,7 +104,7 @@ Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program)
   for (const split::Channel& c : program.channels) {
     format::BundleChannel ch;
     ch.index = c.index;
-    ch.name = c.commandTopic.substr(0, c.commandTopic.size() - std::string_view("/command").size());
+    ch.name = c.channelName;
     ch.client = program.hosts.at(c.client).name;
     ch.server = program.hosts.at(c.server).name;
     ch.command_topic = c.commandTopic;

@@ -24,10 +24,6 @@ bool scalar(const Type& t) {
   return !t.isArray() && t.kind != TypeKind::Opaque;
 }
 
-std::string topicBase(const split::Channel& c) {
-  return c.commandTopic.substr(0, c.commandTopic.size() - std::string_view("/command").size());
-}
-
 const split::PortBinding* findArg(const Node& n, const char* port) {
   for (const split::PortBinding& a : n.args) {
     if (a.port == port && a.value) return &a;
@@ -602,7 +598,7 @@ void TreeLowering::lowerBody(const Node& n, std::set<std::string>& siblings) {
 void TreeLowering::lowerClient(const Node& n, std::set<std::string>& siblings) {
   const split::Channel& ch = program_.channels.at(static_cast<size_t>(n.channel));
   format::ChannelSpec spec;
-  spec.name = topicBase(ch);
+  spec.name = ch.channelName;
   spec.role = format::ChannelRole::Client;
   format::Expression command;
   for (const split::Field& f : ch.command) {
@@ -648,7 +644,7 @@ void TreeLowering::lowerServer(const Node& n, std::set<std::string>& siblings) {
   const split::Channel& ch = program_.channels.at(static_cast<size_t>(n.channel));
   const bool call = !n.children.empty() && n.children[0]->portsFromChannel == n.channel;
   format::ChannelSpec spec;
-  spec.name = topicBase(ch);
+  spec.name = ch.channelName;
   spec.role = format::ChannelRole::Server;
   auto fieldSlot = [&](const split::Field& f) {
     const std::int32_t slot = addSlot(channelSlotName(n.channel, f.name), f.type, ch.range);

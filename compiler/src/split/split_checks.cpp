@@ -4,6 +4,7 @@
 #include <set>
 
 #include "canopy/compiler/split/blackboard_access.h"
+#include "canopy/format/channel_names.h"
 
 namespace canopy::split {
 
@@ -65,7 +66,7 @@ std::string SplitChecks::hostName(HostId h) const {
 void SplitChecks::checkRobotNames() {
   for (const Host& h : program_.hosts) {
     if (h.kind != HostKind::Robot) continue;
-    std::string why = invalidTopicTokenReason(h.name);
+    std::string why = format::invalidTopicTokenReason(h.name);
     if (why.empty()) continue;
     diags_
         .report(DiagCode::E0400, h.symbol->range,
@@ -90,11 +91,11 @@ void SplitChecks::visit(const Node& n, HostId parentHost) {
 void SplitChecks::checkSplitName(const Node& n, HostId server) {
   std::string label = splitLabel(n);
   std::string token = topicToken(label);
-  std::string why = invalidTopicTokenReason(token);
-  std::string topic = topicPrefix(program_.hosts.at(server), token) + "/command";
-  if (why.empty() && topic.size() > kMaxTopicLength) {
+  std::string why = format::invalidTopicTokenReason(token);
+  std::string topic = format::channelTopics(topicPrefix(program_.hosts.at(server), token)).command;
+  if (why.empty() && topic.size() > format::kMaxTopicLength) {
     why = fmt::format("`{}` is {} bytes long, more than DDS allows ({})", topic, topic.size(),
-                      kMaxTopicLength);
+                      format::kMaxTopicLength);
   }
   if (why.empty()) return;
   auto& d = diags_.report(DiagCode::E0400, n.range,

@@ -4,6 +4,8 @@
 
 #include <cctype>
 
+#include "canopy/format/channel_names.h"
+
 namespace canopy::split {
 
 std::string topicToken(const std::string& name) {
@@ -22,22 +24,9 @@ std::string topicToken(const std::string& name) {
   return out;
 }
 
-std::string invalidTopicTokenReason(const std::string& token) {
-  if (token.empty()) return "it is empty";
-  if (std::isdigit(static_cast<unsigned char>(token[0]))) return "it starts with a digit";
-  for (char c : token) {
-    if (!std::isalnum(static_cast<unsigned char>(c)) && c != '_') {
-      return fmt::format("it contains `{}`; topic names allow letters, digits and underscores", c);
-    }
-  }
-  if (token.find("__") != std::string::npos) return "it contains a double underscore `__`";
-  if (token.back() == '_') return "it ends with an underscore";
-  return {};
-}
-
 std::string topicPrefix(const Host& host, const std::string& token) {
-  if (host.kind == HostKind::EachRobot) return "~/" + token;
-  return "/" + host.name + "/" + token;
+  if (host.kind == HostKind::EachRobot) return format::eachRobotChannelName(token);
+  return format::channelName(host.name, token);
 }
 
 namespace {

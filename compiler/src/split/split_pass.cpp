@@ -3,6 +3,7 @@
 #include <set>
 
 #include "canopy/compiler/split/blackboard_access.h"
+#include "canopy/format/channel_names.h"
 
 namespace canopy::split {
 
@@ -88,10 +89,11 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
   }
   int uses = ++tokenUses_[{group, token}];
   ch.name = uses == 1 ? token : token + "_" + std::to_string(uses);
-  std::string prefix = topicPrefix(program_.hosts.at(server), ch.name);
-  ch.commandTopic = prefix + "/command";
-  ch.stateTopic = prefix + "/state";
-  ch.statusTopic = prefix + "/status";
+  ch.channelName = topicPrefix(program_.hosts.at(server), ch.name);
+  format::ChannelTopics topics = format::channelTopics(ch.channelName);
+  ch.commandTopic = std::move(topics.command);
+  ch.stateTopic = std::move(topics.state);
+  ch.statusTopic = std::move(topics.status);
 
   // A call's arguments are evaluated by the client and travel as its ports. An output
   // parameter is the caller's variable (unsplit it aliases it), so its current value travels

@@ -72,15 +72,6 @@ TEST(TopicNames, SnakeCaseInThePapersStyle) {
   EXPECT_EQ(topicPrefix(Host{HostKind::EachRobot, "each_Turtle", "Turtle"}, "spin"), "~/spin");
 }
 
-TEST(TopicNames, RosRulesAreEnforced) {
-  EXPECT_EQ(invalidTopicTokenReason("r1"), "");
-  EXPECT_EQ(invalidTopicTokenReason("_private"), "");
-  EXPECT_NE(invalidTopicTokenReason("scout__1"), "");
-  EXPECT_NE(invalidTopicTokenReason("1robot"), "");
-  EXPECT_NE(invalidTopicTokenReason("a-b"), "");
-  EXPECT_NE(invalidTopicTokenReason(""), "");
-}
-
 TEST(HostAssignment, RobotParametersAreBoundPerInstance) {
   auto a = assign(R"(
 tree Task(r: Turtle) { r.Go(goal = Pose2D(1.0, 1.0, 0.0)); Wait(1s); }
@@ -142,6 +133,7 @@ tree main() {
   ASSERT_EQ(ch.size(), 3u);
   EXPECT_EQ(ch[0].commandTopic, "/r1/go/command");
   EXPECT_EQ(ch[1].commandTopic, "/r1/go_2/command");
+  EXPECT_EQ(ch[1].channelName, "/r1/go_2");
   EXPECT_EQ(ch[1].stateTopic, "/r1/go_2/state");
   EXPECT_EQ(ch[1].statusTopic, "/r1/go_2/status");
   EXPECT_EQ(ch[2].commandTopic, "/r2/go/command");

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "canopy/dds/qos.h"
+#include "canopy/format/channel_names.h"
 #include "canopy_actionPubSubTypes.h"
 #include "participant_impl.h"
 #include "wire_values.h"
@@ -627,9 +628,10 @@ std::unique_ptr<DdsActionClient> DdsParticipant::makeClient(const std::string& c
   while (session == 0) session = std::random_device{}();
   impl->session = session;
   impl->resync_next = options.resync;
-  auto* command = impl_->topic(channel + "/command", kCommandType);
-  auto* status = impl_->topic(channel + "/status", kStatusType);
-  auto* state = impl_->topic(channel + "/state", kStateType);
+  const format::ChannelTopics topics = format::channelTopics(channel);
+  auto* command = impl_->topic(topics.command, kCommandType);
+  auto* status = impl_->topic(topics.status, kStatusType);
+  auto* state = impl_->topic(topics.state, kStateType);
   impl->match.used = 3;
   impl->command_writer = impl_->publisher->create_datawriter(command, actionWriterQos(impl_->lease),
                                                              &impl->writer_listener);
@@ -649,9 +651,10 @@ std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& c
   impl->channel = channel;
   impl->contract = std::move(contract);
   impl->participant = impl_.get();
-  auto* command = impl_->topic(channel + "/command", kCommandType);
-  auto* status = impl_->topic(channel + "/status", kStatusType);
-  auto* state = impl_->topic(channel + "/state", kStateType);
+  const format::ChannelTopics topics = format::channelTopics(channel);
+  auto* command = impl_->topic(topics.command, kCommandType);
+  auto* status = impl_->topic(topics.status, kStatusType);
+  auto* state = impl_->topic(topics.state, kStateType);
   impl->match.used = 3;
   impl->status_writer = impl_->publisher->create_datawriter(status, actionWriterQos(impl_->lease),
                                                             &impl->writer_listener);

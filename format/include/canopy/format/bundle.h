@@ -119,10 +119,6 @@ struct LoadedBundle {
   TreeSpec tree;
 };
 
-/// A channel name of an open type's tree for robot `robot`: `~/go_to` -> `/t7/go_to`; names
-/// without the leading `~` are returned unchanged.
-std::string robotChannelName(std::string_view name, std::string_view robot);
-
 /// Reads DIR/manifest.json only.
 BundleManifest loadManifest(const std::filesystem::path& dir);
 /// The manifest and the tree of host `host`, checked against each other.

@@ -110,12 +110,13 @@ struct Channel {
   uint32_t index = 0;  ///< i
   HostId client = kPlannerHost;
   HostId server = kPlannerHost;
-  std::string name;  ///< the topic token: `navigate`, `navigate_2`
-  std::string commandTopic, stateTopic, statusTopic;
-  std::vector<Field> command;  ///< c_i: values the server reads
-  std::vector<Field> state;    ///< x_i: values the server writes, copied to the caller
-  SourceRange range;           ///< the subtree that was cut out
-  std::string label;           ///< what was cut out: `Navigate`, `sequence`
+  std::string name;                                   ///< the topic token: `navigate`, `navigate_2`
+  std::string channelName;                            ///< `/r1/navigate`, `~/navigate`: topicPrefix
+  std::string commandTopic, stateTopic, statusTopic;  ///< format::channelTopics(channelName)
+  std::vector<Field> command;                         ///< c_i: values the server reads
+  std::vector<Field> state;  ///< x_i: values the server writes, copied to the caller
+  SourceRange range;         ///< the subtree that was cut out
+  std::string label;         ///< what was cut out: `Navigate`, `sequence`
 };
 
 struct HostTree {
@@ -138,11 +139,7 @@ struct SplitProgram {
 
 /// `ComputePathToPose` → `compute_path_to_pose`: the paper's topic style.
 std::string topicToken(const std::string& name);
-/// Why `token` is not a valid ROS 2 / DDS topic name token, or empty if it is.
-std::string invalidTopicTokenReason(const std::string& token);
-/// The longest topic name canopy emits: DDS allows 256 bytes, ROS 2 prefixes `rt/`.
-inline constexpr size_t kMaxTopicLength = 252;
-
+/// The name of the channel `token` served by `host` (canopy/format/channel_names.h):
 /// `navigate` on host `r1` → `/r1/navigate`; EachRobot hosts → `~/navigate`.
 std::string topicPrefix(const Host& host, const std::string& token);
 
