@@ -12,6 +12,7 @@ add_library(canopy_format SHARED
   src/duration.cpp
   src/expression.cpp
   src/node_kind.cpp
+  src/node_manifest.cpp
   src/status.cpp
   src/text_util.cpp
   src/tree_format.cpp

@@ -4,6 +4,8 @@
 #include <nlohmann/json.hpp>
 
 #include "canopy/compiler/split/split_pipeline.h"
+#include "canopy/format/duration.h"
+#include "canopy/format/node_manifest.h"
 #include "canopy/stdlib/modules.h"
 
 namespace canopy {
@@ -109,33 +111,67 @@ void Compilation::resolveImports(size_t moduleIndex) {
 
 namespace {
 
-/// A manifest type (the runtime's tree-format names) as .task source.
-std::string manifestType(const nlohmann::json& port) {
-  std::string type = port.value("type", "");
-  bool array = type.ends_with("[]");
-  if (array) type.resize(type.size() - 2);
-  if (type == "pose") type = "Pose2D";
-  if (type == "opaque") type = port.value("opaque_type", "opaque");
-  return array ? type + "[]" : type;
+/// A manifest port's type (the runtime's tree-format names) as .task source.
+std::string manifestType(const format::ManifestPort& port) {
+  if (port.type.base == format::BaseType::Opaque) return port.opaque_type;
+  std::string type = port.type.base == format::BaseType::Pose2D
+                         ? "Pose2D"
+                         : format::typeName({port.type.base, false});
+  return port.type.is_array ? type + "[]" : type;
 }
 
-/// A manifest default value (JSON) as a .task literal; empty if it has none.
-std::string manifestDefault(const nlohmann::json& port, const std::string& type) {
-  if (!port.contains("default")) return {};
-  const nlohmann::json& v = port["default"];
-  if (type == "duration" && v.is_number_integer())
-    return fmt::format("{}us", v.get<int64_t>() / 1000);
-  if (type == "Pose2D" && v.is_object()) {
-    return fmt::format("Pose2D({}, {}, {})", v.value("x", 0.0), v.value("y", 0.0),
-                       v.value("yaw", 0.0));
+/// A manifest port's default value as a .task literal; empty if it has none (or is an array).
+std::string manifestDefault(const format::ManifestPort& port) {
+  const format::Value& v = port.default_value;
+  if (const auto* d = v.get<format::Duration>()) return format::formatDuration(*d);
+  if (const auto* p = v.get<format::Pose2D>()) {
+    return fmt::format("Pose2D({}, {}, {})", p->x, p->y, p->yaw);
   }
-  if (type == "float" && v.is_number()) {
-    std::string text = fmt::format("{}", v.get<double>());
+  if (const auto* f = v.get<double>()) {
+    std::string text = fmt::format("{}", *f);
     return text.find_first_of(".e") == std::string::npos ? text + ".0" : text;
   }
-  // JSON's spelling of ints, bools and escaped strings is .task's too.
-  if (v.is_number_integer() || v.is_boolean() || v.is_string()) return v.dump();
+  if (const auto* i = v.get<std::int64_t>()) return std::to_string(*i);
+  if (const auto* b = v.get<bool>()) return *b ? "true" : "false";
+  // JSON's escaped spelling of a string is .task's too.
+  if (const auto* text = v.get<std::string>()) return nlohmann::json(*text).dump();
   return {};
+}
+
+/// The nodes of a manifest as declarations in .task syntax.
+std::string manifestModule(const format::NodeManifest& manifest, const std::string& path) {
+  std::string source = "// Declared by the node manifest " + path + "\n";
+  for (const format::ManifestNode& n : manifest.nodes) {
+    const std::string& description = n.description;
+    for (size_t at = 0; at < description.size();) {
+      size_t nl = std::min(description.find('\n', at), description.size());
+      source += "/// " + description.substr(at, nl - at) + "\n";
+      at = nl + 1;
+    }
+    source += n.kind == format::ManifestNode::Kind::Condition ? "condition " : "action ";
+    source += n.name + "(";
+    std::string separator;
+    for (const format::ManifestPort& p : n.ports) {
+      // .task has no in-out ports: an inout port is bound like an output.
+      const bool input = p.direction == format::ManifestPort::Direction::Input;
+      source += separator + (input ? "in " : "out ") + p.name + ": " + manifestType(p);
+      if (std::string d = manifestDefault(p); !d.empty() && input) source += " = " + d;
+      separator = ", ";
+    }
+    source += ")";
+    switch (n.placement) {
+      case format::ManifestNode::Placement::Any:
+        break;
+      case format::ManifestNode::Placement::Planner:
+        source += " on planner";
+        break;
+      case format::ManifestNode::Placement::Robot:
+        source += " on robot";
+        break;
+    }
+    source += ";\n";
+  }
+  return source;
 }
 
 }  // namespace
@@ -150,40 +186,12 @@ void Compilation::loadManifests() {
       ioError_ = "cannot read node manifest `" + path + "`: " + error;
       continue;
     }
-    nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
-    if (j.is_discarded() || !j.is_object() || j.value("canopy_manifest", 0) != 1 ||
-        !j.contains("nodes") || !j["nodes"].is_array()) {
-      ioError_ = "`" + path +
-                 "` is not a canopy node manifest of version 1 (write one with `canopy nodes`)";
+    std::string source;
+    try {
+      source = manifestModule(format::readNodeManifest(text, path), path);
+    } catch (const format::NodeManifestError& e) {
+      ioError_ = e.what();
       continue;
-    }
-    std::string source = "// Declared by the node manifest " + path + "\n";
-    for (const nlohmann::json& n : j["nodes"]) {
-      if (!n.is_object()) continue;
-      std::string description = n.value("description", "");
-      for (size_t at = 0; at < description.size();) {
-        size_t nl = std::min(description.find('\n', at), description.size());
-        source += "/// " + description.substr(at, nl - at) + "\n";
-        at = nl + 1;
-      }
-      source += n.value("kind", "action") == "condition" ? "condition " : "action ";
-      source += n.value("name", "?") + "(";
-      std::string separator;
-      for (const nlohmann::json& p : n.value("ports", nlohmann::json::array())) {
-        if (!p.is_object()) continue;
-        // .task has no in-out ports: an inout port is bound like an output.
-        std::string direction = p.value("direction", "input") == "input" ? "in " : "out ";
-        std::string type = manifestType(p);
-        source += separator + direction + p.value("name", "?") + ": " + type;
-        if (std::string d = manifestDefault(p, type); !d.empty() && direction == "in ") {
-          source += " = " + d;
-        }
-        separator = ", ";
-      }
-      source += ")";
-      std::string placement = n.value("placement", "any");
-      if (placement != "any") source += " on " + placement;
-      source += ";\n";
     }
     load(path + ".task", std::move(source));
     loadedKeys_.back() = canonicalKey(path);

@@ -4,7 +4,6 @@
 #include <fmt/format.h>
 
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 namespace canopy::engine {
@@ -23,52 +22,28 @@ std::map<std::string, std::vector<NodeTypeInfo>>& pluginCatalogue() {
   return catalogue;
 }
 
-nlohmann::json toJson(const Value& value) {
-  return std::visit(
-      []<class T>(const T& v) -> nlohmann::json {
-        if constexpr (std::is_same_v<T, std::monostate>) {
-          return nullptr;
-        } else if constexpr (std::is_same_v<T, Duration>) {
-          return v.count();
-        } else if constexpr (std::is_same_v<T, Pose2D>) {
-          return {{"x", v.x}, {"y", v.y}, {"yaw", v.yaw}};
-        } else if constexpr (std::is_same_v<T, std::vector<Duration>>) {
-          nlohmann::json out = nlohmann::json::array();
-          for (const Duration& d : v) out.push_back(d.count());
-          return out;
-        } else if constexpr (std::is_same_v<T, std::vector<Pose2D>>) {
-          nlohmann::json out = nlohmann::json::array();
-          for (const Pose2D& p : v) out.push_back({{"x", p.x}, {"y", p.y}, {"yaw", p.yaw}});
-          return out;
-        } else {
-          return v;
-        }
-      },
-      value.storage());
-}
-
-std::string_view directionName(PortDirection d) {
+format::ManifestPort::Direction manifestDirection(PortDirection d) {
   switch (d) {
     case PortDirection::Input:
-      return "input";
+      return format::ManifestPort::Direction::Input;
     case PortDirection::Output:
-      return "output";
+      return format::ManifestPort::Direction::Output;
     case PortDirection::InOut:
-      return "inout";
+      return format::ManifestPort::Direction::InOut;
   }
-  return "input";
+  return format::ManifestPort::Direction::Input;
 }
 
-std::string_view placementName(Placement p) {
+format::ManifestNode::Placement manifestPlacement(Placement p) {
   switch (p) {
     case Placement::Any:
-      return "any";
+      return format::ManifestNode::Placement::Any;
     case Placement::Planner:
-      return "planner";
+      return format::ManifestNode::Placement::Planner;
     case Placement::Robot:
-      return "robot";
+      return format::ManifestNode::Placement::Robot;
   }
-  return "any";
+  return format::ManifestNode::Placement::Any;
 }
 
 std::string_view categoryName(KindCategory c) {
@@ -81,6 +56,19 @@ std::string_view categoryName(KindCategory c) {
       return "leaf";
   }
   return "leaf";
+}
+
+std::string_view paramTypeName(ParamField field) {
+  switch (field) {
+    case ParamField::Duration:
+      return "duration";
+    case ParamField::Flag:
+      return "bool";
+    case ParamField::Count:
+    case ParamField::Count2:
+      return "int";
+  }
+  return "int";
 }
 
 }  // namespace
@@ -144,56 +132,42 @@ void NodeRegistry::loadPlugin(const std::string& path) {
   plugins_[path] = std::move(names);
 }
 
-std::string NodeRegistry::manifestJson() const {
-  nlohmann::ordered_json manifest;
-  manifest["canopy_manifest"] = 1;
-  nlohmann::ordered_json nodes = nlohmann::ordered_json::array();
+format::NodeManifest NodeRegistry::manifest() const {
+  format::NodeManifest manifest;
   for (const auto& [name, info] : types_) {
-    nlohmann::ordered_json node;
-    node["name"] = info.name;
-    node["kind"] = info.role == NodeRole::Condition ? "condition" : "action";
-    node["stateful"] = info.stateful;
-    node["placement"] = placementName(info.placement);
-    node["description"] = info.description;
-    node["source"] = info.source;
-    nlohmann::ordered_json ports = nlohmann::ordered_json::array();
+    format::ManifestNode node;
+    node.name = info.name;
+    node.kind = info.role == NodeRole::Condition ? format::ManifestNode::Kind::Condition
+                                                 : format::ManifestNode::Kind::Action;
+    node.stateful = info.stateful;
+    node.placement = manifestPlacement(info.placement);
+    node.description = info.description;
+    node.source = info.source;
     for (const PortInfo& p : info.ports) {
-      nlohmann::ordered_json port;
-      port["name"] = p.name;
-      port["direction"] = directionName(p.direction);
-      port["type"] = typeName(p.type);
-      if (!p.opaque_type.empty()) port["opaque_type"] = p.opaque_type;
-      port["description"] = p.description;
-      if (!p.default_value.empty()) port["default"] = toJson(p.default_value);
-      ports.push_back(std::move(port));
+      node.ports.push_back({p.name, manifestDirection(p.direction), p.type, p.opaque_type,
+                            p.description, p.default_value});
     }
-    node["ports"] = std::move(ports);
-    nodes.push_back(std::move(node));
+    manifest.nodes.push_back(std::move(node));
   }
-  manifest["nodes"] = std::move(nodes);
-  nlohmann::ordered_json builtins = nlohmann::ordered_json::array();
   for (const KindInfo& k : allKinds()) {
     if (k.kind == NodeKind::UserNode) continue;
-    nlohmann::ordered_json b;
-    b["name"] = k.name;
-    b["category"] = categoryName(k.category);
-    b["min_children"] = k.min_children;
-    b["max_children"] = k.max_children;
-    b["description"] = k.description;
-    nlohmann::ordered_json params = nlohmann::ordered_json::array();
+    format::ManifestBuiltin builtin{std::string(k.name),
+                                    std::string(categoryName(k.category)),
+                                    k.min_children,
+                                    k.max_children,
+                                    std::string(k.description),
+                                    {}};
     for (const KindParam& p : k.params) {
-      params.push_back({{"name", p.key},
-                        {"type", p.field == ParamField::Duration ? "duration"
-                                 : p.field == ParamField::Flag   ? "bool"
-                                                                 : "int"},
-                        {"default", p.default_value},
-                        {"description", p.description}});
+      builtin.params.push_back({std::string(p.key), std::string(paramTypeName(p.field)),
+                                p.default_value, std::string(p.description)});
     }
-    b["params"] = std::move(params);
-    builtins.push_back(std::move(b));
+    manifest.builtins.push_back(std::move(builtin));
   }
-  manifest["builtins"] = std::move(builtins);
-  return manifest.dump(2) + "\n";
+  return manifest;
+}
+
+std::string NodeRegistry::manifestJson() const {
+  return format::writeNodeManifest(manifest());
 }
 
 void NodeRegistry::writeManifest(const std::string& path) const {

@@ -10,30 +10,8 @@
 /// In the program, the node lands in NodeRegistry::global(). In a plugin, built as a shared
 /// library linking canopy::engine, it lands in the registry whose loadPlugin() opened it.
 ///
-/// Manifest JSON (writeManifest / manifestJson), schema version 1:
-///
-///   {
-///     "canopy_manifest": 1,
-///     "nodes": [                                  // user node types, sorted by name
-///       { "name": "MoveTo",
-///         "kind": "action" | "condition",
-///         "stateful": true,                       // false: finishes within one tick
-///         "placement": "any" | "planner" | "robot",
-///         "description": "Drive to a pose.",
-///         "source": "program" | "<plugin path>",
-///         "ports": [                              // in declaration order
-///           { "name": "goal",
-///             "direction": "input" | "output" | "inout",
-///             "type": "pose",                     // tree-format type name, "int[]" for arrays,
-///                                                 // "opaque" with "opaque_type": "Path"
-///             "description": "target pose",
-///             "default": <JSON value>  } ] } ],   // only when the port has a default; pose as
-///                                                 // {"x":..,"y":..,"yaw":..}, duration as ns
-///     "builtins": [                               // the engine's own kinds, for reference
-///       { "name": "Parallel", "category": "control" | "decorator" | "leaf",
-///         "min_children": 2, "max_children": -1,
-///         "params": [ { "name": "success", "default": -1, "description": "..." } ] } ]
-///   }
+/// The registry's types are the node manifest the compiler reads (`manifest()`, written by
+/// `canopy nodes`); its data type and JSON schema are format/node_manifest.h.
 
 #include <functional>
 #include <map>
@@ -44,6 +22,7 @@
 #include <vector>
 
 #include "canopy/engine/user_node.h"
+#include "canopy/format/node_manifest.h"
 
 namespace canopy::engine {
 
@@ -91,6 +70,9 @@ class NodeRegistry {
   /// thread-safe. Throws std::runtime_error with dlerror()'s text.
   void loadPlugin(const std::string& path);
 
+  /// Every registered type (sorted by name) and the engine's built-in kinds.
+  format::NodeManifest manifest() const;
+  /// manifest() as JSON (format::writeNodeManifest).
   std::string manifestJson() const;
   void writeManifest(const std::string& path) const;
 
