@@ -66,7 +66,12 @@ std::optional<U64> unitScale(std::string_view unit) {
 
 DurationParse parseDuration(std::string_view text, DurationSyntax syntax) {
   const bool option = syntax == DurationSyntax::Option;
-  const bool negative = !option && !text.empty() && text[0] == '-';
+  const bool negative = !text.empty() && text[0] == '-';
+  if (negative && option) {
+    DurationParse out;
+    out.error = fmt::format("`{}` is negative (an option's time is 0 or more)", text);
+    return out;
+  }
   std::size_t i = negative ? 1 : 0;
   std::string whole, fraction;
   i = scanDigits(text, i, whole);

@@ -152,6 +152,8 @@ TEST(Duration, RefusalsSayWhy) {
   EXPECT_EQ(format::parseDuration("").problem, format::DurationProblem::Syntax);
   EXPECT_EQ(format::parseDuration("-5ms", format::DurationSyntax::Option).problem,
             format::DurationProblem::Syntax);
+  EXPECT_EQ(format::parseDuration("-5ms", format::DurationSyntax::Option).error,
+            "`-5ms` is negative (an option's time is 0 or more)");
   EXPECT_NE(format::parseDuration("5x").error.find("ns, us, ms, s, min, h"), std::string::npos);
   // The .task literal reports format's sentence as E0007.
   SourceManager sources;
