@@ -20,7 +20,9 @@ add_library(canopy::syntax ALIAS canopy_syntax)
 
 # canopy::parse — the ANTLR wall: the only library that sees generated code.
 add_library(canopy_parse STATIC src/syntax/parse/AstBuilder.cpp src/syntax/parse/TokenScanner.cpp)
-target_link_libraries(canopy_parse PUBLIC canopy::syntax PRIVATE canopy::grammar canopy::warnings)
+# The format gives it the one duration syntax (canopy/format/duration.h).
+target_link_libraries(canopy_parse PUBLIC canopy::syntax
+  PRIVATE canopy::grammar canopy::format canopy::warnings)
 add_library(canopy::parse ALIAS canopy_parse)
 
 # canopy::compiler — from source text to a checked, split program and its exports.
@@ -37,9 +39,10 @@ add_library(canopy_compiler STATIC
   src/emit/split_printer.cpp
   src/emit/btcpp_xml.cpp
 )
+# The format gives the split its channel names (canopy/format/channel_names.h).
 target_link_libraries(canopy_compiler
   PUBLIC canopy::syntax canopy::parse
-  PRIVATE canopy::warnings canopy::stdlib_modules nlohmann_json::nlohmann_json)
+  PRIVATE canopy::format canopy::warnings canopy::stdlib_modules nlohmann_json::nlohmann_json)
 add_library(canopy::compiler ALIAS canopy_compiler)
 
 # canopy::lower — a split program -> canopy::format TreeSpecs -> a bundle directory. Stands on

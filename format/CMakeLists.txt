@@ -11,8 +11,11 @@ find_package(simdjson REQUIRED)
 
 add_library(canopy_format SHARED
   src/bundle.cpp
+  src/channel_names.cpp
+  src/duration.cpp
   src/expression.cpp
   src/node_kind.cpp
+  src/node_manifest.cpp
   src/status.cpp
   src/text_util.cpp
   src/tree_format.cpp
