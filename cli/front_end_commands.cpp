@@ -28,8 +28,12 @@ void addFrontEndOptions(CLI::App& app, FrontEndOptions& options) {
   app.add_option("--color", options.color, "Colour diagnostics")
       ->check(CLI::IsMember({"auto", "always", "never"}))
       ->capture_default_str();
+  // One file per `--nodes` (repeat the option for more): a vector option would otherwise
+  // take every following word, the program's path included.
   app.add_option("--nodes", options.nodeManifests,
-                 "A node manifest (JSON) of user C++ nodes to check calls against")
+                 "A node manifest (JSON) of user C++ nodes to check calls against; repeat for more")
+      ->expected(1)
+      ->allow_extra_args(false)
       ->check(CLI::ExistingFile);
 }
 
