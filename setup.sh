@@ -19,6 +19,7 @@ packages=(
   libompl-dev libeigen3-dev libyaml-cpp-dev      # the simulated fleet (maps in map_server YAML)
   libfmt-dev nlohmann-json3-dev libcli11-dev     # formatting, JSON, command line
   libgtest-dev libbenchmark-dev                  # tests and benchmarks
+  libxml2-dev                                    # a real XML parser for the BT.CPP export test
   clang libclang-rt-14-dev clang-format          # the libFuzzer target, formatting
   graphviz                                       # canopy graph
   ccache                                         # cheap rebuilds, CI's clean clone included

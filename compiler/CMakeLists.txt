@@ -27,6 +27,7 @@ add_library(canopy::parse ALIAS canopy_parse)
 add_library(canopy_compiler STATIC
   src/compilation.cpp
   src/sema/sema.cpp
+  src/sema/constant_folding.cpp
   src/split/split_ir.cpp
   src/split/blackboard_access.cpp
   src/split/instantiate.cpp

@@ -2,7 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <optional>
 #include <ostream>
+
+#include "canopy/compiler/sema/constant_folding.h"
 
 namespace canopy::split {
 
@@ -16,12 +19,25 @@ std::string tickText(int64_t ns) {
 
 namespace {
 
+/// The expression as written and, when it is a constant written otherwise, what it folds to:
+/// `same (= false)`, as the bundle and the BT.CPP export compute it.
+std::string valueText(const ast::Expr& e) {
+  std::string text = exprText(e);
+  const bool literal = e.kind == ast::ExprKind::Int || e.kind == ast::ExprKind::Float ||
+                       e.kind == ast::ExprKind::Duration || e.kind == ast::ExprKind::String ||
+                       e.kind == ast::ExprKind::Bool;
+  if (std::optional<Constant> v = literal ? std::nullopt : foldConstant(e)) {
+    if (std::string folded = constantText(*v); folded != text) text += " (= " + folded + ")";
+  }
+  return text;
+}
+
 std::string argsText(const std::vector<PortBinding>& args) {
   std::string out;
   for (const PortBinding& a : args) {
     if (!out.empty()) out += ", ";
     if (!a.port.empty()) out += a.port + (a.output ? " -> " : " = ");
-    out += a.value ? exprText(*a.value) : "?";
+    out += a.value ? valueText(*a.value) : "?";
   }
   return out;
 }
@@ -35,7 +51,7 @@ std::string localsText(const Instance& inst) {
   for (const ast::LocalVarStmt* l : inst.locals) {
     out += out.empty() ? " {" : "; ";
     out += "var " + l->var.name.name + ": " + l->symbol->type.str();
-    if (l->var.init) out += " = " + exprText(*l->var.init);
+    if (l->var.init) out += " = " + valueText(*l->var.init);
   }
   return out.empty() ? out : out + "}";
 }
@@ -101,9 +117,9 @@ std::string nodeLabel(const Node& n, const SplitProgram& program) {
     case NodeKind::Condition:
       return fmt::format("Condition {}({})", n.name, callArgsText(n));
     case NodeKind::Check:
-      return fmt::format("Check({})", exprText(*n.expr));
+      return fmt::format("Check({})", valueText(*n.expr));
     case NodeKind::Assign:
-      return fmt::format("SetBlackboard({} = {})", exprText(*n.assignTarget), exprText(*n.expr));
+      return fmt::format("SetBlackboard({} = {})", exprText(*n.assignTarget), valueText(*n.expr));
     case NodeKind::ActionClient: {
       const Channel& c = program.channels.at(static_cast<size_t>(n.channel));
       return fmt::format("ActionClient a{} -> {}", c.index, topicBase(c));
@@ -141,7 +157,7 @@ void printFields(std::ostream& out, const char* what, const std::string& topic,
   for (size_t i = 0; i < fields.size(); ++i) {
     const Field& f = fields[i];
     out << (i ? ", " : " ") << f.name << ": " << f.type.str();
-    if (f.source) out << (std::string(what) == "command" ? " = " : " -> ") << exprText(*f.source);
+    if (f.source) out << (std::string(what) == "command" ? " = " : " -> ") << valueText(*f.source);
   }
   out << " }\n";
 }

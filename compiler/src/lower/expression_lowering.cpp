@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "canopy/compiler/sema/constant_folding.h"
 #include "canopy/compiler/sema/sema.h"
 #include "canopy/compiler/split/split_ir.h"
 
@@ -65,140 +66,66 @@ Value convertValue(Value v, const Type& type) {
 
 namespace {
 
-std::optional<double> number(const Value& v) {
-  if (const auto* i = v.get<std::int64_t>()) return static_cast<double>(*i);
-  if (const auto* f = v.get<double>()) return *f;
-  return std::nullopt;
-}
-
-/// Integer arithmetic as the runtime does it; nullopt where the runtime would fail, so the
-/// failure happens (and is reported) when the node runs.
-std::optional<std::int64_t> intOp(ast::BinaryOp op, std::int64_t a, std::int64_t b) {
-  std::int64_t r = 0;
-  switch (op) {
-    case ast::BinaryOp::Add:
-      if (__builtin_add_overflow(a, b, &r)) return std::nullopt;
-      return r;
-    case ast::BinaryOp::Sub:
-      if (__builtin_sub_overflow(a, b, &r)) return std::nullopt;
-      return r;
-    case ast::BinaryOp::Mul:
-      if (__builtin_mul_overflow(a, b, &r)) return std::nullopt;
-      return r;
-    case ast::BinaryOp::Div:
-    case ast::BinaryOp::Mod:
-      if (b == 0 || (a == std::numeric_limits<std::int64_t>::min() && b == -1)) return std::nullopt;
-      return op == ast::BinaryOp::Div ? a / b : a % b;
-    default:
-      return std::nullopt;
-  }
-}
-
-std::optional<Value> compare(ast::BinaryOp op, double a, double b) {
-  switch (op) {
-    case ast::BinaryOp::Lt:
-      return Value(a < b);
-    case ast::BinaryOp::Le:
-      return Value(a <= b);
-    case ast::BinaryOp::Gt:
-      return Value(a > b);
-    case ast::BinaryOp::Ge:
-      return Value(a >= b);
-    case ast::BinaryOp::Eq:
-      return Value(a == b);
-    case ast::BinaryOp::Ne:
-      return Value(a != b);
-    default:
-      return std::nullopt;
-  }
-}
-
-std::optional<Value> foldBinary(ast::BinaryOp op, const Value& l, const Value& r) {
-  using B = ast::BinaryOp;
-  const auto* li = l.get<std::int64_t>();
-  const auto* ri = r.get<std::int64_t>();
-  if (const auto* lb = l.get<bool>(); lb && r.get<bool>()) {
-    const bool rb = *r.get<bool>();
-    if (op == B::And) return Value(*lb && rb);
-    if (op == B::Or) return Value(*lb || rb);
-    if (op == B::Eq) return Value(*lb == rb);
-    if (op == B::Ne) return Value(*lb != rb);
-    return std::nullopt;
-  }
-  if (const auto* ls = l.get<std::string>(); ls && r.get<std::string>()) {
-    if (op == B::Eq) return Value(*ls == *r.get<std::string>());
-    if (op == B::Ne) return Value(*ls != *r.get<std::string>());
-    return std::nullopt;
-  }
-  const auto* ld = l.get<format::Duration>();
-  const auto* rd = r.get<format::Duration>();
-  if (ld && rd) {
-    if (op == B::Add || op == B::Sub) {
-      if (auto v = intOp(op, ld->count(), rd->count())) return Value(format::Duration{*v});
-      return std::nullopt;
-    }
-    return compare(op, static_cast<double>(ld->count()), static_cast<double>(rd->count()));
-  }
-  if (li && ri) {
-    if (auto c = compare(op, static_cast<double>(*li), static_cast<double>(*ri))) {
-      return Value(op == B::Lt   ? *li < *ri
-                   : op == B::Le ? *li <= *ri
-                   : op == B::Gt ? *li > *ri
-                   : op == B::Ge ? *li >= *ri
-                   : op == B::Eq ? *li == *ri
-                                 : *li != *ri);
-    }
-    if (auto v = intOp(op, *li, *ri)) return Value(*v);
-    return std::nullopt;
-  }
-  const std::optional<double> a = number(l), b = number(r);
-  if (!a || !b) return std::nullopt;
-  if (auto c = compare(op, *a, *b)) return c;
-  switch (op) {
-    case B::Add:
-      return Value(*a + *b);
-    case B::Sub:
-      return Value(*a - *b);
-    case B::Mul:
-      return Value(*a * *b);
-    case B::Div:
-      return *b == 0 ? std::nullopt : std::optional<Value>(Value(*a / *b));
-    case B::Mod:
-      return *b == 0 ? std::nullopt : std::optional<Value>(Value(std::fmod(*a, *b)));
-    default:
-      return std::nullopt;
-  }
-}
-
-template <class T>
-std::optional<Value> element(const Value& array, std::int64_t i) {
-  const auto* a = array.get<std::vector<T>>();
-  if (!a || i < 0 || static_cast<std::size_t>(i) >= a->size()) return std::nullopt;
-  return Value(T((*a)[static_cast<std::size_t>(i)]));
-}
-
-std::optional<std::int64_t> arrayLength(const Value& v) {
+/// A runtime value as the constant folder's (they hold the same values).
+Constant constantOf(const Value& v) {
   return std::visit(
-      [](const auto& x) -> std::optional<std::int64_t> {
+      [](const auto& x) -> Constant {
         using T = std::decay_t<decltype(x)>;
-        if constexpr (requires { x.size(); } && !std::is_same_v<T, std::string>) {
-          return static_cast<std::int64_t>(x.size());
+        if constexpr (std::is_same_v<T, bool>) {
+          return Constant::ofBool(x);
+        } else if constexpr (std::is_same_v<T, std::int64_t>) {
+          return Constant::ofInt(x);
+        } else if constexpr (std::is_same_v<T, double>) {
+          return Constant::ofFloat(x);
+        } else if constexpr (std::is_same_v<T, std::string>) {
+          return Constant::ofString(x);
+        } else if constexpr (std::is_same_v<T, format::Duration>) {
+          return Constant::ofDuration(x.count());
+        } else if constexpr (std::is_same_v<T, format::Pose2D>) {
+          return Constant::ofPose(x.x, x.y, x.yaw);
+        } else if constexpr (std::is_same_v<T, std::monostate>) {
+          return Constant{};
         } else {
-          return std::nullopt;
+          Constant out;
+          out.kind = Constant::Kind::Array;
+          for (const auto& item : x) out.items.push_back(constantOf(Value(item)));
+          return out;
         }
       },
       v.storage());
 }
 
-std::optional<Value> arrayOf(const std::vector<Value>& elements, const Type& type) {
+/// The folder's constant as the runtime value of `type`; nothing for a value the runtime has
+/// no form of (a robot).
+std::optional<Value> valueOf(const Constant& c, const Type& type) {
+  switch (c.kind) {
+    case Constant::Kind::Bool:
+      return Value(c.flag);
+    case Constant::Kind::Int:
+      return Value(c.integer);
+    case Constant::Kind::Float:
+      return Value(c.real);
+    case Constant::Kind::String:
+      return Value(c.text);
+    case Constant::Kind::Duration:
+      return Value(format::Duration{c.integer});
+    case Constant::Kind::Pose:
+      return Value(format::Pose2D{c.items[0].real, c.items[1].real, c.items[2].real});
+    case Constant::Kind::Robot:
+      return std::nullopt;
+    case Constant::Kind::Array:
+      break;
+  }
   auto collect = [&]<class T>(std::vector<T> out) -> std::optional<Value> {
-    for (const Value& e : elements) {
-      const T* v = convertValue(e, type.element()).template get<T>();
-      if (!v) return std::nullopt;
-      out.push_back(*v);
+    for (const Constant& item : c.items) {
+      std::optional<Value> v = valueOf(item, type.element());
+      const T* element = v ? v->template get<T>() : nullptr;
+      if (!element) return std::nullopt;
+      out.push_back(*element);
     }
     return Value(std::move(out));
   };
+  if (type.arrayDepth != 1) return std::nullopt;
   switch (type.kind) {
     case TypeKind::Bool:
       return collect(std::vector<bool>{});
@@ -220,100 +147,16 @@ std::optional<Value> arrayOf(const std::vector<Value>& elements, const Type& typ
 }  // namespace
 
 std::optional<Value> ExpressionLowering::fold(const ast::Expr& e, uint32_t instance) {
-  switch (e.kind) {
-    case ast::ExprKind::Int:
-      return Value(e.as<ast::IntLit>().value);
-    case ast::ExprKind::Float:
-      return Value(e.as<ast::FloatLit>().value);
-    case ast::ExprKind::Duration:
-      return Value(format::Duration{e.as<ast::DurationLit>().nanoseconds});
-    case ast::ExprKind::String:
-      return Value(e.as<ast::StringLit>().value);
-    case ast::ExprKind::Bool:
-      return Value(e.as<ast::BoolLit>().value);
-    case ast::ExprKind::Name:
-      return names_.resolve(e.as<ast::NameExpr>(), instance).constant;
-    case ast::ExprKind::Unary: {
-      const auto& u = e.as<ast::UnaryExpr>();
-      std::optional<Value> v = fold(*u.operand, instance);
-      if (!v) return std::nullopt;
-      if (u.op == ast::UnaryOp::Not) {
-        if (const bool* b = v->get<bool>()) return Value(!*b);
-        return std::nullopt;
-      }
-      if (const auto* i = v->get<std::int64_t>()) {
-        if (*i == std::numeric_limits<std::int64_t>::min()) return std::nullopt;
-        return Value(-*i);
-      }
-      if (const auto* f = v->get<double>()) return Value(-*f);
-      if (const auto* d = v->get<format::Duration>()) return Value(-*d);
-      return std::nullopt;
-    }
-    case ast::ExprKind::Binary: {
-      const auto& b = e.as<ast::BinaryExpr>();
-      std::optional<Value> l = fold(*b.lhs, instance);
-      if (!l) return std::nullopt;
-      std::optional<Value> r = fold(*b.rhs, instance);
-      if (!r) return std::nullopt;
-      return foldBinary(b.op, *l, *r);
-    }
-    case ast::ExprKind::Member: {
-      const auto& m = e.as<ast::MemberExpr>();
-      std::optional<Value> base = fold(*m.base, instance);
-      const format::Pose2D* p = base ? base->get<format::Pose2D>() : nullptr;
-      if (!p) return std::nullopt;
-      if (m.member.name == "x") return Value(p->x);
-      if (m.member.name == "y") return Value(p->y);
-      if (m.member.name == "yaw") return Value(p->yaw);
-      return std::nullopt;
-    }
-    case ast::ExprKind::Index: {
-      const auto& x = e.as<ast::IndexExpr>();
-      std::optional<Value> base = fold(*x.base, instance);
-      std::optional<Value> index = base ? fold(*x.index, instance) : std::nullopt;
-      const auto* i = index ? index->get<std::int64_t>() : nullptr;
-      if (!i) return std::nullopt;
-      for (auto v : {element<bool>(*base, *i), element<std::int64_t>(*base, *i),
-                     element<double>(*base, *i), element<std::string>(*base, *i),
-                     element<format::Duration>(*base, *i), element<format::Pose2D>(*base, *i)}) {
-        if (v) return v;
-      }
-      return std::nullopt;
-    }
-    case ast::ExprKind::Array: {
-      std::vector<Value> elements;
-      for (const ast::ExprPtr& el : e.as<ast::ArrayLit>().elements) {
-        std::optional<Value> v = fold(*el, instance);
-        if (!v) return std::nullopt;
-        elements.push_back(std::move(*v));
-      }
-      return arrayOf(elements, e.type);
-    }
-    case ast::ExprKind::Call: {
-      const auto& c = e.as<ast::CallExpr>();
-      std::vector<Value> args;
-      for (const ast::Arg& a : c.args) {
-        std::optional<Value> v = fold(*a.value, instance);
-        if (!v) return std::nullopt;
-        args.push_back(std::move(*v));
-      }
-      const std::string name = c.target ? c.target->name : "";
-      if (name == "Pose2D" && args.size() == 3) {
-        std::optional<double> x = number(args[0]), y = number(args[1]), yaw = number(args[2]);
-        if (!x || !y || !yaw) return std::nullopt;
-        return Value(format::Pose2D{*x, *y, *yaw});
-      }
-      if (name == "len" && args.size() == 1) {
-        if (const auto* s = args[0].get<std::string>()) {
-          return Value(static_cast<std::int64_t>(s->size()));
-        }
-        if (auto n = arrayLength(args[0])) return Value(*n);
-      }
-      return std::nullopt;
-    }
-    default:
-      return std::nullopt;
-  }
+  // A name is constant where the host binds it to a value (a `const`, a parameter given a
+  // constant); bound to a slot, it is not.
+  const NameConstants names = [&](const ast::NameExpr& n) -> std::optional<Constant> {
+    NameBinding b = names_.resolve(n, instance);
+    if (!b.constant) return std::nullopt;
+    return constantOf(*b.constant);
+  };
+  std::optional<Constant> c = foldConstant(e, names);
+  if (!c) return std::nullopt;
+  return valueOf(*c, e.type);
 }
 
 // ------------------------------------------------------------------ code

@@ -5,6 +5,8 @@
 #include <optional>
 #include <set>
 
+#include "canopy/compiler/sema/constant_folding.h"
+
 namespace canopy {
 
 const char* describe(SymbolKind kind) {
@@ -392,10 +394,13 @@ class Analyzer {
       if (s.key.name == "tick") {
         Type got = checkExpr(*s.value, empty, Type::of(TypeKind::Duration));
         expectAssignable(got, Type::of(TypeKind::Duration), s.value->range);
-        if (requireConstant(*s.value) && s.value->kind == ExprKind::Duration && host) {
-          host->tickNanoseconds = s.value->as<DurationLit>().nanoseconds;
-          if (host->tickNanoseconds <= 0) {
-            diags_.report(DiagCode::E0208, s.value->range, "the tick period must be positive");
+        if (requireConstant(*s.value) && host) {
+          std::optional<Constant> tick = foldConstant(*s.value);
+          if (tick && tick->kind == Constant::Kind::Duration) {
+            host->tickNanoseconds = tick->integer;
+            if (host->tickNanoseconds <= 0) {
+              diags_.report(DiagCode::E0208, s.value->range, "the tick period must be positive");
+            }
           }
         }
       } else if (s.key.name == "recovery" && m.kind == FleetMemberKind::RobotType) {
@@ -1431,12 +1436,9 @@ class Analyzer {
 
   static std::optional<int64_t> intValue(const Expr* e) {
     if (!e) return std::nullopt;
-    if (e->kind == ExprKind::Int) return e->as<IntLit>().value;
-    if (e->kind == ExprKind::Unary && e->as<UnaryExpr>().op == UnaryOp::Neg &&
-        e->as<UnaryExpr>().operand->kind == ExprKind::Int) {
-      return -e->as<UnaryExpr>().operand->as<IntLit>().value;
-    }
-    return std::nullopt;
+    std::optional<Constant> v = foldConstant(*e);
+    if (!v || v->kind != Constant::Kind::Int) return std::nullopt;
+    return v->integer;
   }
 
   Outcomes checkComposite(CompositeStmt& c, Scope& scope) {

@@ -44,6 +44,22 @@ tree main() { r1.Home(); }
   ASSERT_TRUE(p.mainTree);
 }
 
+TEST(Sema, TickPeriodsAreFoldedLikeEveryConstant) {
+  Compilation c;
+  c.parseText("t.task", R"(
+const base: duration = 50ms;
+fleet {
+  planner tpu { tick = 2 * base; }
+  robot type Turtle { tick = base + 5ms; }
+  robot r1: Turtle;
+}
+tree main() { AlwaysSuccess(); }
+)");
+  ASSERT_TRUE(c.check()) << diagnosticsOf(c);
+  EXPECT_EQ(c.program()->plannerSettings.tickNanoseconds, 100'000'000);
+  EXPECT_EQ(c.program()->robotTypes.at("Turtle").settings.tickNanoseconds, 55'000'000);
+}
+
 TEST(Sema, AnnotatesCallsWithTargetRobotAndPorts) {
   Compilation c;
   c.parseText("a.task", R"(

@@ -65,7 +65,8 @@ struct HostDocument {
 };
 
 /// One document per host that runs a tree, in `program.hosts` order; a
-/// robot that serves no channel has none.
+/// robot that serves no channel has none. Constants are folded by
+/// sema/constant_folding.h, as in the bundle.
 std::vector<HostDocument> exportBtcppXml(const split::SplitProgram& program);
 
 /// `a < b & "c"` → `a &lt; b &amp; &quot;c&quot;`: safe inside a
