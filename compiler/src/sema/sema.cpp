@@ -1478,25 +1478,27 @@ class Analyzer {
     } else {
       requireChildren(*c.body, 1, SIZE_MAX, c.keywordRange, "`" + node + "`");
     }
+    // A negative count counts back from the number of children (`-1`: all of them), as the
+    // runtime and BT.CPP resolve it; a count neither way can meet is refused here.
+    auto within = [&](const char* name, int64_t lowest) {
+      std::optional<int64_t> v = intValue(args[name]);
+      if (!v) return;
+      const int64_t count = static_cast<int64_t>(n);
+      if (*v >= lowest && *v <= count) return;
+      if (*v < 0 && *v >= -count) return;
+      diags_.report(DiagCode::E0208, args[name]->range,
+                    "`{}` must be between {} and {} (or -1 to -{}, counted back from the {} "
+                    "child node{}), found {}",
+                    name, lowest, count, count, count, count == 1 ? "" : "s", *v);
+    };
     if (c.composite == CompositeKind::Parallel) {
-      auto within = [&](const char* name) {
-        std::optional<int64_t> v = intValue(args[name]);
-        if (!v) return;
-        int64_t count = static_cast<int64_t>(n);
-        if (*v == 0 || *v > count || *v < -count) {
-          diags_.report(DiagCode::E0208, args[name]->range,
-                        "`{}` must be between 1 and {} (or -1 to -{}, counted from the end), "
-                        "found {}",
-                        name, count, count, *v);
-        }
-      };
-      within("success");
-      within("failure");
+      within("success", 1);
+      within("failure", 1);
     }
-    if ((c.composite == CompositeKind::Recovery || c.composite == CompositeKind::ParallelAll)) {
-      const char* key = c.composite == CompositeKind::Recovery ? "retries" : "max_failures";
-      if (auto v = intValue(args[key]); v && *v < 0) {
-        diags_.report(DiagCode::E0208, args[key]->range, "`{}` cannot be negative", key);
+    if (c.composite == CompositeKind::ParallelAll) within("max_failures", 0);
+    if (c.composite == CompositeKind::Recovery) {
+      if (auto v = intValue(args["retries"]); v && *v < 0) {
+        diags_.report(DiagCode::E0208, args["retries"]->range, "`retries` cannot be negative");
       }
     }
 

@@ -121,5 +121,35 @@ TEST(Sema, ImportsLoadOnceAndResolveRelativeToTheImporter) {
   }
 }
 
+// Negative parallel counts count back from the number of children (docs/semantics.md), as the
+// runtime and BT.CPP resolve them; a count that three children cannot meet is refused.
+TEST(Sema, ParallelCountsCountBackFromTheChildren) {
+  auto check = [](const std::string& args) {
+    Compilation c;
+    c.parseText("p.task", "const back: int = -2;\ntree main() {\n  " + args +
+                              " { AlwaysSuccess(); AlwaysFailure(); AlwaysSuccess(); }\n}\n");
+    c.check();
+    return diagnosticsOf(c);
+  };
+  EXPECT_EQ(check("parallel all(max_failures = -1)"), "");
+  EXPECT_EQ(check("parallel all(max_failures = -3)"), "");
+  EXPECT_EQ(check("parallel all(max_failures = back)"), "");
+  EXPECT_EQ(check("parallel(success = -1, failure = -3)"), "");
+  EXPECT_EQ(check("parallel all(max_failures = 0)"), "");
+  EXPECT_NE(check("parallel all(max_failures = -5)")
+                .find("error[E0208]: `max_failures` must be between 0 and 3 (or -1 to -3, counted "
+                      "back from the 3 child nodes), found -5"),
+            std::string::npos)
+      << check("parallel all(max_failures = -5)");
+  EXPECT_NE(check("parallel all(max_failures = 4)").find("found 4"), std::string::npos);
+  EXPECT_NE(check("parallel(success = 4)")
+                .find("error[E0208]: `success` must be between 1 and 3 (or -1 to -3, counted back "
+                      "from the 3 child nodes), found 4"),
+            std::string::npos);
+  EXPECT_NE(check("parallel(failure = -4)").find("found -4"), std::string::npos);
+  // Counted through a constant too, not only as a literal.
+  EXPECT_NE(check("parallel(success = back * 3)").find("found -6"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace canopy
