@@ -34,6 +34,7 @@ void addFrontEndOptions(CLI::App& app, FrontEndOptions& options) {
                  "A node manifest (JSON) of user C++ nodes to check calls against; repeat for more")
       ->expected(1)
       ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
       ->check(CLI::ExistingFile);
 }
 
