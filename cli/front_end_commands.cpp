@@ -83,15 +83,22 @@ std::ostream* openOutput(const std::string& path, std::ofstream& file) {
   return &file;
 }
 
-/// `--emit=btcpp-xml`: with `-o DIR` one `DIR/<host>.xml` per host, else
-/// every host's document on standard output after a `<!-- host: NAME -->`.
+/// `--emit=btcpp-xml`: with `-o DIR` one `DIR/<host>.xml` per host. Standard output takes one
+/// well-formed document, so only a program that runs on one host prints there; BT.CPP runs one
+/// host's tree per process, and a document merging several hosts would be none of them.
 int writeBtcppXml(const split::SplitProgram& program, const std::string& dir) {
   std::vector<btcpp::HostDocument> docs = btcpp::exportBtcppXml(program);
   if (dir.empty()) {
-    for (const btcpp::HostDocument& d : docs) {
-      std::cout << "<!-- host: " << d.host << " -->\n" << d.xml;
+    if (docs.size() <= 1) {
+      for (const btcpp::HostDocument& d : docs) std::cout << d.xml;
+      return 0;
     }
-    return 0;
+    std::string hosts;
+    for (const btcpp::HostDocument& d : docs) hosts += (hosts.empty() ? "" : ", ") + d.host;
+    std::cerr << "canopy: error: the program runs on " << docs.size() << " hosts (" << hosts
+              << "), and BehaviorTree.CPP XML is one document per host: give a directory with "
+                 "-o DIR to write DIR/<host>.xml for each\n";
+    return 2;
   }
   std::error_code error;
   std::filesystem::create_directories(dir, error);
@@ -210,7 +217,9 @@ Command addCompile(CLI::App& app) {
       "  split   one behavior tree per host, in the paper's notation, and the\n"
       "          channels (DDS topics) between them; see docs/split.md\n"
       "  dot     the split program as Graphviz, one cluster per host\n"
-      "  btcpp-xml  BehaviorTree.CPP v4 XML per host (with -o DIR: DIR/<host>.xml)\n"
+      "  btcpp-xml  BehaviorTree.CPP v4 XML, one document per host: -o DIR writes\n"
+      "          DIR/<host>.xml; without -o, a one-host program's document\n"
+      "          goes to standard output\n"
       "  bundle  the deployable bundle in -o DIR (the default with -o and no --emit);\n"
       "          see docs/bundle-format.md\n"
       "Example:\n  canopy compile --emit=split examples/patrol/patrol.task");

@@ -726,9 +726,14 @@ class HostExporter {
                  {"Control", "Nav2: ticks its children in order, re-ticking the earlier ones", {}});
         break;
       case CompositeKind::RoundRobin:
+        // Nav2's RoundRobin stops with FAILURE after its last child unless it wraps around;
+        // canopy's round_robin always goes on with the first child.
         e.tag = "RoundRobin";
-        useModel("RoundRobin",
-                 {"Control", "Nav2: ticks the next child after the last one that failed", {}});
+        e.set("wrap_around", "true");
+        useModel("RoundRobin", {"Control",
+                                "Nav2: ticks the next child after the last one that failed",
+                                {{false, "wrap_around", "bool", "false",
+                                  "go on with the first child after the last one fails"}}});
         break;
       case CompositeKind::Recovery:
         e.tag = "RecoveryNode";

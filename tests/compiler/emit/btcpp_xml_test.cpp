@@ -1,15 +1,21 @@
 // `--emit=btcpp-xml`: every example and split golden program exports, for
-// each host, a well-formed document whose trees use only BT.CPP built-ins or
-// nodes its TreeNodesModel declares, with declared ports only. The checker
-// is strict on purpose; the tests at the bottom feed it broken documents.
+// each host, a document libxml2 reads as well-formed XML, whose trees use
+// only BT.CPP or Nav2 nodes (with the ports their providedPorts() declare,
+// and the attributes whose defaults differ from canopy's meaning) or nodes
+// its TreeNodesModel declares, with declared ports only. The checker is
+// strict on purpose; the tests at the bottom feed it broken documents.
 
 #include "canopy/compiler/emit/btcpp_xml.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
+#include <libxml/parser.h>
+#include <libxml/tree.h>
 
 #include <algorithm>
 #include <filesystem>
 #include <map>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -19,7 +25,7 @@
 
 namespace {
 
-// ------------------------------------------------------ a strict XML reader
+// ------------------------------------------------------------- the XML parser
 
 struct XmlElement {
   std::string name;
@@ -34,208 +40,80 @@ struct XmlElement {
   }
 };
 
-/// Parses one document or says why it is not well-formed: one root element,
-/// balanced tags, quoted attributes without duplicates, `<` never and `&`
-/// only as a known entity inside attribute values and text, comments
-/// without `--`.
-class XmlReader {
- public:
-  explicit XmlReader(const std::string& text) : s_(text) {}
-
-  std::optional<XmlElement> parse() {
-    if (s_.compare(0, 5, "<?xml") == 0) {
-      size_t end = s_.find("?>");
-      if (end == std::string::npos) return fail("unterminated XML declaration");
-      i_ = end + 2;
-    }
-    if (!misc()) return std::nullopt;
-    if (i_ >= s_.size() || s_[i_] != '<') return fail("no root element");
-    std::optional<XmlElement> root = element(0);
-    if (!root) return std::nullopt;
-    if (!misc()) return std::nullopt;
-    if (i_ != s_.size()) return fail("content after the root element");
-    return root;
+XmlElement elementOf(const xmlNode* node) {
+  XmlElement e;
+  e.name = reinterpret_cast<const char*>(node->name);
+  for (const xmlAttr* a = node->properties; a; a = a->next) {
+    xmlChar* value = xmlNodeGetContent(reinterpret_cast<const xmlNode*>(a));
+    e.attributes.emplace_back(reinterpret_cast<const char*>(a->name),
+                              value ? reinterpret_cast<const char*>(value) : "");
+    xmlFree(value);
   }
+  for (const xmlNode* c = node->children; c; c = c->next) {
+    if (c->type == XML_ELEMENT_NODE) e.children.push_back(elementOf(c));
+  }
+  return e;
+}
 
-  const std::string& error() const { return error_; }
-
- private:
-  std::nullopt_t fail(const std::string& why) {
-    if (error_.empty()) error_ = why + " at offset " + std::to_string(i_);
+/// The document's root element, as libxml2 (a conforming, non-validating parser) reads it, or
+/// why it is not well-formed XML.
+std::optional<XmlElement> parseXml(const std::string& text, std::string& error) {
+  std::unique_ptr<xmlDoc, void (*)(xmlDoc*)> doc(
+      xmlReadMemory(text.data(), static_cast<int>(text.size()), "export.xml", nullptr,
+                    XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING),
+      xmlFreeDoc);
+  if (!doc) {
+    const xmlError* e = xmlGetLastError();
+    error = e && e->message ? fmt::format("line {}: {}", e->line, e->message) : "unreadable";
     return std::nullopt;
   }
-
-  void spaces() {
-    while (i_ < s_.size() && std::isspace(static_cast<unsigned char>(s_[i_]))) ++i_;
-  }
-
-  /// Whitespace and comments.
-  bool misc() {
-    for (;;) {
-      spaces();
-      if (s_.compare(i_, 4, "<!--") != 0) return true;
-      if (!comment()) return false;
-    }
-  }
-
-  bool comment() {
-    size_t end = s_.find("-->", i_ + 4);
-    if (end == std::string::npos) return fail("unterminated comment"), false;
-    std::string body = s_.substr(i_ + 4, end - i_ - 4);
-    if (body.find("--") != std::string::npos || (!body.empty() && body.back() == '-')) {
-      return fail("`--` inside a comment"), false;
-    }
-    i_ = end + 3;
-    return true;
-  }
-
-  static bool nameStart(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
-  static bool nameChar(char c) {
-    return nameStart(c) || std::isdigit(static_cast<unsigned char>(c)) || c == '-' || c == '.' ||
-           c == ':';
-  }
-
-  std::optional<std::string> name() {
-    if (i_ >= s_.size() || !nameStart(s_[i_])) return fail("expected a name");
-    size_t begin = i_;
-    while (i_ < s_.size() && nameChar(s_[i_])) ++i_;
-    return s_.substr(begin, i_ - begin);
-  }
-
-  /// Appends the character `&...;` at `i_` stands for.
-  bool entity(std::string& out) {
-    size_t end = s_.find(';', i_);
-    if (end == std::string::npos || end - i_ > 10) return fail("bare `&`"), false;
-    std::string e = s_.substr(i_ + 1, end - i_ - 1);
-    static const std::map<std::string, char> named = {
-        {"amp", '&'}, {"lt", '<'}, {"gt", '>'}, {"quot", '"'}, {"apos", '\''}};
-    if (auto it = named.find(e); it != named.end()) {
-      out += it->second;
-    } else if (e.size() > 1 && e[0] == '#') {
-      bool hex = e[1] == 'x';
-      std::string digits = e.substr(hex ? 2 : 1);
-      if (digits.empty() || digits.find_first_not_of(hex ? "0123456789abcdefABCDEF"
-                                                         : "0123456789") != std::string::npos) {
-        return fail("bad character reference"), false;
-      }
-      out += static_cast<char>(std::stoi(digits, nullptr, hex ? 16 : 10));
-    } else {
-      return fail("unknown entity `&" + e + ";`"), false;
-    }
-    i_ = end + 1;
-    return true;
-  }
-
-  std::optional<std::string> attributeValue() {
-    if (i_ >= s_.size() || (s_[i_] != '"' && s_[i_] != '\'')) return fail("unquoted attribute");
-    char quote = s_[i_++];
-    std::string out;
-    while (i_ < s_.size() && s_[i_] != quote) {
-      if (s_[i_] == '<') return fail("`<` in an attribute value");
-      if (s_[i_] == '&') {
-        if (!entity(out)) return std::nullopt;
-        continue;
-      }
-      out += s_[i_++];
-    }
-    if (i_ >= s_.size()) return fail("unterminated attribute value");
-    ++i_;
-    return out;
-  }
-
-  std::optional<XmlElement> element(int depth) {
-    if (depth > 200) return fail("nesting too deep");
-    ++i_;  // '<'
-    XmlElement e;
-    std::optional<std::string> n = name();
-    if (!n) return std::nullopt;
-    e.name = *n;
-    for (;;) {
-      size_t before = i_;
-      spaces();
-      if (i_ >= s_.size()) return fail("unterminated start tag");
-      if (s_.compare(i_, 2, "/>") == 0) {
-        i_ += 2;
-        return e;
-      }
-      if (s_[i_] == '>') {
-        ++i_;
-        break;
-      }
-      if (i_ == before) return fail("attributes must be separated by whitespace");
-      std::optional<std::string> key = name();
-      if (!key) return std::nullopt;
-      if (e.attribute(*key)) return fail("duplicate attribute `" + *key + "`");
-      spaces();
-      if (i_ >= s_.size() || s_[i_] != '=') return fail("expected `=`");
-      ++i_;
-      spaces();
-      std::optional<std::string> value = attributeValue();
-      if (!value) return std::nullopt;
-      e.attributes.emplace_back(*key, *value);
-    }
-    std::string text;
-    for (;;) {
-      if (i_ >= s_.size()) return fail("unclosed `<" + e.name + ">`");
-      if (s_.compare(i_, 4, "<!--") == 0) {
-        if (!comment()) return std::nullopt;
-      } else if (s_.compare(i_, 2, "</") == 0) {
-        i_ += 2;
-        std::optional<std::string> close = name();
-        if (!close) return std::nullopt;
-        if (*close != e.name) return fail("`</" + *close + ">` closes `<" + e.name + ">`");
-        spaces();
-        if (i_ >= s_.size() || s_[i_] != '>') return fail("expected `>`");
-        ++i_;
-        return e;
-      } else if (s_[i_] == '<') {
-        std::optional<XmlElement> child = element(depth + 1);
-        if (!child) return std::nullopt;
-        e.children.push_back(std::move(*child));
-      } else if (s_[i_] == '&') {
-        if (!entity(text)) return std::nullopt;
-      } else {
-        if (s_[i_] == '>') return fail("unescaped `>` in text");
-        text += s_[i_++];
-      }
-    }
-  }
-
-  const std::string& s_;
-  size_t i_ = 0;
-  std::string error_;
-};
+  return elementOf(xmlDocGetRootElement(doc.get()));
+}
 
 // ---------------------------------------------- the BT.CPP document checks
 
-/// BT.CPP v4's built-in nodes and the attributes each accepts.
-const std::map<std::string, std::set<std::string>>& builtins() {
-  static const std::map<std::string, std::set<std::string>> nodes = {
+/// A node type the export writes without declaring it as its own: its ports, as BT.CPP 4.10's
+/// or Nav2's providedPorts() declare them, and the attributes canopy must always write because
+/// the port's default is not canopy's meaning.
+struct KnownNode {
+  std::set<std::string> ports;
+  std::map<std::string, std::string> written;
+};
+
+/// BehaviorTree.CPP 4.10 (include/behaviortree_cpp/{controls,decorators,actions}/*.h) and Nav2
+/// (nav2_behavior_tree/include/nav2_behavior_tree/plugins/{control,decorator}/*.hpp, rolling).
+const std::map<std::string, KnownNode>& knownNodes() {
+  static const std::map<std::string, KnownNode> nodes = {
       {"Sequence", {}},
       {"SequenceWithMemory", {}},
       {"ReactiveSequence", {}},
       {"Fallback", {}},
       {"ReactiveFallback", {}},
-      {"Parallel", {"success_count", "failure_count"}},
-      {"ParallelAll", {"max_failures"}},
+      {"Parallel", {{"success_count", "failure_count"}, {}}},
+      {"ParallelAll", {{"max_failures"}, {}}},
       {"IfThenElse", {}},
       {"WhileDoElse", {}},
       {"Inverter", {}},
       {"ForceSuccess", {}},
       {"ForceFailure", {}},
-      {"Repeat", {"num_cycles"}},
-      {"RetryUntilSuccessful", {"num_attempts"}},
+      {"Repeat", {{"num_cycles"}, {}}},
+      {"RetryUntilSuccessful", {{"num_attempts"}, {}}},
       {"KeepRunningUntilFailure", {}},
-      {"Timeout", {"msec"}},
-      {"Delay", {"delay_msec"}},
-      {"RunOnce", {"then_skip"}},
-      {"Script", {"code"}},
-      {"ScriptCondition", {"code"}},
-      {"SetBlackboard", {"value", "output_key"}},
-      {"Sleep", {"msec"}},
+      {"Timeout", {{"msec"}, {}}},
+      {"Delay", {{"delay_msec"}, {}}},
+      {"RunOnce", {{"then_skip"}, {{"then_skip", "true"}}}},
+      {"Script", {{"code"}, {}}},
+      {"ScriptCondition", {{"code"}, {}}},
+      {"SetBlackboard", {{"value", "output_key"}, {}}},
+      {"Sleep", {{"msec"}, {}}},
       {"AlwaysSuccess", {}},
       {"AlwaysFailure", {}},
-      {"SubTree", {"ID", "_autoremap"}},
+      {"SubTree", {{"ID", "_autoremap"}, {}}},
+      // Nav2: declared in the export's model, with these ports.
+      {"PipelineSequence", {}},
+      {"RoundRobin", {{"wrap_around"}, {{"wrap_around", "true"}}}},
+      {"RecoveryNode", {{"number_of_retries"}, {}}},
+      {"RateController", {{"hz"}, {}}},
   };
   return nodes;
 }
@@ -268,9 +146,9 @@ struct ModelEntry {
 /// Every problem found in one document; empty when it is fine.
 std::vector<std::string> checkDocument(const std::string& xml) {
   std::vector<std::string> problems;
-  XmlReader reader(xml);
-  std::optional<XmlElement> root = reader.parse();
-  if (!root) return {"not well-formed: " + reader.error()};
+  std::string error;
+  std::optional<XmlElement> root = parseXml(xml, error);
+  if (!root) return {"not well-formed: " + error};
   if (root->name != "root") problems.push_back("the root element is <" + root->name + ">");
   const std::string* format = root->attribute("BTCPP_format");
   if (!format || *format != "4") problems.push_back("no BTCPP_format=\"4\"");
@@ -317,15 +195,27 @@ std::vector<std::string> checkDocument(const std::string& xml) {
   if (!main || !trees.count(*main)) problems.push_back("main_tree_to_execute names no tree");
 
   auto checkNode = [&](const XmlElement& e, auto& self) -> void {
-    auto builtin = builtins().find(e.name);
+    auto known = knownNodes().find(e.name);
     const ModelEntry* declared = nullptr;
     if (auto it = model.find(e.name); it != model.end()) declared = &it->second;
-    if (builtin == builtins().end() && !declared) {
-      problems.push_back("<" + e.name + "> is neither a BT.CPP built-in nor declared");
+    if (known == knownNodes().end() && !declared) {
+      problems.push_back("<" + e.name + "> is neither a BT.CPP or Nav2 node nor declared");
     }
     std::set<std::string> allowed = {"name", "_description"};
-    if (builtin != builtins().end()) allowed.insert(builtin->second.begin(), builtin->second.end());
-    if (declared) allowed.insert(declared->ports.begin(), declared->ports.end());
+    if (known != knownNodes().end()) {
+      allowed.insert(known->second.ports.begin(), known->second.ports.end());
+      if (declared && declared->ports != known->second.ports) {
+        problems.push_back("the model declares " + e.name + " with other ports than it has");
+      }
+      for (const auto& [key, value] : known->second.written) {
+        const std::string* given = e.attribute(key);
+        if (!given || *given != value) {
+          problems.push_back("<" + e.name + "> needs " + key + "=\"" + value + "\"");
+        }
+      }
+    } else if (declared) {
+      allowed.insert(declared->ports.begin(), declared->ports.end());
+    }
     if (e.name == "SubTree") {
       const std::string* id = e.attribute("ID");
       if (!id || !trees.count(*id)) {
@@ -430,6 +320,7 @@ const char* const kGood = R"(<?xml version="1.0" encoding="UTF-8"?>
       <ScriptCondition code="a &lt; 1 &amp;&amp; b"/>
       <Go goal="1;2;3"/>
       <SubTree ID="S" x="{y}"/>
+      <RoundRobin wrap_around="true"><AlwaysSuccess/></RoundRobin>
     </Sequence>
   </BehaviorTree>
   <BehaviorTree ID="S">
@@ -438,6 +329,7 @@ const char* const kGood = R"(<?xml version="1.0" encoding="UTF-8"?>
   <TreeNodesModel>
     <Action ID="Go"><input_port name="goal" type="Pose2D">where</input_port></Action>
     <SubTree ID="S"><input_port name="x"/></SubTree>
+    <Control ID="RoundRobin"><input_port name="wrap_around" type="bool" default="false"/></Control>
   </TreeNodesModel>
 </root>
 )";
@@ -467,7 +359,10 @@ TEST(BtcppXmlChecker, RejectsBrokenDocuments) {
       {"<SubTree ID=\"S\" x", "<SubTree ID=\"Q\" x"},    // subtree without a tree
       {"main_tree_to_execute=\"T\"", "main_tree_to_execute=\"U\""},
       {"BTCPP_format=\"4\"", "BTCPP_format=\"3\""},
-      {"<AlwaysSuccess/>", "<AlwaysSuccess><AlwaysFailure/></AlwaysSuccess>"},  // leaf child
+      {"<AlwaysSuccess/>\n  </BehaviorTree>",
+       "<AlwaysSuccess><AlwaysFailure/></AlwaysSuccess>\n  </BehaviorTree>"},  // leaf child
+      {"<RoundRobin wrap_around=\"true\">", "<RoundRobin>"},  // Nav2 stops after the last
+      {"<input_port name=\"wrap_around\" type=\"bool\" default=\"false\"/>", ""},
   };
   for (const auto& [from, to] : breakages) {
     EXPECT_FALSE(checkDocument(replaced(kGood, from, to)).empty()) << from << " -> " << to;

@@ -6,8 +6,11 @@
 # STAGE is an --emit stage (ast, split, dot, ...): expected DIR/NAME.STAGE is
 # the exact stdout of `canopy compile --emit=STAGE NAME.task`. STAGE `errors`:
 # expected DIR/NAME.stderr and DIR/NAME.status are the stderr and exit status
-# of `canopy check --color=never NAME.task`. Commands run inside DIR, so paths
-# print as `NAME.task`.
+# of `canopy check --color=never NAME.task`. STAGE `btcpp-xml`: expected
+# DIR/NAME.btcpp-xml is every DIR/<host>.xml of `canopy compile --emit=btcpp-xml
+# NAME.task -o DIR`, each after a `==> <host>.xml <==` line (standard output
+# takes one host's document only). Commands run inside DIR, so paths print as
+# `NAME.task`.
 #
 # CANOPY_UPDATE_GOLDEN=1 rewrites the expected files instead of comparing
 # (never in CI: review the diff before committing).
@@ -22,8 +25,16 @@ if [[ $stage == errors ]]; then
   echo $? >"$tmp/$name.status"
   outputs=("$name.stderr" "$name.status")
 else
-  "$canopy" compile --emit="$stage" "$name.task" >"$tmp/$name.$stage" 2>"$tmp/stderr"
-  status=$?
+  if [[ $stage == btcpp-xml ]]; then
+    "$canopy" compile --emit=btcpp-xml "$name.task" -o "$tmp/xml" >/dev/null 2>"$tmp/stderr"
+    status=$?
+    for f in "$tmp"/xml/*.xml; do
+      [[ -f $f ]] && printf '==> %s <==\n' "${f##*/}" && cat "$f"
+    done >"$tmp/$name.$stage"
+  else
+    "$canopy" compile --emit="$stage" "$name.task" >"$tmp/$name.$stage" 2>"$tmp/stderr"
+    status=$?
+  fi
   if ((status != 0)); then
     echo "golden: canopy compile --emit=$stage $name.task exited with $status:"
     cat "$tmp/stderr"

@@ -27,7 +27,8 @@
 ///     success_count (default -1 = all) failure_count (default 1);
 ///     parallel all(max_failures) → ParallelAll max_failures (default 1);
 ///     pipeline, round_robin, recovery(retries) → Nav2 PipelineSequence,
-///     RoundRobin, RecoveryNode number_of_retries (default 1)
+///     RoundRobin wrap_around="true" (Nav2's default, false, fails after the
+///     last child), RecoveryNode number_of_retries (default 1)
 ///   repeat(n) → Repeat num_cycles (-1 forever); retry(n) →
 ///     RetryUntilSuccessful num_attempts; invert → Inverter; force success /
 ///     failure → ForceSuccess / ForceFailure; timeout(d) → Timeout msec;
