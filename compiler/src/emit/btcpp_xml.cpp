@@ -9,6 +9,7 @@
 #include <set>
 
 #include "canopy/compiler/emit/split_printer.h"
+#include "canopy/compiler/sema/constant_folding.h"
 
 namespace canopy::btcpp {
 
@@ -58,238 +59,12 @@ using split::SplitProgram;
 
 // ------------------------------------------------------------ constant folding
 
-/// A compile-time value: what a constant expression folds to.
-struct Value {
-  enum class Kind : uint8_t { Int, Float, Bool, String, Duration, Pose, Array, Robot } kind;
-  int64_t integer = 0;       ///< Int; Duration in nanoseconds
-  double real = 0;           ///< Float
-  bool flag = false;         ///< Bool
-  std::string text;          ///< String, Robot; Float: the spelling, if written
-  std::vector<Value> items;  ///< Pose: x, y, yaw; Array: the elements
+/// Constants are folded by the compiler's one folder, so the export writes the value the
+/// bundle computes (sema/constant_folding.h).
+using Value = Constant;
 
-  static Value ofInt(int64_t v) { return Value{Kind::Int, v, 0, false, {}, {}}; }
-  static Value ofFloat(double v, std::string spelling = {}) {
-    return Value{Kind::Float, 0, v, false, std::move(spelling), {}};
-  }
-  static Value ofBool(bool v) { return Value{Kind::Bool, 0, 0, v, {}, {}}; }
-  bool numeric() const { return kind == Kind::Int || kind == Kind::Float; }
-  double number() const { return kind == Kind::Int ? static_cast<double>(integer) : real; }
-};
-
-/// Deep enough for any sensible chain of constants, shallow enough that a
-/// cycle sema missed cannot overflow the stack.
-constexpr int kMaxFoldDepth = 64;
-
-std::optional<Value> fold(const ast::Expr& e, int depth = 0);
-
-std::optional<Value> foldName(const ast::NameExpr& n, int depth) {
-  const Symbol* s = n.symbol;
-  if (!s) return std::nullopt;
-  if (s->kind == SymbolKind::Robot) return Value{Value::Kind::Robot, 0, 0, false, s->name, {}};
-  if (s->kind == SymbolKind::Const && s->var && s->var->init) return fold(*s->var->init, depth + 1);
-  return std::nullopt;
-}
-
-std::optional<Value> foldBuiltin(const ast::CallExpr& c, int depth) {
-  if (!c.target || c.target->kind != SymbolKind::Builtin) return std::nullopt;
-  std::vector<Value> args;
-  for (const ast::Arg& a : c.args) {
-    std::optional<Value> v = fold(*a.value, depth + 1);
-    if (!v) return std::nullopt;
-    args.push_back(std::move(*v));
-  }
-  const std::string& f = c.target->name;
-  if (f == "Pose2D" && args.size() == 3) {
-    for (Value& v : args) {
-      if (!v.numeric()) return std::nullopt;
-      if (v.kind == Value::Kind::Int) v = Value::ofFloat(static_cast<double>(v.integer));
-    }
-    return Value{Value::Kind::Pose, 0, 0, false, {}, std::move(args)};
-  }
-  if (f == "len" && args.size() == 1 && args[0].kind == Value::Kind::Array) {
-    return Value::ofInt(static_cast<int64_t>(args[0].items.size()));
-  }
-  if (f == "abs" && args.size() == 1 && args[0].kind == Value::Kind::Int &&
-      args[0].integer != INT64_MIN) {
-    return Value::ofInt(std::abs(args[0].integer));
-  }
-  if (f == "abs" && args.size() == 1 && args[0].kind == Value::Kind::Float) {
-    return Value::ofFloat(std::fabs(args[0].real));
-  }
-  if ((f == "min" || f == "max") && args.size() == 2 && args[0].kind == args[1].kind &&
-      args[0].numeric()) {
-    bool first = (args[0].number() < args[1].number()) == (f == "min");
-    return first ? args[0] : args[1];
-  }
-  return std::nullopt;
-}
-
-std::optional<Value> foldArithmetic(ast::BinaryOp op, const Value& l, const Value& r) {
-  using ast::BinaryOp;
-  using K = Value::Kind;
-  if (l.kind == K::Int && r.kind == K::Int) {
-    int64_t out = 0;
-    switch (op) {
-      case BinaryOp::Add:
-        if (__builtin_add_overflow(l.integer, r.integer, &out)) return std::nullopt;
-        return Value::ofInt(out);
-      case BinaryOp::Sub:
-        if (__builtin_sub_overflow(l.integer, r.integer, &out)) return std::nullopt;
-        return Value::ofInt(out);
-      case BinaryOp::Mul:
-        if (__builtin_mul_overflow(l.integer, r.integer, &out)) return std::nullopt;
-        return Value::ofInt(out);
-      default:
-        return std::nullopt;  // `/` and `%` are left to the runtime's rules
-    }
-  }
-  if (l.kind == K::Duration && r.kind == K::Duration &&
-      (op == BinaryOp::Add || op == BinaryOp::Sub)) {
-    int64_t out = 0;
-    bool overflow = op == BinaryOp::Add ? __builtin_add_overflow(l.integer, r.integer, &out)
-                                        : __builtin_sub_overflow(l.integer, r.integer, &out);
-    if (overflow) return std::nullopt;
-    return Value{K::Duration, out, 0, false, {}, {}};
-  }
-  if (!l.numeric() || !r.numeric()) return std::nullopt;
-  double a = l.number(), b = r.number();
-  switch (op) {
-    case BinaryOp::Add:
-      return Value::ofFloat(a + b);
-    case BinaryOp::Sub:
-      return Value::ofFloat(a - b);
-    case BinaryOp::Mul:
-      return Value::ofFloat(a * b);
-    case BinaryOp::Div:
-      if (b == 0) return std::nullopt;
-      return Value::ofFloat(a / b);
-    default:
-      return std::nullopt;
-  }
-}
-
-std::optional<Value> foldBinary(const ast::BinaryExpr& b, int depth) {
-  using ast::BinaryOp;
-  std::optional<Value> l = fold(*b.lhs, depth + 1);
-  if (!l) return std::nullopt;
-  std::optional<Value> r = fold(*b.rhs, depth + 1);
-  if (!r) return std::nullopt;
-  using K = Value::Kind;
-  switch (b.op) {
-    case BinaryOp::And:
-    case BinaryOp::Or:
-      if (l->kind != K::Bool || r->kind != K::Bool) return std::nullopt;
-      return Value::ofBool(b.op == BinaryOp::And ? l->flag && r->flag : l->flag || r->flag);
-    case BinaryOp::Lt:
-    case BinaryOp::Le:
-    case BinaryOp::Gt:
-    case BinaryOp::Ge:
-    case BinaryOp::Eq:
-    case BinaryOp::Ne: {
-      std::optional<int> order;
-      if (l->numeric() && r->numeric()) {
-        double a = l->number(), c = r->number();
-        order = a < c ? -1 : (a > c ? 1 : 0);
-      } else if (l->kind == r->kind && (l->kind == K::Duration || l->kind == K::Bool)) {
-        int64_t a = l->kind == K::Bool ? l->flag : l->integer;
-        int64_t c = r->kind == K::Bool ? r->flag : r->integer;
-        order = a < c ? -1 : (a > c ? 1 : 0);
-      } else if (l->kind == r->kind && (l->kind == K::String || l->kind == K::Robot)) {
-        order = l->text.compare(r->text) < 0 ? -1 : (l->text == r->text ? 0 : 1);
-      }
-      if (!order) return std::nullopt;
-      switch (b.op) {
-        case BinaryOp::Lt:
-          return Value::ofBool(*order < 0);
-        case BinaryOp::Le:
-          return Value::ofBool(*order <= 0);
-        case BinaryOp::Gt:
-          return Value::ofBool(*order > 0);
-        case BinaryOp::Ge:
-          return Value::ofBool(*order >= 0);
-        case BinaryOp::Eq:
-          return Value::ofBool(*order == 0);
-        default:
-          return Value::ofBool(*order != 0);
-      }
-    }
-    default:
-      return foldArithmetic(b.op, *l, *r);
-  }
-}
-
-std::optional<Value> fold(const ast::Expr& e, int depth) {
-  if (depth > kMaxFoldDepth) return std::nullopt;
-  using ast::ExprKind;
-  switch (e.kind) {
-    case ExprKind::Int:
-      return Value::ofInt(e.as<ast::IntLit>().value);
-    case ExprKind::Float: {
-      auto& f = e.as<ast::FloatLit>();
-      return Value::ofFloat(f.value, f.spelling);
-    }
-    case ExprKind::Duration:
-      return Value{Value::Kind::Duration, e.as<ast::DurationLit>().nanoseconds, 0, false, {}, {}};
-    case ExprKind::String:
-      return Value{Value::Kind::String, 0, 0, false, e.as<ast::StringLit>().value, {}};
-    case ExprKind::Bool:
-      return Value::ofBool(e.as<ast::BoolLit>().value);
-    case ExprKind::Name:
-      return foldName(e.as<ast::NameExpr>(), depth);
-    case ExprKind::Member: {
-      auto& m = e.as<ast::MemberExpr>();
-      std::optional<Value> base = fold(*m.base, depth + 1);
-      if (!base || base->kind != Value::Kind::Pose) return std::nullopt;
-      const std::string& f = m.member.name;
-      if (f == "x") return base->items[0];
-      if (f == "y") return base->items[1];
-      if (f == "yaw") return base->items[2];
-      return std::nullopt;
-    }
-    case ExprKind::Index: {
-      auto& ix = e.as<ast::IndexExpr>();
-      std::optional<Value> base = fold(*ix.base, depth + 1);
-      std::optional<Value> index = fold(*ix.index, depth + 1);
-      if (!base || !index || base->kind != Value::Kind::Array || index->kind != Value::Kind::Int) {
-        return std::nullopt;
-      }
-      if (index->integer < 0 || static_cast<size_t>(index->integer) >= base->items.size()) {
-        return std::nullopt;
-      }
-      return base->items[static_cast<size_t>(index->integer)];
-    }
-    case ExprKind::Call:
-      return foldBuiltin(e.as<ast::CallExpr>(), depth);
-    case ExprKind::Unary: {
-      auto& u = e.as<ast::UnaryExpr>();
-      std::optional<Value> v = fold(*u.operand, depth + 1);
-      if (!v) return std::nullopt;
-      if (u.op == ast::UnaryOp::Not) {
-        return v->kind == Value::Kind::Bool ? std::optional(Value::ofBool(!v->flag)) : std::nullopt;
-      }
-      if (v->kind == Value::Kind::Float) return Value::ofFloat(-v->real);
-      if ((v->kind == Value::Kind::Int || v->kind == Value::Kind::Duration) &&
-          v->integer != INT64_MIN) {
-        v->integer = -v->integer;
-        return v;
-      }
-      return std::nullopt;
-    }
-    case ExprKind::Binary:
-      return foldBinary(e.as<ast::BinaryExpr>(), depth);
-    case ExprKind::Array: {
-      Value out{Value::Kind::Array, 0, 0, false, {}, {}};
-      for (const ast::ExprPtr& el : e.as<ast::ArrayLit>().elements) {
-        std::optional<Value> v = fold(*el, depth + 1);
-        if (!v) return std::nullopt;
-        out.items.push_back(std::move(*v));
-      }
-      return out;
-    }
-    case ExprKind::Error:
-      return std::nullopt;
-  }
-  return std::nullopt;
+std::optional<Value> fold(const ast::Expr& e) {
+  return foldConstant(e);
 }
 
 // ------------------------------------------------------- printing constants
@@ -951,9 +726,14 @@ class HostExporter {
                  {"Control", "Nav2: ticks its children in order, re-ticking the earlier ones", {}});
         break;
       case CompositeKind::RoundRobin:
+        // Nav2's RoundRobin stops with FAILURE after its last child unless it wraps around;
+        // canopy's round_robin always goes on with the first child.
         e.tag = "RoundRobin";
-        useModel("RoundRobin",
-                 {"Control", "Nav2: ticks the next child after the last one that failed", {}});
+        e.set("wrap_around", "true");
+        useModel("RoundRobin", {"Control",
+                                "Nav2: ticks the next child after the last one that failed",
+                                {{false, "wrap_around", "bool", "false",
+                                  "go on with the first child after the last one fails"}}});
         break;
       case CompositeKind::Recovery:
         e.tag = "RecoveryNode";

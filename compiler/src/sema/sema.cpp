@@ -5,6 +5,8 @@
 #include <optional>
 #include <set>
 
+#include "canopy/compiler/sema/constant_folding.h"
+
 namespace canopy {
 
 const char* describe(SymbolKind kind) {
@@ -392,10 +394,13 @@ class Analyzer {
       if (s.key.name == "tick") {
         Type got = checkExpr(*s.value, empty, Type::of(TypeKind::Duration));
         expectAssignable(got, Type::of(TypeKind::Duration), s.value->range);
-        if (requireConstant(*s.value) && s.value->kind == ExprKind::Duration && host) {
-          host->tickNanoseconds = s.value->as<DurationLit>().nanoseconds;
-          if (host->tickNanoseconds <= 0) {
-            diags_.report(DiagCode::E0208, s.value->range, "the tick period must be positive");
+        if (requireConstant(*s.value) && host) {
+          std::optional<Constant> tick = foldConstant(*s.value);
+          if (tick && tick->kind == Constant::Kind::Duration) {
+            host->tickNanoseconds = tick->integer;
+            if (host->tickNanoseconds <= 0) {
+              diags_.report(DiagCode::E0208, s.value->range, "the tick period must be positive");
+            }
           }
         }
       } else if (s.key.name == "recovery" && m.kind == FleetMemberKind::RobotType) {
@@ -1431,12 +1436,9 @@ class Analyzer {
 
   static std::optional<int64_t> intValue(const Expr* e) {
     if (!e) return std::nullopt;
-    if (e->kind == ExprKind::Int) return e->as<IntLit>().value;
-    if (e->kind == ExprKind::Unary && e->as<UnaryExpr>().op == UnaryOp::Neg &&
-        e->as<UnaryExpr>().operand->kind == ExprKind::Int) {
-      return -e->as<UnaryExpr>().operand->as<IntLit>().value;
-    }
-    return std::nullopt;
+    std::optional<Constant> v = foldConstant(*e);
+    if (!v || v->kind != Constant::Kind::Int) return std::nullopt;
+    return v->integer;
   }
 
   Outcomes checkComposite(CompositeStmt& c, Scope& scope) {
@@ -1476,25 +1478,27 @@ class Analyzer {
     } else {
       requireChildren(*c.body, 1, SIZE_MAX, c.keywordRange, "`" + node + "`");
     }
+    // A negative count counts back from the number of children (`-1`: all of them), as the
+    // runtime and BT.CPP resolve it; a count neither way can meet is refused here.
+    auto within = [&](const char* name, int64_t lowest) {
+      std::optional<int64_t> v = intValue(args[name]);
+      if (!v) return;
+      const int64_t count = static_cast<int64_t>(n);
+      if (*v >= lowest && *v <= count) return;
+      if (*v < 0 && *v >= -count) return;
+      diags_.report(DiagCode::E0208, args[name]->range,
+                    "`{}` must be between {} and {} (or -1 to -{}, counted back from the {} "
+                    "child node{}), found {}",
+                    name, lowest, count, count, count, count == 1 ? "" : "s", *v);
+    };
     if (c.composite == CompositeKind::Parallel) {
-      auto within = [&](const char* name) {
-        std::optional<int64_t> v = intValue(args[name]);
-        if (!v) return;
-        int64_t count = static_cast<int64_t>(n);
-        if (*v == 0 || *v > count || *v < -count) {
-          diags_.report(DiagCode::E0208, args[name]->range,
-                        "`{}` must be between 1 and {} (or -1 to -{}, counted from the end), "
-                        "found {}",
-                        name, count, count, *v);
-        }
-      };
-      within("success");
-      within("failure");
+      within("success", 1);
+      within("failure", 1);
     }
-    if ((c.composite == CompositeKind::Recovery || c.composite == CompositeKind::ParallelAll)) {
-      const char* key = c.composite == CompositeKind::Recovery ? "retries" : "max_failures";
-      if (auto v = intValue(args[key]); v && *v < 0) {
-        diags_.report(DiagCode::E0208, args[key]->range, "`{}` cannot be negative", key);
+    if (c.composite == CompositeKind::ParallelAll) within("max_failures", 0);
+    if (c.composite == CompositeKind::Recovery) {
+      if (auto v = intValue(args["retries"]); v && *v < 0) {
+        diags_.report(DiagCode::E0208, args["retries"]->range, "`retries` cannot be negative");
       }
     }
 

@@ -27,7 +27,8 @@
 ///     success_count (default -1 = all) failure_count (default 1);
 ///     parallel all(max_failures) → ParallelAll max_failures (default 1);
 ///     pipeline, round_robin, recovery(retries) → Nav2 PipelineSequence,
-///     RoundRobin, RecoveryNode number_of_retries (default 1)
+///     RoundRobin wrap_around="true" (Nav2's default, false, fails after the
+///     last child), RecoveryNode number_of_retries (default 1)
 ///   repeat(n) → Repeat num_cycles (-1 forever); retry(n) →
 ///     RetryUntilSuccessful num_attempts; invert → Inverter; force success /
 ///     failure → ForceSuccess / ForceFailure; timeout(d) → Timeout msec;
@@ -65,7 +66,8 @@ struct HostDocument {
 };
 
 /// One document per host that runs a tree, in `program.hosts` order; a
-/// robot that serves no channel has none.
+/// robot that serves no channel has none. Constants are folded by
+/// sema/constant_folding.h, as in the bundle.
 std::vector<HostDocument> exportBtcppXml(const split::SplitProgram& program);
 
 /// `a < b & "c"` → `a &lt; b &amp; &quot;c&quot;`: safe inside a
