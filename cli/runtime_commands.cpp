@@ -34,8 +34,11 @@ Command addTrace(CLI::App& app) {
   auto* cmd = app.add_subcommand("trace", "Print transition logs: what every node did, and when");
   cmd->footer(
       "A transition log has one record per status change of a host's tree (see\n"
-      "engine/include/canopy/engine/transition_log.h). Several logs (one per host)\n"
-      "are merged by time. Times are seconds, or take a unit: 1.5s, 250ms, 20us.\n"
+      "engine/include/canopy/engine/transition_log.h, docs/traces.md). Several logs\n"
+      "(one per host) are merged in causal order: a host's records that follow a goal\n"
+      "or reply it took in come after the other host's records that sent it, whatever\n"
+      "the clocks say; otherwise by time, so the time column of different hosts may go\n"
+      "back. Times are seconds, or take a unit: 1.5s, 250ms, 20us.\n"
       "A `for each` runs one instance of its body per robot: their records show the\n"
       "robot in the path, `main/ForEach[t1]/Shuttle#1/go_to`, and --robot keeps one.\n"
       "Examples:\n"

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
+#include <tuple>
 
 #include "canopy/engine/tree.h"
 
@@ -15,7 +16,7 @@ namespace canopy::engine {
 namespace {
 
 constexpr char kMagic[8] = {'C', 'N', 'P', 'Y', 'T', 'R', 'C', '1'};
-constexpr std::uint32_t kVersion = 2;
+constexpr std::uint32_t kVersion = 3;
 
 void putU32(std::string& out, std::uint32_t v) {
   for (int i = 0; i < 4; ++i) out += static_cast<char>((v >> (8 * i)) & 0xff);
@@ -29,8 +30,8 @@ void putString(std::string& out, std::string_view s) {
 }  // namespace
 
 TransitionLog::TransitionLog(const std::string& path, const Tree& tree, std::size_t buffer_records)
-    : buffer_(new Record[std::max<std::size_t>(buffer_records, 1)]),
-      capacity_(std::max<std::size_t>(buffer_records, 1)) {
+    : buffer_(new Record[std::max<std::size_t>(buffer_records, 2)]),
+      capacity_(std::max<std::size_t>(buffer_records, 2)) {
   static_assert(std::endian::native == std::endian::little, "records are written as in memory");
   file_ = std::fopen(path.c_str(), "wb");
   if (!file_) throw std::runtime_error(fmt::format("cannot open transition log '{}'", path));
@@ -69,6 +70,37 @@ std::uint16_t TransitionLog::declareInstance(std::int64_t time, std::uint32_t fo
   std::fwrite(bytes.data(), 1, bytes.size(), file_);
   written_ += bytes.size() / sizeof(Record);
   return id;
+}
+
+void TransitionLog::message(std::int64_t time, MessageEvent event, std::uint8_t kind,
+                            std::string_view channel, std::uint64_t goal_id, std::uint32_t node,
+                            std::uint16_t instance) {
+  auto known = channels_.find(channel);
+  if (known == channels_.end()) {
+    if (channels_.size() >= 0xFFFF) return;  // past 65,535 channels messages go unlogged
+    const auto id = static_cast<std::uint16_t>(channels_.size());
+    known = channels_.emplace(std::string(channel), id).first;
+    const std::size_t length = std::min<std::size_t>(channel.size(), 0xFFFF);
+    Record head{time, kChannelDeclaration, static_cast<std::uint8_t>(length & 0xff),
+                static_cast<std::uint8_t>(length >> 8), id};
+    std::string bytes(sizeof head, '\0');
+    std::memcpy(bytes.data(), &head, sizeof head);
+    bytes.append(channel.substr(0, length));
+    bytes.resize((bytes.size() + sizeof(Record) - 1) / sizeof(Record) * sizeof(Record), '\0');
+    // Once per channel: after the records buffered before it, as an instance declaration is.
+    writeBuffered();
+    std::fwrite(bytes.data(), 1, bytes.size(), file_);
+    written_ += bytes.size() / sizeof(Record);
+  }
+  if (count_ + 2 > capacity_) flush();
+  buffer_[count_++] = Record{time, kMessage, static_cast<std::uint8_t>(event), kind, known->second};
+  Record& payload = buffer_[count_++];
+  static_assert(sizeof(Record) == sizeof goal_id + sizeof node + sizeof instance + 2);
+  std::memset(&payload, 0, sizeof payload);
+  auto* bytes = reinterpret_cast<unsigned char*>(&payload);
+  std::memcpy(bytes, &goal_id, sizeof goal_id);
+  std::memcpy(bytes + 8, &node, sizeof node);
+  std::memcpy(bytes + 12, &instance, sizeof instance);
 }
 
 void TransitionLog::writeBuffered() {
@@ -131,10 +163,11 @@ void TraceSet::add(std::string_view bytes, std::string_view name) {
   }
   r.skip(sizeof kMagic);
   const std::uint32_t version = r.u32("the version");
-  if (version != kVersion && version != 1) {
+  if (version < 1 || version > kVersion) {
     throw std::runtime_error(fmt::format("{}: log version {} is not supported", name, version));
   }
   TraceHost host;
+  host.version = version;
   host.name = r.string("the host name");
   const std::uint32_t nodes = r.u32("the node count");
   host.paths.reserve(nodes);
@@ -146,6 +179,8 @@ void TraceSet::add(std::string_view bytes, std::string_view name) {
   if (hosts_.size() >= 0xffff) throw std::runtime_error("too many hosts");
   const auto host_index = static_cast<std::uint16_t>(hosts_.size());
   std::vector<TraceRecord> added;
+  std::vector<TraceMessage> messages;
+  std::vector<Placed> placed;
   added.reserve(records.size() / sizeof(TransitionLog::Record));
   constexpr std::size_t kRecord = sizeof(TransitionLog::Record);
   for (std::size_t at = 0; at < records.size(); at += kRecord) {
@@ -173,6 +208,37 @@ void TraceSet::add(std::string_view bytes, std::string_view name) {
       at += padded;
       continue;
     }
+    if (raw.node == TransitionLog::kChannelDeclaration && version >= 3) {
+      const std::size_t length = raw.from | (std::size_t{raw.to} << 8);
+      const std::size_t padded = (length + kRecord - 1) / kRecord * kRecord;
+      if (raw.instance != host.channels.size() || records.size() - at - kRecord < padded) {
+        throw corrupt();
+      }
+      host.channels.emplace_back(records.substr(at + kRecord, length));
+      at += padded;
+      continue;
+    }
+    if (raw.node == TransitionLog::kMessage && version >= 3) {
+      if (records.size() - at < 2 * kRecord || raw.instance >= host.channels.size() ||
+          raw.from > static_cast<std::uint8_t>(MessageEvent::ReceivedReply)) {
+        throw corrupt();
+      }
+      const char* payload = records.data() + at + kRecord;
+      TraceMessage m;
+      m.time = Duration{raw.time};
+      m.host = host_index;
+      m.channel = raw.instance;
+      m.event = static_cast<MessageEvent>(raw.from);
+      m.kind = raw.to;
+      std::memcpy(&m.goal_id, payload, sizeof m.goal_id);
+      std::memcpy(&m.node, payload + 8, sizeof m.node);
+      std::memcpy(&m.instance, payload + 12, sizeof m.instance);
+      if (m.node >= nodes) throw corrupt();
+      placed.push_back({added.size(), messages_.size() + messages.size()});
+      messages.push_back(m);
+      at += kRecord;
+      continue;
+    }
     if (raw.node >= nodes || raw.from >= kNodeStatusCount || raw.to >= kNodeStatusCount ||
         (raw.instance != 0xFFFF && raw.instance > host.instances.size())) {
       throw corrupt();
@@ -181,11 +247,110 @@ void TraceSet::add(std::string_view bytes, std::string_view name) {
                      static_cast<NodeStatus>(raw.from), static_cast<NodeStatus>(raw.to)});
   }
   hosts_.push_back(std::move(host));
-  const std::size_t middle = records_.size();
-  records_.insert(records_.end(), added.begin(), added.end());
-  std::inplace_merge(records_.begin(), records_.begin() + static_cast<std::ptrdiff_t>(middle),
-                     records_.end(),
-                     [](const TraceRecord& a, const TraceRecord& b) { return a.time < b.time; });
+  transitions_.push_back(std::move(added));
+  placed_.push_back(std::move(placed));
+  messages_.insert(messages_.end(), messages.begin(), messages.end());
+  merge();
+}
+
+namespace {
+
+bool isSend(MessageEvent e) {
+  return e == MessageEvent::SentCommand || e == MessageEvent::SentReply;
+}
+
+}  // namespace
+
+void TraceSet::merge() {
+  const std::size_t n = hosts_.size();
+  // Each host's sequence of items: message k (k < placed) or the transition it reaches.
+  // Item i of host h: the messages placed before transition t come first, then t.
+  struct Item {
+    bool message;
+    std::size_t index;  ///< Into messages_ or transitions_[h].
+    Duration time;
+  };
+  std::vector<std::vector<Item>> items(n);
+  for (std::size_t h = 0; h < n; ++h) {
+    const std::vector<TraceRecord>& t = transitions_[h];
+    const std::vector<Placed>& p = placed_[h];
+    items[h].reserve(t.size() + p.size());
+    std::size_t m = 0;
+    for (std::size_t k = 0; k <= t.size(); ++k) {
+      for (; m < p.size() && p[m].before == k; ++m) {
+        items[h].push_back({true, p[m].message, messages_[p[m].message].time});
+      }
+      if (k < t.size()) items[h].push_back({false, k, t[k].time});
+    }
+  }
+  // Match every receipt with the send of another host: same channel name, same goal (its lower
+  // 32 bits: a server's goal ids carry the client's session above them), command or reply of
+  // the same kind, and the same count of such messages before it.
+  using Key = std::tuple<std::string_view, std::uint32_t, bool, std::uint8_t, std::size_t>;
+  std::map<Key, std::pair<std::size_t, std::size_t>> sends;  // -> (host, item)
+  std::map<std::tuple<std::string_view, std::uint32_t, bool, std::uint8_t, bool>, std::size_t> seen;
+  std::vector<std::vector<std::pair<std::size_t, std::size_t>>> cause(n);
+  std::vector<std::vector<Key>> keys(n);
+  for (std::size_t h = 0; h < n; ++h) {
+    cause[h].assign(items[h].size(), {n, 0});
+    keys[h].resize(items[h].size());
+    for (std::size_t i = 0; i < items[h].size(); ++i) {
+      if (!items[h][i].message) continue;
+      const TraceMessage& m = messages_[items[h][i].index];
+      const bool command =
+          m.event == MessageEvent::SentCommand || m.event == MessageEvent::ReceivedCommand;
+      const std::string_view channel = hosts_[h].channels[m.channel];
+      const auto goal = static_cast<std::uint32_t>(m.goal_id);
+      const std::size_t count = seen[{channel, goal, command, m.kind, isSend(m.event)}]++;
+      keys[h][i] = Key{channel, goal, command, m.kind, count};
+      if (isSend(m.event)) sends.emplace(keys[h][i], std::make_pair(h, i));
+    }
+  }
+  matched_ = 0;
+  inverted_ = 0;
+  for (std::size_t h = 0; h < n; ++h) {
+    for (std::size_t i = 0; i < items[h].size(); ++i) {
+      if (!items[h][i].message || isSend(messages_[items[h][i].index].event)) continue;
+      const auto s = sends.find(keys[h][i]);
+      if (s == sends.end() || s->second.first == h) continue;  // no other host's send
+      cause[h][i] = s->second;
+      ++matched_;
+      inverted_ += items[h][i].time < items[s->second.first][s->second.second].time;
+    }
+  }
+  // Merge: a host's items in order; an item that takes in a message waits for its send. A
+  // tick (a host's items of one time) is kept together unless it waits; otherwise the
+  // smallest time first, equal times in host order.
+  std::vector<std::size_t> head(n, 0);
+  auto ready = [&](std::size_t h) {
+    const auto [from, item] = cause[h][head[h]];
+    return from == n || head[from] > item;
+  };
+  records_.clear();
+  std::size_t left = 0;
+  for (const auto& v : items) left += v.size();
+  records_.reserve(left);
+  std::size_t current = n;
+  while (left > 0) {
+    std::size_t pick = n;
+    if (current < n && head[current] < items[current].size() && ready(current) &&
+        items[current][head[current]].time == items[current][head[current] - 1].time) {
+      pick = current;
+    }
+    const bool same_tick = pick != n;
+    for (std::size_t g = 0; !same_tick && g < n; ++g) {
+      if (head[g] >= items[g].size() || !ready(g)) continue;
+      if (pick == n || items[g][head[g]].time < items[pick][head[pick]].time) pick = g;
+    }
+    // Only if the logs contradict each other (a cycle): the earliest waiting item.
+    for (std::size_t g = 0; pick == n && g < n; ++g) {
+      if (head[g] < items[g].size()) pick = g;
+    }
+    const Item& it = items[pick][head[pick]++];
+    --left;
+    current = pick;
+    if (!it.message) records_.push_back(transitions_[pick][it.index]);
+  }
 }
 
 TraceSet TraceSet::load(const std::vector<std::string>& files) {
@@ -257,8 +422,9 @@ std::vector<NodeStatus> TraceSet::stateAt(int host, Duration time, std::uint16_t
   std::vector<NodeStatus> state(hosts_.at(static_cast<std::size_t>(host)).paths.size(),
                                 NodeStatus::Idle);
   for (const TraceRecord& r : records_) {
+    if (r.host != host) continue;  // only a host's own times are in order
     if (r.time > time) break;
-    if (r.host == host && r.instance == instance) state[r.node] = r.to;
+    if (r.instance == instance) state[r.node] = r.to;
   }
   return state;
 }
@@ -292,8 +458,9 @@ std::string TraceSet::formatState(int host, Duration time) const {
     const auto id = static_cast<std::uint16_t>(k + 1);
     bool started = false;
     for (const TraceRecord& r : records_) {
+      if (r.host != host) continue;
       if (r.time > time) break;
-      if (r.host == host && r.instance == id) started = true;
+      if (r.instance == id) started = true;
       if (started) break;
     }
     if (!started) continue;

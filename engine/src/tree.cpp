@@ -564,6 +564,7 @@ NodeStatus Tree::tickOnce() {
 }
 
 void Tree::halt() {
+  now_valid_ = false;  // not in a tick of this tree: the time cached by its last tick is stale
   resetNode(0);
 }
 
@@ -605,6 +606,10 @@ void Tree::haltRunning(std::uint32_t i) {
       break;
     case NodeKind::ActionClient: {
       ClientState& cs = *clients_[static_cast<std::size_t>(n.a)];
+      if (log_) [[unlikely]]
+        log_->message(now(), MessageEvent::SentCommand,
+                      static_cast<std::uint8_t>(GoalMessageKind::Cancel), cs.name,
+                      static_cast<std::uint64_t>(n.time), i + log_offset_, log_instance_);
       cs.endpoint->send(
           GoalMessage{static_cast<std::uint64_t>(n.time), GoalMessageKind::Cancel, {}});
       break;
@@ -1174,6 +1179,10 @@ void Tree::sendGoal(Node& n) {
   for (std::int32_t slot : cs.command_slots) goal.command.push_back(blackboard_->value(slot));
   n.time = static_cast<std::int64_t>(goal.goal_id);
   n.cursor = 0;
+  if (log_) [[unlikely]]  // before the send: the goal's receipt may be logged before it returns
+    log_->message(now(), MessageEvent::SentCommand,
+                  static_cast<std::uint8_t>(GoalMessageKind::Goal), cs.name, goal.goal_id,
+                  static_cast<std::uint32_t>(&n - nodes_.data()) + log_offset_, log_instance_);
   cs.endpoint->send(std::move(goal));
 }
 
@@ -1182,6 +1191,9 @@ NodeStatus Tree::tickActionClient(std::uint32_t i, Node& n) {
   if (n.status != NodeStatus::Running) sendGoal(n);
   while (cs.endpoint->poll(cs.reply)) {
     if (cs.reply.goal_id != static_cast<std::uint64_t>(n.time)) continue;  // a stale goal
+    if (log_) [[unlikely]]
+      log_->message(now(), MessageEvent::ReceivedReply, static_cast<std::uint8_t>(cs.reply.kind),
+                    cs.name, cs.reply.goal_id, i + log_offset_, log_instance_);
     switch (cs.reply.kind) {
       case ReplyKind::Accepted:
       case ReplyKind::Running:
@@ -1226,20 +1238,28 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
     for (std::int32_t slot : ss.state_slots) state.push_back(blackboard_->value(slot));
     return state;
   };
+  auto reply = [&](ReplyMessage message) {
+    if (log_) [[unlikely]]  // before the send, as for a command
+      log_->message(now(), MessageEvent::SentReply, static_cast<std::uint8_t>(message.kind),
+                    ss.name, message.goal_id, i + log_offset_, log_instance_);
+    ss.endpoint->send(std::move(message));
+  };
   while (ss.endpoint->poll(ss.goal)) {
     const auto id = static_cast<std::int64_t>(ss.goal.goal_id);
+    if (log_) [[unlikely]]
+      log_->message(now(), MessageEvent::ReceivedCommand, static_cast<std::uint8_t>(ss.goal.kind),
+                    ss.name, ss.goal.goal_id, i + log_offset_, log_instance_);
     if (ss.goal.kind == GoalMessageKind::Cancel) {
       if (n.cursor && id == n.time) {
         resetNode(child);
         n.cursor = 0;
-        ss.endpoint->send(ReplyMessage{ss.goal.goal_id, ReplyKind::Canceled, stateValues()});
+        reply(ReplyMessage{ss.goal.goal_id, ReplyKind::Canceled, stateValues()});
       }
       continue;
     }
     if (n.cursor) {  // a new goal pre-empts the current one
       resetNode(child);
-      ss.endpoint->send(
-          ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Canceled, stateValues()});
+      reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Canceled, stateValues()});
       n.cursor = 0;
     }
     try {
@@ -1252,28 +1272,27 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
       }
     } catch (const SpecError& e) {
       reportOnce(i, fmt::format("channel '{}': {}", ss.name, e.what()));
-      ss.endpoint->send(ReplyMessage{ss.goal.goal_id, ReplyKind::Rejected, {}});
+      reply(ReplyMessage{ss.goal.goal_id, ReplyKind::Rejected, {}});
       continue;
     }
     n.cursor = 1;
     n.time = id;
-    ss.endpoint->send(ReplyMessage{ss.goal.goal_id, ReplyKind::Accepted, {}});
+    reply(ReplyMessage{ss.goal.goal_id, ReplyKind::Accepted, {}});
   }
   if (n.cursor) {
     const NodeStatus s = tickNode(child);
     if (s == NodeStatus::Running && n.cursor == 1) {  // reported once per goal, not per tick
       n.cursor = 2;
-      ss.endpoint->send(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Running, {}});
+      reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Running, {}});
     } else if (s == NodeStatus::Skipped) {
-      ss.endpoint->send(
-          ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Skipped, stateValues()});
+      reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Skipped, stateValues()});
       n.cursor = 0;
       resetNode(child);
       return NodeStatus::Success;  // the task did not fail: the robot's recovery does not run
     } else if (s != NodeStatus::Running) {
-      ss.endpoint->send(ReplyMessage{
-          static_cast<std::uint64_t>(n.time),
-          s == NodeStatus::Success ? ReplyKind::Succeeded : ReplyKind::Failed, stateValues()});
+      reply(ReplyMessage{static_cast<std::uint64_t>(n.time),
+                         s == NodeStatus::Success ? ReplyKind::Succeeded : ReplyKind::Failed,
+                         stateValues()});
       n.cursor = 0;
       resetNode(child);
       // The finished goal's status is the server's for this tick, so that a

@@ -1,5 +1,6 @@
 #include "canopy/engine/transition_log.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -170,6 +171,12 @@ TEST(TransitionLog, InstanceDeclarationsAreCheckedAndVersionOneLogsStillRead) {
   HandLog bad_node(2);
   bad_node.declare(1, 9, "r");
   EXPECT_THROW(TraceSet().add(bad_node.bytes, "node"), std::runtime_error);
+  HandLog future(4);
+  EXPECT_THROW(TraceSet().add(future.bytes, "future"), std::runtime_error);
+  HandLog message_without_channel(3);
+  message_without_channel.record(1, TransitionLog::kMessage, 0, 0, 0);
+  message_without_channel.record(1, 0, 0, 0, 0);
+  EXPECT_THROW(TraceSet().add(message_without_channel.bytes, "channel"), std::runtime_error);
   HandLog too_long(2);
   too_long.declare(1, 0, "r", 200);  // the payload runs past the end of the file
   EXPECT_THROW(TraceSet().add(too_long.bytes, "long"), std::runtime_error);
@@ -191,6 +198,72 @@ struct LinkedTrees : EngineFixture {
     return o;
   }
 };
+
+/// The planner's clock runs 4 s ahead of the robot's, as two machines' clocks may: by time
+/// alone, everything the robot did for the goal would come before the planner sent it.
+TEST(TransitionLog, HostsAreMergedInCausalOrderWhateverTheirClocksSay) {
+  LinkedTrees f;
+  MockClock robot_clock(std::chrono::seconds(1));
+  f.clock.set(std::chrono::seconds(5));
+  TreeBuilder planner("planner");
+  planner.channel("/r1/nav", ChannelRole::Client, {}, {});
+  planner.sequence("root").actionClient("call", "/r1/nav").end();
+  TreeBuilder robot("robot1");
+  robot.channel("/r1/nav", ChannelRole::Server, {}, {});
+  robot.serverRoot("serve", "/r1/nav").user("drive", "ScriptedAction", {{"script", "\"S\""}});
+  TreeOptions robot_options = f.options();
+  robot_options.clock = &robot_clock;
+  Tree client(planner.build(), f.options());
+  Tree server(robot.build(), robot_options);
+  const std::string pa = tempPath("causal-planner"), pb = tempPath("causal-robot");
+  {
+    TransitionLog la(pa, client), lb(pb, server);
+    client.setTransitionLog(&la);
+    server.setTransitionLog(&lb);
+    EXPECT_EQ(client.tickOnce(), S::Running);  // START
+    EXPECT_EQ(server.tickOnce(), S::Success);  // accepted, drive succeeded, replied
+    f.clock.advance(100ms);
+    robot_clock.advance(100ms);
+    EXPECT_EQ(server.tickOnce(), S::Running);  // waiting for the next goal
+    EXPECT_EQ(client.tickOnce(), S::Success);
+  }
+  const TraceSet trace = TraceSet::load({pb, pa});  // the order of the files does not matter
+  std::filesystem::remove(pa);
+  std::filesystem::remove(pb);
+  std::vector<std::string> lines;
+  for (const TraceRecord& r : trace.records()) lines.push_back(trace.format(r));
+  EXPECT_EQ(lines, (std::vector<std::string>{
+                       "     5.000000000  planner  root/call  IDLE -> RUNNING",
+                       "     5.000000000  planner  root  IDLE -> RUNNING",
+                       "     1.000000000  robot1  serve/drive  IDLE -> SUCCESS",
+                       "     1.000000000  robot1  serve/drive  SUCCESS -> IDLE",
+                       "     1.000000000  robot1  serve  IDLE -> SUCCESS",
+                       "     1.100000000  robot1  serve  SUCCESS -> RUNNING",
+                       "     5.100000000  planner  root/call  RUNNING -> SUCCESS",
+                       "     5.100000000  planner  root/call  SUCCESS -> IDLE",
+                       "     5.100000000  planner  root  RUNNING -> SUCCESS",
+                   }));
+  // The messages behind that order: START sent and taken in; ACCEPTED and SUCCEEDED sent and
+  // taken in (the client reads both in its second tick).
+  std::vector<std::string> messages;
+  for (const TraceMessage& m : trace.messages()) {
+    messages.push_back(fmt::format("{} {} {} {} {}", trace.hosts()[m.host].name,
+                                   static_cast<int>(m.event), static_cast<int>(m.kind),
+                                   trace.hosts()[m.host].channels[m.channel], m.goal_id & 0xffff));
+  }
+  EXPECT_EQ(messages, (std::vector<std::string>{
+                          "robot1 1 0 /r1/nav 1",
+                          "robot1 2 0 /r1/nav 1",
+                          "robot1 2 3 /r1/nav 1",
+                          "planner 0 0 /r1/nav 1",
+                          "planner 3 0 /r1/nav 1",
+                          "planner 3 3 /r1/nav 1",
+                      }));
+  EXPECT_EQ(trace.matchedMessages(), 3u);
+  EXPECT_EQ(trace.receiptsBeforeTheirSend(), 1u);  // the robot's clock says 1 s, the send 5 s
+  // The state at a time is each host's own: the robot's 1.05 s is after its goal.
+  EXPECT_EQ(trace.stateAt(trace.findHost("robot1"), 1050ms), (std::vector<S>{S::Success, S::Idle}));
+}
 
 TEST(RemoteChannel, ClientAndServerTreesRunAGoalToCompletion) {
   LinkedTrees f;

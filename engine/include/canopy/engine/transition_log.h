@@ -4,10 +4,11 @@
 /// leave on. Appending is a 16-byte store into a buffer; the buffer is written out with one
 /// fwrite when full, on flush() and on destruction. Nothing is formatted while ticking.
 ///
-/// File format, version 2, all integers little-endian:
+/// File format, version 3, all integers little-endian:
 ///
 ///   header   "CNPYTRC1"                       8 bytes magic
-///            u32 version (2; version 1 files, which have no instances, are read too)
+///            u32 version (3; versions 1 and 2, which have no instances / no messages, are
+///            read too)
 ///            u32 host name length, then the name bytes
 ///            u32 node count N, then N times: u32 path length, path bytes   (node ids 0..N-1)
 ///   records  until end of file, 16 bytes each:
@@ -24,16 +25,33 @@
 ///            u16 instance  its id k, from 1
 ///            then the payload, zero-padded to a multiple of 16 bytes:
 ///            u32 the ForEach node's id, then L - 4 bytes: the robot's name
+///   channel declarations (version 3), before the first message on the channel:
+///            i64 time, u32 0xFFFFFFFD, u16 length L, u16 channel id c (from 0, in order),
+///            then the channel's name (L bytes), zero-padded to a multiple of 16 bytes
+///   messages (version 3): every command an action client sends and every reply a server
+///   sends, and every one of them the other side takes in, where it happens among the
+///   transitions; two records:
+///            i64 time, u32 0xFFFFFFFE, u8 event (MessageEvent), u8 kind (a command:
+///            GoalMessageKind, 0 START, 1 CANCEL; a reply: ReplyKind), u16 channel id
+///            u64 goal id   as the engine saw it (the server's includes the client's session
+///                          in the upper 32 bits; the lower 32 bits name the goal)
+///            u32 node, u16 instance  the client or server node (as in a transition)
+///            u16 0
 ///
 /// Each robot's instance of a `for each` body logs under the body's node ids, so the instance
 /// says which robot a record is about; readers show its path as `<ForEach path>[robot]/...`
 /// (`main/ForEach[t1]/Shuttle#1/go_to`), as runtime diagnostics do. Declaring an instance is
 /// the only work a robot joining adds; a transition costs the same 16-byte store as before.
 ///
-/// A file is one host; TraceSet::load merges several (one per host) by time.
-
+/// A file is one host; TraceSet::load merges several (one per host) in causal order: each
+/// host's records in their own order, and a tick that takes in a command or a reply after the
+/// tick of the other host that sent it (matched by channel name, goal id, kind and how many
+/// such messages came before); otherwise by time. Timestamps alone do not give that order: a
+/// tick's time is sampled once, when it first needs it, which may be after the tick sent a goal
+/// or before it took in a reply that another host sent later.
 #include <cstdint>
 #include <cstdio>
+#include <functional>
 #include <map>
 #include <memory>
 #include <string>
@@ -46,6 +64,9 @@
 namespace canopy::engine {
 
 class Tree;
+
+/// What a message record says happened to a command or a reply.
+enum class MessageEvent : std::uint8_t { SentCommand, ReceivedCommand, SentReply, ReceivedReply };
 
 class TransitionLog {
  public:
@@ -73,6 +94,11 @@ class TransitionLog {
   /// an unnamed instance.
   std::uint16_t declareInstance(std::int64_t time, std::uint32_t foreach_node,
                                 std::string_view robot);
+  /// A command or reply sent or taken in on `channel` by node `node` (of ForEach instance
+  /// `instance`, 0 for the host's tree); `kind` is the GoalMessageKind or ReplyKind. Called
+  /// once per message, never per tick; a channel is declared the first time it is seen.
+  void message(std::int64_t time, MessageEvent event, std::uint8_t kind, std::string_view channel,
+               std::uint64_t goal_id, std::uint32_t node, std::uint16_t instance);
   /// Writes the buffered records and fflush()es the file.
   void flush();
   std::uint64_t recordCount() const { return written_ + count_; }
@@ -86,10 +112,13 @@ class TransitionLog {
   };
   static_assert(sizeof(Record) == 16);
   static constexpr std::uint32_t kDeclaration = 0xFFFFFFFF;
+  static constexpr std::uint32_t kMessage = 0xFFFFFFFE;
+  static constexpr std::uint32_t kChannelDeclaration = 0xFFFFFFFD;
 
  private:
   void writeBuffered();  ///< The buffered records into the file's stdio buffer.
   std::map<std::pair<std::uint32_t, std::string>, std::uint16_t> instances_;
+  std::map<std::string, std::uint16_t, std::less<>> channels_;
   std::FILE* file_ = nullptr;
   std::unique_ptr<Record[]> buffer_;
   std::size_t count_ = 0;
@@ -112,10 +141,24 @@ struct TraceInstance {
   std::string robot;
 };
 
+/// A message record: a command or reply sent or taken in (log version 3).
+struct TraceMessage {
+  Duration time{0};
+  std::uint16_t host = 0;
+  std::uint16_t channel = 0;  ///< TraceHost::channels[channel].
+  MessageEvent event = MessageEvent::SentCommand;
+  std::uint8_t kind = 0;  ///< GoalMessageKind for commands, ReplyKind for replies.
+  std::uint64_t goal_id = 0;
+  std::uint32_t node = 0;
+  std::uint16_t instance = 0;
+};
+
 struct TraceHost {
   std::string name;
   std::vector<std::string> paths;        ///< By node id.
   std::vector<TraceInstance> instances;  ///< By instance id - 1.
+  std::vector<std::string> channels;     ///< By channel id (log version 3).
+  std::uint32_t version = 0;             ///< The file's log format version.
 };
 
 /// Which records to keep. Empty strings match everything; `node` matches a path and every
@@ -140,8 +183,17 @@ class TraceSet {
   void add(std::string_view bytes, std::string_view name);
 
   const std::vector<TraceHost>& hosts() const { return hosts_; }
-  /// All records, ordered by time; equal times keep file order.
+  /// All records in causal order (see the file format above): each host's in file order, a
+  /// tick that took in another host's command or reply after the tick that sent it, otherwise
+  /// by time (equal times keep file order). Times of different hosts may therefore go back.
   const std::vector<TraceRecord>& records() const { return records_; }
+  /// Every host's message records, host by host in file order.
+  const std::vector<TraceMessage>& messages() const { return messages_; }
+  /// Receipts matched to the send of another host's log (the edges the order follows).
+  std::size_t matchedMessages() const { return matched_; }
+  /// Of those, the receipts whose tick is stamped earlier than the sending tick: where a merge
+  /// by time would show the effect before its cause.
+  std::size_t receiptsBeforeTheirSend() const { return inverted_; }
   std::vector<TraceRecord> select(const TraceFilter& filter) const;
   /// Host index by name, or -1.
   int findHost(std::string_view name) const;
@@ -158,8 +210,21 @@ class TraceSet {
   std::string formatState(int host, Duration time) const;
 
  private:
+  void merge();  ///< Rebuilds records_ from every host's own sequence.
+
+  /// One host's records and messages in file order: message m of the host comes before the
+  /// host's transition `before` (its index in transitions_[host]).
+  struct Placed {
+    std::size_t before;
+    std::size_t message;  ///< Index into messages_.
+  };
   std::vector<TraceHost> hosts_;
+  std::vector<std::vector<TraceRecord>> transitions_;  ///< By host, in file order.
+  std::vector<std::vector<Placed>> placed_;            ///< By host, in file order.
   std::vector<TraceRecord> records_;
+  std::vector<TraceMessage> messages_;
+  std::size_t matched_ = 0;
+  std::size_t inverted_ = 0;
 };
 
 }  // namespace canopy::engine
