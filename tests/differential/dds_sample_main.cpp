@@ -4,6 +4,12 @@
 // --log; the node events read back from the logs must be split-equivalent (docs/semantics.md)
 // to those of the unsplit program run in one engine with a transition log of its own.
 //
+// The hosts' logs are merged in causal order (engine::TraceSet): each host's events in its own
+// order, and a tick that took in a goal or a reply after the other host's tick that sent it
+// (the logs record every command and reply with its goal id), by time otherwise. Time alone
+// does not give that order: a tick samples the clock once, when it first needs it, which may
+// be after it sent a goal or before it took in a reply another host sent later.
+//
 // Agents tick on wake-ups as well as at their period, so the programs here have no time-based
 // nodes (GeneratorOptions::time_nodes): with tick-counted leaves only, an extra tick is an
 // extra RUNNING tick, which the equivalence already allows.
@@ -130,7 +136,7 @@ struct Settings {
 /// Runs one case; empty when equivalent, "skip" when the unsplit run is not usable here,
 /// otherwise the report.
 std::string runCase(const GeneratedProgram& program, const Settings& settings,
-                    const fs::path& manifest, const fs::path& dir) {
+                    const fs::path& manifest, const fs::path& dir, MergeOrder& order) {
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::vector<format::TreeSpec> unsplit = compileToTrees(program.unsplit_source, manifest);
@@ -184,7 +190,8 @@ std::string runCase(const GeneratedProgram& program, const Settings& settings,
   }
   const format::NodeStatus got =
       exit == 0 ? format::NodeStatus::Success : format::NodeStatus::Failure;
-  const std::vector<std::string> gotEvents = canonical(eventsFromLogs(logs, trees), program.labels);
+  const std::vector<std::string> gotEvents =
+      canonical(eventsFromLogs(logs, trees, &order), program.labels);
   if (got != want) {
     report += fmt::format("root status {} over DDS, {} unsplit\n", format::toString(got),
                           format::toString(want));
@@ -249,15 +256,19 @@ int main(int argc, char** argv) {
   GeneratorOptions options;
   options.time_nodes = false;
   options.max_nodes = 16;
-  std::uint64_t ran = 0, failures = 0, skipped = 0, unstable = 0;
+  std::uint64_t ran = 0, failures = 0, skipped = 0;
+  MergeOrder order;
   const auto start = Clock::now();
+  fmt::print(
+      "canopy_differential_dds: events of several hosts are merged in causal order (each "
+      "command and reply taken in after its send; by time otherwise)\n");
   // `count` cases that the planner agent can finish; seeds whose unsplit run does not end in
   // SUCCESS or FAILURE are passed over (at most three times as many seeds are tried).
   for (std::uint64_t seed = first; ran < count && seed < first + 3 * count; ++seed) {
     const GeneratedProgram program = generateProgram(seed, options);
     std::string report;
     try {
-      report = runCase(program, settings, manifest, root / fmt::format("seed{}", seed));
+      report = runCase(program, settings, manifest, root / fmt::format("seed{}", seed), order);
     } catch (const std::exception& e) {
       report = e.what();
     }
@@ -266,22 +277,6 @@ int main(int argc, char** argv) {
       continue;
     }
     ++ran;
-    if (!report.empty()) {
-      // Logs from different processes are merged by the time each tick sampled, so an event of
-      // a tick that read the clock before another host's reply arrived can sort before that
-      // reply. A difference that does not come back on a rerun is reported, not failed.
-      std::string again;
-      try {
-        again = runCase(program, settings, manifest, root / fmt::format("seed{}-rerun", seed));
-      } catch (const std::exception& e) {
-        again = e.what();
-      }
-      if (again.empty()) {
-        ++unstable;
-        fmt::print("seed {}: differed once, equal on a rerun; the first run:\n{}\n", seed, report);
-        continue;
-      }
-    }
     if (!report.empty()) {
       ++failures;
       fmt::print(
@@ -293,8 +288,10 @@ int main(int argc, char** argv) {
   if (settings.keep.empty()) fs::remove_all(root);
   fmt::print(
       "canopy_differential_dds: {} cases over DDS (domain {}), {} differ, {} seeds "
-      "passed over, {:.1f} s\n",
+      "passed over, {:.1f} s; {} goals and replies taken in after their send, {} of them "
+      "stamped earlier than it\n",
       ran, settings.domain, failures, skipped,
-      std::chrono::duration<double>(Clock::now() - start).count());
+      std::chrono::duration<double>(Clock::now() - start).count(), order.matched,
+      order.stamped_before_send);
   return failures == 0 && ran == count ? 0 : 1;
 }

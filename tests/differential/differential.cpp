@@ -228,8 +228,13 @@ std::vector<std::string> canonical(const std::vector<NodeEvent>& events,
 }
 
 std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
-                                      const std::vector<format::TreeSpec>& trees) {
+                                      const std::vector<format::TreeSpec>& trees,
+                                      MergeOrder* order) {
   const engine::TraceSet trace = engine::TraceSet::load(log_files);
+  if (order) {
+    order->matched += trace.matchedMessages();
+    order->stamped_before_send += trace.receiptsBeforeTheirSend();
+  }
   const auto ids = identities(trees);
   // Log host index -> tree index.
   std::vector<std::size_t> tree(trace.hosts().size(), trees.size());

@@ -54,8 +54,16 @@ std::vector<format::TreeSpec> writeSplitBundle(const std::string& source,
 /// reaches SUCCESS / FAILURE / SKIPPED, a halt when it goes from RUNNING to IDLE. Ticks that
 /// change nothing leave no record, so this sees one event less than the observer only when a
 /// finished node is ticked again to the same status without being reset.
+/// The logs are merged in causal order (engine::TraceSet: a tick that took in a goal or a reply
+/// after the other host's tick that sent it, by time otherwise). With `order`, also how many
+/// receipts were matched to their send, and how many of those were stamped before it.
+struct MergeOrder {
+  std::size_t matched = 0;
+  std::size_t stamped_before_send = 0;
+};
 std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
-                                      const std::vector<format::TreeSpec>& trees);
+                                      const std::vector<format::TreeSpec>& trees,
+                                      MergeOrder* order = nullptr);
 
 /// Runs one tree alone at its period on a mock clock, writing a transition log to `log_file`.
 /// Returns the root's final status (RUNNING if it did not finish in `max_ticks`).
