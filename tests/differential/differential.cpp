@@ -248,30 +248,41 @@ std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
   }
   struct Stamped {
     NodeEvent event;
-    std::uint16_t host;
-    std::int64_t time;
+    std::size_t seq;  ///< The record's place in the merged trace.
   };
   std::vector<Stamped> out;
   auto below = [](const std::vector<std::string>& node, const std::vector<std::string>& of) {
     return node.size() > of.size() && std::equal(of.begin(), of.end(), node.begin());
   };
+  // Where each host's current tick began in the merged trace (a tick: one host's records of
+  // one time). Another host's records may lie inside it: a reply to a goal the tick sent can
+  // arrive, and be logged, before the tick ends.
+  std::vector<std::size_t> tick_start(trace.hosts().size(), 0);
+  std::vector<std::int64_t> tick_time(trace.hosts().size(),
+                                      std::numeric_limits<std::int64_t>::min());
   using S = format::NodeStatus;
-  for (const engine::TraceRecord& r : trace.records()) {
+  const std::vector<engine::TraceRecord>& records = trace.records();
+  for (std::size_t k = 0; k < records.size(); ++k) {
+    const engine::TraceRecord& r = records[k];
+    if (r.time.count() != tick_time[r.host]) {
+      tick_time[r.host] = r.time.count();
+      tick_start[r.host] = k;
+    }
     const std::vector<std::string>& id = ids[tree[r.host]].at(r.node);
     if (id.empty()) continue;
-    const std::int64_t time = r.time.count();
     const bool finished = r.to == S::Success || r.to == S::Failure || r.to == S::Skipped;
     if (r.from != S::Running && r.to != S::Idle) {
-      // Started in this tick: before what its descendants did in the same tick.
+      // Started in this tick: before what its descendants did in the same tick, on this host
+      // or, through a goal it sent, on another (a node's status is logged when it returns).
       std::size_t at = out.size();
-      while (at > 0 && out[at - 1].host == r.host && out[at - 1].time == time &&
+      while (at > 0 && out[at - 1].seq >= tick_start[r.host] &&
              below(out[at - 1].event.identity, id)) {
         --at;
       }
-      out.insert(out.begin() + static_cast<std::ptrdiff_t>(at), {{id, 'B'}, r.host, time});
+      out.insert(out.begin() + static_cast<std::ptrdiff_t>(at), {{id, 'B'}, k});
     }
-    if (finished) out.push_back({{id, format::statusLetter(r.to)}, r.host, time});
-    if (r.from == S::Running && r.to == S::Idle) out.push_back({{id, 'H'}, r.host, time});
+    if (finished) out.push_back({{id, format::statusLetter(r.to)}, k});
+    if (r.from == S::Running && r.to == S::Idle) out.push_back({{id, 'H'}, k});
   }
   std::vector<NodeEvent> events;
   for (Stamped& s : out) events.push_back(std::move(s.event));
