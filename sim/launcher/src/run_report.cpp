@@ -263,6 +263,8 @@ std::string summaryJson(const RunReportInput& in) {
   j["robots"] = robots;
   j["recoveries"] = nlohmann::json::array();
   for (const RecoveryRun& r : in.recoveries) {
+    std::vector<double> action_times;
+    for (double t : r.action_times) action_times.push_back(round3(t));
     j["recoveries"].push_back({{"robot", r.robot},
                                {"kind", r.kind},
                                {"node", r.node},
@@ -270,6 +272,7 @@ std::string summaryJson(const RunReportInput& in) {
                                {"end", round3(r.end)},
                                {"trigger", r.trigger},
                                {"actions", r.actions},
+                               {"action_times", action_times},
                                {"result", r.result},
                                {"retried", r.retried},
                                {"retry_result", r.retry_result}});
@@ -323,8 +326,7 @@ std::string summaryText(const RunReportInput& in) {
   s += "\nRecoveries:\n";
   if (in.recoveries.empty()) s += "  none\n";
   for (const RecoveryRun& r : in.recoveries) {
-    std::string actions;
-    for (const std::string& a : r.actions) actions += (actions.empty() ? "" : ", ") + a;
+    const std::string actions = actionSummaryText(r);
     s += fmt::format(
         "  {:7.1f} s  {:<6} {} after {}: {} -> {}{}\n", r.start, r.robot, r.kind,
         r.trigger.empty() ? "?" : r.trigger, actions.empty() ? "nothing" : actions, r.result,

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <span>
 #include <stdexcept>
 
@@ -90,6 +91,7 @@ void collectRuns(const TreeSpec& tree, const std::vector<TraceRecord>& records,
       if (isLeaf(n) && inside(tree, recovery, r.node) && r.from == NodeStatus::Idle &&
           r.to != NodeStatus::Idle) {
         open->actions.push_back(leafText(n));
+        open->action_times.push_back(seconds(r.time));
       }
     }
     for (const TraceRecord& r : tick) {
@@ -132,6 +134,36 @@ void collectRuns(const TreeSpec& tree, const std::vector<TraceRecord>& records,
 }
 
 }  // namespace
+
+std::vector<ActionSummary> summarizeActions(const RecoveryRun& run) {
+  std::vector<ActionSummary> out;
+  const bool timed = run.action_times.size() == run.actions.size();
+  for (std::size_t i = 0; i < run.actions.size(); ++i) {
+    const double t = timed ? run.action_times[i] : 0;
+    auto known = std::find_if(out.begin(), out.end(),
+                              [&](const ActionSummary& a) { return a.action == run.actions[i]; });
+    if (known == out.end()) {
+      out.push_back({run.actions[i], 1, t, t});
+    } else {
+      ++known->count;
+      known->last = t;
+    }
+  }
+  return out;
+}
+
+std::string actionSummaryText(const RecoveryRun& run) {
+  const bool timed = run.action_times.size() == run.actions.size();
+  std::string out;
+  for (const ActionSummary& a : summarizeActions(run)) {
+    if (!out.empty()) out += ", ";
+    out += a.action;
+    if (a.count == 1) continue;
+    out += fmt::format(" \u00d7{}", a.count);
+    if (timed) out += fmt::format(" ({:.1f} s)", a.last - a.first);
+  }
+  return out;
+}
 
 std::string leafText(const format::NodeSpec& node) {
   if (node.kind == NodeKind::Sleep) return fmt::format("Wait({:g}s)", seconds(node.duration));

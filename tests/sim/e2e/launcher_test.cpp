@@ -192,7 +192,8 @@ RunReportInput smallRun() {
                     {"ClearCostmap(map=global)"},
                     "SUCCESS",
                     true,
-                    "FAILURE"}};
+                    "FAILURE",
+                    {1.5}}};
   in.events = {{1, "r1", "goal_reached (4.00, 0.00)"}};
   return in;
 }
@@ -205,6 +206,42 @@ TEST(RunReport, TheSummaryHasTheRobotsGoalsAndRecoveries) {
   EXPECT_TRUE(j["recoveries"][0]["retried"].get<bool>());
   const std::string text = summaryText(smallRun());
   EXPECT_NE(text.find("task recovery after ComputePathToPose FAILURE"), std::string::npos);
+}
+
+// A Nav2-style recovery, `reactive fallback { GoalUpdated(goal = goal); round_robin { ...
+// Wait(5s); BackUp(); } }`, re-runs its condition every tick: the summary names each action
+// once, with its count and the time it repeated over; summary.json keeps every start.
+TEST(RunReport, ARecoveryIsSummarisedByWhatItDidNotTickByTick) {
+  RunReportInput in = smallRun();
+  RecoveryRun& run = in.recoveries[0];
+  run.kind = "recovery tree";
+  run.actions = {"GoalUpdated", "Wait(5s)"};
+  run.action_times = {10.0, 10.0};
+  for (int k = 1; k < 100; ++k) {
+    run.actions.push_back("GoalUpdated");
+    run.action_times.push_back(10.0 + k * (5.0 / 99));  // every tick for 5 s
+  }
+  run.actions.push_back("BackUp()");
+  run.action_times.push_back(15.0);
+  const std::string text = summaryText(in);
+  EXPECT_NE(text.find("GoalUpdated \u00d7100 (5.0 s), Wait(5s), BackUp() -> SUCCESS"),
+            std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("GoalUpdated, GoalUpdated"), std::string::npos);
+  const std::vector<ActionSummary> summary = summarizeActions(run);
+  ASSERT_EQ(summary.size(), 3u);
+  EXPECT_EQ(summary[0].count, 100);
+  EXPECT_DOUBLE_EQ(summary[0].first, 10.0);
+  EXPECT_NEAR(summary[0].last, 15.0, 1e-9);
+  const nlohmann::json j = nlohmann::json::parse(summaryJson(in));
+  ASSERT_EQ(j["recoveries"][0]["actions"].size(), 102u);
+  EXPECT_EQ(j["recoveries"][0]["actions"][1], "Wait(5s)");
+  EXPECT_EQ(j["recoveries"][0]["actions"][101], "BackUp()");
+  ASSERT_EQ(j["recoveries"][0]["action_times"].size(), 102u);
+  EXPECT_DOUBLE_EQ(j["recoveries"][0]["action_times"][2].get<double>(), 10.051);
+  // Without start times (an older caller), counts only.
+  run.action_times.clear();
+  EXPECT_EQ(actionSummaryText(run), "GoalUpdated \u00d7100, Wait(5s), BackUp()");
 }
 
 TEST(RunReport, AgentsKilledAfterSigintAreNamed) {

@@ -28,7 +28,23 @@ struct RecoveryRun {
   /// Task recoveries: the first child ran again afterwards ("planning retried"), and its result.
   bool retried = false;
   std::string retry_result;
+  std::vector<double> action_times;  ///< When each of `actions` started (simulated seconds).
 };
+
+/// One distinct action of a recovery run: how often it started and over what time.
+struct ActionSummary {
+  std::string action;
+  int count = 0;
+  double first = 0;  ///< Its first start (simulated seconds; 0 without action_times).
+  double last = 0;   ///< Its last start.
+};
+
+/// What a recovery did, each action once in the order of its first start: a reactive
+/// condition re-run every tick is one entry with its count, not one per tick.
+std::vector<ActionSummary> summarizeActions(const RecoveryRun& run);
+/// "GoalUpdated ×100 (5.0 s), Wait(5s), BackUp()": the count and the time from the first to
+/// the last start of an action that ran more than once (the time only if it is known).
+std::string actionSummaryText(const RecoveryRun& run);
 
 /// A planner action client that failed: the robot's server failed, rejected, or was lost.
 struct ClientFailure {
