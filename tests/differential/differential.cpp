@@ -254,10 +254,12 @@ std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
   auto below = [](const std::vector<std::string>& node, const std::vector<std::string>& of) {
     return node.size() > of.size() && std::equal(of.begin(), of.end(), node.begin());
   };
-  // Where each host's current tick began in the merged trace (a tick: one host's records of
-  // one time). Another host's records may lie inside it: a reply to a goal the tick sent can
-  // arrive, and be logged, before the tick ends.
+  // Where each host's current tick may have begun in the merged trace: right after the host's
+  // previous record (a tick: one host's records of one time). Another host's records may lie
+  // inside it: a tick that sends a goal can take in the reply before it ends, and its first
+  // item is then the goal it sent, which is not a transition.
   std::vector<std::size_t> tick_start(trace.hosts().size(), 0);
+  std::vector<std::size_t> after_last(trace.hosts().size(), 0);
   std::vector<std::int64_t> tick_time(trace.hosts().size(),
                                       std::numeric_limits<std::int64_t>::min());
   using S = format::NodeStatus;
@@ -266,8 +268,9 @@ std::vector<NodeEvent> eventsFromLogs(const std::vector<std::string>& log_files,
     const engine::TraceRecord& r = records[k];
     if (r.time.count() != tick_time[r.host]) {
       tick_time[r.host] = r.time.count();
-      tick_start[r.host] = k;
+      tick_start[r.host] = after_last[r.host];
     }
+    after_last[r.host] = k + 1;
     const std::vector<std::string>& id = ids[tree[r.host]].at(r.node);
     if (id.empty()) continue;
     const bool finished = r.to == S::Success || r.to == S::Failure || r.to == S::Skipped;
