@@ -295,6 +295,22 @@ TEST(Engine, PipelineSequenceReticksEarlierRunningChildren) {
   EXPECT_EQ(countersOf(*tree, "root/rate").ticks, 3);
 }
 
+TEST(Engine, AScriptedNodeWithAnEmptyScriptFailsWhenTickedAndIsReported) {
+  // The tree fuzzer's heap-buffer-overflow (tests/fuzz/regressions/empty-script.tree): the
+  // script may arrive later through a slot, so loading accepts it; a tick must not index it.
+  for (const char* type : {"ScriptedSyncAction", "ScriptedCondition", "ScriptedAction"}) {
+    EngineFixture f;
+    TreeBuilder b;
+    b.retry("root", 6).user("a", type, {{"script", "\"\""}});
+    auto tree = f.make(b);
+    EXPECT_EQ(tree->tickOnce(), S::Failure) << type;
+    EXPECT_EQ(countersOf(*tree, "root/a").ticks, 0) << type;
+    ASSERT_EQ(f.diagnostics.size(), 1u) << type;
+    EXPECT_NE(f.diagnostics[0].message.find("empty script"), std::string::npos)
+        << f.diagnostics[0].message;
+  }
+}
+
 TEST(Engine, IfThenElseKeepsTheChosenBranchWhileItRuns) {
   EngineFixture f;
   TreeBuilder b;

@@ -24,16 +24,21 @@ std::string checkedScript(const std::string& script, const std::string& path,
   return script;
 }
 
-/// The port's current script; the sync nodes restart it when a new one arrives.
+/// The port's current script; the sync nodes restart it when a new one arrives. An empty one is
+/// refused here as at a start: the constructor accepts it (a channel slot may still fill it), so
+/// an empty port must not pass as "unchanged" (the tree fuzzer's heap-buffer-overflow,
+/// tests/fuzz/regressions/empty-script.tree). The throw makes the node fail, reported once.
 void refresh(const InputPort<std::string>& port, const std::string& path, std::string_view allowed,
              std::string& script, std::size_t& position) {
   const std::string& now = port.get();
-  if (now == script) return;
+  if (now == script && !script.empty()) return;
   script = checkedScript(now, path, allowed, false);
   position = 0;
 }
 
+/// The letter at `position` (the last one repeating); `script` is never empty here.
 NodeStatus letterAt(const std::string& script, std::size_t& position) {
+  if (script.empty()) throw std::logic_error("scripted node: no script to read");
   const char c = script[std::min(position, script.size() - 1)];
   ++position;
   return *statusFromLetter(c);

@@ -12,7 +12,9 @@
 ///                      false); only S and F are allowed.
 /// All count their calls (ticks), starts and halts. The script is read from the port when it
 /// is needed (at every start; the sync nodes when it changes), so it may come from a slot a
-/// remote goal fills, as on a robot serving a split program's channel.
+/// remote goal fills, as on a robot serving a split program's channel. So an empty script is
+/// accepted when the tree is loaded; a node ticked while its script is still empty fails (the
+/// engine reports "empty script" once), it never reads a letter that is not there.
 
 #include <cstdint>
 #include <string>
