@@ -475,6 +475,9 @@ void Tree::createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeR
   try {
     nodes_[index].a = static_cast<std::int32_t>(users_.size());
     users_.push_back(type->factory(ctx));
+    // A stateful action keeps a finished result until it is reset (tickUser); a sync action and
+    // a condition are called on every tick, as in BT.CPP.
+    nodes_[index].option = dynamic_cast<StatefulActionNode*>(users_.back().get()) ? 1 : 0;
   } catch (const std::invalid_argument& e) {
     throw LoadError(e.what());
   } catch (const SpecError& e) {
@@ -560,6 +563,13 @@ NodeStatus Tree::tickOnce() {
   now_valid_ = false;
   next_deadline_ = Duration::max();
   ++tick_count_;
+  // The root keeps its final status for status(); a new run starts from IDLE, so a leaf that
+  // keeps a finished result (a stateful action, Sleep) at the root runs again, as BT.CPP's
+  // tickOnce() resets a finished root.
+  const Node& root = nodes_[0];
+  if (isCompleted(root.status) && ((root.kind == NodeKind::UserNode && root.option) ||
+                                   root.kind == NodeKind::Sleep)) [[unlikely]]
+    resetNode(0);
   return tickNode(0);
 }
 
@@ -1119,6 +1129,7 @@ NodeStatus Tree::tickRateController(std::uint32_t i, Node& n) {
 }
 
 NodeStatus Tree::tickSleep(Node& n) {
+  if (n.status == NodeStatus::Success) return n.status;  // a stateful action in BT.CPP: kept
   if (n.status != NodeStatus::Running) {
     if (n.wide <= 0) return NodeStatus::Success;
     n.time = now() + n.wide;
@@ -1150,6 +1161,11 @@ NodeStatus Tree::tickExpression(std::uint32_t i, Node& n, bool condition) {
 }
 
 NodeStatus Tree::tickUser(std::uint32_t i, Node& n) {
+  // BT.CPP's StatefulActionNode::tick: once finished, a stateful action returns its result again
+  // without onStart() until its parent resets it (PipelineSequence re-ticks its earlier
+  // children, WhileDoElse its condition; docs/semantics.md, "Leaves").
+  if (n.option && (n.status == NodeStatus::Success || n.status == NodeStatus::Failure))
+    return n.status;
   UserNode& u = *users_[static_cast<std::size_t>(n.a)];
   NodeStatus s = NodeStatus::Failure;
   // A user node that throws fails, reported once, like one that returns IDLE: the agent keeps

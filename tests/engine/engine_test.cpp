@@ -281,18 +281,48 @@ TEST(Engine, RoundRobinResumesAtTheChildAfterTheLastSuccess) {
   EXPECT_EQ(countersOf(*tree, "root/c").ticks, 1);
 }
 
-TEST(Engine, PipelineSequenceReticksEarlierRunningChildren) {
+TEST(Engine, PipelineSequenceReticksAFinishedStatefulChildWithoutRestartingIt) {
+  // BT.CPP's StatefulActionNode keeps SUCCESS until its parent resets it: re-ticked, it returns
+  // SUCCESS without onStart(). A sync action is called again on every re-tick.
   EngineFixture f;
   TreeBuilder b;
   b.pipelineSequence("root")
       .user("rate", "ScriptedAction", {{"script", "\"SR\""}})
+      .user("check", "ScriptedSyncAction", {{"script", "\"S\""}})
       .user("follow", "ScriptedAction", {{"script", "\"RRS\""}})
       .end();
   auto tree = f.make(b);
   EXPECT_EQ(tree->tickOnce(), S::Running);
   EXPECT_EQ(tree->tickOnce(), S::Running);
+  EXPECT_EQ(statusOf(*tree, "root/rate"), S::Success);
   EXPECT_EQ(tree->tickOnce(), S::Success);
-  EXPECT_EQ(countersOf(*tree, "root/rate").ticks, 3);
+  EXPECT_EQ(countersOf(*tree, "root/rate").starts, 1);
+  EXPECT_EQ(countersOf(*tree, "root/rate").ticks, 1);
+  EXPECT_EQ(countersOf(*tree, "root/rate").halts, 0);
+  EXPECT_EQ(countersOf(*tree, "root/check").ticks, 3);
+  EXPECT_EQ(statusOf(*tree, "root/rate"), S::Idle) << "the pipeline's end resets it";
+  // The next run starts it again.
+  EXPECT_EQ(tree->tickOnce(), S::Running);
+  EXPECT_EQ(countersOf(*tree, "root/rate").starts, 2);
+}
+
+TEST(Engine, AFinishedStatefulRootStartsAgainOnTheNextTick) {
+  EngineFixture f;
+  TreeBuilder b;
+  b.user("root", "ScriptedAction", {{"script", "\"RS\""}});
+  auto tree = f.make(b);
+  EXPECT_EQ(tree->tickOnce(), S::Running);
+  EXPECT_EQ(tree->tickOnce(), S::Success);
+  EXPECT_EQ(tree->status(), S::Success) << "the root keeps its final status";
+  EXPECT_EQ(tree->tickOnce(), S::Running) << "a new run: onStart() again";
+  EXPECT_EQ(countersOf(*tree, "root").starts, 2);
+  TreeBuilder s;
+  s.sleep("root", 100ms);
+  auto sleeper = f.make(s);
+  EXPECT_EQ(sleeper->tickOnce(), S::Running);
+  f.clock.advance(100ms);
+  EXPECT_EQ(sleeper->tickOnce(), S::Success);
+  EXPECT_EQ(sleeper->tickOnce(), S::Running) << "Sleep at the root sleeps again";
 }
 
 TEST(Engine, AScriptedNodeWithAnEmptyScriptFailsWhenTickedAndIsReported) {
