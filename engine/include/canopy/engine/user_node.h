@@ -132,8 +132,6 @@ class Waker {
   std::shared_ptr<WakeSignal> signal_;
 };
 
-struct NodeSpec;
-
 /// Storage for constants bound to ports; owned by the tree so port addresses stay valid.
 struct PortConstantBase {
   virtual ~PortConstantBase() = default;
