@@ -1164,7 +1164,9 @@ NodeStatus Tree::tickUser(std::uint32_t i, Node& n) {
   // BT.CPP's StatefulActionNode::tick: once finished, a stateful action returns its result again
   // without onStart() until its parent resets it (PipelineSequence re-ticks its earlier
   // children, WhileDoElse its condition; docs/semantics.md, "Leaves").
-  if (n.option && (n.status == NodeStatus::Success || n.status == NodeStatus::Failure))
+  // Tested after IDLE, so a leaf that starts (a sync action in a sequence) pays nothing more.
+  if (n.status != NodeStatus::Idle && n.status != NodeStatus::Running && n.option &&
+      n.status != NodeStatus::Skipped) [[unlikely]]
     return n.status;
   UserNode& u = *users_[static_cast<std::size_t>(n.a)];
   NodeStatus s = NodeStatus::Failure;
