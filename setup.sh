@@ -70,11 +70,13 @@ case "$mode" in
     build -DCANOPY_WERROR=ON
     echo "setup: checking that every .task file is formatted"
     "$build/cli/canopy" fmt --check examples/*/*.task stdlib/std/*.task
-    echo "setup: fuzzing the front end for 60 s"
-    tests/fuzz/run.sh 60
-    echo "setup: fuzzing the tree reader and engine for 60 s, the manifest reader for 30 s"
-    tests/fuzz/run.sh 60 tree
-    tests/fuzz/run.sh 30 manifest
+    # Deterministic: regression inputs, seeds, then a fixed run count from a fixed seed (no more
+    # CPU than the 60 + 60 + 30 s this took before). Long random runs are on demand, and what they
+    # find becomes a regression input: tests/fuzz/run.sh SECONDS [WHICH] (docs/fuzzing.md).
+    echo "setup: fuzzing the front end, the tree reader and engine, and the manifest reader"
+    tests/fuzz/run.sh ci frontend
+    tests/fuzz/run.sh ci tree
+    tests/fuzz/run.sh ci manifest
     ctest --test-dir "$build" --output-on-failure -j"$(nproc)"
     ;;
   *) usage ;;

@@ -13,7 +13,6 @@
 #include "canopy/format/bundle.h"
 
 namespace format = canopy::format;
-namespace engine = canopy::engine;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
