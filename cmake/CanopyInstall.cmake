@@ -58,7 +58,9 @@ install(FILES
   DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/canopy/engine COMPONENT dev)
 install(FILES
     ${PROJECT_SOURCE_DIR}/format/include/canopy/format/expression.h
+    ${PROJECT_SOURCE_DIR}/format/include/canopy/format/instructions.def
     ${PROJECT_SOURCE_DIR}/format/include/canopy/format/node_kind.h
+    ${PROJECT_SOURCE_DIR}/format/include/canopy/format/node_manifest.h
     ${PROJECT_SOURCE_DIR}/format/include/canopy/format/status.h
     ${PROJECT_SOURCE_DIR}/format/include/canopy/format/tree_spec.h
     ${PROJECT_SOURCE_DIR}/format/include/canopy/format/value.h

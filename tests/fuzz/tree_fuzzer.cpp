@@ -52,17 +52,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string written = format::writeTree(spec);
   if (format::writeTree(format::readTree(written)) != written) std::abort();
 
-  std::vector<std::unique_ptr<transport::InProcessActionChannel>> channels;
+  std::vector<std::unique_ptr<canopy::transport::InProcessActionChannel>> channels;
   engine::ChannelDirectory directory;
   for (const format::ChannelSpec& ch : spec.channels) {
-    channels.push_back(std::make_unique<transport::InProcessActionChannel>(ch.name));
+    channels.push_back(std::make_unique<canopy::transport::InProcessActionChannel>(ch.name));
     if (ch.role == format::ChannelRole::Client) {
       directory.addClient(ch.name, channels.back()->client());
     } else {
       directory.addServer(ch.name, channels.back()->server());
     }
   }
-  transport::InProcessFleet fleet;
+  canopy::transport::InProcessFleet fleet;
   engine::MockClock clock;
   engine::TreeOptions options;
   options.robots = &fleet.directory();
