@@ -147,7 +147,11 @@ Command addSim(CLI::App& app) {
                   "Agents starting at once (the rest wait until those are ready; 0: all)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd->add_option("--plugin", o->plugins, "More node plugins for the robots")
+  // One file per `--plugin`, as for `--nodes`: a vector option would take the program's path.
+  cmd->add_option("--plugin", o->plugins, "A node plugin (.so) for the robots; repeat for more")
+      ->expected(1)
+      ->allow_extra_args(false)
+      ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
       ->check(CLI::ExistingFile);
   addFrontEndOptions(*cmd, o->front_end);
   return [o] {

@@ -22,6 +22,7 @@ test -f bundle/manifest.json
 "$1" compile --nodes "$3" --emit=btcpp-xml "$4" -o xml
 test -f xml/p1.xml
 "$1" check --nodes "$3" --nodes "$3" "$4" --color=never 2>&1 | grep -q 'E0101'
+"$1" sim --nodes "$3" --plugin "$2" --plugin "$2" "$4" --world none.yaml 2>&1 | grep -q 'no world file'
 ]=] sh $<TARGET_FILE:canopy> $<TARGET_FILE:warehouse_nodes> ${manifest} ${program}
          WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
 set_tests_properties(examples/nodes-option-takes-one-file PROPERTIES LABELS "examples" TIMEOUT 30)
