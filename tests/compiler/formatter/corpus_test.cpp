@@ -40,8 +40,15 @@ class Corpus : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(Corpus, FormatKeepsMeaningAndCommentsAndIsIdempotent) {
   Parsed original(GetParam(), slurp(GetParam()));
-  // Negative test inputs are meant not to parse; they have nothing to format.
-  if (!original.ok()) GTEST_SKIP() << "has syntax errors (a negative test input)";
+  // A golden error test's input (NAME.task beside its expected NAME.status) may be meant not to
+  // parse: it has nothing to format. Any other file that does not parse is a failure.
+  if (!original.ok()) {
+    const fs::path status = (fs::path(CANOPY_SOURCE_DIR) / GetParam()).replace_extension(".status");
+    ASSERT_TRUE(fs::exists(status))
+        << GetParam() << " does not parse and is no golden error test:\n"
+        << original.errors();
+    return;
+  }
 
   std::string once = formatModule(*original.module);
   Parsed formatted(GetParam(), once);
