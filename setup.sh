@@ -20,7 +20,7 @@ packages=(
   libfmt-dev nlohmann-json3-dev libcli11-dev     # formatting, JSON, command line
   libgtest-dev libbenchmark-dev                  # tests and benchmarks
   libxml2-dev                                    # a real XML parser for the BT.CPP export test
-  clang libclang-rt-14-dev clang-format          # the libFuzzer target, formatting
+  clang libclang-rt-14-dev clang-format clang-tidy  # the libFuzzer target, formatting, naming
   graphviz                                       # canopy graph
   ccache                                         # cheap rebuilds, CI's clean clone included
   iproute2                                       # network namespaces for the cut-link tests

@@ -1247,7 +1247,7 @@ NodeStatus Tree::tickActionClient(std::uint32_t i, Node& n) {
 NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
   ServerState& ss = *servers_[static_cast<std::size_t>(n.a)];
   const std::uint32_t child = i + 1;
-  auto stateValues = [&] {
+  auto state_values = [&] {
     std::vector<Value> state;
     state.reserve(ss.state_slots.size());
     for (std::int32_t slot : ss.state_slots) state.push_back(blackboard_->value(slot));
@@ -1268,13 +1268,13 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
       if (n.cursor && id == n.time) {
         resetNode(child);
         n.cursor = 0;
-        reply(ReplyMessage{ss.goal.goal_id, ReplyKind::Canceled, stateValues()});
+        reply(ReplyMessage{ss.goal.goal_id, ReplyKind::Canceled, state_values()});
       }
       continue;
     }
     if (n.cursor) {  // a new goal pre-empts the current one
       resetNode(child);
-      reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Canceled, stateValues()});
+      reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Canceled, state_values()});
       n.cursor = 0;
     }
     try {
@@ -1300,14 +1300,14 @@ NodeStatus Tree::tickServerRoot(std::uint32_t i, Node& n) {
       n.cursor = 2;
       reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Running, {}});
     } else if (s == NodeStatus::Skipped) {
-      reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Skipped, stateValues()});
+      reply(ReplyMessage{static_cast<std::uint64_t>(n.time), ReplyKind::Skipped, state_values()});
       n.cursor = 0;
       resetNode(child);
       return NodeStatus::Success;  // the task did not fail: the robot's recovery does not run
     } else if (s != NodeStatus::Running) {
       reply(ReplyMessage{static_cast<std::uint64_t>(n.time),
                          s == NodeStatus::Success ? ReplyKind::Succeeded : ReplyKind::Failed,
-                         stateValues()});
+                         state_values()});
       n.cursor = 0;
       resetNode(child);
       // The finished goal's status is the server's for this tick, so that a

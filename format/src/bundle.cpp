@@ -28,10 +28,10 @@ namespace {
 /// SHA-256 fetched from OpenSSL's default provider once: EVP_sha256() would look the
 /// algorithm up again on every call (OpenSSL 3's implicit fetch).
 const EVP_MD* sha256Algorithm() {
-  static const std::unique_ptr<EVP_MD, decltype(&EVP_MD_free)> md(
+  static const std::unique_ptr<EVP_MD, decltype(&EVP_MD_free)> kSha256(
       EVP_MD_fetch(nullptr, "SHA256", nullptr), &EVP_MD_free);
-  if (!md) throw std::runtime_error("OpenSSL has no SHA-256 (EVP_MD_fetch failed)");
-  return md.get();
+  if (!kSha256) throw std::runtime_error("OpenSSL has no SHA-256 (EVP_MD_fetch failed)");
+  return kSha256.get();
 }
 
 }  // namespace

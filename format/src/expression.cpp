@@ -100,9 +100,9 @@ const InstructionInfo* findMnemonic(std::string_view m) {
              255;
     }
   };
-  static const Table table;
+  static const Table kTable;
   if (m.empty()) return nullptr;
-  for (const std::int8_t k : table.buckets[Table::slot(m)]) {
+  for (const std::int8_t k : kTable.buckets[Table::slot(m)]) {
     if (k < 0) break;
     if (detail::sameWord(kInstructions[static_cast<std::size_t>(k)].mnemonic, m)) {
       return &kInstructions[static_cast<std::size_t>(k)];
@@ -116,9 +116,9 @@ constexpr std::array<std::string_view, 3> kFields = {"x", "y", "yaw"};
 using ST = StackType;
 
 constexpr std::string_view typeName(ST t) {
-  constexpr std::array<std::string_view, 7> names = {"nothing", "bool",   "int", "float",
-                                                     "pose",    "string", "any"};
-  return names[static_cast<std::size_t>(t)];
+  constexpr std::array<std::string_view, 7> kNames = {"nothing", "bool",   "int", "float",
+                                                      "pose",    "string", "any"};
+  return kNames[static_cast<std::size_t>(t)];
 }
 
 int width(ST t) {
@@ -361,7 +361,7 @@ Expression detail::assembleExpression(std::string_view text, const BlackboardSpe
     if (!found) throw SpecError(fmt::format("expression: unknown instruction '{}'", mnemonic));
     Instr in{found->op};
     auto where = [&] { return fmt::format("expression instruction {} ({})", index, mnemonic); };
-    auto slotOperand = [&] {
+    auto slot_operand = [&] {
       const std::string_view name = sc.word();
       const std::int32_t slot =
           finder.find ? finder.find(finder.context, name) : blackboard.find(name);
@@ -400,7 +400,7 @@ Expression detail::assembleExpression(std::string_view text, const BlackboardSpe
         break;
       case Operand::ScalarSlot:
       case Operand::ElementSlot: {
-        in.arg = slotOperand();
+        in.arg = slot_operand();
         const SlotSpec& s = blackboard.slots[static_cast<std::size_t>(in.arg)];
         const std::optional<Op> typed = slotTyped(found->op, s.type.base);
         if (!typed) throw SpecError(fmt::format("{}: slot '{}' is opaque", where(), s.name));
@@ -408,11 +408,11 @@ Expression detail::assembleExpression(std::string_view text, const BlackboardSpe
         break;
       }
       case Operand::ArraySlot:
-        in.arg = slotOperand();
+        in.arg = slot_operand();
         break;
       case Operand::ArrayPair:
-        in.arg = slotOperand();
-        in.imm = slotOperand();
+        in.arg = slot_operand();
+        in.imm = slot_operand();
         break;
       case Operand::Field: {
         const std::string_view name = sc.word();

@@ -284,7 +284,8 @@ void Presence::lingerUntilHeard(std::chrono::milliseconds timeout) {
 std::vector<PresenceInfo> Presence::live() const {
   std::lock_guard lock(impl_->mutex);
   std::vector<PresenceInfo> out;
-  for (const auto& [handle, peer] : impl_->peers) {
+  for (const auto& entry : impl_->peers) {
+    const auto& peer = entry.second;  // a named reference: clang 14 cannot capture a binding
     const bool listed = std::any_of(out.begin(), out.end(), [&](const PresenceInfo& p) {
       return p.instance == peer.info.instance;
     });
