@@ -3,8 +3,6 @@
 #include <fmt/format.h>
 
 #include <bit>
-#include <cmath>
-#include <limits>
 
 #include "canopy/compiler/sema/constant_folding.h"
 #include "canopy/compiler/sema/sema.h"
