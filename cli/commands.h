@@ -14,7 +14,7 @@ using Command = std::function<int()>;
 struct FrontEndOptions {
   std::string diagnostics = "text";  ///< text | json
   std::string color = "auto";        ///< auto | always | never
-  std::vector<std::string> nodeManifests;
+  std::vector<std::string> node_manifests;
 };
 void addFrontEndOptions(CLI::App& app, FrontEndOptions& options);
 

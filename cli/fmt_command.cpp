@@ -44,9 +44,9 @@ FormatOutcome formatOne(const std::string& path, std::string text, const FmtOpti
   // The formatter's contract, checked on every run: the result parses and
   // keeps every comment. A file is never rewritten into something worse.
   FileId again = sources.add(path, out.text);
-  DiagnosticEngine againDiags(sources);
-  std::unique_ptr<ast::Module> reparsed = parseModule(sources.file(again), againDiags);
-  if (againDiags.hasErrors() || commentTexts(*reparsed) != commentTexts(*module)) {
+  DiagnosticEngine again_diags(sources);
+  std::unique_ptr<ast::Module> reparsed = parseModule(sources.file(again), again_diags);
+  if (again_diags.hasErrors() || commentTexts(*reparsed) != commentTexts(*module)) {
     std::cerr << "canopy: internal error: formatting `" << path
               << "` would change its meaning or comments; the file is left as it is\n";
     return {{}, 2};

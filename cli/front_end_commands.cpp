@@ -30,7 +30,7 @@ void addFrontEndOptions(CLI::App& app, FrontEndOptions& options) {
       ->capture_default_str();
   // One file per `--nodes` (repeat the option for more): a vector option would otherwise
   // take every following word, the program's path included.
-  app.add_option("--nodes", options.nodeManifests,
+  app.add_option("--nodes", options.node_manifests,
                  "A node manifest (JSON) of user C++ nodes to check calls against; repeat for more")
       ->expected(1)
       ->allow_extra_args(false)
@@ -150,7 +150,8 @@ std::string findOnPath(const std::string& program) {
 }
 
 /// Pipes `dot` text through `dot -Tsvg -o output`. Returns the exit status.
-int runGraphviz(const std::string& dotExe, const std::string& dotText, const std::string& output) {
+int runGraphviz(const std::string& dot_exe, const std::string& dot_text,
+                const std::string& output) {
   int fds[2];
   if (::pipe(fds) != 0) {
     std::cerr << "canopy: error: cannot start `dot`\n";
@@ -167,16 +168,16 @@ int runGraphviz(const std::string& dotExe, const std::string& dotText, const std
     ::close(fds[1]);
     std::string out = "-o" + output;
     char* argv[] = {const_cast<char*>("dot"), const_cast<char*>("-Tsvg"), out.data(), nullptr};
-    ::execv(dotExe.c_str(), argv);
+    ::execv(dot_exe.c_str(), argv);
     ::_exit(127);
   }
   ::close(fds[0]);
-  size_t done = 0;
-  while (done < dotText.size()) {
-    ssize_t n = ::write(fds[1], dotText.data() + done, dotText.size() - done);
+  std::size_t done = 0;
+  while (done < dot_text.size()) {
+    ssize_t n = ::write(fds[1], dot_text.data() + done, dot_text.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
-    done += static_cast<size_t>(n);
+    done += static_cast<std::size_t>(n);
   }
   ::close(fds[1]);
   int status = 0;
@@ -202,7 +203,7 @@ Command addCheck(CLI::App& app) {
   addFrontEndOptions(*cmd, *options);
   return [file, options] {
     CompileOptions co;
-    co.nodeManifests = options->nodeManifests;
+    co.node_manifests = options->node_manifests;
     Compilation c(co);
     return runFrontEnd(c, *file, *options, LastStage::Check);
   };
@@ -228,29 +229,29 @@ Command addCompile(CLI::App& app) {
   auto out = std::make_shared<std::string>();
   auto options = std::make_shared<FrontEndOptions>();
   cmd->add_option("file", *file, "The .task program ('-' reads standard input)")->required();
-  auto* emitOption = cmd->add_option("--emit", *emit, "What to print");
-  emitOption->check(CLI::IsMember({"ast", "check", "split", "dot", "btcpp-xml", "bundle"}))
+  auto* emit_option = cmd->add_option("--emit", *emit, "What to print");
+  emit_option->check(CLI::IsMember({"ast", "check", "split", "dot", "btcpp-xml", "bundle"}))
       ->capture_default_str();
   cmd->add_option("-o,--output", *out, "Write the output here instead of standard output");
   addFrontEndOptions(*cmd, *options);
-  return [file, emit, emitOption, out, options] {
+  return [file, emit, emit_option, out, options] {
     CompileOptions co;
-    co.nodeManifests = options->nodeManifests;
+    co.node_manifests = options->node_manifests;
     Compilation c(co);
     // `-o DIR` without `--emit` writes the bundle.
-    if (emitOption->count() == 0 && !out->empty()) *emit = "bundle";
-    bool wantsSplit =
+    if (emit_option->count() == 0 && !out->empty()) *emit = "bundle";
+    bool wants_split =
         *emit == "split" || *emit == "dot" || *emit == "btcpp-xml" || *emit == "bundle";
     LastStage last = *emit == "ast" ? LastStage::Parse
-                     : wantsSplit   ? LastStage::Split
+                     : wants_split  ? LastStage::Split
                                     : LastStage::Check;
     int status = runFrontEnd(c, *file, *options, last);
-    const split::SplitProgram* program = wantsSplit ? c.split() : nullptr;
+    const split::SplitProgram* program = wants_split ? c.split() : nullptr;
     if (status != 0) return status;
     if (*emit == "btcpp-xml") return program ? writeBtcppXml(*program, *out) : 0;
     if (*emit == "bundle") return program ? writeBundleDir(c, *program, *out) : 0;
-    std::ofstream fileOut;
-    std::ostream* o = openOutput(*out, fileOut);
+    std::ofstream file_out;
+    std::ostream* o = openOutput(*out, file_out);
     if (!o) return 2;
     if (*emit == "ast") printAst(*o, c.root(), c.sources());
     if (*emit == "split" && program) split::printSplit(*o, *program, c.sources());
@@ -274,21 +275,21 @@ Command addGraph(CLI::App& app) {
   cmd->add_option("-o,--output", *out, "The SVG file to write")->required();
   addFrontEndOptions(*cmd, *options);
   return [file, out, options] {
-    std::string dotExe = findOnPath("dot");
-    if (dotExe.empty()) {
+    std::string dot_exe = findOnPath("dot");
+    if (dot_exe.empty()) {
       std::cerr << "canopy: error: `canopy graph` needs Graphviz's `dot`, which is not on PATH; "
                    "install it with: sudo apt-get install graphviz\n";
       return 2;
     }
     CompileOptions co;
-    co.nodeManifests = options->nodeManifests;
+    co.node_manifests = options->node_manifests;
     Compilation c(co);
     int status = runFrontEnd(c, *file, *options, LastStage::Split);
     const split::SplitProgram* program = c.split();
     if (status != 0 || !program) return status;
     std::ostringstream dot;
     split::printDot(dot, *program);
-    return runGraphviz(dotExe, dot.str(), *out);
+    return runGraphviz(dot_exe, dot.str(), *out);
   };
 }
 

@@ -79,7 +79,7 @@ int main(int argc, char** argv) {
   Args args{argc, argv, 2};
   pthread_attr_t attr;
   pthread_attr_init(&attr);
-  pthread_attr_setstacksize(&attr, size_t{256} << 20);
+  pthread_attr_setstacksize(&attr, std::size_t{256} << 20);
   pthread_t thread;
   auto body = [](void* p) -> void* {
     auto* a = static_cast<Args*>(p);

@@ -74,7 +74,7 @@ Command addTrace(CLI::App& app) {
     if (!o->at.empty()) {
       format::Duration at;
       if (!parseTime("--at", o->at, at)) return 2;
-      for (size_t h = 0; h < traces.hosts().size(); ++h) {
+      for (std::size_t h = 0; h < traces.hosts().size(); ++h) {
         if (!o->host.empty() && traces.hosts()[h].name != o->host) continue;
         std::cout << traces.hosts()[h].name << ":\n" << traces.formatState(static_cast<int>(h), at);
       }

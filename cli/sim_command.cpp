@@ -63,7 +63,7 @@ std::string newReportDir(const std::string& program) {
 /// Compiles `file` into the bundle folder `dir`; prints diagnostics. Returns 0, 1 or 2.
 int compileBundle(const std::string& file, const FrontEndOptions& options, const std::string& dir) {
   CompileOptions co;
-  co.nodeManifests = options.nodeManifests;
+  co.node_manifests = options.node_manifests;
   Compilation c(co);
   if (!c.parseFile(file) || !c.ioError().empty()) {
     std::cerr << "canopy: error: " << c.ioError() << '\n';

@@ -230,7 +230,8 @@ std::string runChild(const std::vector<std::string>& args) {
   std::string out;
   char buffer[256];
   ssize_t n = 0;
-  while ((n = read(fds[0], buffer, sizeof buffer)) > 0) out.append(buffer, static_cast<size_t>(n));
+  while ((n = read(fds[0], buffer, sizeof buffer)) > 0)
+    out.append(buffer, static_cast<std::size_t>(n));
   close(fds[0]);
   int status = 0;
   waitpid(pid, &status, 0);
@@ -272,8 +273,8 @@ int main(int argc, char** argv) {
     ms.push_back(static_cast<double>(ns) / 1e6);
     rss.push_back(static_cast<double>(kib) / 1024.0);
   }
-  std::vector<double> first, warm, warmCpu, treeFirst, treeWarm, treeWarmCpu;
-  size_t nodes = 0;
+  std::vector<double> first, warm, warm_cpu, tree_first, tree_warm, tree_warm_cpu;
+  std::size_t nodes = 0;
   for (int i = 0; i < runs; ++i) {
     long long v[6] = {};
     if (std::sscanf(runChild({argv[0], "--load", dir, "tpu"}).c_str(),
@@ -284,23 +285,23 @@ int main(int argc, char** argv) {
     }
     for (auto [out, k] : {std::pair{&first, 0},
                           {&warm, 1},
-                          {&warmCpu, 2},
-                          {&treeFirst, 3},
-                          {&treeWarm, 4},
-                          {&treeWarmCpu, 5}}) {
+                          {&warm_cpu, 2},
+                          {&tree_first, 3},
+                          {&tree_warm, 4},
+                          {&tree_warm_cpu, 5}}) {
       out->push_back(static_cast<double>(v[k]) / 1e6);
     }
   }
-  const auto treeBytes = fs::file_size(work / "bundle/hosts/tpu.tree");
+  const auto tree_bytes = fs::file_size(work / "bundle/hosts/tpu.tree");
   std::printf("program: %d robots, %zu lines; planner tree: %zu nodes, %ju bytes\n", kRobots,
-              static_cast<size_t>(std::count(text.begin(), text.end(), '\n')), nodes,
-              static_cast<uintmax_t>(treeBytes));
+              static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n')), nodes,
+              static_cast<uintmax_t>(tree_bytes));
   std::printf("compile to bundle (median of %d fresh processes): %.1f ms, peak RSS %.1f MiB\n",
               runs, median(ms), median(rss));
   std::printf("load planner tree: first in process %.2f ms, warm %.2f ms (CPU %.2f ms)\n",
-              median(first), median(warm), median(warmCpu));
+              median(first), median(warm), median(warm_cpu));
   std::printf("load + instantiate the Tree: first %.2f ms, warm %.2f ms (CPU %.2f ms)\n",
-              median(treeFirst), median(treeWarm), median(treeWarmCpu));
+              median(tree_first), median(tree_warm), median(tree_warm_cpu));
   std::printf("(medians of %d processes)\n", runs);
   return 0;
 }

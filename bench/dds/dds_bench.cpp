@@ -474,7 +474,7 @@ int runBench(const Options& o) {
   std::vector<double> raw_us;
   raw_us.reserve(static_cast<std::size_t>(o.n));
   std::uint64_t raw_seq = 0;
-  auto rawRoundTrip = [&](bool keep) {
+  auto raw_round_trip = [&](bool keep) {
     const auto t0 = Clock::now();
     if (!raw->roundTrip(raw_seq)) {
       throw std::runtime_error(fmt::format("raw: round trip {} timed out", raw_seq));
@@ -520,7 +520,7 @@ int runBench(const Options& o) {
     const auto pause = [&] { std::this_thread::sleep_for(std::chrono::microseconds(o.gap_us)); };
     if (i % 2 == 0) {
       pause();
-      rawRoundTrip(i >= o.warmup);
+      raw_round_trip(i >= o.warmup);
     }
     pause();
     const auto t0 = Clock::now();
@@ -529,7 +529,7 @@ int runBench(const Options& o) {
     const auto took = Clock::now() - t0;
     if (i % 2 == 1) {
       pause();
-      rawRoundTrip(i >= o.warmup);
+      raw_round_trip(i >= o.warmup);
     }
     if (i < o.warmup) continue;
     act_us.push_back(microseconds(took));

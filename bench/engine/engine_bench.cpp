@@ -168,7 +168,7 @@ void tickLoop(benchmark::State& state, Tree& tree) {
   for (auto _ : state) benchmark::DoNotOptimize(tree.tickOnce());
 }
 
-void BM_SequenceOf1000SyncActions(benchmark::State& state) {
+void bmSequenceOf1000SyncActions(benchmark::State& state) {
   TreeBuilder b;
   b.sequence("root");
   for (int i = 0; i < 1000; ++i) b.user(indexed("a", i), "Succeed");
@@ -176,9 +176,9 @@ void BM_SequenceOf1000SyncActions(benchmark::State& state) {
   tickLoop(state, *tree);
   perNode(state, 1000);
 }
-BENCHMARK(BM_SequenceOf1000SyncActions);
+BENCHMARK(bmSequenceOf1000SyncActions);
 
-void BM_SequenceOf1000AlwaysSuccess(benchmark::State& state) {
+void bmSequenceOf1000AlwaysSuccess(benchmark::State& state) {
   TreeBuilder b;
   b.sequence("root");
   for (int i = 0; i < 1000; ++i) b.alwaysSuccess(indexed("a", i));
@@ -186,9 +186,9 @@ void BM_SequenceOf1000AlwaysSuccess(benchmark::State& state) {
   tickLoop(state, *tree);
   perNode(state, 1000);
 }
-BENCHMARK(BM_SequenceOf1000AlwaysSuccess);
+BENCHMARK(bmSequenceOf1000AlwaysSuccess);
 
-void BM_SequenceOf1000WithTransitionLog(benchmark::State& state) {
+void bmSequenceOf1000WithTransitionLog(benchmark::State& state) {
   TreeBuilder b;
   b.sequence("root");
   for (int i = 0; i < 1000; ++i) b.user(indexed("a", i), "Succeed");
@@ -204,9 +204,9 @@ void BM_SequenceOf1000WithTransitionLog(benchmark::State& state) {
   std::filesystem::remove(path);
   perNode(state, 1000);
 }
-BENCHMARK(BM_SequenceOf1000WithTransitionLog);
+BENCHMARK(bmSequenceOf1000WithTransitionLog);
 
-void BM_NestedSequences(benchmark::State& state) {
+void bmNestedSequences(benchmark::State& state) {
   const auto depth = static_cast<int>(state.range(0));
   TreeBuilder b;
   for (int i = 0; i < depth; ++i) b.sequence(indexed("s", i));
@@ -215,9 +215,9 @@ void BM_NestedSequences(benchmark::State& state) {
   tickLoop(state, *tree);
   perNode(state, depth + 1);
 }
-BENCHMARK(BM_NestedSequences)->Arg(100)->Arg(10);
+BENCHMARK(bmNestedSequences)->Arg(100)->Arg(10);
 
-void BM_FallbackOf999FailingAnd1Succeeding(benchmark::State& state) {
+void bmFallbackOf999FailingAnd1Succeeding(benchmark::State& state) {
   TreeBuilder b;
   b.fallback("root");
   for (int i = 0; i < 999; ++i) b.user(indexed("f", i), "Fail");
@@ -226,9 +226,9 @@ void BM_FallbackOf999FailingAnd1Succeeding(benchmark::State& state) {
   tickLoop(state, *tree);
   perNode(state, 1000);
 }
-BENCHMARK(BM_FallbackOf999FailingAnd1Succeeding);
+BENCHMARK(bmFallbackOf999FailingAnd1Succeeding);
 
-void BM_ReactiveSequenceConditionAndBusyAction(benchmark::State& state) {
+void bmReactiveSequenceConditionAndBusyAction(benchmark::State& state) {
   TreeBuilder b;
   b.reactiveSequence("root").user("cond", "AlwaysTrue").user("act", "Busy").end();
   auto tree = instantiate(b.build());
@@ -236,7 +236,7 @@ void BM_ReactiveSequenceConditionAndBusyAction(benchmark::State& state) {
   state.counters["per_root_tick"] = benchmark::Counter(
       1, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
 }
-BENCHMARK(BM_ReactiveSequenceConditionAndBusyAction);
+BENCHMARK(bmReactiveSequenceConditionAndBusyAction);
 
 TreeSpec blackboardLeaves(bool script) {
   TreeBuilder b;
@@ -254,19 +254,19 @@ TreeSpec blackboardLeaves(bool script) {
   return b.build();
 }
 
-void BM_1000LeavesReadXWriteY(benchmark::State& state) {
+void bm1000LeavesReadXWriteY(benchmark::State& state) {
   auto tree = instantiate(blackboardLeaves(false));
   tickLoop(state, *tree);
   perNode(state, 1000);
 }
-BENCHMARK(BM_1000LeavesReadXWriteY);
+BENCHMARK(bm1000LeavesReadXWriteY);
 
-void BM_1000ScriptsReadXWriteY(benchmark::State& state) {
+void bm1000ScriptsReadXWriteY(benchmark::State& state) {
   auto tree = instantiate(blackboardLeaves(true));
   tickLoop(state, *tree);
   perNode(state, 1000);
 }
-BENCHMARK(BM_1000ScriptsReadXWriteY);
+BENCHMARK(bm1000ScriptsReadXWriteY);
 
 /// 10,001 nodes: a root Sequence of 100 Sequences, each with 33 user actions reading a slot,
 /// 33 expression conditions and 33 AlwaysSuccess leaves.
@@ -287,7 +287,7 @@ std::string tenThousandNodeTree() {
   return writeTree(b.build());
 }
 
-void BM_Load10000NodeTree(benchmark::State& state) {
+void bmLoad10000NodeTree(benchmark::State& state) {
   const std::string text = tenThousandNodeTree();
   std::int64_t bytes = 0;
   std::size_t nodes = 0;
@@ -302,10 +302,10 @@ void BM_Load10000NodeTree(benchmark::State& state) {
   state.counters["bytes_per_node"] = static_cast<double>(bytes) / static_cast<double>(nodes);
   state.counters["text_bytes"] = static_cast<double>(text.size());
 }
-BENCHMARK(BM_Load10000NodeTree)->Unit(benchmark::kMillisecond);
+BENCHMARK(bmLoad10000NodeTree)->Unit(benchmark::kMillisecond);
 
 /// The same shape with built-in leaves only (no ports, no expressions).
-void BM_Load10000BuiltinNodeTree(benchmark::State& state) {
+void bmLoad10000BuiltinNodeTree(benchmark::State& state) {
   TreeBuilder b("plain");
   b.sequence("root");
   for (int g = 0; g < 100; ++g) {
@@ -317,25 +317,25 @@ void BM_Load10000BuiltinNodeTree(benchmark::State& state) {
   const std::string text = writeTree(b.build());
   for (auto _ : state) benchmark::DoNotOptimize(instantiate(readTree(text)));
 }
-BENCHMARK(BM_Load10000BuiltinNodeTree)->Unit(benchmark::kMillisecond);
+BENCHMARK(bmLoad10000BuiltinNodeTree)->Unit(benchmark::kMillisecond);
 
-void BM_Parse10000NodeTreeOnly(benchmark::State& state) {
+void bmParse10000NodeTreeOnly(benchmark::State& state) {
   const std::string text = tenThousandNodeTree();
   for (auto _ : state) benchmark::DoNotOptimize(readTree(text));
 }
-BENCHMARK(BM_Parse10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(bmParse10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
 
-void BM_Validate10000NodeTreeOnly(benchmark::State& state) {
+void bmValidate10000NodeTreeOnly(benchmark::State& state) {
   const TreeSpec spec = readTree(tenThousandNodeTree());
   for (auto _ : state) validateTree(spec);
 }
-BENCHMARK(BM_Validate10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(bmValidate10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
 
-void BM_Instantiate10000NodeTreeOnly(benchmark::State& state) {
+void bmInstantiate10000NodeTreeOnly(benchmark::State& state) {
   const TreeSpec spec = readTree(tenThousandNodeTree());
   for (auto _ : state) benchmark::DoNotOptimize(instantiate(spec));
 }
-BENCHMARK(BM_Instantiate10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(bmInstantiate10000NodeTreeOnly)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace canopy::engine

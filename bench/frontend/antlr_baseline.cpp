@@ -7,7 +7,7 @@
 
 namespace canopy::bench {
 
-size_t antlrLexAndParse(const std::string& text) {
+std::size_t antlrLexAndParse(const std::string& text) {
   antlr4::ANTLRInputStream input(text);
   grammar::CanopyLexer lexer(&input);
   lexer.removeErrorListeners();

@@ -11,6 +11,6 @@ namespace canopy::bench {
 
 /// Lexes and parses `text` as a .task program; returns the number of syntax
 /// errors. The parse tree is freed before this returns.
-size_t antlrLexAndParse(const std::string& text);
+std::size_t antlrLexAndParse(const std::string& text);
 
 }  // namespace canopy::bench

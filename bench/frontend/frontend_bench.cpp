@@ -36,23 +36,23 @@ enum class Mode { Baseline, FrontEnd, AntlrOnly };
 
 /// What one child reports back through its pipe.
 struct ChildReport {
-  double parseSeconds = 0;    ///< parseText, or ANTLR lex+parse for AntlrOnly
-  double totalSeconds = 0;    ///< parse + check
-  double cpuSeconds = 0;      ///< user + system time of the whole measurement
-  size_t heapAfterParse = 0;  ///< bytes malloc still holds after parseText
-  size_t errors = 0;
+  double parse_seconds = 0;          ///< parseText, or ANTLR lex+parse for AntlrOnly
+  double total_seconds = 0;          ///< parse + check
+  double cpu_seconds = 0;            ///< user + system time of the whole measurement
+  std::size_t heap_after_parse = 0;  ///< bytes malloc still holds after parseText
+  std::size_t errors = 0;
 };
 
 struct Measurement {
   ChildReport report;
-  double maxRssMb = 0;
+  double max_rss_mb = 0;
 };
 
 double secondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
-size_t heapInUse() {
+std::size_t heapInUse() {
   struct mallinfo2 m = mallinfo2();
   return m.uordblks + m.hblkhd;
 }
@@ -66,21 +66,21 @@ double cpuSecondsSoFar() {
 
 ChildReport measureInChild(Mode mode, const std::string& text) {
   ChildReport r;
-  double cpuStart = cpuSecondsSoFar();
+  double cpu_start = cpuSecondsSoFar();
   auto start = std::chrono::steady_clock::now();
   if (mode == Mode::AntlrOnly) {
     r.errors = antlrLexAndParse(text);
-    r.parseSeconds = r.totalSeconds = secondsSince(start);
+    r.parse_seconds = r.total_seconds = secondsSince(start);
   } else if (mode == Mode::FrontEnd) {
     canopy::Compilation compilation;
     compilation.parseText("bench.task", text);
-    r.parseSeconds = secondsSince(start);
-    r.heapAfterParse = heapInUse();
+    r.parse_seconds = secondsSince(start);
+    r.heap_after_parse = heapInUse();
     compilation.check();
-    r.totalSeconds = secondsSince(start);
+    r.total_seconds = secondsSince(start);
     r.errors = compilation.diags().errorCount();
   }
-  r.cpuSeconds = cpuSecondsSoFar() - cpuStart;
+  r.cpu_seconds = cpuSecondsSoFar() - cpu_start;
   return r;
 }
 
@@ -112,7 +112,7 @@ Measurement measure(Mode mode, const std::string& text) {
     std::cerr << "frontend_bench: a measurement child failed\n";
     std::exit(2);
   }
-  m.maxRssMb = static_cast<double>(usage.ru_maxrss) / 1024.0;
+  m.max_rss_mb = static_cast<double>(usage.ru_maxrss) / 1024.0;
   return m;
 }
 
@@ -137,18 +137,18 @@ std::string loadAverage() {
   return one + " " + five + " " + fifteen;
 }
 
-void benchmark(const std::vector<size_t>& sizes, int runs) {
+void benchmark(const std::vector<std::size_t>& sizes, int runs) {
   std::cout << "load average before: " << loadAverage() << "\n";
   std::cout << "median of " << runs << " runs, each in a fresh process\n\n";
   std::cout << "| lines | KB | front end s | of which parse s | front end CPU s | lines per CPU s"
                " | ANTLR lex+parse s | ANTLR CPU s | ANTLR lines per CPU s | peak RSS front end MB"
                " | peak RSS ANTLR MB | heap after parse MB |\n"
                "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-  double baselineRss = median(repeatMeasure(Mode::Baseline, "", runs),
-                              [](const Measurement& m) { return m.maxRssMb; });
-  for (size_t target : sizes) {
+  double baseline_rss = median(repeatMeasure(Mode::Baseline, "", runs),
+                               [](const Measurement& m) { return m.max_rss_mb; });
+  for (std::size_t target : sizes) {
     std::string text = generateProgram(target);
-    size_t lines = static_cast<size_t>(std::count(text.begin(), text.end(), '\n'));
+    std::size_t lines = static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
     Measurement check = measure(Mode::FrontEnd, text);
     if (check.report.errors != 0) {
       std::cerr << "frontend_bench: the generated " << lines << "-line program has "
@@ -158,24 +158,24 @@ void benchmark(const std::vector<size_t>& sizes, int runs) {
     }
     auto front = repeatMeasure(Mode::FrontEnd, text, runs);
     auto antlr = repeatMeasure(Mode::AntlrOnly, text, runs);
-    double frontS = median(front, [](const Measurement& m) { return m.report.totalSeconds; });
-    double parseS = median(front, [](const Measurement& m) { return m.report.parseSeconds; });
-    double antlrS = median(antlr, [](const Measurement& m) { return m.report.totalSeconds; });
-    double frontCpu = median(front, [](const Measurement& m) { return m.report.cpuSeconds; });
-    double antlrCpu = median(antlr, [](const Measurement& m) { return m.report.cpuSeconds; });
-    double frontRss = median(front, [](const Measurement& m) { return m.maxRssMb; });
-    double antlrRss = median(antlr, [](const Measurement& m) { return m.maxRssMb; });
-    double heapMb = median(front, [](const Measurement& m) {
-      return static_cast<double>(m.report.heapAfterParse) / (1 << 20);
+    double front_s = median(front, [](const Measurement& m) { return m.report.total_seconds; });
+    double parse_s = median(front, [](const Measurement& m) { return m.report.parse_seconds; });
+    double antlr_s = median(antlr, [](const Measurement& m) { return m.report.total_seconds; });
+    double front_cpu = median(front, [](const Measurement& m) { return m.report.cpu_seconds; });
+    double antlr_cpu = median(antlr, [](const Measurement& m) { return m.report.cpu_seconds; });
+    double front_rss = median(front, [](const Measurement& m) { return m.max_rss_mb; });
+    double antlr_rss = median(antlr, [](const Measurement& m) { return m.max_rss_mb; });
+    double heap_mb = median(front, [](const Measurement& m) {
+      return static_cast<double>(m.report.heap_after_parse) / (1 << 20);
     });
-    auto perSecond = [lines](double s) { return static_cast<double>(lines) / s; };
+    auto per_second = [lines](double s) { return static_cast<double>(lines) / s; };
     std::printf(
         "| %zu | %zu | %.3f | %.3f | %.3f | %.0f | %.3f | %.3f | %.0f | %.1f | %.1f | %.1f |\n",
-        lines, text.size() / 1024, frontS, parseS, frontCpu, perSecond(frontCpu), antlrS, antlrCpu,
-        perSecond(antlrCpu), frontRss, antlrRss, heapMb);
+        lines, text.size() / 1024, front_s, parse_s, front_cpu, per_second(front_cpu), antlr_s,
+        antlr_cpu, per_second(antlr_cpu), front_rss, antlr_rss, heap_mb);
     std::fflush(stdout);
   }
-  std::cout << "\npeak RSS of an idle child (the benchmark's own baseline): " << baselineRss
+  std::cout << "\npeak RSS of an idle child (the benchmark's own baseline): " << baseline_rss
             << " MB\nload average after: " << loadAverage() << "\n";
 }
 
@@ -188,8 +188,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   int runs = 7;
-  std::vector<size_t> sizes;
-  for (size_t i = 0; i < args.size(); ++i) {
+  std::vector<std::size_t> sizes;
+  for (std::size_t i = 0; i < args.size(); ++i) {
     if (args[i] == "--runs" && i + 1 < args.size()) {
       runs = std::max(1, std::stoi(args[++i]));
     } else if (!args[i].empty() && std::isdigit(static_cast<unsigned char>(args[i][0]))) {

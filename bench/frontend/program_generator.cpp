@@ -11,17 +11,17 @@ namespace {
 
 /// Lines per generated unit (one action, one condition, one robot tree and
 /// one planner tree); used only to size the fleet.
-constexpr size_t kLinesPerUnit = 60;
+constexpr std::size_t kLinesPerUnit = 60;
 
 class ProgramWriter {
  public:
-  explicit ProgramWriter(size_t targetLines) : target_(targetLines) {}
+  explicit ProgramWriter(std::size_t target_lines) : target_(target_lines) {}
 
   std::string write() {
-    size_t units = std::max<size_t>(1, target_ / kLinesPerUnit);
-    robots_ = std::clamp<size_t>(units / 4, 1, 64);
+    std::size_t units = std::max<std::size_t>(1, target_ / kLinesPerUnit);
+    robots_ = std::clamp<std::size_t>(units / 4, 1, 64);
     header();
-    for (size_t u = 0; lines_ < target_ || u == 0; ++u) unit(u);
+    for (std::size_t u = 0; lines_ < target_ || u == 0; ++u) unit(u);
     mainTree();
     return std::move(out_);
   }
@@ -44,7 +44,7 @@ class ProgramWriter {
     line("const base_speed: float = 0.5 * 2.0 + 0.25;");
     line("const grace: duration = 1.5s + 250ms;");
     line("const waypoints: Pose2D[] = [");
-    for (size_t i = 0; i < 8; ++i) {
+    for (std::size_t i = 0; i < 8; ++i) {
       line("  Pose2D({}.0, {}.5, {}),", i + 1, (i * 3) % 7, i % 2 ? "1.57" : "0.0");
     }
     line("];");
@@ -54,14 +54,14 @@ class ProgramWriter {
     line("  planner tpu {{ tick = 100ms; }}");
     line("  robot type Turtle {{ tick = 50ms; }}");
     std::string names;
-    for (size_t r = 0; r < robots_; ++r) names += fmt::format("{}r{}", r ? ", " : "", r);
+    for (std::size_t r = 0; r < robots_; ++r) names += fmt::format("{}r{}", r ? ", " : "", r);
     line("  robot {}: Turtle;", names);
     line("}}");
     line("");
   }
 
-  void unit(size_t u) {
-    size_t robot = u % robots_;
+  void unit(std::size_t u) {
+    std::size_t robot = u % robots_;
     line("/// Picks up cargo at a station; fails when the gripper slips.");
     line("action Pick{}(in station: int, in grip: float = 1.0, out cargo: Cargo) on robot;", u);
     line("/// Succeeds while the load on the gripper is below `limit`.");
@@ -120,26 +120,26 @@ class ProgramWriter {
   void mainTree() {
     line("tree main() {{");
     line("  repeat {{");
-    for (size_t i = 0; i < rounds_.size(); i += 8) {
+    for (std::size_t i = 0; i < rounds_.size(); i += 8) {
       line("    parallel all {{");
-      for (size_t j = i; j < std::min(i + 8, rounds_.size()); ++j) line("      Round{}();", j);
+      for (std::size_t j = i; j < std::min(i + 8, rounds_.size()); ++j) line("      Round{}();", j);
       line("    }}");
     }
     line("  }}");
     line("}}");
   }
 
-  size_t target_;
-  size_t robots_ = 1;
-  size_t lines_ = 0;
-  std::vector<size_t> rounds_;
+  std::size_t target_;
+  std::size_t robots_ = 1;
+  std::size_t lines_ = 0;
+  std::vector<std::size_t> rounds_;
   std::string out_;
 };
 
 }  // namespace
 
-std::string generateProgram(size_t targetLines) {
-  return ProgramWriter(targetLines).write();
+std::string generateProgram(std::size_t target_lines) {
+  return ProgramWriter(target_lines).write();
 }
 
 }  // namespace canopy::bench

@@ -11,6 +11,6 @@ namespace canopy::bench {
 
 /// A program of about `targetLines` lines (never fewer) that `canopy check`
 /// accepts without a diagnostic. The same count always gives the same text.
-std::string generateProgram(size_t targetLines);
+std::string generateProgram(std::size_t target_lines);
 
 }  // namespace canopy::bench

@@ -36,21 +36,21 @@ Compilation::Compilation(CompileOptions options) : options_(std::move(options)),
 void Compilation::loadPrelude() {
   if (!modules_.empty()) return;
   const stdlib::Module* core = stdlib::findModule("std.core");
-  if (core) load(stdPath(core->name), std::string(core->source)), loadedKeys_.back() = "std.core";
+  if (core) load(stdPath(core->name), std::string(core->source)), loaded_keys_.back() = "std.core";
   loadManifests();
 }
 
-size_t Compilation::load(const std::string& path, std::string text) {
+std::size_t Compilation::load(const std::string& path, std::string text) {
   FileId id = sources_.add(path, std::move(text));
   modules_.push_back(parseModule(sources_.file(id), diags_, options_.parse));
-  loadedKeys_.push_back(canonicalKey(path));
+  loaded_keys_.push_back(canonicalKey(path));
   return modules_.size() - 1;
 }
 
 bool Compilation::parseFile(const std::string& path) {
   std::string text;
-  if (!readFile(path, text, ioError_)) {
-    ioError_ = "cannot read `" + path + "`: " + ioError_;
+  if (!readFile(path, text, io_error_)) {
+    io_error_ = "cannot read `" + path + "`: " + io_error_;
     return false;
   }
   parseText(path, std::move(text));
@@ -59,33 +59,33 @@ bool Compilation::parseFile(const std::string& path) {
 
 void Compilation::parseText(const std::string& path, std::string text) {
   loadPrelude();
-  rootIndex_ = load(path, std::move(text));
+  root_index_ = load(path, std::move(text));
   // Imports are resolved breadth-first; `modules_` grows while we walk it.
-  for (size_t i = 0; i < modules_.size(); ++i) resolveImports(i);
+  for (std::size_t i = 0; i < modules_.size(); ++i) resolveImports(i);
 }
 
-void Compilation::resolveImports(size_t moduleIndex) {
-  ast::Module& module = *modules_[moduleIndex];
+void Compilation::resolveImports(std::size_t module_index) {
+  ast::Module& module = *modules_[module_index];
   std::string dir = fs::path(sources_.file(module.file).path()).parent_path().string();
   for (ast::DeclPtr& decl : module.decls) {
     if (decl->kind != ast::DeclKind::Import) continue;
     auto& imp = decl->as<ast::ImportDecl>();
     std::string key, path, text;
-    if (imp.isFile) {
+    if (imp.is_file) {
       path = dir.empty() ? imp.target : (fs::path(dir) / imp.target).string();
       key = canonicalKey(path);
     } else {
       key = imp.target;
     }
-    auto seen = std::find(loadedKeys_.begin(), loadedKeys_.end(), key);
-    if (seen != loadedKeys_.end()) {
-      imp.resolved = modules_[static_cast<size_t>(seen - loadedKeys_.begin())]->file;
+    auto seen = std::find(loaded_keys_.begin(), loaded_keys_.end(), key);
+    if (seen != loaded_keys_.end()) {
+      imp.resolved = modules_[static_cast<std::size_t>(seen - loaded_keys_.begin())]->file;
       continue;
     }
-    if (imp.isFile) {
+    if (imp.is_file) {
       std::string error;
       if (!readFile(path, text, error)) {
-        diags_.report(DiagCode::E0008, imp.targetRange, "cannot read `{}`: {}", imp.target, error);
+        diags_.report(DiagCode::E0008, imp.target_range, "cannot read `{}`: {}", imp.target, error);
         continue;
       }
     } else {
@@ -93,7 +93,7 @@ void Compilation::resolveImports(size_t moduleIndex) {
       if (!m) {
         std::vector<std::string> names;
         for (const stdlib::Module& s : stdlib::modules()) names.emplace_back(s.name);
-        auto& d = diags_.report(DiagCode::E0104, imp.targetRange,
+        auto& d = diags_.report(DiagCode::E0104, imp.target_range,
                                 "there is no standard-library module `{}`", imp.target);
         if (std::string near = closestMatch(imp.target, names); !near.empty()) {
           d.notes.push_back({{}, fmt::format("did you mean `{}`?", near)});
@@ -103,8 +103,8 @@ void Compilation::resolveImports(size_t moduleIndex) {
       path = stdPath(m->name);
       text = std::string(m->source);
     }
-    size_t index = load(path, std::move(text));
-    loadedKeys_.back() = key;
+    std::size_t index = load(path, std::move(text));
+    loaded_keys_.back() = key;
     imp.resolved = modules_[index]->file;
   }
 }
@@ -143,8 +143,8 @@ std::string manifestModule(const format::NodeManifest& manifest, const std::stri
   std::string source = "// Declared by the node manifest " + path + "\n";
   for (const format::ManifestNode& n : manifest.nodes) {
     const std::string& description = n.description;
-    for (size_t at = 0; at < description.size();) {
-      size_t nl = std::min(description.find('\n', at), description.size());
+    for (std::size_t at = 0; at < description.size();) {
+      std::size_t nl = std::min(description.find('\n', at), description.size());
       source += "/// " + description.substr(at, nl - at) + "\n";
       at = nl + 1;
     }
@@ -180,21 +180,21 @@ void Compilation::loadManifests() {
   // A manifest's nodes become declarations of a module of their own, written
   // in .task syntax, so that they are checked exactly like library nodes and
   // a bad type in a manifest is reported at its generated declaration.
-  for (const std::string& path : options_.nodeManifests) {
+  for (const std::string& path : options_.node_manifests) {
     std::string text, error;
     if (!readFile(path, text, error)) {
-      ioError_ = "cannot read node manifest `" + path + "`: " + error;
+      io_error_ = "cannot read node manifest `" + path + "`: " + error;
       continue;
     }
     std::string source;
     try {
       source = manifestModule(format::readNodeManifest(text, path), path);
     } catch (const format::NodeManifestError& e) {
-      ioError_ = e.what();
+      io_error_ = e.what();
       continue;
     }
     load(path + ".task", std::move(source));
-    loadedKeys_.back() = canonicalKey(path);
+    loaded_keys_.back() = canonicalKey(path);
   }
 }
 
@@ -203,14 +203,14 @@ bool Compilation::check() {
   checked_ = true;
   if (diags_.hasErrors()) return false;
   program_ = analyze(modules(), root().file, diags_);
-  if (!diags_.hasErrors() && program_->mainTree) {
+  if (!diags_.hasErrors() && program_->main_tree) {
     split::runSplitStages(*program_, diags_, split::SplitStage::CheckSplit);
   }
   return !diags_.hasErrors();
 }
 
 const split::SplitProgram* Compilation::split() {
-  if (!split_ && check() && program_->mainTree) {
+  if (!split_ && check() && program_->main_tree) {
     split_ = split::runSplitStages(*program_, diags_, split::SplitStage::Split);
   }
   return split_.get();

@@ -18,13 +18,15 @@ class ShelfHasItems final : public ConditionNode {
  public:
   static constexpr std::string_view kShelf = "shelf";
   static constexpr std::string_view kDescription = "True when the shelf still holds items.";
-  static PortList providedPorts() { return {inputPort<int64_t>(kShelf, "shelf number, 0 to 9")}; }
-  explicit ShelfHasItems(const NodeContext& ctx) : shelf_(ctx.input<int64_t>(kShelf)) {}
+  static PortList providedPorts() {
+    return {inputPort<std::int64_t>(kShelf, "shelf number, 0 to 9")};
+  }
+  explicit ShelfHasItems(const NodeContext& ctx) : shelf_(ctx.input<std::int64_t>(kShelf)) {}
   // The simulated warehouse has stock on the even shelves.
   bool check() override { return shelf_.get() >= 0 && shelf_.get() < 10 && shelf_.get() % 2 == 0; }
 
  private:
-  InputPort<int64_t> shelf_;
+  InputPort<std::int64_t> shelf_;
 };
 
 /// A stateful action: RUNNING while the arm picks, one item per `per_item`.
@@ -35,15 +37,15 @@ class PickItems final : public StatefulActionNode {
   static constexpr std::string_view kPicked = "picked";
   static constexpr std::string_view kDescription = "Picks `count` items from the shelf in front.";
   static PortList providedPorts() {
-    return {inputPort<int64_t>(kCount, "how many items", int64_t{1}),
+    return {inputPort<std::int64_t>(kCount, "how many items", std::int64_t{1}),
             inputPort<Duration>(kPerItem, "time to pick one item",
                                 Duration(std::chrono::milliseconds(500))),
-            outputPort<int64_t>(kPicked, "items picked so far")};
+            outputPort<std::int64_t>(kPicked, "items picked so far")};
   }
   explicit PickItems(const NodeContext& ctx)
-      : count_(ctx.input<int64_t>(kCount)),
-        perItem_(ctx.input<Duration>(kPerItem)),
-        picked_(ctx.output<int64_t>(kPicked)),
+      : count_(ctx.input<std::int64_t>(kCount)),
+        per_item_(ctx.input<Duration>(kPerItem)),
+        picked_(ctx.output<std::int64_t>(kPicked)),
         clock_(ctx.clock()) {}
 
   NodeStatus onStart() override {
@@ -52,16 +54,16 @@ class PickItems final : public StatefulActionNode {
     return count_.get() <= 0 ? NodeStatus::Success : NodeStatus::Running;
   }
   NodeStatus onRunning() override {
-    int64_t done = (clock_.now() - started_) / perItem_.get();
+    std::int64_t done = (clock_.now() - started_) / per_item_.get();
     picked_.set(std::min(done, count_.get()));
     return done >= count_.get() ? NodeStatus::Success : NodeStatus::Running;
   }
   void onHalted() override {}
 
  private:
-  InputPort<int64_t> count_;
-  InputPort<Duration> perItem_;
-  OutputPort<int64_t> picked_;
+  InputPort<std::int64_t> count_;
+  InputPort<Duration> per_item_;
+  OutputPort<std::int64_t> picked_;
   const Clock& clock_;
   Duration started_{0};
 };

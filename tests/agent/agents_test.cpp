@@ -37,14 +37,14 @@ std::string readFile(const fs::path& path) {
 class Agents : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    scratch_ = fs::temp_directory_path() / ("canopy-agents-" + std::to_string(getpid()));
-    fs::create_directories(scratch_);
-    run({"nodes", kPlugin, "-o", (scratch_ / "nodes.json").string()});
-    compile(kPrograms / "fleet.task", scratch_ / "fleet");
-    compile(kPrograms / "once.task", scratch_ / "once");
-    compile(kPrograms / "join.task", scratch_ / "join");
+    scratch = fs::temp_directory_path() / ("canopy-agents-" + std::to_string(getpid()));
+    fs::create_directories(scratch);
+    run({"nodes", kPlugin, "-o", (scratch / "nodes.json").string()});
+    compile(kPrograms / "fleet.task", scratch / "fleet");
+    compile(kPrograms / "once.task", scratch / "once");
+    compile(kPrograms / "join.task", scratch / "join");
   }
-  static void TearDownTestSuite() { fs::remove_all(scratch_); }
+  static void TearDownTestSuite() { fs::remove_all(scratch); }
 
   static void run(std::vector<std::string> args, const fs::path& cwd = {}) {
     ChildProcess p(kCanopy, std::move(args), cwd);
@@ -54,7 +54,7 @@ class Agents : public ::testing::Test {
   static void compile(const fs::path& program, const fs::path& out, const fs::path& cwd = {}) {
     // --nodes takes every value after it: it goes last.
     run({"compile", program.string(), "-o", out.string(), "--nodes",
-         (scratch_ / "nodes.json").string()},
+         (scratch / "nodes.json").string()},
         cwd);
   }
 
@@ -72,13 +72,13 @@ class Agents : public ::testing::Test {
     return p.waitForLine("canopy-agent: ready host=" + host, kStart);
   }
 
-  static inline fs::path scratch_;
+  static inline fs::path scratch;
 };
 
 TEST_F(Agents, PlannerDrivesARobotAndExitsWithItsRootsStatus) {
-  auto robot = agent(scratch_ / "once", "r1", 130);
+  auto robot = agent(scratch / "once", "r1", 130);
   ASSERT_TRUE(ready(*robot, "r1")) << robot->errText();
-  auto planner = agent(scratch_ / "once", "tpu", 130);
+  auto planner = agent(scratch / "once", "tpu", 130);
   ASSERT_TRUE(ready(*planner, "tpu")) << planner->errText();
   EXPECT_TRUE(robot->waitForLine("work start once", kStart)) << robot->errText();
   EXPECT_TRUE(robot->waitForLine("work done once", kStart));
@@ -93,7 +93,7 @@ TEST_F(Agents, PlannerDrivesARobotAndExitsWithItsRootsStatus) {
 }
 
 TEST_F(Agents, AKilledRobotFailsWithinTheLeaseAndItsReplacementGetsWork) {
-  const fs::path bundle = scratch_ / "fleet";
+  const fs::path bundle = scratch / "fleet";
   auto r1 = agent(bundle, "r1", 131);
   auto r2 = agent(bundle, "r2", 131);
   auto r3 = agent(bundle, "r3", 131);
@@ -120,7 +120,7 @@ TEST_F(Agents, AKilledRobotFailsWithinTheLeaseAndItsReplacementGetsWork) {
 }
 
 TEST_F(Agents, ARestartedPlannerResyncsInsteadOfRestartingWork) {
-  const fs::path bundle = scratch_ / "fleet";
+  const fs::path bundle = scratch / "fleet";
   auto r1 = agent(bundle, "r1", 132);
   auto r2 = agent(bundle, "r2", 132);
   auto r3 = agent(bundle, "r3", 132);
@@ -139,9 +139,9 @@ TEST_F(Agents, ARestartedPlannerResyncsInsteadOfRestartingWork) {
 }
 
 TEST_F(Agents, ASecondAgentForOneHostIsRefused) {
-  auto first = agent(scratch_ / "fleet", "r1", 133);
+  auto first = agent(scratch / "fleet", "r1", 133);
   ASSERT_TRUE(ready(*first, "r1")) << first->errText();
-  auto second = agent(scratch_ / "fleet", "r1", 133);
+  auto second = agent(scratch / "fleet", "r1", 133);
   EXPECT_EQ(second->wait(kStart), 2) << second->errText();
   EXPECT_TRUE(second->waitForError("refused: host `r1` is already run by another live agent (pid " +
                                        std::to_string(first->pid()),
@@ -156,7 +156,7 @@ TEST_F(Agents, ASecondAgentForOneHostIsRefused) {
 
 TEST_F(Agents, ARobotWithAStaleBundleIsRefusedAndGetsNoWork) {
   // Compile the program, then change it and compile again: the first bundle is stale.
-  const fs::path dir = scratch_ / "stale";
+  const fs::path dir = scratch / "stale";
   fs::create_directories(dir);
   const std::string text = readFile(kPrograms / "once.task");
   std::ofstream(dir / "job.task") << text;
@@ -183,7 +183,7 @@ TEST_F(Agents, ARobotWithAStaleBundleIsRefusedAndGetsNoWork) {
 }
 
 TEST_F(Agents, SigtermAndSigintCancelRunningGoalsAndExitZero) {
-  const fs::path bundle = scratch_ / "fleet";
+  const fs::path bundle = scratch / "fleet";
   auto r1 = agent(bundle, "r1", 135);
   auto r2 = agent(bundle, "r2", 135);
   auto r3 = agent(bundle, "r3", 135);
@@ -209,23 +209,23 @@ TEST_F(Agents, SigtermAndSigintCancelRunningGoalsAndExitZero) {
 
 TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
   {
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "no-such-bundle").string(), "--host", "tpu"});
+    ChildProcess p(kCanopy, {"agent", (scratch / "no-such-bundle").string(), "--host", "tpu"});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("manifest.json", 1s)) << p.errText();
   }
   {
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "nope"});
+    ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "nope"});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("has no host `nope` (its hosts: tpu, r1)", 1s)) << p.errText();
   }
   {
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--transport",
+    ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--transport",
                              "carrier-pigeon"});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("use udp or shm", 1s)) << p.errText();
   }
   {
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--robot-type",
+    ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--robot-type",
                              "Worker", "--name", "w9"});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("either --host NAME or --robot-type TYPE --name NAME", 1s))
@@ -233,38 +233,38 @@ TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
   }
   {
     ChildProcess p(
-        kCanopy, {"agent", (scratch_ / "once").string(), "--robot-type", "Worker", "--name", "w9"});
+        kCanopy, {"agent", (scratch / "once").string(), "--robot-type", "Worker", "--name", "w9"});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("robot type `Worker` is not open", 1s)) << p.errText();
   }
   {
-    std::ofstream(scratch_ / "bad.json") << R"({"domain": "seven"})";
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
-                             (scratch_ / "bad.json").string()});
+    std::ofstream(scratch / "bad.json") << R"({"domain": "seven"})";
+    ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--config",
+                             (scratch / "bad.json").string()});
     EXPECT_EQ(p.wait(kStart), 2);
     // CLI11 converts a config value as it does a command-line one.
     EXPECT_TRUE(p.waitForError("bad.json: `domain`: ", 1s)) << p.errText();
     EXPECT_NE(p.errText().find("seven"), std::string::npos) << p.errText();
   }
   {
-    std::ofstream(scratch_ / "typo.json") << R"({"domain": 7, "tik": "10ms"})";
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
-                             (scratch_ / "typo.json").string()});
+    std::ofstream(scratch / "typo.json") << R"({"domain": 7, "tik": "10ms"})";
+    ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--config",
+                             (scratch / "typo.json").string()});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("typo.json: unknown key `tik` (the keys are host, robot-type", 1s))
         << p.errText();
   }
   {
-    std::ofstream(scratch_ / "tick.json") << R"({"tick": "10 ms"})";
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
-                             (scratch_ / "tick.json").string()});
+    std::ofstream(scratch / "tick.json") << R"({"tick": "10 ms"})";
+    ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--config",
+                             (scratch / "tick.json").string()});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("--tick: `10 ms` is not a duration", 1s)) << p.errText();
   }
   {
-    std::ofstream(scratch_ / "list.json") << R"({"view": [true, false]})";
-    ChildProcess p(kCanopy, {"agent", (scratch_ / "once").string(), "--host", "r1", "--config",
-                             (scratch_ / "list.json").string()});
+    std::ofstream(scratch / "list.json") << R"({"view": [true, false]})";
+    ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--config",
+                             (scratch / "list.json").string()});
     EXPECT_EQ(p.wait(kStart), 2);
     EXPECT_TRUE(p.waitForError("list.json: `view`: ", 1s)) << p.errText();
   }
@@ -273,14 +273,14 @@ TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
 TEST_F(Agents, AConfigFileSetsOptionsAndTheCommandLineWins) {
   // The config puts both agents on domain 136 and names the host; the robot's command line
   // overrides the host, so the config's `tpu` serves the planner and `r1` the robot.
-  std::ofstream(scratch_ / "agent.json")
+  std::ofstream(scratch / "agent.json")
       << R"({"domain": 136, "host": "tpu", "plugin": [")" << kPlugin
       << R"("], "lease": "1s", "tick": "10ms", "set": {"who": "config"}})";
-  const std::string config = (scratch_ / "agent.json").string();
+  const std::string config = (scratch / "agent.json").string();
   ChildProcess robot(kCanopy,
-                     {"agent", (scratch_ / "once").string(), "--config", config, "--host", "r1"});
+                     {"agent", (scratch / "once").string(), "--config", config, "--host", "r1"});
   ASSERT_TRUE(robot.waitForLine("canopy-agent: ready host=r1", kStart)) << robot.errText();
-  ChildProcess planner(kCanopy, {"agent", (scratch_ / "once").string(), "--config", config});
+  ChildProcess planner(kCanopy, {"agent", (scratch / "once").string(), "--config", config});
   ASSERT_TRUE(planner.waitForLine("canopy-agent: ready host=tpu", kStart)) << planner.errText();
   EXPECT_TRUE(robot.waitForLine("work done once", kStart)) << robot.errText();
   EXPECT_EQ(planner.wait(kStart), 0) << planner.errText();
@@ -289,9 +289,9 @@ TEST_F(Agents, AConfigFileSetsOptionsAndTheCommandLineWins) {
 }
 
 TEST_F(Agents, TheTransitionLogAndTheViewShowTheTree) {
-  const std::string log = (scratch_ / "tpu.trace").string();
-  auto robot = agent(scratch_ / "once", "r1", 137);
-  auto planner = agent(scratch_ / "once", "tpu", 137, {"--log", log, "--view"});
+  const std::string log = (scratch / "tpu.trace").string();
+  auto robot = agent(scratch / "once", "r1", 137);
+  auto planner = agent(scratch / "once", "tpu", 137, {"--log", log, "--view"});
   EXPECT_EQ(planner->wait(kStart), 0) << planner->errText();
   // Not a terminal: the view prints one plain line per status change.
   bool root_succeeded = false;
@@ -314,7 +314,7 @@ TEST_F(Agents, TheTransitionLogAndTheViewShowTheTree) {
 }
 
 TEST_F(Agents, RobotsOfAnOpenTypeJoinByNameAndGetWork) {
-  const fs::path bundle = scratch_ / "join";
+  const fs::path bundle = scratch / "join";
   auto tpu = agent(bundle, "tpu", 139);
   ASSERT_TRUE(ready(*tpu, "tpu")) << tpu->errText();
   const auto joiner = [&](const std::string& name) {
@@ -343,8 +343,8 @@ TEST_F(Agents, AgentsMeetThroughADiscoveryServer) {
   const std::string port = std::to_string(20000 + getpid() % 20000);
   ChildProcess server(tool, {"-i", "0", "-l", "127.0.0.1", "-p", port});
   const std::vector<std::string> ds = {"--discovery-server", "127.0.0.1:" + port};
-  auto robot = agent(scratch_ / "once", "r1", 138, ds);
-  auto planner = agent(scratch_ / "once", "tpu", 138, ds);
+  auto robot = agent(scratch / "once", "r1", 138, ds);
+  auto planner = agent(scratch / "once", "tpu", 138, ds);
   EXPECT_TRUE(robot->waitForLine("work done once", kStart)) << robot->errText();
   EXPECT_EQ(planner->wait(kStart), 0) << planner->errText();
   robot->signal(SIGTERM);

@@ -39,12 +39,12 @@ class Work final : public StatefulActionNode {
       : label_(ctx.input<std::string>(kLabel)),
         duration_(ctx.input<Duration>(kDuration)),
         clock_(ctx.clock()) {
-    static const bool once = [] {
+    static const bool kOnce = [] {
       const auto participant = dds::processParticipant();
       if (participant) say(fmt::format("work participant domain={}", participant->domain()));
       return true;
     }();
-    (void)once;
+    (void)kOnce;
   }
 
   NodeStatus onStart() override {

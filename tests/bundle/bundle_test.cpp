@@ -115,7 +115,7 @@ void registerDoubles(const Program& program, const TreeSpec& tree, NodeRegistry&
       PortInfo port;
       port.name = b.port;
       if (b.slot >= 0) {
-        const SlotSpec& slot = tree.blackboard.slots[static_cast<size_t>(b.slot)];
+        const SlotSpec& slot = tree.blackboard.slots[static_cast<std::size_t>(b.slot)];
         port.direction = PortDirection::InOut;
         port.type = slot.type;
         port.opaque_type = slot.opaque_type;
@@ -211,7 +211,7 @@ TEST_P(EveryProgram, CompilesLoadsAndTicks) {
     options.channels = &directory;
     options.robots = &fleet.directory();
     options.channel_factory = &fleet;
-    options.on_diagnostic = [&](const RuntimeDiagnostic& d) {
+    options.on_diagnostic = [&, host = host](const RuntimeDiagnostic& d) {
       ADD_FAILURE() << host << " " << d.path << ": " << d.message;
     };
     Tree tree(b.tree, options);
@@ -296,15 +296,15 @@ std::map<std::string, std::string> compileFrom(const fs::path& cwd, const fs::pa
 
 TEST(Bundle, SourcePathsAreRelativeToTheRootFileSoBytesDoNotDependOnTheWorkingDirectory) {
   const fs::path root = CANOPY_SOURCE_DIR;
-  const auto fromRoot = compileFrom(root, "examples/fleet-join/fleet-join.task");
-  const auto fromExample = compileFrom(root / "examples/fleet-join", "fleet-join.task");
-  const auto fromTests = compileFrom(root / "tests", "../examples/fleet-join/fleet-join.task");
+  const auto from_root = compileFrom(root, "examples/fleet-join/fleet-join.task");
+  const auto from_example = compileFrom(root / "examples/fleet-join", "fleet-join.task");
+  const auto from_tests = compileFrom(root / "tests", "../examples/fleet-join/fleet-join.task");
   const auto absolute =
       compileFrom(fs::temp_directory_path(), root / "examples/fleet-join/fleet-join.task");
-  EXPECT_EQ(fromRoot, fromExample);
-  EXPECT_EQ(fromRoot, fromTests);
-  EXPECT_EQ(fromRoot, absolute);
-  const BundleManifest m = readManifest(fromRoot.at("manifest.json"));
+  EXPECT_EQ(from_root, from_example);
+  EXPECT_EQ(from_root, from_tests);
+  EXPECT_EQ(from_root, absolute);
+  const BundleManifest m = readManifest(from_root.at("manifest.json"));
   std::vector<std::string> paths;
   for (const BundleSource& s : m.sources) paths.push_back(s.path);
   EXPECT_EQ(paths, (std::vector<std::string>{"std/core.task", "fleet-join.task", "std/nav.task"}));
@@ -392,7 +392,7 @@ TEST(Bundle, FleetJoinRunsWithRobotsJoiningAndLeaving) {
     r.tree = std::make_unique<Tree>(r.bundle.tree, o);
     fleet.join("Turtle", name);
   };
-  auto goalOf = [&](const std::string& name) {
+  auto goal_of = [&](const std::string& name) {
     Robot& r = robots.at(name);
     return r.tree->blackboard().value(r.bundle.tree.blackboard.find("a1.goal"));
   };
@@ -409,7 +409,7 @@ TEST(Bundle, FleetJoinRunsWithRobotsJoiningAndLeaving) {
   std::vector<Value> goals;
   for (int i = 0; i < 12; ++i) {
     round();
-    if (goals.empty() || !(goals.back() == goalOf("t7"))) goals.push_back(goalOf("t7"));
+    if (goals.empty() || !(goals.back() == goal_of("t7"))) goals.push_back(goal_of("t7"));
   }
   // The shuttle alternates between the two stations.
   ASSERT_GE(goals.size(), 3u);
@@ -447,7 +447,7 @@ tree main() {
   const TreeSpec r1 = readTree(c.bundle.files.at("hosts/r1.tree"));
   const std::int32_t plan = r1.blackboard.find("plan");
   ASSERT_GE(plan, 0);
-  EXPECT_EQ(r1.blackboard.slots[static_cast<size_t>(plan)].opaque_type, "Path");
+  EXPECT_EQ(r1.blackboard.slots[static_cast<std::size_t>(plan)].opaque_type, "Path");
   int bound = 0;
   for (const NodeSpec& n : r1.nodes) {
     for (const format::PortBinding& b : n.ports()) bound += b.port == "path" && b.slot == plan;
@@ -528,22 +528,22 @@ tree main() {
   NodeRegistry registry;
   MockClock clock;
   transport::InProcessFleet fleet;
-  ChannelDirectory plannerChannels, robotChannels;
+  ChannelDirectory planner_channels, robot_channels;
   LoadedBundle tpu = loadBundle(dir / "b", "tpu");
   LoadedBundle r1 = loadBundle(dir / "b", "r1");
   for (const ChannelSpec& ch : tpu.tree.channels)
-    plannerChannels.addClient(ch.name, fleet.channel(ch.name).client());
+    planner_channels.addClient(ch.name, fleet.channel(ch.name).client());
   for (const ChannelSpec& ch : r1.tree.channels)
-    robotChannels.addServer(ch.name, fleet.channel(ch.name).server());
+    robot_channels.addServer(ch.name, fleet.channel(ch.name).server());
   TreeOptions po;
   po.registry = &registry;
   po.clock = &clock;
-  po.channels = &plannerChannels;
+  po.channels = &planner_channels;
   Tree planner(tpu.tree, po);
   TreeOptions ro;
   ro.registry = &registry;
   ro.clock = &clock;
-  ro.channels = &robotChannels;
+  ro.channels = &robot_channels;
   registerDoubles(*c.compilation->program(), r1.tree, registry);
   Tree robot(r1.tree, ro);
   struct Halts final : ExecutionObserver {
@@ -552,28 +552,29 @@ tree main() {
     void onHalted(std::uint32_t node) override { nodes.push_back(node); }
   } halts;
   robot.setObserver(&halts);
-  std::int32_t longServer = -1;
+  std::int32_t long_server = -1;
   for (std::size_t i = 0; i < r1.tree.nodes.size(); ++i) {
     const NodeSpec& n = r1.tree.nodes[i];
-    if (n.kind == NodeKind::ServerRoot && n.name == "long") longServer = static_cast<int>(i);
+    if (n.kind == NodeKind::ServerRoot && n.name == "long") long_server = static_cast<int>(i);
   }
-  ASSERT_GE(longServer, 0);
+  ASSERT_GE(long_server, 0);
   const std::int32_t bad = planner.find("ParallelAll/Sequence");
-  const std::int32_t longClient = planner.find("ParallelAll/long");
+  const std::int32_t long_client = planner.find("ParallelAll/long");
   ASSERT_GE(bad, 0);
-  ASSERT_GE(longClient, 0);
-  bool badFailed = false;
+  ASSERT_GE(long_client, 0);
+  bool bad_failed = false;
   for (int k = 0; k < 20; ++k) {
     planner.tickOnce();
-    badFailed = badFailed || planner.status(static_cast<std::uint32_t>(bad)) == NodeStatus::Failure;
+    bad_failed =
+        bad_failed || planner.status(static_cast<std::uint32_t>(bad)) == NodeStatus::Failure;
     robot.tickOnce();
   }
-  EXPECT_TRUE(badFailed) << "Bad's failure reached the planner";
+  EXPECT_TRUE(bad_failed) << "Bad's failure reached the planner";
   EXPECT_EQ(planner.status(static_cast<std::uint32_t>(bad)), NodeStatus::Failure);
   EXPECT_EQ(planner.status(), NodeStatus::Running);
-  EXPECT_EQ(planner.status(static_cast<std::uint32_t>(longClient)), NodeStatus::Running);
+  EXPECT_EQ(planner.status(static_cast<std::uint32_t>(long_client)), NodeStatus::Running);
   // Long's goal is still being served: its server runs its body, never halted.
-  const auto server = static_cast<std::uint32_t>(longServer);
+  const auto server = static_cast<std::uint32_t>(long_server);
   EXPECT_EQ(robot.status(server + 1), NodeStatus::Running) << "Long's body";
   for (std::uint32_t node : halts.nodes) {
     EXPECT_FALSE(node >= server && node < r1.tree.nodes[server].end)
@@ -601,34 +602,34 @@ tree main() {
   NodeRegistry registry;
   MockClock clock;
   transport::InProcessFleet fleet;
-  ChannelDirectory plannerChannels;
-  plannerChannels.addClient("/r1/spin", fleet.channel("/r1/spin").client());
+  ChannelDirectory planner_channels;
+  planner_channels.addClient("/r1/spin", fleet.channel("/r1/spin").client());
   LoadedBundle tpu = loadBundle(dir / "b", "tpu");
   TreeOptions po;
   po.registry = &registry;
   po.clock = &clock;
-  po.channels = &plannerChannels;
+  po.channels = &planner_channels;
   po.robots = &fleet.directory();
   po.channel_factory = &fleet;
   Tree planner(tpu.tree, po);
   // r1: its own tree (/r1/spin) and the type's (/r1/spin_2 here); t9: the type's only.
   LoadedBundle own = loadBundle(dir / "b", "r1");
-  LoadedBundle typeR1 = loadBundleForRobot(dir / "b", "Turtle", "r1");
-  LoadedBundle typeT9 = loadBundleForRobot(dir / "b", "Turtle", "t9");
+  LoadedBundle type_r1 = loadBundleForRobot(dir / "b", "Turtle", "r1");
+  LoadedBundle type_t9 = loadBundleForRobot(dir / "b", "Turtle", "t9");
   ASSERT_EQ(own.tree.channels.size(), 1u);
-  ASSERT_EQ(typeR1.tree.channels.size(), 1u);
-  EXPECT_NE(own.tree.channels[0].name, typeR1.tree.channels[0].name);
+  ASSERT_EQ(type_r1.tree.channels.size(), 1u);
+  EXPECT_NE(own.tree.channels[0].name, type_r1.tree.channels[0].name);
   std::vector<std::unique_ptr<Tree>> robots;
   std::vector<ChannelDirectory> dirs(3);
   int k = 0;
-  for (LoadedBundle* b : {&own, &typeR1, &typeT9}) {
+  for (LoadedBundle* b : {&own, &type_r1, &type_t9}) {
     registerDoubles(*c.compilation->program(), b->tree, registry);
     for (const ChannelSpec& ch : b->tree.channels)
-      dirs[static_cast<size_t>(k)].addServer(ch.name, fleet.channel(ch.name).server());
+      dirs[static_cast<std::size_t>(k)].addServer(ch.name, fleet.channel(ch.name).server());
     TreeOptions o;
     o.registry = &registry;
     o.clock = &clock;
-    o.channels = &dirs[static_cast<size_t>(k++)];
+    o.channels = &dirs[static_cast<std::size_t>(k++)];
     robots.push_back(std::make_unique<Tree>(b->tree, o));
   }
   fleet.join("Turtle", "r1");
@@ -675,7 +676,7 @@ class Corruption : public ::testing::Test {
   }
   void edit(const std::string& file, const std::string& from, const std::string& to) {
     std::string text = readAll(dir_ / file);
-    const size_t at = text.find(from);
+    const std::size_t at = text.find(from);
     ASSERT_NE(at, std::string::npos);
     text.replace(at, from.size(), to);
     std::ofstream(dir_ / file, std::ios::binary) << text;

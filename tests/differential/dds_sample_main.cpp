@@ -140,12 +140,12 @@ std::string runCase(const GeneratedProgram& program, const Settings& settings,
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::vector<format::TreeSpec> unsplit = compileToTrees(program.unsplit_source, manifest);
-  const std::string refLog = (dir / "unsplit.log").string();
-  const format::NodeStatus want = runLogged(unsplit.at(0), refLog, 5000);
+  const std::string ref_log = (dir / "unsplit.log").string();
+  const format::NodeStatus want = runLogged(unsplit.at(0), ref_log, 5000);
   // The planner agent exits on SUCCESS or FAILURE only.
   if (want != format::NodeStatus::Success && want != format::NodeStatus::Failure) return "skip";
-  const std::vector<std::string> wantEvents =
-      canonical(eventsFromLogs({refLog}, unsplit), program.labels);
+  const std::vector<std::string> want_events =
+      canonical(eventsFromLogs({ref_log}, unsplit), program.labels);
 
   const std::string bundle = (dir / "bundle").string();
   const std::vector<format::TreeSpec> trees =
@@ -190,22 +190,22 @@ std::string runCase(const GeneratedProgram& program, const Settings& settings,
   }
   const format::NodeStatus got =
       exit == 0 ? format::NodeStatus::Success : format::NodeStatus::Failure;
-  const std::vector<std::string> gotEvents =
+  const std::vector<std::string> got_events =
       canonical(eventsFromLogs(logs, trees, &order), program.labels);
   if (got != want) {
     report += fmt::format("root status {} over DDS, {} unsplit\n", format::toString(got),
                           format::toString(want));
   }
-  if (gotEvents != wantEvents) {
+  if (got_events != want_events) {
     std::size_t mark = 0;
-    while (mark < wantEvents.size() && mark < gotEvents.size() &&
-           wantEvents[mark] == gotEvents[mark]) {
+    while (mark < want_events.size() && mark < got_events.size() &&
+           want_events[mark] == got_events[mark]) {
       ++mark;
     }
     report += fmt::format(
         "the event sequences differ at event {}\n--- unsplit (canonical)\n{}--- over DDS "
         "(canonical)\n{}",
-        mark, numbered(wantEvents, mark), numbered(gotEvents, mark));
+        mark, numbered(want_events, mark), numbered(got_events, mark));
   }
   if (!report.empty()) {
     report += "--- planner diagnostics\n" + planner.diagnostics();

@@ -37,7 +37,7 @@ namespace {
 std::vector<format::TreeSpec> compile(const std::string& source, const std::string& manifest_path,
                                       const std::string* dir) {
   CompileOptions options;
-  options.nodeManifests.push_back(manifest_path);
+  options.node_manifests.push_back(manifest_path);
   Compilation c(options);
   c.parseText("generated.task", source);
   c.check();
@@ -84,7 +84,7 @@ std::vector<std::vector<std::vector<std::string>>> identities(
     const std::vector<format::TreeSpec>& trees) {
   using Path = std::vector<std::string>;
   std::vector<std::vector<Path>> out(trees.size());
-  std::map<std::string, Path> clientPrefix;  // channel name -> path above the client
+  std::map<std::string, Path> client_prefix;  // channel name -> path above the client
   for (std::size_t t = 0; t < trees.size(); ++t) {
     const format::TreeSpec& spec = trees[t];
     out[t].resize(spec.nodes.size());
@@ -94,10 +94,10 @@ std::vector<std::vector<std::vector<std::string>>> identities(
       while (!open.empty() && open.back().first <= i) open.pop_back();
       Path path = open.empty() ? Path{} : open.back().second;
       if (n.kind == format::NodeKind::ActionClient) {
-        clientPrefix[spec.channels.at(static_cast<std::size_t>(n.channel)).name] = path;
+        client_prefix[spec.channels.at(static_cast<std::size_t>(n.channel)).name] = path;
       } else if (n.kind == format::NodeKind::ServerRoot) {
-        auto c = clientPrefix.find(spec.channels.at(static_cast<std::size_t>(n.channel)).name);
-        if (c == clientPrefix.end()) throw std::runtime_error("a server without a client");
+        auto c = client_prefix.find(spec.channels.at(static_cast<std::size_t>(n.channel)).name);
+        if (c == client_prefix.end()) throw std::runtime_error("a server without a client");
         path = c->second;
       } else if (!n.doc().empty()) {
         path.push_back(n.doc());
@@ -434,33 +434,33 @@ CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& man
         "seed {}: {}\nrerun: canopy_differential --seed {} --verbose\n--- split program\n{}",
         program.seed, what, program.seed, program.split_source);
   };
-  std::vector<format::TreeSpec> unsplitTrees, splitTrees;
+  std::vector<format::TreeSpec> unsplit_trees, split_trees;
   try {
-    unsplitTrees = compileToTrees(program.unsplit_source, manifest_path);
+    unsplit_trees = compileToTrees(program.unsplit_source, manifest_path);
   } catch (const std::exception& e) {
     fail(fmt::format("the unsplit program does not compile: {}\n--- unsplit program\n{}", e.what(),
                      program.unsplit_source));
     return outcome;
   }
   try {
-    splitTrees = compileToTrees(program.split_source, manifest_path);
+    split_trees = compileToTrees(program.split_source, manifest_path);
   } catch (const std::exception& e) {
     fail(fmt::format("the split program does not compile: {}", e.what()));
     return outcome;
   }
-  if (unsplitTrees.size() != 1) {
+  if (unsplit_trees.size() != 1) {
     fail("the unsplit program has robot trees");
     return outcome;
   }
   constexpr std::int64_t kMaxTicks = 5000;
-  const RunResult reference = runHosts({unsplitTrees[0]}, false, kMaxTicks);
+  const RunResult reference = runHosts({unsplit_trees[0]}, false, kMaxTicks);
   if (!reference.finished) {
     outcome.skipped = true;
     return outcome;
   }
-  const bool robotsFirst = (program.seed & 1) != 0;
+  const bool robots_first = (program.seed & 1) != 0;
   // A split run may need more planner ticks: every remote result arrives at least a tick later.
-  const RunResult split = runHosts(splitTrees, robotsFirst, 20 * reference.planner_ticks + 200);
+  const RunResult split = runHosts(split_trees, robots_first, 20 * reference.planner_ticks + 200);
 
   const std::vector<std::string> want = canonical(reference.events, program.labels);
   const std::vector<std::string> got = canonical(split.events, program.labels);
@@ -500,7 +500,7 @@ CaseOutcome checkProgram(const GeneratedProgram& program, const std::string& man
       joined(got, mark), joined(texts(split.events), static_cast<std::size_t>(-1)));
   for (const std::string& d : reference.diagnostics) detail += "  unsplit diagnostic: " + d + "\n";
   for (const std::string& d : split.diagnostics) detail += "  split diagnostic: " + d + "\n";
-  for (const format::TreeSpec& t : splitTrees)
+  for (const format::TreeSpec& t : split_trees)
     detail += "--- " + t.host + "\n" + format::writeTree(t);
   if (!problem.empty()) {
     fail(problem);

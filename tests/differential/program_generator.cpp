@@ -43,9 +43,9 @@ struct Context {
 const std::vector<std::string> kArrayConstants = {"[0]", "[1, 2]", "[3, 4, 0]"};
 
 bool timingSensitive(const std::string& kind) {
-  static const std::set<std::string> kinds = {
+  static const std::set<std::string> kInds = {
       "reactive sequence", "reactive fallback", "parallel", "pipeline", "while", "timeout"};
-  return kinds.count(kind) > 0;
+  return kInds.count(kind) > 0;
 }
 
 class Generator {
@@ -57,12 +57,12 @@ class Generator {
     out.seed = seed;
     const int robots = pick(1, 3);
     out.robots = robots;
-    const int plannerTicks[] = {50, 70, 100};
-    const int robotTicks[] = {20, 30, 40, 50, 70, 100, 150};
+    const int planner_ticks[] = {50, 70, 100};
+    const int robot_ticks[] = {20, 30, 40, 50, 70, 100, 150};
     std::string fleet = "fleet {\n";
-    fleet += fmt::format("  planner tpu {{ tick = {}ms; }}\n", plannerTicks[pick(0, 2)]);
+    fleet += fmt::format("  planner tpu {{ tick = {}ms; }}\n", planner_ticks[pick(0, 2)]);
     for (int r = 1; r <= robots; ++r) {
-      fleet += fmt::format("  robot type B{} {{ tick = {}ms; }}\n", r, robotTicks[pick(0, 6)]);
+      fleet += fmt::format("  robot type B{} {{ tick = {}ms; }}\n", r, robot_ticks[pick(0, 6)]);
       fleet += fmt::format("  robot r{}: B{};\n", r, r);
       robots_.push_back(fmt::format("r{}", r));
     }
@@ -74,7 +74,7 @@ class Generator {
       c.mode = Mode::Template;
       c.template_index = k;
       c.depth = 1;
-      templateMaySkip_ = false;
+      template_may_skip_ = false;
       G body = node(c);
       if (options_.templates_write_outputs) {
         G seq;
@@ -90,7 +90,7 @@ class Generator {
         body = std::move(seq);
       }
       templates_.push_back(std::move(body));
-      templatesMaySkip_.push_back(templateMaySkip_ && !options_.templates_write_outputs);
+      templates_may_skip_.push_back(template_may_skip_ && !options_.templates_write_outputs);
     }
 
     Context top;
@@ -102,16 +102,16 @@ class Generator {
       const bool split = pass == 0;
       std::string text = "// canopy_differential seed " + std::to_string(seed) +
                          (split ? " (split)\n" : " (every node on the planner)\n") + fleet;
-      for (std::size_t v = 0; v < varInit_.size(); ++v) {
-        text += fmt::format("var v{}: int = {};\n", v, varInit_[v]);
+      for (std::size_t v = 0; v < var_init_.size(); ++v) {
+        text += fmt::format("var v{}: int = {};\n", v, var_init_[v]);
       }
       if (options_.array_arguments) {
         for (std::size_t k = 0; k < kArrayConstants.size(); ++k) {
           text += fmt::format("const c{}: int[] = {};\n", k, kArrayConstants[k]);
         }
       }
-      for (std::size_t w = 0; w < arrayInit_.size(); ++w) {
-        text += fmt::format("var w{}: int[] = {};\n", w, kArrayConstants[arrayInit_[w]]);
+      for (std::size_t w = 0; w < array_init_.size(); ++w) {
+        text += fmt::format("var w{}: int[] = {};\n", w, kArrayConstants[array_init_[w]]);
       }
       const char* arrays = options_.array_arguments ? ", xs: int[], out ys: int[]" : "";
       for (std::size_t k = 0; k < templates_.size(); ++k) {
@@ -145,40 +145,40 @@ class Generator {
   }
   int newGroup() {
     groups_.emplace_back();
-    arrayGroups_.emplace_back();
+    array_groups_.emplace_back();
     return static_cast<int>(groups_.size()) - 1;
   }
   std::string arrayConstant() {
     return fmt::format("c{}", pick(0, static_cast<int>(kArrayConstants.size()) - 1));
   }
   std::string freshArrayVar(const Context& c) {
-    arrayGroups_[static_cast<std::size_t>(c.vars)].push_back(static_cast<int>(arrayInit_.size()));
-    arrayInit_.push_back(pick(0, static_cast<int>(kArrayConstants.size()) - 1));
-    return fmt::format("w{}", arrayInit_.size() - 1);
+    array_groups_[static_cast<std::size_t>(c.vars)].push_back(static_cast<int>(array_init_.size()));
+    array_init_.push_back(pick(0, static_cast<int>(kArrayConstants.size()) - 1));
+    return fmt::format("w{}", array_init_.size() - 1);
   }
   /// A planner array variable of the branch's group (sometimes a new one).
   std::string arrayVar(const Context& c) {
-    const std::vector<int>& g = arrayGroups_[static_cast<std::size_t>(c.vars)];
+    const std::vector<int>& g = array_groups_[static_cast<std::size_t>(c.vars)];
     if (g.empty() || chance(0.3)) return freshArrayVar(c);
     return fmt::format("w{}", among(g));
   }
   std::string freshVar(const Context& c) {
-    groups_[static_cast<std::size_t>(c.vars)].push_back(static_cast<int>(varInit_.size()));
-    varInit_.push_back(pick(0, 4));
-    return fmt::format("v{}", varInit_.size() - 1);
+    groups_[static_cast<std::size_t>(c.vars)].push_back(static_cast<int>(var_init_.size()));
+    var_init_.push_back(pick(0, 4));
+    return fmt::format("v{}", var_init_.size() - 1);
   }
   /// A planner variable of the branch's group (sometimes a new one).
   std::string var(const Context& c) {
     std::vector<int>& g = groups_[static_cast<std::size_t>(c.vars)];
     if (g.empty() || chance(0.3)) {
-      g.push_back(static_cast<int>(varInit_.size()));
-      varInit_.push_back(pick(0, 4));
+      g.push_back(static_cast<int>(var_init_.size()));
+      var_init_.push_back(pick(0, 4));
     }
     return fmt::format("v{}", among(g));
   }
 
-  static std::string script(std::mt19937_64& rng, const char* finals, int maxRunning) {
-    std::string s(std::uniform_int_distribution<int>(0, maxRunning)(rng), 'R');
+  static std::string script(std::mt19937_64& rng, const char* finals, int max_running) {
+    std::string s(std::uniform_int_distribution<int>(0, max_running)(rng), 'R');
     const std::string f = finals;
     s += f[std::uniform_int_distribution<std::size_t>(0, f.size() - 1)(rng)];
     return s;
@@ -205,7 +205,7 @@ class Generator {
   bool maySkip(const Context& c, const std::string& robot) {
     if (c.no_skip) return false;
     const bool may = options_.remote_skipped || (c.mode == Mode::Planner && robot.empty());
-    if (may && c.mode == Mode::Template) templateMaySkip_ = true;
+    if (may && c.mode == Mode::Template) template_may_skip_ = true;
     return may;
   }
 
@@ -242,12 +242,13 @@ class Generator {
     // never return SKIPPED.
     std::vector<int> callable;
     for (int k = 1; k <= limit; ++k) {
-      if (!c.no_skip || !templatesMaySkip_[static_cast<std::size_t>(k - 1)]) callable.push_back(k);
+      if (!c.no_skip || !templates_may_skip_[static_cast<std::size_t>(k - 1)])
+        callable.push_back(k);
     }
     if (callable.empty()) return g;
     const int k = among(callable);
-    if (c.mode == Mode::Template && templatesMaySkip_[static_cast<std::size_t>(k - 1)]) {
-      templateMaySkip_ = true;
+    if (c.mode == Mode::Template && templates_may_skip_[static_cast<std::size_t>(k - 1)]) {
+      template_may_skip_ = true;
     }
     std::string a, b;
     if (c.mode == Mode::Template) {
@@ -347,20 +348,20 @@ class Generator {
     if (!top && (c.depth >= options_.max_depth || nodes_ >= options_.max_nodes || chance(0.25))) {
       return leafNode(c);
     }
-    static const std::vector<std::string> composites = {
+    static const std::vector<std::string> kComposites = {
         "sequence",          "memory sequence", "fallback",     "reactive sequence",
         "reactive fallback", "parallel",        "parallel all", "pipeline",
         "round_robin",       "recovery",        "if",           "while"};
-    static const std::vector<std::string> decorators = {
+    static const std::vector<std::string> kDecorators = {
         "repeat",  "retry", "invert", "force success", "force failure",
         "timeout", "delay", "once",   "throttle",      "keep_running"};
-    std::string kind = chance(0.6) ? among(composites) : among(decorators);
-    auto isTimeBased = [](const std::string& k) {
+    std::string kind = chance(0.6) ? among(kComposites) : among(kDecorators);
+    auto is_time_based = [](const std::string& k) {
       return k == "timeout" || k == "delay" || k == "throttle";
     };
-    if (isTimeBased(kind) && (c.mode != Mode::Planner || !options_.time_nodes)) kind = "invert";
+    if (is_time_based(kind) && (c.mode != Mode::Planner || !options_.time_nodes)) kind = "invert";
     if (kind == "once" && !maySkip(c, {})) kind = "force success";
-    const bool timeBased = isTimeBased(kind);
+    const bool time_based = is_time_based(kind);
 
     Context child = c;
     child.depth = c.depth + 1;
@@ -368,7 +369,7 @@ class Generator {
     if (kind == "once" && !options_.remote_skipped) child.allow_remote = false;
     if (c.mode == Mode::Planner && c.allow_remote && timingSensitive(kind)) {
       // Its children must stay on its host: the planner, or one robot it moves to.
-      if (!c.robots.empty() && !timeBased && chance(0.5)) {
+      if (!c.robots.empty() && !time_based && chance(0.5)) {
         child.mode = Mode::OnRobot;
         child.robot = among(c.robots);
       } else {
@@ -405,7 +406,7 @@ class Generator {
       children(chance(0.7) ? 2 : 1);
       return g;
     }
-    if (std::find(composites.begin(), composites.end(), kind) != composites.end()) {
+    if (std::find(kComposites.begin(), kComposites.end(), kind) != kComposites.end()) {
       g.shape = G::Shape::Block;
       const int n = kind == "recovery" ? 2 : pick(2, 3);
       g.head = kind;
@@ -424,7 +425,7 @@ class Generator {
     g.shape = G::Shape::Decorator;
     if (kind == "repeat" || kind == "retry") {
       g.head = fmt::format("{}({})", kind, pick(1, 3));
-    } else if (timeBased) {
+    } else if (time_based) {
       g.head = fmt::format("{}({}ms)", kind, pick(0, 8) * 25);
     } else {
       g.head = kind;
@@ -503,12 +504,12 @@ class Generator {
   std::map<std::string, std::string> kinds_;
   std::vector<std::string> robots_;
   std::vector<G> templates_;
-  std::vector<bool> templatesMaySkip_;  ///< per template: its body may return SKIPPED
-  bool templateMaySkip_ = false;        ///< the template being generated may return SKIPPED
+  std::vector<bool> templates_may_skip_;  ///< per template: its body may return SKIPPED
+  bool template_may_skip_ = false;        ///< the template being generated may return SKIPPED
   std::vector<std::vector<int>> groups_;
-  std::vector<int> varInit_;
-  std::vector<std::vector<int>> arrayGroups_;  ///< per group: its array variables
-  std::vector<int> arrayInit_;                 ///< per array variable: its constant's index
+  std::vector<int> var_init_;
+  std::vector<std::vector<int>> array_groups_;  ///< per group: its array variables
+  std::vector<int> array_init_;                 ///< per array variable: its constant's index
 };
 
 }  // namespace

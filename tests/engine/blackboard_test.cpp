@@ -94,7 +94,7 @@ TEST(Blackboard, TypedPortsReadAndWriteSlotsAndConstants) {
 
 TEST(Blackboard, PortMistakesFailAtLoadNamingTheNode) {
   PortFixture f;
-  auto loadError = [&](TreeBuilder& b) -> std::string {
+  auto load_error = [&](TreeBuilder& b) -> std::string {
     try {
       f.make(b);
     } catch (const LoadError& e) {
@@ -104,16 +104,16 @@ TEST(Blackboard, PortMistakesFailAtLoadNamingTheNode) {
   };
   TreeBuilder wrong_type;
   wrong_type.slot("goal", 1.0).sequence("root").user("p", "PlanPath", {{"goal", "$goal"}}).end();
-  EXPECT_NE(loadError(wrong_type)
+  EXPECT_NE(load_error(wrong_type)
                 .find("root/p: port 'goal' (pose) is bound to slot 'goal' of "
                       "type float"),
             std::string::npos);
   TreeBuilder missing;
   missing.sequence("root").user("p", "PlanPath").end();
-  EXPECT_NE(loadError(missing).find("root/p: port 'goal' is not bound"), std::string::npos);
+  EXPECT_NE(load_error(missing).find("root/p: port 'goal' is not bound"), std::string::npos);
   TreeBuilder unknown;
   unknown.sequence("root").user("p", "PlanPath", {{"goal", "(0,0,0)"}, {"speeed", "1.0"}}).end();
-  EXPECT_NE(loadError(unknown).find("'speeed' is not a port of PlanPath"), std::string::npos);
+  EXPECT_NE(load_error(unknown).find("'speeed' is not a port of PlanPath"), std::string::npos);
 }
 
 TEST(Blackboard, ParametersAreBoundAtInstantiation) {

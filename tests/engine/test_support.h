@@ -11,7 +11,7 @@ namespace canopy::engine {
 
 using namespace canopy::format;
 
-inline void PrintTo(NodeStatus s, std::ostream* os) {
+inline void printTo(NodeStatus s, std::ostream* os) {
   *os << toString(s);
 }
 

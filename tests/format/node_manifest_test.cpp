@@ -82,25 +82,25 @@ TEST(NodeManifest, ABadManifestSaysWhereAndWhat) {
   EXPECT_EQ(errorOf(R"({"canopy_manifest": 2, "nodes": []})"),
             "nodes.json: not a canopy node manifest of version 1 (\"canopy_manifest\": 1; write "
             "one with `canopy nodes`)");
-  const auto withPort = [](const std::string& port) {
+  const auto with_port = [](const std::string& port) {
     return R"({"canopy_manifest": 1, "nodes": [{"name": "MoveTo", "kind": "action",
       "stateful": true, "placement": "robot", "description": "", "source": "program",
       "ports": [)" +
            port + "]}]}";
   };
-  EXPECT_EQ(errorOf(withPort(R"({"name": "goal", "direction": "input", "type": "flaot",
+  EXPECT_EQ(errorOf(with_port(R"({"name": "goal", "direction": "input", "type": "flaot",
                                  "description": ""})")),
             "nodes.json: nodes[0] (MoveTo): ports[0] (goal): \"type\": \"flaot\" is not a type "
             "(bool, int, float, string, duration, pose or opaque; [] for arrays)");
-  EXPECT_EQ(errorOf(withPort(R"({"name": "goal", "direction": "in", "type": "int",
+  EXPECT_EQ(errorOf(with_port(R"({"name": "goal", "direction": "in", "type": "int",
                                  "description": ""})")),
             "nodes.json: nodes[0] (MoveTo): ports[0] (goal): \"direction\": \"in\" is not "
             "\"input\", \"output\" or \"inout\"");
   EXPECT_EQ(
-      errorOf(withPort(R"({"name": "goal", "direction": "input", "type": "int",
+      errorOf(with_port(R"({"name": "goal", "direction": "input", "type": "int",
                                  "description": "", "default": "three"})")),
       "nodes.json: nodes[0] (MoveTo): ports[0] (goal): \"default\": \"three\" is not of type int");
-  EXPECT_EQ(errorOf(withPort(R"({"name": "goal", "direction": "input", "type": "pose"})")),
+  EXPECT_EQ(errorOf(with_port(R"({"name": "goal", "direction": "input", "type": "pose"})")),
             "nodes.json: nodes[0] (MoveTo): ports[0] (goal): \"description\" is missing");
   EXPECT_EQ(errorOf(R"({"canopy_manifest": 1, "nodes": [{"name": "X", "kind": "action"}]})"),
             "nodes.json: nodes[0] (X): \"stateful\" is missing");

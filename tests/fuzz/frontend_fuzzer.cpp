@@ -22,7 +22,7 @@ class NullBuffer : public std::streambuf {
 
 }  // namespace
 
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   canopy::Compilation compilation;
   compilation.parseText("fuzz.task", std::string(reinterpret_cast<const char*>(data), size));
   compilation.check();

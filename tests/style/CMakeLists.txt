@@ -8,13 +8,12 @@ if(CLANG_FORMAT)
   set_tests_properties(format/cpp PROPERTIES LABELS "fmt" TIMEOUT 120)
 endif()
 
-# The naming convention (.clang-tidy, docs/architecture.md "Naming") on the parts that follow it
-# already: every translation unit of format, engine, transport and agent, and the headers of
-# those parts. The compiler, sim and cli join this list when they are swept.
+# The naming convention (.clang-tidy, docs/architecture.md "Naming") on every part: every
+# translation unit of the product, its tests, benchmarks and examples, and their headers.
 find_program(RUN_CLANG_TIDY NAMES run-clang-tidy run-clang-tidy-14 REQUIRED)
-set(canopy_named_parts "${PROJECT_SOURCE_DIR}/(format|engine|transport|agent)/")
+set(canopy_named_parts
+    "${PROJECT_SOURCE_DIR}/(format|engine|transport|agent|compiler|sim|cli|tests|bench|examples)/")
 add_test(NAME style/naming
-         COMMAND ${RUN_CLANG_TIDY} -p ${PROJECT_BINARY_DIR} -j 2 -quiet
-                 -extra-arg=-Wno-unknown-warning-option
-                 "-header-filter=^${canopy_named_parts}" "^${canopy_named_parts}")
-set_tests_properties(style/naming PROPERTIES LABELS "fmt" TIMEOUT 600)
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/naming.sh ${RUN_CLANG_TIDY} ${PROJECT_BINARY_DIR}
+                 "${canopy_named_parts}")
+set_tests_properties(style/naming PROPERTIES LABELS "fmt" TIMEOUT 900)

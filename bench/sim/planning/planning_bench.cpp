@@ -40,23 +40,23 @@ void plan(benchmark::State& state, const char* map_file, const std::vector<Query
   state.counters["failed"] = static_cast<double>(failed);
 }
 
-void BM_PlanLab(benchmark::State& state) {
+void bmPlanLab(benchmark::State& state) {
   const std::vector<Query> edges = {{{1, 1}, {9, 1}}, {{9, 1}, {9, 5}}, {{9, 5}, {1, 5}},
                                     {{1, 5}, {1, 1}}, {{1, 1}, {9, 5}}, {{9, 1}, {1, 5}}};
   plan(state, "examples/maps/lab.yaml", edges);
 }
-BENCHMARK(BM_PlanLab)->Unit(benchmark::kMillisecond);
+BENCHMARK(bmPlanLab)->Unit(benchmark::kMillisecond);
 
-void BM_PlanWarehouse(benchmark::State& state) {
+void bmPlanWarehouse(benchmark::State& state) {
   const std::vector<Query> trips = {
       {{1, 1}, {19, 13}}, {{19, 1}, {1, 13}}, {{1, 7.4}, {19, 9.8}}, {{9.5, 1}, {9.5, 12}}};
   plan(state, "examples/maps/warehouse.yaml", trips);
 }
-BENCHMARK(BM_PlanWarehouse)->Unit(benchmark::kMillisecond);
+BENCHMARK(bmPlanWarehouse)->Unit(benchmark::kMillisecond);
 
 /// Not planning but its context: the cost of one simulated second of a robot following a path
 /// on the lab (100 physics steps with the follower, the costmap checks and the contact test).
-void BM_SimulateOneSecondFollowing(benchmark::State& state) {
+void bmSimulateOneSecondFollowing(benchmark::State& state) {
   canopy::sim::WorldConfig world =
       canopy::sim::loadWorld(std::string(CANOPY_SOURCE_DIR) + "/examples/maps/lab.world.yaml");
   std::unique_ptr<canopy::sim::Simulator> sim;
@@ -73,7 +73,7 @@ void BM_SimulateOneSecondFollowing(benchmark::State& state) {
     sim->advanceTo(t);
   }
 }
-BENCHMARK(BM_SimulateOneSecondFollowing)->Unit(benchmark::kMicrosecond);
+BENCHMARK(bmSimulateOneSecondFollowing)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 

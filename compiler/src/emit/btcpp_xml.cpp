@@ -51,8 +51,8 @@ std::string xmlEscape(const std::string& text) {
 
 namespace {
 
+using split::IrNodeKind;
 using split::Node;
-using split::NodeKind;
 using split::NodePtr;
 using split::PortBinding;
 using split::SplitProgram;
@@ -77,7 +77,7 @@ std::string floatText(const Value& v) {
 }
 
 /// Milliseconds, BT.CPP's unit for every duration port.
-std::string millisecondsText(int64_t ns) {
+std::string millisecondsText(std::int64_t ns) {
   if (ns % 1000000 == 0) return fmt::format("{}", ns / 1000000);
   return fmt::format("{}", static_cast<double>(ns) / 1e6);
 }
@@ -113,7 +113,7 @@ std::string jsonText(const Value& v) {
                          floatText(v.items[1]), floatText(v.items[2]));
     case Value::Kind::Array: {
       std::string out = "[";
-      for (size_t i = 0; i < v.items.size(); ++i) out += (i ? "," : "") + jsonText(v.items[i]);
+      for (std::size_t i = 0; i < v.items.size(); ++i) out += (i ? "," : "") + jsonText(v.items[i]);
       return out + "]";
     }
     default:
@@ -135,11 +135,11 @@ std::string portLiteral(const Value& v) {
   }
   if (!scalars) return "json:" + jsonText(v);
   std::string out;
-  for (size_t i = 0; i < v.items.size(); ++i) out += (i ? ";" : "") + scalarText(v.items[i]);
+  for (std::size_t i = 0; i < v.items.size(); ++i) out += (i ? ";" : "") + scalarText(v.items[i]);
   return out;
 }
 
-std::string durationSource(int64_t ns) {
+std::string durationSource(std::int64_t ns) {
   if (ns != 0 && ns % 1000000000 == 0) return fmt::format("{}s", ns / 1000000000);
   if (ns % 1000000 == 0) return fmt::format("{}ms", ns / 1000000);
   if (ns % 1000 == 0) return fmt::format("{}us", ns / 1000);
@@ -159,7 +159,7 @@ std::string canopyLiteral(const Value& v) {
                          floatText(v.items[2]));
     case Value::Kind::Array: {
       std::string out = "[";
-      for (size_t i = 0; i < v.items.size(); ++i)
+      for (std::size_t i = 0; i < v.items.size(); ++i)
         out += (i ? ", " : "") + canopyLiteral(v.items[i]);
       return out + "]";
     }
@@ -210,7 +210,7 @@ Element comment(std::string text) {
 
 /// `--` may not appear inside an XML comment.
 std::string commentSafe(std::string text) {
-  for (size_t i = text.find("--"); i != std::string::npos; i = text.find("--", i)) {
+  for (std::size_t i = text.find("--"); i != std::string::npos; i = text.find("--", i)) {
     text.replace(i, 2, "- -");
   }
   if (!text.empty() && text.back() == '-') text += ' ';
@@ -218,7 +218,7 @@ std::string commentSafe(std::string text) {
 }
 
 void print(std::string& out, const Element& e, int depth) {
-  std::string indent(static_cast<size_t>(depth) * 2, ' ');
+  std::string indent(static_cast<std::size_t>(depth) * 2, ' ');
   if (e.tag.empty()) {
     out += indent + "<!-- " + commentSafe(e.text) + " -->\n";
     return;
@@ -259,7 +259,7 @@ std::string oneLine(const std::string& doc) {
 
 struct ModelPort {
   bool output = false;
-  std::string name, type, defaultValue, description;
+  std::string name, type, default_value, description;
 };
 struct ModelNode {
   std::string category;  ///< Action, Condition, Control, Decorator, SubTree
@@ -296,7 +296,7 @@ std::string cppType(const Type& t) {
       base = "BT::Any";
       break;
   }
-  for (uint8_t i = 0; i < t.arrayDepth; ++i) base = "std::vector<" + base + ">";
+  for (std::uint8_t i = 0; i < t.array_depth; ++i) base = "std::vector<" + base + ">";
   return base;
 }
 
@@ -309,9 +309,9 @@ const char* const kScriptNote =
 
 /// Where a node's names live.
 struct Scope {
-  uint32_t ownInstance = UINT32_MAX;  ///< the instance this BehaviorTree's blackboard holds
-  int server = -1;                    ///< the enclosing server's channel, if any
-  bool rootTree = true;               ///< emitting the host's main tree (its root blackboard)
+  std::uint32_t own_instance = UINT32_MAX;  ///< the instance this BehaviorTree's blackboard holds
+  int server = -1;                          ///< the enclosing server's channel, if any
+  bool root_tree = true;                    ///< emitting the host's main tree (its root blackboard)
 };
 
 /// Nodes that compute arguments before a call and store outputs after it.
@@ -325,23 +325,23 @@ class HostExporter {
 
   std::string run(const Node& root) {
     const split::Host& h = program_.hosts.at(host_);
-    std::string mainId = "T_" + h.name;
+    std::string main_id = "T_" + h.name;
     Scope scope;
-    scope.ownInstance = h.kind == split::HostKind::Planner ? root.instance : UINT32_MAX;
-    Element body = withLocals(emit(root, scope), scope.ownInstance, scope);
+    scope.own_instance = h.kind == split::HostKind::Planner ? root.instance : UINT32_MAX;
+    Element body = withLocals(emit(root, scope), scope.own_instance, scope);
     if (h.kind == split::HostKind::Planner) body = withGlobals(std::move(body), root, scope);
-    Element mainTree{"BehaviorTree", {{"ID", mainId}}, {std::move(body)}, {}};
+    Element main_tree{"BehaviorTree", {{"ID", main_id}}, {std::move(body)}, {}};
 
     std::string out = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n";
     // BT.CPP has no tick period in its XML: the comment carries it.
     print(out,
           comment(fmt::format("canopy: host {} ({}, tick {}), BehaviorTree.CPP v4 (emit stage "
                               "btcpp-xml)",
-                              h.name, hostKindText(h), split::tickText(h.tickNanoseconds))),
+                              h.name, hostKindText(h), split::tickText(h.tick_nanoseconds))),
           0);
     for (const std::string& note : notes_) print(out, comment(note), 0);
-    out += "<root BTCPP_format=\"4\" main_tree_to_execute=\"" + xmlEscape(mainId) + "\">\n";
-    print(out, mainTree, 1);
+    out += "<root BTCPP_format=\"4\" main_tree_to_execute=\"" + xmlEscape(main_id) + "\">\n";
+    print(out, main_tree, 1);
     for (const Subtree& s : subtrees_) print(out, s.tree, 1);
     print(out, modelElement(), 1);
     out += "</root>\n";
@@ -350,7 +350,7 @@ class HostExporter {
 
  private:
   struct Subtree {
-    std::string treeName, id, text;
+    std::string tree_name, id, text;
     Element tree;
   };
 
@@ -359,9 +359,9 @@ class HostExporter {
       case split::HostKind::Planner:
         return "planner";
       case split::HostKind::Robot:
-        return "robot " + h.robotType;
+        return "robot " + h.robot_type;
       case split::HostKind::EachRobot:
-        return "every " + h.robotType + " robot";
+        return "every " + h.robot_type + " robot";
     }
     return {};
   }
@@ -376,15 +376,15 @@ class HostExporter {
   // ---------------------------------------------------------------- names
 
   static std::string channelEntry(const Scope& scope, const std::string& field) {
-    return fmt::format("{}a{}_{}", scope.rootTree ? "" : "@", scope.server + 1, field);
+    return fmt::format("{}a{}_{}", scope.root_tree ? "" : "@", scope.server + 1, field);
   }
 
   /// The blackboard key of a variable read or written by a node of `instance`.
-  static std::string key(const Symbol& s, uint32_t instance, const Scope& scope) {
+  static std::string key(const Symbol& s, std::uint32_t instance, const Scope& scope) {
     if (s.kind == SymbolKind::GlobalVar) {
       return scope.server >= 0 ? channelEntry(scope, s.name) : "@" + s.name;
     }
-    if (instance != scope.ownInstance && scope.server >= 0) return channelEntry(scope, s.name);
+    if (instance != scope.own_instance && scope.server >= 0) return channelEntry(scope, s.name);
     return s.name;
   }
 
@@ -396,7 +396,7 @@ class HostExporter {
   // ---------------------------------------------------------- expressions
 
   struct Context {
-    uint32_t instance;
+    std::uint32_t instance;
     const Scope& scope;
   };
 
@@ -461,7 +461,7 @@ class HostExporter {
   }
 
   /// canopy's own syntax over blackboard keys, constants folded.
-  static std::string canopy(const ast::Expr& e, const Context& cx, int parentPrecedence = 0) {
+  static std::string canopy(const ast::Expr& e, const Context& cx, int parent_precedence = 0) {
     if (std::optional<Value> v = fold(e)) return canopyLiteral(*v);
     using ast::ExprKind;
     switch (e.kind) {
@@ -480,7 +480,7 @@ class HostExporter {
       case ExprKind::Call: {
         auto& c = e.as<ast::CallExpr>();
         std::string out = split::exprText(*c.callee) + "(";
-        for (size_t i = 0; i < c.args.size(); ++i) {
+        for (std::size_t i = 0; i < c.args.size(); ++i) {
           if (i) out += ", ";
           if (c.args[i].name) out += c.args[i].name->name + " = ";
           out += canopy(*c.args[i].value, cx);
@@ -496,12 +496,12 @@ class HostExporter {
         int p = ast::precedence(b.op);
         std::string out =
             canopy(*b.lhs, cx, p) + " " + ast::spelling(b.op) + " " + canopy(*b.rhs, cx, p + 1);
-        return p < parentPrecedence ? "(" + out + ")" : out;
+        return p < parent_precedence ? "(" + out + ")" : out;
       }
       case ExprKind::Array: {
         auto& a = e.as<ast::ArrayLit>();
         std::string out = "[";
-        for (size_t i = 0; i < a.elements.size(); ++i) {
+        for (std::size_t i = 0; i < a.elements.size(); ++i) {
           out += (i ? ", " : "") + canopy(*a.elements[i], cx);
         }
         return out + "]";
@@ -515,10 +515,10 @@ class HostExporter {
   /// CanopyScript preceded by a comment that says why not.
   Element assignment(const ast::Expr& target, const ast::Expr& value, const Context& cx) {
     std::string why;
-    bool plainTarget =
+    bool plain_target =
         target.kind == ast::ExprKind::Name && isVariable(target.as<ast::NameExpr>().symbol);
-    if (!plainTarget) why = "BT.CPP script assigns only whole blackboard entries";
-    if (plainTarget) {
+    if (!plain_target) why = "BT.CPP script assigns only whole blackboard entries";
+    if (plain_target) {
       if (std::optional<std::string> v = script(value, cx, why)) {
         return Element{"Script", {{"code", canopy(target, cx) + " := " + *v}}, {}, {}};
       }
@@ -605,7 +605,7 @@ class HostExporter {
         Element port{
             p.output ? "output_port" : "input_port", {{"name", p.name}}, {}, p.description};
         if (!p.type.empty()) port.set("type", p.type);
-        if (!p.defaultValue.empty()) port.set("default", p.defaultValue);
+        if (!p.default_value.empty()) port.set("default", p.default_value);
         e.children.push_back(std::move(port));
       }
       if (!node.description.empty()) {
@@ -628,8 +628,8 @@ class HostExporter {
       for (const PortBinding& b : bound) {
         if (b.port == p.name.name && b.type.kind == TypeKind::Robot) m.type = cppType(b.type);
       }
-      if (p.defaultValue) {
-        if (std::optional<Value> v = fold(*p.defaultValue)) m.defaultValue = portLiteral(*v);
+      if (p.default_value) {
+        if (std::optional<Value> v = fold(*p.default_value)) m.default_value = portLiteral(*v);
       }
       out.push_back(std::move(m));
     }
@@ -637,14 +637,14 @@ class HostExporter {
   }
 
   static std::string portTypeName(const ast::Port& p) {
-    static const std::map<std::string, TypeKind> kinds = {
+    static const std::map<std::string, TypeKind> kInds = {
         {"bool", TypeKind::Bool},         {"int", TypeKind::Int},
         {"float", TypeKind::Float},       {"string", TypeKind::String},
         {"duration", TypeKind::Duration}, {"Pose2D", TypeKind::Pose2D}};
-    auto it = kinds.find(p.type.name.name);
+    auto it = kInds.find(p.type.name.name);
     Type t =
-        it != kinds.end() ? Type::of(it->second) : Type::named(TypeKind::Opaque, p.type.name.name);
-    t.arrayDepth = p.type.arrayDepth;
+        it != kInds.end() ? Type::of(it->second) : Type::named(TypeKind::Opaque, p.type.name.name);
+    t.array_depth = p.type.array_depth;
     return cppType(t);
   }
 
@@ -654,9 +654,9 @@ class HostExporter {
     if (!n.doc.empty()) e.set("_description", oneLine(n.doc));
   }
 
-  static bool mayWrap(NodeKind k) {
-    return k == NodeKind::Composite || k == NodeKind::Decorator || k == NodeKind::Subtree ||
-           k == NodeKind::Action || k == NodeKind::Condition || k == NodeKind::ActionClient;
+  static bool mayWrap(IrNodeKind k) {
+    return k == IrNodeKind::Composite || k == IrNodeKind::Decorator || k == IrNodeKind::Subtree ||
+           k == IrNodeKind::Action || k == IrNodeKind::Condition || k == IrNodeKind::ActionClient;
   }
 
   Element emit(const Node& n, const Scope& scope) {
@@ -821,9 +821,9 @@ class HostExporter {
   /// The value bound to a call's port: from the channel on a server, else
   /// the caller's expression.
   std::string callPort(const Node& n, const PortBinding& a, const Scope& scope, Steps& steps) {
-    if (n.portsFromChannel >= 0 && a.type.kind != TypeKind::Robot) {
+    if (n.ports_from_channel >= 0 && a.type.kind != TypeKind::Robot) {
       Scope server = scope;
-      server.server = n.portsFromChannel;
+      server.server = n.ports_from_channel;
       return "{" + channelEntry(server, a.port) + "}";
     }
     Context cx{n.instance, scope};
@@ -841,8 +841,8 @@ class HostExporter {
     if (n.name == "Wait" && decl.ports.size() == 1 && decl.ports[0].name.name == "duration") {
       Element e{"Sleep", {}, {}, {}};
       std::string ms = "0";
-      if (decl.ports[0].defaultValue) {
-        if (std::optional<Value> v = fold(*decl.ports[0].defaultValue)) ms = portLiteral(*v);
+      if (decl.ports[0].default_value) {
+        if (std::optional<Value> v = fold(*decl.ports[0].default_value)) ms = portLiteral(*v);
       }
       for (const PortBinding& a : n.args) ms = callPort(n, a, scope, steps);
       e.set("msec", ms);
@@ -852,13 +852,13 @@ class HostExporter {
     for (const PortBinding& a : n.args) {
       if (a.value) e.set(a.port, callPort(n, a, scope, steps));
     }
-    useModel(n.name, {n.kind == NodeKind::Condition ? "Condition" : "Action", oneLine(decl.doc),
+    useModel(n.name, {n.kind == IrNodeKind::Condition ? "Condition" : "Action", oneLine(decl.doc),
                       declaredPorts(decl.ports, n.args)});
     return wrap(std::move(e), std::move(steps), n.name, n);
   }
 
   /// Locals with an initial value are set when the tree starts.
-  Element withLocals(Element body, uint32_t instance, const Scope& scope) {
+  Element withLocals(Element body, std::uint32_t instance, const Scope& scope) {
     if (instance >= program_.instances.size()) return body;
     std::vector<Element> inits;
     for (const ast::LocalVarStmt* l : program_.instances[instance].locals) {
@@ -917,9 +917,9 @@ class HostExporter {
         if (a.value) globalsIn(*a.value, globals);
       }
       if (n.expr) globalsIn(*n.expr, globals);
-      if (n.assignTarget) globalsIn(*n.assignTarget, globals);
+      if (n.assign_target) globalsIn(*n.assign_target, globals);
       if (n.channel >= 0) {
-        const split::Channel& c = program_.channels.at(static_cast<size_t>(n.channel));
+        const split::Channel& c = program_.channels.at(static_cast<std::size_t>(n.channel));
         for (const split::Field& f : c.command) {
           if (f.source) globalsIn(*f.source, globals);
         }
@@ -944,10 +944,10 @@ class HostExporter {
 
   Element emitSubtree(const Node& n, const Scope& scope) {
     const auto& decl = n.target->decl->as<ast::TreeDecl>();
-    Scope inner{n.bodyInstance, scope.server, false};
+    Scope inner{n.body_instance, scope.server, false};
     Element body =
         n.children.empty() ? Element{"AlwaysSuccess", {}, {}, {}} : emit(*n.children[0], inner);
-    body = withLocals(std::move(body), n.bodyInstance, inner);
+    body = withLocals(std::move(body), n.body_instance, inner);
     std::string id = registerSubtree(decl.name.name, std::move(body));
 
     useModel(id, {"SubTree", oneLine(decl.doc), declaredPorts(decl.params, n.args)});
@@ -960,34 +960,34 @@ class HostExporter {
       }
       if (bound) {
         e.set(p.name.name, callPort(n, *bound, scope, steps));
-      } else if (p.defaultValue) {
-        if (std::optional<Value> v = fold(*p.defaultValue)) e.set(p.name.name, portLiteral(*v));
+      } else if (p.default_value) {
+        if (std::optional<Value> v = fold(*p.default_value)) e.set(p.name.name, portLiteral(*v));
       }
     }
     return wrap(std::move(e), std::move(steps), "SubTree " + id, n);
   }
 
   /// Instances with the same XML share one BehaviorTree.
-  std::string registerSubtree(const std::string& treeName, Element body) {
+  std::string registerSubtree(const std::string& tree_name, Element body) {
     std::string text;
     print(text, body, 0);
     int uses = 0;
     for (const Subtree& s : subtrees_) {
-      if (s.treeName != treeName) continue;
+      if (s.tree_name != tree_name) continue;
       if (s.text == text) return s.id;
       ++uses;
     }
-    std::string id = uses == 0 ? treeName : fmt::format("{}_{}", treeName, uses + 1);
+    std::string id = uses == 0 ? tree_name : fmt::format("{}_{}", tree_name, uses + 1);
     subtrees_.push_back(
-        Subtree{treeName, id, text, Element{"BehaviorTree", {{"ID", id}}, {std::move(body)}, {}}});
+        Subtree{tree_name, id, text, Element{"BehaviorTree", {{"ID", id}}, {std::move(body)}, {}}});
     return id;
   }
 
   void topics(Element& e, const split::Channel& c) {
     e.set("channel", fmt::format("a{}", c.index));
-    e.set("command_topic", c.commandTopic);
-    e.set("state_topic", c.stateTopic);
-    e.set("status_topic", c.statusTopic);
+    e.set("command_topic", c.command_topic);
+    e.set("state_topic", c.state_topic);
+    e.set("status_topic", c.status_topic);
   }
 
   static std::string fieldType(const split::Field& f) { return cppType(f.type); }
@@ -1021,7 +1021,7 @@ class HostExporter {
   }
 
   Element emitClient(const Node& n, const Scope& scope) {
-    const split::Channel& c = program_.channels.at(static_cast<size_t>(n.channel));
+    const split::Channel& c = program_.channels.at(static_cast<std::size_t>(n.channel));
     Element e{"CanopyActionClient", {}, {}, {}};
     topics(e, c);
     e.set("server", program_.hosts.at(c.server).name);
@@ -1045,7 +1045,7 @@ class HostExporter {
   }
 
   Element emitServer(const Node& n, const Scope& scope) {
-    const split::Channel& c = program_.channels.at(static_cast<size_t>(n.channel));
+    const split::Channel& c = program_.channels.at(static_cast<std::size_t>(n.channel));
     Scope inner = scope;
     inner.server = n.channel;
     Element e{"CanopyActionServer", {}, {}, {}};
@@ -1067,15 +1067,15 @@ class HostExporter {
 
   Element emitKind(const Node& n, const Scope& scope) {
     switch (n.kind) {
-      case NodeKind::Composite:
+      case IrNodeKind::Composite:
         return emitComposite(n, scope);
-      case NodeKind::Decorator:
+      case IrNodeKind::Decorator:
         return emitDecorator(n, scope);
-      case NodeKind::IfThenElse:
+      case IrNodeKind::IfThenElse:
         return children(Element{"IfThenElse", {}, {}, {}}, n, scope);
-      case NodeKind::WhileDoElse:
+      case IrNodeKind::WhileDoElse:
         return children(Element{"WhileDoElse", {}, {}, {}}, n, scope);
-      case NodeKind::ForEach: {
+      case IrNodeKind::ForEach: {
         useModel(
             "CanopyForEach",
             {"Control",
@@ -1084,24 +1084,24 @@ class HostExporter {
              {{false, "robot_type", "std::string", {}, "the robot type"},
               {true, "robot", "std::string", {}, "the loop variable: this instance's robot"}}});
         Element e{"CanopyForEach", {}, {}, {}};
-        e.set("robot_type", program_.hosts.at(n.robot).robotType);
+        e.set("robot_type", program_.hosts.at(n.robot).robot_type);
         e.set("robot", "{" + n.name + "}");
         return children(std::move(e), n, scope);
       }
-      case NodeKind::Subtree:
+      case IrNodeKind::Subtree:
         return emitSubtree(n, scope);
-      case NodeKind::Action:
-      case NodeKind::Condition:
+      case IrNodeKind::Action:
+      case IrNodeKind::Condition:
         return emitCall(n, scope);
-      case NodeKind::Check:
+      case IrNodeKind::Check:
         return condition(*n.expr, Context{n.instance, scope});
-      case NodeKind::Assign:
-        return assignment(*n.assignTarget, *n.expr, Context{n.instance, scope});
-      case NodeKind::ActionClient:
+      case IrNodeKind::Assign:
+        return assignment(*n.assign_target, *n.expr, Context{n.instance, scope});
+      case IrNodeKind::ActionClient:
         return emitClient(n, scope);
-      case NodeKind::ActionServer:
+      case IrNodeKind::ActionServer:
         return emitServer(n, scope);
-      case NodeKind::ServerSet:
+      case IrNodeKind::ServerSet:
         useModel("CanopyServerSet",
                  {"Control", "canopy: runs a robot's action servers side by side", {}});
         return children(Element{"CanopyServerSet", {}, {}, {}}, n, scope);

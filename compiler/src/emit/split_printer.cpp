@@ -9,7 +9,7 @@
 
 namespace canopy::split {
 
-std::string tickText(int64_t ns) {
+std::string tickText(std::int64_t ns) {
   if (ns == 0) return "default";
   if (ns % 1000000000 == 0) return fmt::format("{}s", ns / 1000000000);
   if (ns % 1000000 == 0) return fmt::format("{}ms", ns / 1000000);
@@ -61,9 +61,9 @@ std::string hostKindText(const Host& h) {
     case HostKind::Planner:
       return "planner";
     case HostKind::Robot:
-      return "robot " + h.robotType;
+      return "robot " + h.robot_type;
     case HostKind::EachRobot:
-      return "every " + h.robotType + " robot";
+      return "every " + h.robot_type + " robot";
   }
   return {};
 }
@@ -75,7 +75,7 @@ std::string channelArgsText(const Node& n) {
   for (const PortBinding& a : n.args) {
     if (a.type.kind == TypeKind::Robot) continue;
     if (!out.empty()) out += ", ";
-    int i = n.portsFromChannel + 1;
+    int i = n.ports_from_channel + 1;
     out += a.output ? fmt::format("{} -> x{}.{}", a.port, i, a.port)
                     : fmt::format("{} = c{}.{}", a.port, i, a.port);
   }
@@ -83,48 +83,48 @@ std::string channelArgsText(const Node& n) {
 }
 
 std::string callArgsText(const Node& n) {
-  return n.portsFromChannel >= 0 ? channelArgsText(n) : argsText(n.args);
+  return n.ports_from_channel >= 0 ? channelArgsText(n) : argsText(n.args);
 }
 
 }  // namespace
 
 std::string nodeLabel(const Node& n, const SplitProgram& program) {
   switch (n.kind) {
-    case NodeKind::Composite:
+    case IrNodeKind::Composite:
       if (n.composite == ast::CompositeKind::ParallelAll && n.args.empty()) {
         return "Parallel(success = all)";
       }
       return withArgs(paperName(n.composite), n.args);
-    case NodeKind::Decorator:
+    case IrNodeKind::Decorator:
       return withArgs(paperName(n.decorator), n.args);
-    case NodeKind::IfThenElse:
+    case IrNodeKind::IfThenElse:
       return "IfThenElse";
-    case NodeKind::WhileDoElse:
+    case IrNodeKind::WhileDoElse:
       return "WhileDoElse";
-    case NodeKind::ForEach: {
+    case IrNodeKind::ForEach: {
       const Host& h = program.hosts.at(n.robot);
-      return fmt::format("ForEach({}: {})", n.name, h.robotType);
+      return fmt::format("ForEach({}: {})", n.name, h.robot_type);
     }
-    case NodeKind::Subtree:
+    case IrNodeKind::Subtree:
       return fmt::format("Subtree {}({}){}", n.name, callArgsText(n),
-                         localsText(program.instances.at(n.bodyInstance)));
-    case NodeKind::Action:
+                         localsText(program.instances.at(n.body_instance)));
+    case IrNodeKind::Action:
       return fmt::format("Action {}({})", n.name, callArgsText(n));
-    case NodeKind::Condition:
+    case IrNodeKind::Condition:
       return fmt::format("Condition {}({})", n.name, callArgsText(n));
-    case NodeKind::Check:
+    case IrNodeKind::Check:
       return fmt::format("Check({})", valueText(*n.expr));
-    case NodeKind::Assign:
-      return fmt::format("SetBlackboard({} = {})", exprText(*n.assignTarget), valueText(*n.expr));
-    case NodeKind::ActionClient: {
-      const Channel& c = program.channels.at(static_cast<size_t>(n.channel));
-      return fmt::format("ActionClient a{} -> {}", c.index, c.channelName);
+    case IrNodeKind::Assign:
+      return fmt::format("SetBlackboard({} = {})", exprText(*n.assign_target), valueText(*n.expr));
+    case IrNodeKind::ActionClient: {
+      const Channel& c = program.channels.at(static_cast<std::size_t>(n.channel));
+      return fmt::format("ActionClient a{} -> {}", c.index, c.channel_name);
     }
-    case NodeKind::ActionServer: {
-      const Channel& c = program.channels.at(static_cast<size_t>(n.channel));
-      return fmt::format("ActionServer a{}^d <- {}", c.index, c.channelName);
+    case IrNodeKind::ActionServer: {
+      const Channel& c = program.channels.at(static_cast<std::size_t>(n.channel));
+      return fmt::format("ActionServer a{}^d <- {}", c.index, c.channel_name);
     }
-    case NodeKind::ServerSet:
+    case IrNodeKind::ServerSet:
       return "ServerSet";
   }
   return "?";
@@ -133,7 +133,7 @@ std::string nodeLabel(const Node& n, const SplitProgram& program) {
 namespace {
 
 void printNode(std::ostream& out, const Node& n, const SplitProgram& program, int depth) {
-  out << std::string(static_cast<size_t>(depth) * 2, ' ') << nodeLabel(n, program) << '\n';
+  out << std::string(static_cast<std::size_t>(depth) * 2, ' ') << nodeLabel(n, program) << '\n';
   for (const NodePtr& c : n.children) printNode(out, *c, program, depth + 1);
 }
 
@@ -150,7 +150,7 @@ void printFields(std::ostream& out, const char* what, const std::string& topic,
     return;
   }
   out << " {";
-  for (size_t i = 0; i < fields.size(); ++i) {
+  for (std::size_t i = 0; i < fields.size(); ++i) {
     const Field& f = fields[i];
     out << (i ? ", " : " ") << f.name << ": " << f.type.str();
     if (f.source) out << (std::string(what) == "command" ? " = " : " -> ") << valueText(*f.source);
@@ -170,7 +170,7 @@ void printSplit(std::ostream& out, const SplitProgram& program, const SourceMana
   for (const HostTree& t : program.trees) {
     const Host& h = program.hosts.at(t.host);
     out << fmt::format("\nT_{} = host {} ({}, tick {})", h.name, h.name, hostKindText(h),
-                       tickText(h.tickNanoseconds));
+                       tickText(h.tick_nanoseconds));
     if (!t.root) {
       out << ": serves no channel\n";
       continue;
@@ -182,9 +182,9 @@ void printSplit(std::ostream& out, const SplitProgram& program, const SourceMana
     out << fmt::format("\nchannel a{} = {{c{}, x{}, r{}}}: {} -> {}, {} at {}\n", c.index, c.index,
                        c.index, c.index, program.hosts.at(c.client).name,
                        program.hosts.at(c.server).name, c.label, location(c.range, sources));
-    printFields(out, "command", c.commandTopic, c.command);
-    printFields(out, "state", c.stateTopic, c.state);
-    out << fmt::format("  {:<8}{} {{ Running | Success | Failure }}\n", "status", c.statusTopic);
+    printFields(out, "command", c.command_topic, c.command);
+    printFields(out, "state", c.state_topic, c.state);
+    out << fmt::format("  {:<8}{} {{ Running | Success | Failure }}\n", "status", c.status_topic);
   }
 }
 
@@ -215,7 +215,7 @@ std::string dotAttributes(const Node& n, const SplitProgram& program) {
   };
   std::string label = nodeLabel(n, program);
   switch (n.kind) {
-    case NodeKind::Composite:
+    case IrNodeKind::Composite:
       switch (n.composite) {
         case ast::CompositeKind::Sequence:
         case ast::CompositeKind::MemorySequence:
@@ -232,26 +232,26 @@ std::string dotAttributes(const Node& n, const SplitProgram& program) {
         default:
           return control(paperName(n.composite), label);
       }
-    case NodeKind::Decorator:
+    case IrNodeKind::Decorator:
       return fmt::format("shape=diamond, label=\"◇ {}\"", dotEscape(label));
-    case NodeKind::IfThenElse:
+    case IrNodeKind::IfThenElse:
       return control("if", label);
-    case NodeKind::WhileDoElse:
+    case IrNodeKind::WhileDoElse:
       return control("while", label);
-    case NodeKind::ServerSet:
+    case IrNodeKind::ServerSet:
       return control("⇉ servers", label);
-    case NodeKind::ForEach:
+    case IrNodeKind::ForEach:
       return fmt::format("shape=diamond, label=\"{}\"", dotEscape(label));
-    case NodeKind::Subtree:
+    case IrNodeKind::Subtree:
       return fmt::format("shape=box, style=dashed, label=\"{}\"", dotEscape(n.name));
-    case NodeKind::Condition:
-    case NodeKind::Check:
+    case IrNodeKind::Condition:
+    case IrNodeKind::Check:
       return fmt::format("shape=ellipse, label=\"{}\"", dotEscape(label));
-    case NodeKind::ActionClient:
-    case NodeKind::ActionServer:
+    case IrNodeKind::ActionClient:
+    case IrNodeKind::ActionServer:
       return fmt::format("shape=box, style=\"rounded,bold\", label=\"{}\"", dotEscape(label));
-    case NodeKind::Action:
-    case NodeKind::Assign:
+    case IrNodeKind::Action:
+    case IrNodeKind::Assign:
       return fmt::format("shape=box, label=\"{}\"", dotEscape(label));
   }
   return {};
@@ -260,14 +260,14 @@ std::string dotAttributes(const Node& n, const SplitProgram& program) {
 struct DotWriter {
   std::ostream& out;
   const SplitProgram& program;
-  std::vector<std::string> clientIds, serverIds;
+  std::vector<std::string> client_ids, server_ids;
   int next = 0;
 
   std::string emit(const Node& n, const std::string& prefix) {
     std::string id = fmt::format("{}_n{}", prefix, next++);
     out << fmt::format("    {} [{}];\n", id, dotAttributes(n, program));
-    if (n.kind == NodeKind::ActionClient) clientIds.at(static_cast<size_t>(n.channel)) = id;
-    if (n.kind == NodeKind::ActionServer) serverIds.at(static_cast<size_t>(n.channel)) = id;
+    if (n.kind == IrNodeKind::ActionClient) client_ids.at(static_cast<std::size_t>(n.channel)) = id;
+    if (n.kind == IrNodeKind::ActionServer) server_ids.at(static_cast<std::size_t>(n.channel)) = id;
     for (const NodePtr& c : n.children) {
       std::string child = emit(*c, prefix);
       out << fmt::format("    {} -> {};\n", id, child);
@@ -290,7 +290,7 @@ void printDot(std::ostream& out, const SplitProgram& program) {
     const Host& h = program.hosts.at(t.host);
     std::string id = clusterId(h);
     out << fmt::format("  subgraph cluster_{} {{\n    label=\"{} ({}, tick {})\";\n", id,
-                       dotEscape(h.name), hostKindText(h), tickText(h.tickNanoseconds));
+                       dotEscape(h.name), hostKindText(h), tickText(h.tick_nanoseconds));
     w.next = 0;
     w.emit(*t.root, id);
     out << "  }\n";
@@ -298,7 +298,7 @@ void printDot(std::ostream& out, const SplitProgram& program) {
   for (const Channel& c : program.channels) {
     out << fmt::format(
         "  {} -> {} [style=dashed, arrowhead=normal, constraint=false, label=\"{}\"];\n",
-        w.clientIds.at(c.index - 1), w.serverIds.at(c.index - 1), dotEscape(c.channelName));
+        w.client_ids.at(c.index - 1), w.server_ids.at(c.index - 1), dotEscape(c.channel_name));
   }
   out << "}\n";
 }

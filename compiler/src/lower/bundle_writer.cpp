@@ -40,15 +40,15 @@ bool isStdModule(const SourceFile& f) {
 /// A source's path as the manifest records it: relative to the root file's directory, with
 /// `/` separators, so the bundle's bytes do not depend on where it was compiled from. Standard
 /// modules keep their `std/<name>.task`.
-std::string manifestPath(const SourceFile& f, const std::filesystem::path& rootDir) {
+std::string manifestPath(const SourceFile& f, const std::filesystem::path& root_dir) {
   if (isStdModule(f)) return f.path();
   std::error_code ec;
-  const std::filesystem::path rel = std::filesystem::relative(f.path(), rootDir, ec);
+  const std::filesystem::path rel = std::filesystem::relative(f.path(), root_dir, ec);
   if (ec || rel.empty()) return std::filesystem::path(f.path()).filename().generic_string();
   return rel.generic_string();
 }
 
-format::Duration tickOf(int64_t ns) {
+format::Duration tickOf(std::int64_t ns) {
   return ns > 0 ? format::Duration{ns} : format::TreeSpec{}.tick_period;
 }
 
@@ -58,24 +58,25 @@ Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program)
   Bundle bundle;
   format::BundleManifest m;
   m.compiler = std::string("canopy ") + CANOPY_VERSION;
-  std::filesystem::path rootDir =
+  std::filesystem::path root_dir =
       std::filesystem::path(compilation.sources().file(compilation.root().file).path())
           .parent_path();
-  if (rootDir.empty()) rootDir = ".";
+  if (root_dir.empty()) root_dir = ".";
   for (const ast::Module* mod : compilation.modules()) {
     const SourceFile& f = compilation.sources().file(mod->file);
-    m.sources.push_back({manifestPath(f, rootDir), format::sha256Hex(f.text())});
+    m.sources.push_back({manifestPath(f, root_dir), format::sha256Hex(f.text())});
   }
   const Program& checked = *compilation.program();
-  std::map<std::string, std::pair<std::string, std::string>> typeTrees;  // type -> file, hash
+  std::map<std::string, std::pair<std::string, std::string>> type_trees;  // type -> file, hash
   for (const split::HostTree& t : program.trees) {
     const split::Host& h = program.hosts.at(t.host);
     std::string file, hash;
     if (t.root) {
       try {
         const std::string text = format::writeTree(TreeLowering(program, t.host).run());
-        file = (h.kind == split::HostKind::EachRobot ? "types/" + h.robotType : "hosts/" + h.name) +
-               ".tree";
+        file =
+            (h.kind == split::HostKind::EachRobot ? "types/" + h.robot_type : "hosts/" + h.name) +
+            ".tree";
         hash = format::sha256Hex(text);
         bundle.files[file] = text;
       } catch (const LoweringError& e) {
@@ -83,19 +84,19 @@ Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program)
       }
     }
     if (h.kind == split::HostKind::EachRobot) {
-      typeTrees[h.robotType] = {file, hash};
+      type_trees[h.robot_type] = {file, hash};
       continue;
     }
     m.hosts.push_back({h.name, h.kind == split::HostKind::Planner ? "planner" : "robot",
-                       h.robotType, tickOf(h.tickNanoseconds), file, hash});
+                       h.robot_type, tickOf(h.tick_nanoseconds), file, hash});
   }
-  for (const auto& [name, info] : checked.robotTypes) {
+  for (const auto& [name, info] : checked.robot_types) {
     format::BundleRobotType t;
     t.name = name;
-    t.tick_period = tickOf(info.settings.tickNanoseconds);
+    t.tick_period = tickOf(info.settings.tick_nanoseconds);
     if (info.recovery) t.recovery = info.recovery->name;
     t.open = info.open;
-    if (auto it = typeTrees.find(name); it != typeTrees.end()) {
+    if (auto it = type_trees.find(name); it != type_trees.end()) {
       t.tree = it->second.first;
       t.tree_sha256 = it->second.second;
     }
@@ -104,12 +105,12 @@ Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program)
   for (const split::Channel& c : program.channels) {
     format::BundleChannel ch;
     ch.index = c.index;
-    ch.name = c.channelName;
+    ch.name = c.channel_name;
     ch.client = program.hosts.at(c.client).name;
     ch.server = program.hosts.at(c.server).name;
-    ch.command_topic = c.commandTopic;
-    ch.state_topic = c.stateTopic;
-    ch.status_topic = c.statusTopic;
+    ch.command_topic = c.command_topic;
+    ch.state_topic = c.state_topic;
+    ch.status_topic = c.status_topic;
     try {
       for (const split::Field& f : c.command) ch.command.push_back(field(f, c.range));
       for (const split::Field& f : c.state) ch.state.push_back(field(f, c.range));

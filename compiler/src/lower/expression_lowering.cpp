@@ -17,7 +17,7 @@ using format::Op;
 using format::Value;
 
 format::ValueType runtimeType(const Type& type, SourceRange at) {
-  if (type.arrayDepth > 1) {
+  if (type.array_depth > 1) {
     throw LoweringError(at, fmt::format("unsupported in this version: `{}` (the runtime has "
                                         "no arrays of arrays)",
                                         type.str()));
@@ -123,7 +123,7 @@ std::optional<Value> valueOf(const Constant& c, const Type& type) {
     }
     return Value(std::move(out));
   };
-  if (type.arrayDepth != 1) return std::nullopt;
+  if (type.array_depth != 1) return std::nullopt;
   switch (type.kind) {
     case TypeKind::Bool:
       return collect(std::vector<bool>{});
@@ -144,7 +144,7 @@ std::optional<Value> valueOf(const Constant& c, const Type& type) {
 
 }  // namespace
 
-std::optional<Value> ExpressionLowering::fold(const ast::Expr& e, uint32_t instance) {
+std::optional<Value> ExpressionLowering::fold(const ast::Expr& e, std::uint32_t instance) {
   // A name is constant where the host binds it to a value (a `const`, a parameter given a
   // constant); bound to a slot, it is not.
   const NameConstants names = [&](const ast::NameExpr& n) -> std::optional<Constant> {
@@ -211,7 +211,7 @@ void ExpressionLowering::emitConstant(const Value& v, SourceRange at, Expression
   unsupported(at, "an array value inside an expression (only array variables can be indexed)");
 }
 
-std::int32_t ExpressionLowering::arraySlot(const ast::Expr& e, uint32_t instance) {
+std::int32_t ExpressionLowering::arraySlot(const ast::Expr& e, std::uint32_t instance) {
   if (e.kind != ast::ExprKind::Name) {
     unsupported(e.range, fmt::format("indexing `{}` (the runtime indexes array variables only)",
                                      split::exprText(e)));
@@ -219,15 +219,15 @@ std::int32_t ExpressionLowering::arraySlot(const ast::Expr& e, uint32_t instance
   return names_.slotOf(e.as<ast::NameExpr>(), instance);
 }
 
-void ExpressionLowering::emitAs(const ast::Expr& e, const Type& type, uint32_t instance,
+void ExpressionLowering::emitAs(const ast::Expr& e, const Type& type, std::uint32_t instance,
                                 Expression& out) {
   const Cell c = emit(e, instance, out);
   if (c == Cell::Int && type.kind == TypeKind::Float && !type.isArray()) push(out, Op::IntToFloat);
 }
 
-ExpressionLowering::Cell ExpressionLowering::emit(const ast::Expr& e, uint32_t instance,
+ExpressionLowering::Cell ExpressionLowering::emit(const ast::Expr& e, std::uint32_t instance,
                                                   Expression& out) {
-  auto cellOf = [&](const Type& t) {
+  auto cell_of = [&](const Type& t) {
     switch (t.kind) {
       case TypeKind::Bool:
         return Cell::Bool;
@@ -246,13 +246,13 @@ ExpressionLowering::Cell ExpressionLowering::emit(const ast::Expr& e, uint32_t i
   };
   if (std::optional<Value> v = fold(e, instance); v && !e.type.isArray()) {
     emitConstant(*v, e.range, out);
-    return cellOf(e.type);
+    return cell_of(e.type);
   }
   switch (e.kind) {
     case ast::ExprKind::Name: {
       if (e.type.isArray()) unsupported(e.range, "an array used as a value");
       const NameBinding b = names_.resolve(e.as<ast::NameExpr>(), instance);
-      const Cell c = cellOf(e.type);
+      const Cell c = cell_of(e.type);
       push(out, slotOp(blackboard_, Op::LoadBool, b.slot, e.range), b.slot);
       return c;
     }
@@ -266,7 +266,7 @@ ExpressionLowering::Cell ExpressionLowering::emit(const ast::Expr& e, uint32_t i
       const auto& x = e.as<ast::IndexExpr>();
       const std::int32_t slot = arraySlot(*x.base, instance);
       emit(*x.index, instance, out);
-      const Cell c = cellOf(e.type);
+      const Cell c = cell_of(e.type);
       push(out, slotOp(blackboard_, Op::IndexBool, slot, e.range), slot);
       return c;
     }
@@ -289,8 +289,8 @@ ExpressionLowering::Cell ExpressionLowering::emit(const ast::Expr& e, uint32_t i
   }
 }
 
-ExpressionLowering::Cell ExpressionLowering::emitBinary(const ast::BinaryExpr& b, uint32_t instance,
-                                                        Expression& out) {
+ExpressionLowering::Cell ExpressionLowering::emitBinary(const ast::BinaryExpr& b,
+                                                        std::uint32_t instance, Expression& out) {
   using B = ast::BinaryOp;
   if (b.op == B::And || b.op == B::Or) {
     emit(*b.lhs, instance, out);
@@ -331,8 +331,8 @@ ExpressionLowering::Cell ExpressionLowering::emitBinary(const ast::BinaryExpr& b
   return floats ? Cell::Float : Cell::Int;
 }
 
-ExpressionLowering::Cell ExpressionLowering::emitCall(const ast::CallExpr& c, uint32_t instance,
-                                                      Expression& out) {
+ExpressionLowering::Cell ExpressionLowering::emitCall(const ast::CallExpr& c,
+                                                      std::uint32_t instance, Expression& out) {
   const std::string name = c.target ? c.target->name : "";
   if (name == "Pose2D" && c.args.size() == 3) {
     for (const ast::Arg& a : c.args) emitAs(*a.value, Type::of(TypeKind::Float), instance, out);
@@ -373,14 +373,14 @@ void ExpressionLowering::emitStore(std::int32_t slot, SourceRange at, Expression
 }
 
 void ExpressionLowering::appendStore(Expression& script, std::int32_t slot, const Type& type,
-                                     const ast::Expr& value, uint32_t instance) {
+                                     const ast::Expr& value, std::uint32_t instance) {
   if (type.isArray()) return appendCopy(script, slot, value, instance);
   emitAs(value, type, instance, script);
   emitStore(slot, value.range, script, false);
 }
 
 void ExpressionLowering::appendCopy(Expression& script, std::int32_t slot, const ast::Expr& value,
-                                    uint32_t instance) {
+                                    std::uint32_t instance) {
   if (value.kind != ast::ExprKind::Name) {
     unsupported(value.range,
                 fmt::format("the array value `{}` (copy an array variable or constant)",
@@ -399,7 +399,7 @@ void ExpressionLowering::appendSlotCopy(Expression& script, std::int32_t to, std
   push(script, Op::CopyArray, to, from);
 }
 
-Expression ExpressionLowering::condition(const ast::Expr& e, uint32_t instance) {
+Expression ExpressionLowering::condition(const ast::Expr& e, std::uint32_t instance) {
   Expression out;
   emit(e, instance, out);
   out.source = split::exprText(e);
@@ -407,7 +407,7 @@ Expression ExpressionLowering::condition(const ast::Expr& e, uint32_t instance) 
 }
 
 Expression ExpressionLowering::assignment(const ast::Expr& target, const ast::Expr& value,
-                                          uint32_t instance) {
+                                          std::uint32_t instance) {
   Expression out;
   if (target.kind == ast::ExprKind::Name) {
     const NameBinding b = names_.resolve(target.as<ast::NameExpr>(), instance);

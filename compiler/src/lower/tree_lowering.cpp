@@ -41,7 +41,7 @@ TreeLowering::TreeLowering(const split::SplitProgram& program, split::HostId hos
 format::TreeSpec TreeLowering::run() {
   const split::Host& h = program_.hosts.at(host_);
   spec_.host = h.name;
-  if (h.tickNanoseconds > 0) spec_.tick_period = format::Duration{h.tickNanoseconds};
+  if (h.tick_nanoseconds > 0) spec_.tick_period = format::Duration{h.tick_nanoseconds};
   const split::NodePtr& root = program_.trees.at(host_).root;
   if (!root) internal({}, fmt::format("host `{}` has no tree to lower", h.name));
   std::set<std::string> siblings;
@@ -73,13 +73,13 @@ std::int32_t TreeLowering::addSlot(const std::string& name, const Type& type, So
   return index;
 }
 
-NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) {
+NameBinding TreeLowering::resolve(const ast::NameExpr& name, std::uint32_t instance) {
   const Symbol* sym = name.symbol;
   if (!sym) internal(name.range, fmt::format("`{}` was not resolved", name.name));
   switch (sym->kind) {
     case SymbolKind::Const: {
       if (auto it = vars_.find({0, sym}); it != vars_.end()) {
-        return {it->second, spec_.blackboard.slots[static_cast<size_t>(it->second)].initial};
+        return {it->second, spec_.blackboard.slots[static_cast<std::size_t>(it->second)].initial};
       }
       std::optional<format::Value> v =
           sym->var && sym->var->init ? expressions_.fold(*sym->var->init, 0) : std::nullopt;
@@ -90,7 +90,7 @@ NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) 
     }
     case SymbolKind::GlobalVar:
     case SymbolKind::LocalVar: {
-      const uint32_t owner = sym->kind == SymbolKind::GlobalVar ? 0 : instance;
+      const std::uint32_t owner = sym->kind == SymbolKind::GlobalVar ? 0 : instance;
       checkInstanceLocal(name, owner);
       if (auto it = vars_.find({owner, sym}); it != vars_.end()) return {it->second, {}};
       // An opaque planner variable used on one robot only lives on that robot (E0402).
@@ -110,28 +110,28 @@ NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) 
                       "a non-constant initialiser of a variable of `main` or the planner");
         initial = std::move(*v);
       }
-      std::string slotName = sym->name;
+      std::string slot_name = sym->name;
       if (owner != 0) {
-        auto inst = instanceNames_.find(owner);
-        slotName =
-            (inst != instanceNames_.end() ? inst->second : std::string("main")) + "." + sym->name;
+        auto inst = instance_names_.find(owner);
+        slot_name =
+            (inst != instance_names_.end() ? inst->second : std::string("main")) + "." + sym->name;
       }
-      const std::int32_t slot = addSlot(slotName, sym->type, name.range, std::move(initial));
+      const std::int32_t slot = addSlot(slot_name, sym->type, name.range, std::move(initial));
       vars_[{owner, sym}] = slot;
       return {slot, {}};
     }
     case SymbolKind::Param: {
       const ParamKey key{instance, sym->name};
-      if (auto it = paramSlots_.find(key); it != paramSlots_.end()) {
+      if (auto it = param_slots_.find(key); it != param_slots_.end()) {
         checkInstanceLocal(name, instance);
         return {it->second, {}};
       }
-      if (auto it = paramValues_.find(key); it != paramValues_.end()) {
+      if (auto it = param_values_.find(key); it != param_values_.end()) {
         std::optional<format::Value> v = expressions_.fold(*it->second.expr, it->second.instance);
         return {-1, convertValue(std::move(*v), sym->type)};
       }
-      if (sym->port && sym->port->defaultValue) {
-        if (std::optional<format::Value> v = expressions_.fold(*sym->port->defaultValue, 0)) {
+      if (sym->port && sym->port->default_value) {
+        if (std::optional<format::Value> v = expressions_.fold(*sym->port->default_value, 0)) {
           return {-1, convertValue(std::move(*v), sym->type)};
         }
       }
@@ -142,8 +142,8 @@ NameBinding TreeLowering::resolve(const ast::NameExpr& name, uint32_t instance) 
   }
 }
 
-void TreeLowering::checkInstanceLocal(const ast::NameExpr& name, uint32_t owner) const {
-  if (forEachDepth_ == 0 || bodyInstances_.count(owner)) return;
+void TreeLowering::checkInstanceLocal(const ast::NameExpr& name, std::uint32_t owner) const {
+  if (for_each_depth_ == 0 || body_instances_.count(owner)) return;
   unsupported(name.range,
               fmt::format("`{}` is declared outside the `for each` body that uses it (each robot's "
                           "instance has a blackboard of its own; declare it inside a tree the "
@@ -151,32 +151,34 @@ void TreeLowering::checkInstanceLocal(const ast::NameExpr& name, uint32_t owner)
                           name.name));
 }
 
-std::int32_t TreeLowering::slotOf(const ast::NameExpr& name, uint32_t instance) {
+std::int32_t TreeLowering::slotOf(const ast::NameExpr& name, std::uint32_t instance) {
   NameBinding b = resolve(name, instance);
   if (b.slot >= 0) return b.slot;
   // An array constant: a slot whose initial value it is, shared by every reader on the host.
   const Symbol* sym = name.symbol;
-  std::string slotName = sym->name;
-  if (sym->kind == SymbolKind::Param) slotName = instanceNames_[instance] + "." + sym->name;
-  const std::int32_t slot = addSlot(slotName, sym->type, name.range, std::move(*b.constant));
+  std::string slot_name = sym->name;
+  if (sym->kind == SymbolKind::Param) slot_name = instance_names_[instance] + "." + sym->name;
+  const std::int32_t slot = addSlot(slot_name, sym->type, name.range, std::move(*b.constant));
   if (sym->kind == SymbolKind::Const)
     vars_[{0, sym}] = slot;
   else
-    paramSlots_[{instance, sym->name}] = slot;
+    param_slots_[{instance, sym->name}] = slot;
   return slot;
 }
 
-std::int32_t TreeLowering::directSlot(const ast::Expr& e, const Type& type, uint32_t instance) {
+std::int32_t TreeLowering::directSlot(const ast::Expr& e, const Type& type,
+                                      std::uint32_t instance) {
   if (e.kind != ast::ExprKind::Name) return -1;
   const NameBinding b = resolve(e.as<ast::NameExpr>(), instance);
   if (b.slot < 0) return -1;
-  const format::SlotSpec& s = spec_.blackboard.slots[static_cast<size_t>(b.slot)];
+  const format::SlotSpec& s = spec_.blackboard.slots[static_cast<std::size_t>(b.slot)];
   if (s.type != runtimeType(type, e.range)) return -1;
   return b.slot;
 }
 
 std::string TreeLowering::channelSlotName(int channel, const std::string& field) const {
-  return fmt::format("a{}.{}", program_.channels.at(static_cast<size_t>(channel)).index, field);
+  return fmt::format("a{}.{}", program_.channels.at(static_cast<std::size_t>(channel)).index,
+                     field);
 }
 
 std::int64_t TreeLowering::countArg(const Node& n, const char* port, std::int64_t fallback) {
@@ -247,33 +249,33 @@ std::uint32_t TreeLowering::openBinding(std::string base, const char* script,
 
 void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
   switch (n.kind) {
-    case split::NodeKind::Composite:
+    case split::IrNodeKind::Composite:
       return lowerComposite(n, siblings);
-    case split::NodeKind::Decorator:
+    case split::IrNodeKind::Decorator:
       return lowerDecorator(n, siblings);
-    case split::NodeKind::IfThenElse:
-    case split::NodeKind::WhileDoElse: {
-      const bool isIf = n.kind == split::NodeKind::IfThenElse;
-      const std::uint32_t i = open(isIf ? NodeKind::IfThenElse : NodeKind::WhileDoElse,
-                                   isIf ? "if" : "while", siblings, n.doc);
+    case split::IrNodeKind::IfThenElse:
+    case split::IrNodeKind::WhileDoElse: {
+      const bool is_if = n.kind == split::IrNodeKind::IfThenElse;
+      const std::uint32_t i = open(is_if ? NodeKind::IfThenElse : NodeKind::WhileDoElse,
+                                   is_if ? "if" : "while", siblings, n.doc);
       lowerChildren(n);
       return close(i);
     }
-    case split::NodeKind::ForEach: {
-      if (forEachDepth_ > 0) unsupported(n.range, "`for each` inside a `for each` body");
+    case split::IrNodeKind::ForEach: {
+      if (for_each_depth_ > 0) unsupported(n.range, "`for each` inside a `for each` body");
       const std::uint32_t i = open(NodeKind::ForEach, "ForEach", siblings, n.doc);
-      spec_.nodes[i].mutableDetails().user_type = program_.hosts.at(n.robot).robotType;
-      ++forEachDepth_;
+      spec_.nodes[i].mutableDetails().user_type = program_.hosts.at(n.robot).robot_type;
+      ++for_each_depth_;
       lowerChildren(n);
-      --forEachDepth_;
+      --for_each_depth_;
       return close(i);
     }
-    case split::NodeKind::Subtree:
+    case split::IrNodeKind::Subtree:
       return lowerSubtree(n, siblings);
-    case split::NodeKind::Action:
-    case split::NodeKind::Condition:
+    case split::IrNodeKind::Action:
+    case split::IrNodeKind::Condition:
       return lowerCall(n, siblings);
-    case split::NodeKind::Check: {
+    case split::IrNodeKind::Check: {
       if (std::optional<format::Value> v = expressions_.fold(*n.expr, n.instance)) {
         const bool ok = v->get<bool>() && *v->get<bool>();
         return close(
@@ -282,15 +284,15 @@ void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
       return leafScript(NodeKind::Condition, "check", expressions_.condition(*n.expr, n.instance),
                         siblings, n.doc);
     }
-    case split::NodeKind::Assign:
+    case split::IrNodeKind::Assign:
       return leafScript(NodeKind::Script, "set",
-                        expressions_.assignment(*n.assignTarget, *n.expr, n.instance), siblings,
+                        expressions_.assignment(*n.assign_target, *n.expr, n.instance), siblings,
                         n.doc);
-    case split::NodeKind::ActionClient:
+    case split::IrNodeKind::ActionClient:
       return lowerClient(n, siblings);
-    case split::NodeKind::ActionServer:
+    case split::IrNodeKind::ActionServer:
       return lowerServer(n, siblings);
-    case split::NodeKind::ServerSet:
+    case split::IrNodeKind::ServerSet:
       return lowerServerSet(n, nullptr, siblings);
   }
 }
@@ -305,7 +307,7 @@ void TreeLowering::lowerServerSet(const Node& n, const Node* recovery,
                                   std::set<std::string>& siblings) {
   if (recovery) {
     split::forEachNode(*recovery, [&](const Node& r) {
-      if (r.kind == split::NodeKind::ActionClient || r.kind == split::NodeKind::ActionServer)
+      if (r.kind == split::IrNodeKind::ActionClient || r.kind == split::IrNodeKind::ActionServer)
         unsupported(recovery->range,
                     "a recovery tree that uses another host, on a robot "
                     "serving several channels");
@@ -338,7 +340,7 @@ void TreeLowering::lowerServerSet(const Node& n, const Node* recovery,
 void TreeLowering::lowerComposite(const Node& n, std::set<std::string>& siblings) {
   // SplitPass makes a robot with several servers and a recovery `Fallback(ServerSet, R)`.
   if (n.composite == ast::CompositeKind::Fallback && n.children.size() == 2 &&
-      n.children[0]->kind == split::NodeKind::ServerSet) {
+      n.children[0]->kind == split::IrNodeKind::ServerSet) {
     return lowerServerSet(*n.children[0], n.children[1].get(), siblings);
   }
   NodeKind kind = NodeKind::Sequence;
@@ -459,9 +461,9 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
   if (n.name == "Wait" && decl && decl->ports.size() == 1 &&
       decl->ports[0].name.name == "duration") {
     const split::PortBinding* a = findArg(n, "duration");
-    const ast::Expr* value = a ? a->value : decl->ports[0].defaultValue.get();
+    const ast::Expr* value = a ? a->value : decl->ports[0].default_value.get();
     std::optional<format::Value> v =
-        value && n.portsFromChannel < 0 ? expressions_.fold(*value, n.instance) : std::nullopt;
+        value && n.ports_from_channel < 0 ? expressions_.fold(*value, n.instance) : std::nullopt;
     const auto* d = v ? v->get<format::Duration>() : nullptr;
     if (!d) unsupported(n.range, "`Wait` with a duration that is not a compile-time constant");
     const std::uint32_t i = open(NodeKind::Sleep, "Wait", siblings, n.doc);
@@ -475,8 +477,8 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
     if (!a.value || a.type.kind == TypeKind::Robot) continue;
     format::PortBinding b;
     b.port = a.port;
-    if (n.portsFromChannel >= 0 && a.type.kind != TypeKind::Opaque) {
-      b.slot = addSlot(channelSlotName(n.portsFromChannel, a.port), a.type, a.value->range);
+    if (n.ports_from_channel >= 0 && a.type.kind != TypeKind::Opaque) {
+      b.slot = addSlot(channelSlotName(n.ports_from_channel, a.port), a.type, a.value->range);
     } else if (a.output || a.type.kind == TypeKind::Opaque) {
       b.slot = directSlot(*a.value, a.type, n.instance);
       if (b.slot < 0) {
@@ -510,10 +512,10 @@ void TreeLowering::lowerCall(const Node& n, std::set<std::string>& siblings) {
 }
 
 void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) {
-  const uint32_t body = n.bodyInstance;
-  const std::string label = fmt::format("{}#{}", n.name, ++instanceCounts_[n.name]);
-  instanceNames_[body] = label;
-  if (forEachDepth_ > 0) bodyInstances_.insert(body);
+  const std::uint32_t body = n.body_instance;
+  const std::string label = fmt::format("{}#{}", n.name, ++instance_counts_[n.name]);
+  instance_names_[body] = label;
+  if (for_each_depth_ > 0) body_instances_.insert(body);
   format::Expression enter;
   auto note = [&](const std::string& text) {
     enter.source += (enter.source.empty() ? "" : "; ") + text;
@@ -521,14 +523,14 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
   for (const split::PortBinding& a : n.args) {
     if (!a.value || a.type.kind == TypeKind::Robot) continue;
     const ParamKey key{body, a.port};
-    if (n.portsFromChannel >= 0 && a.type.kind != TypeKind::Opaque) {
-      paramSlots_[key] =
-          addSlot(channelSlotName(n.portsFromChannel, a.port), a.type, a.value->range);
+    if (n.ports_from_channel >= 0 && a.type.kind != TypeKind::Opaque) {
+      param_slots_[key] =
+          addSlot(channelSlotName(n.ports_from_channel, a.port), a.type, a.value->range);
       continue;
     }
     const bool constant = !a.output && expressions_.fold(*a.value, n.instance).has_value();
     if (constant) {
-      paramValues_[key] = {a.value, n.instance};
+      param_values_[key] = {a.value, n.instance};
       continue;
     }
     // An output parameter is the caller's variable. An input is its value at the call
@@ -538,7 +540,7 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
     // shared: it never travels, and the machine cannot copy it.
     const std::int32_t direct = directSlot(*a.value, a.type, n.instance);
     if (direct >= 0 && (a.output || a.type.kind == TypeKind::Opaque)) {
-      paramSlots_[key] = direct;
+      param_slots_[key] = direct;
       continue;
     }
     if (a.output || (!scalar(a.type) && direct < 0)) {
@@ -547,7 +549,7 @@ void TreeLowering::lowerSubtree(const Node& n, std::set<std::string>& siblings) 
                                               a.port, split::exprText(*a.value)));
     }
     const std::int32_t slot = addSlot(label + "." + a.port, a.type, a.value->range);
-    paramSlots_[key] = slot;
+    param_slots_[key] = slot;
     expressions_.appendStore(enter, slot, a.type, *a.value, n.instance);
     note(a.port + " = " + split::exprText(*a.value));
   }
@@ -596,9 +598,9 @@ void TreeLowering::lowerBody(const Node& n, std::set<std::string>& siblings) {
 }
 
 void TreeLowering::lowerClient(const Node& n, std::set<std::string>& siblings) {
-  const split::Channel& ch = program_.channels.at(static_cast<size_t>(n.channel));
+  const split::Channel& ch = program_.channels.at(static_cast<std::size_t>(n.channel));
   format::ChannelSpec spec;
-  spec.name = ch.channelName;
+  spec.name = ch.channel_name;
   spec.role = format::ChannelRole::Client;
   format::Expression command;
   for (const split::Field& f : ch.command) {
@@ -641,26 +643,26 @@ void TreeLowering::lowerClient(const Node& n, std::set<std::string>& siblings) {
 }
 
 void TreeLowering::lowerServer(const Node& n, std::set<std::string>& siblings) {
-  const split::Channel& ch = program_.channels.at(static_cast<size_t>(n.channel));
-  const bool call = !n.children.empty() && n.children[0]->portsFromChannel == n.channel;
+  const split::Channel& ch = program_.channels.at(static_cast<std::size_t>(n.channel));
+  const bool call = !n.children.empty() && n.children[0]->ports_from_channel == n.channel;
   format::ChannelSpec spec;
-  spec.name = ch.channelName;
+  spec.name = ch.channel_name;
   spec.role = format::ChannelRole::Server;
-  auto fieldSlot = [&](const split::Field& f) {
+  auto field_slot = [&](const split::Field& f) {
     const std::int32_t slot = addSlot(channelSlotName(n.channel, f.name), f.type, ch.range);
     // A cut that is not a call reads and writes the caller's variables: here they are the
     // channel's slots.
     if (!call && f.source && f.source->kind == ast::ExprKind::Name) {
       const Symbol* sym = f.source->as<ast::NameExpr>().symbol;
       if (sym->kind == SymbolKind::Param)
-        paramSlots_[{f.instance, sym->name}] = slot;
+        param_slots_[{f.instance, sym->name}] = slot;
       else
         vars_[{sym->kind == SymbolKind::GlobalVar ? 0u : f.instance, sym}] = slot;
     }
     return slot;
   };
-  for (const split::Field& f : ch.command) spec.command_slots.push_back(fieldSlot(f));
-  for (const split::Field& f : ch.state) spec.state_slots.push_back(fieldSlot(f));
+  for (const split::Field& f : ch.command) spec.command_slots.push_back(field_slot(f));
+  for (const split::Field& f : ch.state) spec.state_slots.push_back(field_slot(f));
   const auto channel = static_cast<std::int32_t>(spec_.channels.size());
   spec_.channels.push_back(std::move(spec));
   const std::uint32_t i = open(NodeKind::ServerRoot, ch.name, siblings, n.doc);

@@ -17,7 +17,7 @@ Constant Constant::ofBool(bool v) {
   return c;
 }
 
-Constant Constant::ofInt(int64_t v) {
+Constant Constant::ofInt(std::int64_t v) {
   Constant c;
   c.kind = Kind::Int;
   c.integer = v;
@@ -39,7 +39,7 @@ Constant Constant::ofString(std::string v) {
   return c;
 }
 
-Constant Constant::ofDuration(int64_t nanoseconds) {
+Constant Constant::ofDuration(std::int64_t nanoseconds) {
   Constant c;
   c.kind = Kind::Duration;
   c.integer = nanoseconds;
@@ -106,7 +106,7 @@ std::string constantText(const Constant& v) {
       return out + "\"";
     }
     case Constant::Kind::Duration: {
-      const int64_t ns = v.integer;
+      const std::int64_t ns = v.integer;
       if (ns != 0 && ns % 1000000000 == 0) return fmt::format("{}s", ns / 1000000000);
       if (ns % 1000000 == 0) return fmt::format("{}ms", ns / 1000000);
       if (ns % 1000 == 0) return fmt::format("{}us", ns / 1000);
@@ -117,7 +117,8 @@ std::string constantText(const Constant& v) {
                          constantText(v.items[2]));
     case Constant::Kind::Array: {
       std::string out = "[";
-      for (size_t i = 0; i < v.items.size(); ++i) out += (i ? ", " : "") + constantText(v.items[i]);
+      for (std::size_t i = 0; i < v.items.size(); ++i)
+        out += (i ? ", " : "") + constantText(v.items[i]);
       return out + "]";
     }
     case Constant::Kind::Robot:
@@ -131,7 +132,7 @@ namespace {
 using K = Constant::Kind;
 using ast::BinaryOp;
 
-constexpr int64_t kMinInt = std::numeric_limits<int64_t>::min();
+constexpr std::int64_t kMinInt = std::numeric_limits<std::int64_t>::min();
 
 /// Names followed through `const` initialisers: a cycle sema missed cannot exhaust the stack.
 constexpr int kMaxNameDepth = 256;
@@ -144,8 +145,8 @@ double real(const Constant& v) {
 }
 
 /// The runtime's integer arithmetic (AddI ... ModI); nothing where it fails the node.
-std::optional<int64_t> integerArithmetic(BinaryOp op, int64_t a, int64_t b) {
-  int64_t r = 0;
+std::optional<std::int64_t> integerArithmetic(BinaryOp op, std::int64_t a, std::int64_t b) {
+  std::int64_t r = 0;
   switch (op) {
     case BinaryOp::Add:
       if (__builtin_add_overflow(a, b, &r)) return std::nullopt;
@@ -280,9 +281,9 @@ std::optional<Constant> foldBuiltin(const std::string& f, const Type& result,
   }
   if (f == "len" && args.size() == 1) {
     if (args[0].kind == K::String)
-      return Constant::ofInt(static_cast<int64_t>(args[0].text.size()));
+      return Constant::ofInt(static_cast<std::int64_t>(args[0].text.size()));
     if (args[0].kind == K::Array)
-      return Constant::ofInt(static_cast<int64_t>(args[0].items.size()));
+      return Constant::ofInt(static_cast<std::int64_t>(args[0].items.size()));
     return std::nullopt;
   }
   const bool floats = result.kind == TypeKind::Float;
@@ -299,7 +300,7 @@ std::optional<Constant> foldBuiltin(const std::string& f, const Type& result,
       const double a = real(args[0]), b = real(args[1]);
       return Constant::ofFloat(f == "min" ? std::fmin(a, b) : std::fmax(a, b));
     }
-    const int64_t a = args[0].integer, b = args[1].integer;
+    const std::int64_t a = args[0].integer, b = args[1].integer;
     return Constant::ofInt(f == "min" ? std::min(a, b) : std::max(a, b));
   }
   return std::nullopt;
@@ -358,10 +359,10 @@ class ConstantFolder {
         std::optional<Constant> base = fold(*x.base);
         std::optional<Constant> index = base ? fold(*x.index) : std::nullopt;
         if (!index || base->kind != K::Array || index->kind != K::Int) return std::nullopt;
-        if (index->integer < 0 || static_cast<size_t>(index->integer) >= base->items.size()) {
+        if (index->integer < 0 || static_cast<std::size_t>(index->integer) >= base->items.size()) {
           return std::nullopt;
         }
-        return base->items[static_cast<size_t>(index->integer)];
+        return base->items[static_cast<std::size_t>(index->integer)];
       }
       case ast::ExprKind::Array: {
         Constant out;

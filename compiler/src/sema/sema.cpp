@@ -54,8 +54,8 @@ struct Outcomes {
 /// Where the tree being checked runs.
 struct TreeContext {
   const TreeDecl* tree = nullptr;
-  bool onRobot = false;
-  std::string robotType;  ///< empty for `on robot` (any type)
+  bool on_robot = false;
+  std::string robot_type;  ///< empty for `on robot` (any type)
 };
 
 class Scope {
@@ -147,9 +147,9 @@ class Analyzer {
         }
         case DeclKind::Const:
         case DeclKind::Var: {
-          bool isConst = d->kind == DeclKind::Const;
-          VarDecl& v = isConst ? d->as<ConstDecl>().var : d->as<GlobalVarDecl>().var;
-          Symbol* s = newSymbol(isConst ? SymbolKind::Const : SymbolKind::GlobalVar, v.name.name,
+          bool is_const = d->kind == DeclKind::Const;
+          VarDecl& v = is_const ? d->as<ConstDecl>().var : d->as<GlobalVarDecl>().var;
+          Symbol* s = newSymbol(is_const ? SymbolKind::Const : SymbolKind::GlobalVar, v.name.name,
                                 v.name.range);
           s->decl = d.get();
           s->var = &v;
@@ -158,7 +158,7 @@ class Analyzer {
         }
         case DeclKind::Action: {
           auto& a = d->as<ActionDecl>();
-          Symbol* s = newSymbol(a.isCondition ? SymbolKind::Condition : SymbolKind::Action,
+          Symbol* s = newSymbol(a.is_condition ? SymbolKind::Condition : SymbolKind::Action,
                                 a.name.name, a.name.range);
           s->decl = d.get();
           declareGlobal(s);
@@ -181,13 +181,13 @@ class Analyzer {
   }
 
   void declareFleet(FleetDecl& fleet) {
-    if (program_->hasFleet) {
+    if (program_->has_fleet) {
       diags_.report(DiagCode::E0105, fleet.range, "a program has one fleet")
-          .notes.push_back({fleetRange_, "the fleet is declared here"});
+          .notes.push_back({fleet_range_, "the fleet is declared here"});
       return;
     }
-    program_->hasFleet = true;
-    fleetRange_ = fleet.range;
+    program_->has_fleet = true;
+    fleet_range_ = fleet.range;
     for (FleetMember& m : fleet.members) {
       switch (m.kind) {
         case FleetMemberKind::Planner: {
@@ -207,15 +207,15 @@ class Analyzer {
           s->member = &m;
           s->type = Type::named(TypeKind::Robot, s->name);
           declareGlobal(s);
-          if (globals_[s->name] == s) program_->robotTypes[s->name].symbol = s;
+          if (globals_[s->name] == s) program_->robot_types[s->name].symbol = s;
           break;
         }
         case FleetMemberKind::Robots:
           for (Ident& n : m.names) {
             Symbol* s = newSymbol(SymbolKind::Robot, n.name, n.range);
             s->member = &m;
-            s->robotType = m.robotType.name;
-            s->type = Type::named(TypeKind::Robot, m.robotType.name);
+            s->robot_type = m.robot_type.name;
+            s->type = Type::named(TypeKind::Robot, m.robot_type.name);
             declareGlobal(s);
             if (globals_[s->name] == s) program_->robots.push_back(s);
           }
@@ -228,7 +228,7 @@ class Analyzer {
 
   /// Records that the file of `at` uses `s`, for the unused-import lint.
   void noteUse(const Symbol* s, const SourceRange& at) {
-    if (s && at.file != s->module) moduleUses_.insert({at.file, s->module});
+    if (s && at.file != s->module) module_uses_.insert({at.file, s->module});
   }
 
   Symbol* lookupGlobal(const std::string& name) const {
@@ -280,7 +280,7 @@ class Analyzer {
       suggest(d, ref.name.name, names);
       return Type::error();
     }
-    t.arrayDepth = ref.arrayDepth;
+    t.array_depth = ref.array_depth;
     return t;
   }
 
@@ -292,7 +292,7 @@ class Analyzer {
         diags_.report(DiagCode::E0101, p.name.range, "port `{}` is declared twice", p.name.name)
             .notes.push_back({it->second->name.range, "first declared here"});
       }
-      portTypes_[&p] = resolveType(p.type);
+      port_types_[&p] = resolveType(p.type);
     }
   }
 
@@ -315,23 +315,23 @@ class Analyzer {
                                                              : nullptr;
       if (!ports) continue;
       for (Port& p : *ports) {
-        if (!p.defaultValue) continue;
+        if (!p.default_value) continue;
         if (p.dir == PortDir::Out) {
-          diags_.report(DiagCode::E0202, p.defaultValue->range,
+          diags_.report(DiagCode::E0202, p.default_value->range,
                         "output port `{}` cannot have a default value", p.name.name);
           continue;
         }
         Scope empty(nullptr);
-        Type got = checkExpr(*p.defaultValue, empty, portTypes_[&p]);
-        expectAssignable(got, portTypes_[&p], p.defaultValue->range);
-        requireConstant(*p.defaultValue);
+        Type got = checkExpr(*p.default_value, empty, port_types_[&p]);
+        expectAssignable(got, port_types_[&p], p.default_value->range);
+        requireConstant(*p.default_value);
       }
     }
   }
 
   void checkPlacement(const Placement& p) {
     if (p.kind != PlacementKind::RobotType) return;
-    robotTypeNamed(p.robotType);
+    robotTypeNamed(p.robot_type);
   }
 
   /// The robot type `name` refers to, reporting E0103 if there is none.
@@ -345,7 +345,7 @@ class Analyzer {
     if (name.name.empty()) return nullptr;
     auto& d = diags_.report(DiagCode::E0103, name.range, "unknown robot type `{}`", name.name);
     suggest(d, name.name, globalNames({SymbolKind::RobotType}));
-    if (!program_->hasFleet) {
+    if (!program_->has_fleet) {
       d.notes.push_back({{}, "robot types are declared in the fleet: `robot type Name;`"});
     }
     return nullptr;
@@ -363,26 +363,27 @@ class Analyzer {
   void checkFleetMember(FleetMember& m) {
     Scope empty(nullptr);
     HostSettings* host = nullptr;
-    HostSettings robotsSettings;  // a `robot a, b: T { ... }` member's, copied to each robot
-    RobotTypeInfo* typeInfo = nullptr;
+    HostSettings robots_settings;  // a `robot a, b: T { ... }` member's, copied to each robot
+    RobotTypeInfo* type_info = nullptr;
     switch (m.kind) {
       case FleetMemberKind::Planner:
-        if (program_->planner && program_->planner->member == &m) host = &program_->plannerSettings;
+        if (program_->planner && program_->planner->member == &m)
+          host = &program_->planner_settings;
         break;
       case FleetMemberKind::RobotType: {
-        auto it = program_->robotTypes.find(m.names[0].name);
-        if (it != program_->robotTypes.end() && it->second.symbol->member == &m) {
-          typeInfo = &it->second;
-          host = &typeInfo->settings;
+        auto it = program_->robot_types.find(m.names[0].name);
+        if (it != program_->robot_types.end() && it->second.symbol->member == &m) {
+          type_info = &it->second;
+          host = &type_info->settings;
         }
         break;
       }
       case FleetMemberKind::Robots:
-        robotTypeNamed(m.robotType);
-        host = &robotsSettings;
+        robotTypeNamed(m.robot_type);
+        host = &robots_settings;
         break;
       case FleetMemberKind::OpenRobots:
-        if (Symbol* t = robotTypeNamed(m.robotType)) program_->robotTypes[t->name].open = true;
+        if (Symbol* t = robotTypeNamed(m.robot_type)) program_->robot_types[t->name].open = true;
         break;
     }
     std::set<std::string> seen;
@@ -397,31 +398,31 @@ class Analyzer {
         if (requireConstant(*s.value) && host) {
           std::optional<Constant> tick = foldConstant(*s.value);
           if (tick && tick->kind == Constant::Kind::Duration) {
-            host->tickNanoseconds = tick->integer;
-            if (host->tickNanoseconds <= 0) {
+            host->tick_nanoseconds = tick->integer;
+            if (host->tick_nanoseconds <= 0) {
               diags_.report(DiagCode::E0208, s.value->range, "the tick period must be positive");
             }
           }
         }
       } else if (s.key.name == "recovery" && m.kind == FleetMemberKind::RobotType) {
-        checkRecoverySetting(s, typeInfo, m.names[0].name);
+        checkRecoverySetting(s, type_info, m.names[0].name);
       } else {
-        bool isType = m.kind == FleetMemberKind::RobotType;
+        bool is_type = m.kind == FleetMemberKind::RobotType;
         auto& d = diags_.report(DiagCode::E0106, s.key.range, "unknown setting `{}`", s.key.name);
         std::vector<std::string> known = {"tick"};
-        if (isType) known.push_back("recovery");
+        if (is_type) known.push_back("recovery");
         suggest(d, s.key.name, known);
         d.notes.push_back({{},
-                           isType ? "a robot type has the settings `tick` and `recovery`"
-                                  : "the planner and robots have the setting `tick`"});
+                           is_type ? "a robot type has the settings `tick` and `recovery`"
+                                   : "the planner and robots have the setting `tick`"});
       }
     }
-    if (m.kind == FleetMemberKind::Robots && robotsSettings.tickNanoseconds > 0) {
-      for (const Ident& name : m.names) program_->robotSettings[name.name] = robotsSettings;
+    if (m.kind == FleetMemberKind::Robots && robots_settings.tick_nanoseconds > 0) {
+      for (const Ident& name : m.names) program_->robot_settings[name.name] = robots_settings;
     }
   }
 
-  void checkRecoverySetting(Setting& s, RobotTypeInfo* info, const std::string& robotType) {
+  void checkRecoverySetting(Setting& s, RobotTypeInfo* info, const std::string& robot_type) {
     if (s.value->kind != ExprKind::Name) {
       diags_.report(DiagCode::E0200, s.value->range, "`recovery` names a tree");
       return;
@@ -438,16 +439,16 @@ class Analyzer {
     auto& decl = tree->decl->as<TreeDecl>();
     if (decl.placement.kind != PlacementKind::AnyRobot &&
         !(decl.placement.kind == PlacementKind::RobotType &&
-          decl.placement.robotType.name == robotType)) {
+          decl.placement.robot_type.name == robot_type)) {
       diags_
           .report(DiagCode::E0302, s.value->range,
                   "the recovery tree of `{}` must run on it: declare `tree {}(...) on {}`",
-                  robotType, name.name, robotType)
+                  robot_type, name.name, robot_type)
           .notes.push_back({tree->range, "the tree is declared here"});
       return;
     }
     for (const Port& p : decl.params) {
-      if (!p.defaultValue && p.dir == PortDir::In) {
+      if (!p.default_value && p.dir == PortDir::In) {
         diags_
             .report(DiagCode::E0110, s.value->range,
                     "the recovery tree `{}` needs an argument for `{}`", name.name, p.name.name)
@@ -459,20 +460,20 @@ class Analyzer {
   }
 
   void checkFleetComplete() {
-    if (!program_->hasFleet) return;
+    if (!program_->has_fleet) return;
     if (!program_->planner) {
-      diags_.report(DiagCode::E0105, fleetRange_, "the fleet has no planner")
+      diags_.report(DiagCode::E0105, fleet_range_, "the fleet has no planner")
           .notes.push_back({{}, "add one: `planner tpu;`"});
     }
     Symbol* main = lookupGlobal("main");
     if (!main || main->kind != SymbolKind::Tree) {
-      diags_.report(DiagCode::E0107, fleetRange_, "the program has no `main` tree")
+      diags_.report(DiagCode::E0107, fleet_range_, "the program has no `main` tree")
           .notes.push_back({{}, "the planner runs `tree main() { ... }`"});
       return;
     }
     auto& decl = main->decl->as<TreeDecl>();
     ++main->reads;
-    program_->mainTree = &decl;
+    program_->main_tree = &decl;
     if (decl.placement.kind == PlacementKind::AnyRobot ||
         decl.placement.kind == PlacementKind::RobotType) {
       diags_.report(DiagCode::E0107, decl.placement.range, "`main` runs on the planner");
@@ -487,8 +488,8 @@ class Analyzer {
   void checkConstsAndVars(Module& m) {
     for (DeclPtr& d : m.decls) {
       if (d->kind != DeclKind::Const && d->kind != DeclKind::Var) continue;
-      bool isConst = d->kind == DeclKind::Const;
-      VarDecl& v = isConst ? d->as<ConstDecl>().var : d->as<GlobalVarDecl>().var;
+      bool is_const = d->kind == DeclKind::Const;
+      VarDecl& v = is_const ? d->as<ConstDecl>().var : d->as<GlobalVarDecl>().var;
       Symbol* s = lookupGlobal(v.name.name);
       Type t = resolveType(v.type);
       if (s && s->var == &v) s->type = t;
@@ -671,7 +672,7 @@ class Analyzer {
       case SymbolKind::LoopRobot:
         return s->type;
       case SymbolKind::GlobalVar:
-        if (ctx_.onRobot) {
+        if (ctx_.on_robot) {
           diags_
               .report(DiagCode::E0303, n.range,
                       "`{}` is a planner variable; a robot tree cannot read it", n.name)
@@ -680,7 +681,7 @@ class Analyzer {
         }
         return s->type;
       case SymbolKind::Robot:
-        if (ctx_.onRobot) {
+        if (ctx_.on_robot) {
           diags_.report(DiagCode::E0303, n.range,
                         "a robot tree cannot name the robot `{}`; robot trees run on their own "
                         "robot",
@@ -716,56 +717,57 @@ class Analyzer {
     Type l = checkExpr(*b.lhs, scope);
     Type r = checkExpr(*b.rhs, scope);
     if (l.isError() || r.isError()) return Type::error();
-    const Type kBool = Type::of(TypeKind::Bool), kInt = Type::of(TypeKind::Int),
-               kFloat = Type::of(TypeKind::Float), kDur = Type::of(TypeKind::Duration),
-               kStr = Type::of(TypeKind::String);
+    const Type k_bool = Type::of(TypeKind::Bool), k_int = Type::of(TypeKind::Int),
+               k_float = Type::of(TypeKind::Float), k_dur = Type::of(TypeKind::Duration),
+               k_str = Type::of(TypeKind::String);
     auto numeric = [](const Type& t) { return t.isNumeric(); };
     std::optional<Type> result;
     switch (b.op) {
       case BinaryOp::Add:
       case BinaryOp::Sub:
         if (numeric(l) && numeric(r))
-          result = l == kInt && r == kInt ? kInt : kFloat;
-        else if (l == kDur && r == kDur)
-          result = kDur;
-        else if (b.op == BinaryOp::Add && l == kStr && r == kStr)
-          result = kStr;
+          result = l == k_int && r == k_int ? k_int : k_float;
+        else if (l == k_dur && r == k_dur)
+          result = k_dur;
+        else if (b.op == BinaryOp::Add && l == k_str && r == k_str)
+          result = k_str;
         break;
       case BinaryOp::Mul:
         if (numeric(l) && numeric(r))
-          result = l == kInt && r == kInt ? kInt : kFloat;
-        else if ((l == kDur && numeric(r)) || (numeric(l) && r == kDur))
-          result = kDur;
+          result = l == k_int && r == k_int ? k_int : k_float;
+        else if ((l == k_dur && numeric(r)) || (numeric(l) && r == k_dur))
+          result = k_dur;
         break;
       case BinaryOp::Div:
         if (numeric(l) && numeric(r))
-          result = l == kInt && r == kInt ? kInt : kFloat;
-        else if (l == kDur && numeric(r))
-          result = kDur;
-        else if (l == kDur && r == kDur)
-          result = kFloat;
+          result = l == k_int && r == k_int ? k_int : k_float;
+        else if (l == k_dur && numeric(r))
+          result = k_dur;
+        else if (l == k_dur && r == k_dur)
+          result = k_float;
         break;
       case BinaryOp::Mod:
-        if (l == kInt && r == kInt) result = kInt;
+        if (l == k_int && r == k_int) result = k_int;
         break;
       case BinaryOp::Lt:
       case BinaryOp::Le:
       case BinaryOp::Gt:
       case BinaryOp::Ge:
-        if ((numeric(l) && numeric(r)) || (l == kDur && r == kDur) || (l == kStr && r == kStr)) {
-          result = kBool;
+        if ((numeric(l) && numeric(r)) || (l == k_dur && r == k_dur) ||
+            (l == k_str && r == k_str)) {
+          result = k_bool;
         }
         break;
       case BinaryOp::Eq:
       case BinaryOp::Ne:
         if ((numeric(l) && numeric(r)) ||
             (l == r && !l.isArray() && l.kind != TypeKind::Opaque && l.kind != TypeKind::Robot)) {
-          result = kBool;
+          result = k_bool;
         }
         break;
       case BinaryOp::And:
       case BinaryOp::Or:
-        if (l == kBool && r == kBool) result = kBool;
+        if (l == k_bool && r == k_bool) result = k_bool;
         break;
     }
     if (!result) {
@@ -779,8 +781,8 @@ class Analyzer {
   /// The symbol a call's callee names, and the robot before the dot.
   struct Callee {
     Symbol* target = nullptr;
-    Expr* robotExpr = nullptr;
-    SourceRange nameRange;
+    Expr* robot_expr = nullptr;
+    SourceRange name_range;
     std::string name;
   };
   std::optional<Callee> resolveCallee(CallExpr& c) {
@@ -788,26 +790,26 @@ class Analyzer {
     if (c.callee->kind == ExprKind::Name) {
       auto& n = c.callee->as<NameExpr>();
       out.name = n.name;
-      out.nameRange = n.range;
+      out.name_range = n.range;
     } else if (c.callee->kind == ExprKind::Member) {
       auto& m = c.callee->as<MemberExpr>();
       out.name = m.member.name;
-      out.nameRange = m.member.range;
-      out.robotExpr = m.base.get();
+      out.name_range = m.member.range;
+      out.robot_expr = m.base.get();
     } else {
       diags_.report(DiagCode::E0114, c.callee->range, "this expression cannot be called");
       return std::nullopt;
     }
     out.target = lookupGlobal(out.name);
     if (!out.target) {
-      auto& d = diags_.report(DiagCode::E0100, out.nameRange, "unknown name `{}`", out.name);
+      auto& d = diags_.report(DiagCode::E0100, out.name_range, "unknown name `{}`", out.name);
       suggest(d, out.name,
               globalNames({SymbolKind::Action, SymbolKind::Condition, SymbolKind::Tree,
                            SymbolKind::Builtin}));
       return std::nullopt;
     }
     ++out.target->reads;
-    noteUse(out.target, out.nameRange);
+    noteUse(out.target, out.name_range);
     c.target = out.target;
     return out;
   }
@@ -831,8 +833,8 @@ class Analyzer {
                     describe(callee->target->kind), callee->name);
       return Type::error();
     }
-    if (callee->target->kind != SymbolKind::Builtin || callee->robotExpr) {
-      diags_.report(DiagCode::E0114, callee->nameRange, "the {} `{}` cannot be called",
+    if (callee->target->kind != SymbolKind::Builtin || callee->robot_expr) {
+      diags_.report(DiagCode::E0114, callee->name_range, "the {} `{}` cannot be called",
                     describe(callee->target->kind), callee->name);
       return Type::error();
     }
@@ -847,26 +849,26 @@ class Analyzer {
       }
       types.push_back(checkExpr(*a.value, scope));
     }
-    auto arity = [&](size_t n) {
+    auto arity = [&](std::size_t n) {
       if (c.args.size() == n) return true;
       diags_.report(c.args.size() < n ? DiagCode::E0110 : DiagCode::E0111, c.range,
                     "`{}` takes {} argument{}, found {}", name, n, n == 1 ? "" : "s",
                     c.args.size());
       return false;
     };
-    auto expect = [&](size_t i, auto pred, const char* what) {
+    auto expect = [&](std::size_t i, auto pred, const char* what) {
       if (types[i].isError() || pred(types[i])) return true;
       diags_.report(DiagCode::E0200, c.args[i].value->range, "expected {}, found `{}`", what,
                     types[i].str());
       return false;
     };
     auto num = [](const Type& t) { return t.isNumeric(); };
-    auto numOrDur = [](const Type& t) {
+    auto num_or_dur = [](const Type& t) {
       return t.isNumeric() || t == Type::of(TypeKind::Duration);
     };
     if (name == "Pose2D") {
       if (!arity(3)) return Type::of(TypeKind::Pose2D);
-      for (size_t i = 0; i < 3; ++i) expect(i, num, "a number");
+      for (std::size_t i = 0; i < 3; ++i) expect(i, num, "a number");
       return Type::of(TypeKind::Pose2D);
     }
     if (name == "len") {
@@ -877,13 +879,13 @@ class Analyzer {
       return Type::of(TypeKind::Int);
     }
     if (name == "abs") {
-      if (!arity(1) || !expect(0, numOrDur, "a number or duration")) return Type::error();
+      if (!arity(1) || !expect(0, num_or_dur, "a number or duration")) return Type::error();
       return types[0];
     }
     // min, max
     if (!arity(2)) return Type::error();
-    if (!expect(0, numOrDur, "a number or duration") ||
-        !expect(1, numOrDur, "a number or duration")) {
+    if (!expect(0, num_or_dur, "a number or duration") ||
+        !expect(1, num_or_dur, "a number or duration")) {
       return Type::error();
     }
     if (types[0].isNumeric() && types[1].isNumeric()) {
@@ -917,7 +919,7 @@ class Analyzer {
       }
       return {};
     }
-    if (callee->robotExpr)
+    if (callee->robot_expr)
       checkRobotTarget(c, *callee, scope);
     else
       checkLocalPlacement(c, *callee);
@@ -946,8 +948,8 @@ class Analyzer {
                                       : s.decl->as<ActionDecl>().placement.kind;
   }
   static const std::string& placementType(const Symbol& s) {
-    return s.kind == SymbolKind::Tree ? s.decl->as<TreeDecl>().placement.robotType.name
-                                      : s.decl->as<ActionDecl>().placement.robotType.name;
+    return s.kind == SymbolKind::Tree ? s.decl->as<TreeDecl>().placement.robot_type.name
+                                      : s.decl->as<ActionDecl>().placement.robot_type.name;
   }
   static bool runsOnRobots(const Symbol& s) {
     PlacementKind p = placementOf(s);
@@ -955,7 +957,7 @@ class Analyzer {
   }
 
   void checkRobotTarget(CallExpr& c, const Callee& callee, Scope& scope) {
-    Expr& robot = *callee.robotExpr;
+    Expr& robot = *callee.robot_expr;
     Type t = checkExpr(robot, scope);
     if (t.isError()) return;
     if (t.kind != TypeKind::Robot || t.isArray()) {
@@ -995,7 +997,7 @@ class Analyzer {
   void checkLocalPlacement(CallExpr& c, const Callee& callee) {
     const Symbol& target = *callee.target;
     PlacementKind p = placementOf(target);
-    if (!ctx_.onRobot) {
+    if (!ctx_.on_robot) {
       if (runsOnRobots(target)) {
         auto& d = diags_.report(DiagCode::E0300, c.range,
                                 "the {} `{}` runs on a robot; say which: `r.{}(...)`",
@@ -1017,28 +1019,28 @@ class Analyzer {
                   describe(target.kind), callee.name)
           .notes.push_back({target.range, "declared here"});
     } else if (p == PlacementKind::RobotType &&
-               (ctx_.robotType.empty() || placementType(target) != ctx_.robotType)) {
+               (ctx_.robot_type.empty() || placementType(target) != ctx_.robot_type)) {
       diags_
           .report(DiagCode::E0302, c.range,
                   "the {} `{}` runs on `{}` robots, but this tree "
                   "runs on {}",
                   describe(target.kind), callee.name, placementType(target),
-                  ctx_.robotType.empty() ? "any robot" : "`" + ctx_.robotType + "`")
+                  ctx_.robot_type.empty() ? "any robot" : "`" + ctx_.robot_type + "`")
           .notes.push_back({target.range, "declared here"});
     }
   }
 
   /// Binds positional and named arguments to ports and checks each.
   void bindArgs(std::vector<Arg>& args, const std::vector<Port>& ports, const std::string& callee,
-                const char* what, Scope& scope, const SourceRange& callRange) {
+                const char* what, Scope& scope, const SourceRange& call_range) {
     std::vector<const Arg*> bound(ports.size(), nullptr);
-    bool sawNamed = false, rejected = false;
-    size_t positional = 0;
+    bool saw_named = false, rejected = false;
+    std::size_t positional = 0;
     for (Arg& a : args) {
       int index = -1;
       if (a.name) {
-        sawNamed = true;
-        for (size_t i = 0; i < ports.size(); ++i) {
+        saw_named = true;
+        for (std::size_t i = 0; i < ports.size(); ++i) {
           if (ports[i].name.name == a.name->name) index = static_cast<int>(i);
         }
         if (index < 0) {
@@ -1051,7 +1053,7 @@ class Analyzer {
             d.notes.push_back({{}, fmt::format("did you mean `{}`?", near)});
           }
         }
-      } else if (sawNamed) {
+      } else if (saw_named) {
         rejected = true;
         diags_.report(DiagCode::E0112, a.range, "positional arguments come before named ones");
       } else if (positional < ports.size()) {
@@ -1064,32 +1066,32 @@ class Analyzer {
         checkExpr(*a.value, scope);
         continue;
       }
-      if (bound[static_cast<size_t>(index)]) {
+      if (bound[static_cast<std::size_t>(index)]) {
         diags_
             .report(DiagCode::E0109, a.range, "`{}` is given twice",
-                    ports[static_cast<size_t>(index)].name.name)
-            .notes.push_back({bound[static_cast<size_t>(index)]->range, "first given here"});
+                    ports[static_cast<std::size_t>(index)].name.name)
+            .notes.push_back({bound[static_cast<std::size_t>(index)]->range, "first given here"});
         checkExpr(*a.value, scope);
         continue;
       }
-      bound[static_cast<size_t>(index)] = &a;
+      bound[static_cast<std::size_t>(index)] = &a;
       a.port = index;
-      checkArg(a, ports[static_cast<size_t>(index)], scope);
+      checkArg(a, ports[static_cast<std::size_t>(index)], scope);
     }
-    for (size_t i = 0; i < ports.size(); ++i) {
+    for (std::size_t i = 0; i < ports.size(); ++i) {
       const Port& p = ports[i];
       // A rejected argument was probably meant for the missing port.
-      if (!bound[i] && p.dir == PortDir::In && !p.defaultValue && !rejected) {
+      if (!bound[i] && p.dir == PortDir::In && !p.default_value && !rejected) {
         diags_
-            .report(DiagCode::E0110, callRange, "the {} `{}` needs `{}` ({})", what, callee,
-                    p.name.name, portTypes_[&p].str())
+            .report(DiagCode::E0110, call_range, "the {} `{}` needs `{}` ({})", what, callee,
+                    p.name.name, port_types_[&p].str())
             .notes.push_back({p.range, "the port is declared here"});
       }
     }
   }
 
   void checkArg(Arg& a, const Port& p, Scope& scope) {
-    const Type& want = portTypes_[&p];
+    const Type& want = port_types_[&p];
     if (p.dir == PortDir::Out) {
       if (a.name && !a.output) {
         diags_.report(DiagCode::E0202, a.range, "`{}` is an output port: write `{} -> variable`",
@@ -1113,12 +1115,12 @@ class Analyzer {
 
   /// Checks the left side of an assignment or an output binding: a writable
   /// variable. Writing does not count as reading.
-  Type checkAssignTarget(Expr& target, Scope& scope, bool viaPort) {
+  Type checkAssignTarget(Expr& target, Scope& scope, bool via_port) {
     if (target.kind != ExprKind::Name) {
       checkExpr(target, scope);
-      diags_.report(viaPort ? DiagCode::E0201 : DiagCode::E0203, target.range,
-                    viaPort ? "an output port writes to a variable: `port -> name`"
-                            : "only a variable can be assigned");
+      diags_.report(via_port ? DiagCode::E0201 : DiagCode::E0203, target.range,
+                    via_port ? "an output port writes to a variable: `port -> name`"
+                             : "only a variable can be assigned");
       return Type::error();
     }
     auto& n = target.as<NameExpr>();
@@ -1135,10 +1137,10 @@ class Analyzer {
     n.symbol = s;
     target.type = s->type;
     bool writable = s->kind == SymbolKind::LocalVar ||
-                    (s->kind == SymbolKind::GlobalVar && !ctx_.onRobot) ||
+                    (s->kind == SymbolKind::GlobalVar && !ctx_.on_robot) ||
                     (s->kind == SymbolKind::Param && s->port && s->port->dir == PortDir::Out);
     if (!writable) {
-      auto& d = diags_.report(viaPort ? DiagCode::E0201 : DiagCode::E0203, n.range,
+      auto& d = diags_.report(via_port ? DiagCode::E0201 : DiagCode::E0203, n.range,
                               "cannot write to the {} `{}`", describe(s->kind), n.name);
       if (s->range.valid()) d.notes.push_back({s->range, "declared here"});
       return Type::error();
@@ -1157,23 +1159,23 @@ class Analyzer {
 
   void checkTree(TreeDecl& tree) {
     ctx_ = TreeContext{&tree, false, {}};
-    if (tree.placement.kind == PlacementKind::AnyRobot) ctx_.onRobot = true;
+    if (tree.placement.kind == PlacementKind::AnyRobot) ctx_.on_robot = true;
     if (tree.placement.kind == PlacementKind::RobotType) {
-      ctx_.onRobot = true;
-      ctx_.robotType = tree.placement.robotType.name;
+      ctx_.on_robot = true;
+      ctx_.robot_type = tree.placement.robot_type.name;
     }
     Scope scope(nullptr);
     for (Port& p : tree.params) {
       Symbol* s = newSymbol(SymbolKind::Param, p.name.name, p.name.range);
       s->port = &p;
       s->owner = &tree;
-      s->type = portTypes_[&p];
-      if (s->type.kind == TypeKind::Robot && ctx_.onRobot) {
+      s->type = port_types_[&p];
+      if (s->type.kind == TypeKind::Robot && ctx_.on_robot) {
         diags_.report(DiagCode::E0303, p.type.range,
                       "a robot tree cannot take a robot parameter; it runs on its own robot");
       }
       if (!scope.findHere(p.name.name)) scope.add(s);
-      if (p.dir == PortDir::In) treeLocals_.push_back(s);
+      if (p.dir == PortDir::In) tree_locals_.push_back(s);
     }
     checkBlockBody(*tree.body, scope);
     if (tree.body->stmts.empty() || nodeCount(*tree.body) == 0) {
@@ -1181,10 +1183,10 @@ class Analyzer {
     }
   }
 
-  static size_t nodeCount(const Block& b) {
-    return static_cast<size_t>(std::count_if(b.stmts.begin(), b.stmts.end(), [](const StmtPtr& s) {
-      return s->kind != StmtKind::LocalVar;
-    }));
+  static std::size_t nodeCount(const Block& b) {
+    return static_cast<std::size_t>(
+        std::count_if(b.stmts.begin(), b.stmts.end(),
+                      [](const StmtPtr& s) { return s->kind != StmtKind::LocalVar; }));
   }
 
   /// A block's statements in a new scope; returns what the implicit sequence
@@ -1205,7 +1207,7 @@ class Analyzer {
   Outcomes sequenceOutcomes(const std::vector<Outcomes>& children,
                             const std::vector<Stmt*>& nodes) {
     Outcomes out{true, false};
-    for (size_t i = 0; i < children.size(); ++i) {
+    for (std::size_t i = 0; i < children.size(); ++i) {
       out.failure |= children[i].failure;
       if (!children[i].success) {
         out.success = false;
@@ -1246,7 +1248,7 @@ class Analyzer {
               .notes.push_back({prev->range, "defined here"});
         }
         scope.add(sym);
-        treeLocals_.push_back(sym);
+        tree_locals_.push_back(sym);
         return {true, false};
       }
       case StmtKind::Composite:
@@ -1274,11 +1276,11 @@ class Analyzer {
       }
       case StmtKind::ForEach: {
         auto& f = s.as<ForEachStmt>();
-        if (ctx_.onRobot) {
+        if (ctx_.on_robot) {
           diags_.report(DiagCode::E0303, f.range,
                         "`for each` over robots belongs in a planner tree");
         }
-        Symbol* type = robotTypeNamed(f.robotType);
+        Symbol* type = robotTypeNamed(f.robot_type);
         Scope inner(&scope);
         Symbol* var = newSymbol(SymbolKind::LoopRobot, f.var.name, f.var.range);
         var->owner = ctx_.tree;
@@ -1357,9 +1359,9 @@ class Analyzer {
     return {};
   }
 
-  void requireChildren(const Block& body, size_t min, size_t max, const SourceRange& where,
-                       const std::string& what) {
-    size_t n = nodeCount(body);
+  void requireChildren(const Block& body, std::size_t min, std::size_t max,
+                       const SourceRange& where, const std::string& what) {
+    std::size_t n = nodeCount(body);
     if (n >= min && n <= max) return;
     if (max == min) {
       diags_.report(DiagCode::E0304, where, "{} takes exactly {} child node{}, found {}", what, min,
@@ -1381,7 +1383,7 @@ class Analyzer {
                                                       const std::string& node, Scope& scope,
                                                       const SourceRange& where) {
     std::map<std::string, const Expr*> out;
-    size_t positional = 0;
+    std::size_t positional = 0;
     std::vector<ParamSpec> list(specs);
     for (Arg& a : args) {
       const ParamSpec* spec = nullptr;
@@ -1434,7 +1436,7 @@ class Analyzer {
     return out;
   }
 
-  static std::optional<int64_t> intValue(const Expr* e) {
+  static std::optional<std::int64_t> intValue(const Expr* e) {
     if (!e) return std::nullopt;
     std::optional<Constant> v = foldConstant(*e);
     if (!v || v->kind != Constant::Kind::Int) return std::nullopt;
@@ -1448,18 +1450,18 @@ class Analyzer {
       case CompositeKind::Parallel:
         args = checkControlArgs(
             c.args, {{"success", TypeKind::Int, false}, {"failure", TypeKind::Int, false}}, node,
-            scope, c.keywordRange);
+            scope, c.keyword_range);
         break;
       case CompositeKind::ParallelAll:
         args = checkControlArgs(c.args, {{"max_failures", TypeKind::Int, false}}, node, scope,
-                                c.keywordRange);
+                                c.keyword_range);
         break;
       case CompositeKind::Recovery:
         args = checkControlArgs(c.args, {{"retries", TypeKind::Int, false}}, node, scope,
-                                c.keywordRange);
+                                c.keyword_range);
         break;
       default:
-        checkControlArgs(c.args, {}, node, scope, c.keywordRange);
+        checkControlArgs(c.args, {}, node, scope, c.keyword_range);
         break;
     }
 
@@ -1472,18 +1474,18 @@ class Analyzer {
       children.push_back(o);
       nodes.push_back(s.get());
     }
-    size_t n = children.size();
+    std::size_t n = children.size();
     if (c.composite == CompositeKind::Recovery) {
-      requireChildren(*c.body, 2, 2, c.keywordRange, "`recovery`");
+      requireChildren(*c.body, 2, 2, c.keyword_range, "`recovery`");
     } else {
-      requireChildren(*c.body, 1, SIZE_MAX, c.keywordRange, "`" + node + "`");
+      requireChildren(*c.body, 1, SIZE_MAX, c.keyword_range, "`" + node + "`");
     }
     // A negative count counts back from the number of children (`-1`: all of them), as the
     // runtime and BT.CPP resolve it; a count neither way can meet is refused here.
-    auto within = [&](const char* name, int64_t lowest) {
-      std::optional<int64_t> v = intValue(args[name]);
+    auto within = [&](const char* name, std::int64_t lowest) {
+      std::optional<std::int64_t> v = intValue(args[name]);
       if (!v) return;
-      const int64_t count = static_cast<int64_t>(n);
+      const std::int64_t count = static_cast<std::int64_t>(n);
       if (*v >= lowest && *v <= count) return;
       if (*v < 0 && *v >= -count) return;
       diags_.report(DiagCode::E0208, args[name]->range,
@@ -1511,7 +1513,7 @@ class Analyzer {
       case CompositeKind::Fallback:
       case CompositeKind::ReactiveFallback: {
         Outcomes out{false, true};
-        for (size_t i = 0; i < n; ++i) {
+        for (std::size_t i = 0; i < n; ++i) {
           out.success |= children[i].success;
           if (!children[i].failure) {
             out.failure = false;
@@ -1538,20 +1540,20 @@ class Analyzer {
     switch (d.decorator) {
       case DecoratorKind::Repeat:
         args = checkControlArgs(d.args, {{"times", TypeKind::Int, false}}, node, scope,
-                                d.keywordRange);
+                                d.keyword_range);
         break;
       case DecoratorKind::Retry:
-        args =
-            checkControlArgs(d.args, {{"times", TypeKind::Int, true}}, node, scope, d.keywordRange);
+        args = checkControlArgs(d.args, {{"times", TypeKind::Int, true}}, node, scope,
+                                d.keyword_range);
         break;
       case DecoratorKind::Timeout:
       case DecoratorKind::Delay:
       case DecoratorKind::Throttle:
         args = checkControlArgs(d.args, {{"period", TypeKind::Duration, true}}, node, scope,
-                                d.keywordRange);
+                                d.keyword_range);
         break;
       default:
-        checkControlArgs(d.args, {}, node, scope, d.keywordRange);
+        checkControlArgs(d.args, {}, node, scope, d.keyword_range);
         break;
     }
     if (auto v = intValue(args["times"]); v && *v < 1) {
@@ -1560,7 +1562,7 @@ class Analyzer {
     }
     Outcomes child = checkStmt(*d.body, scope);
     if (d.body->kind == StmtKind::Block) {
-      requireChildren(d.body->as<Block>(), 1, SIZE_MAX, d.keywordRange, "`" + node + "`");
+      requireChildren(d.body->as<Block>(), 1, SIZE_MAX, d.keyword_range, "`" + node + "`");
     }
     switch (d.decorator) {
       case DecoratorKind::Invert:
@@ -1629,7 +1631,7 @@ class Analyzer {
   }
 
   void lintUnused() {
-    for (Symbol* s : treeLocals_) {
+    for (Symbol* s : tree_locals_) {
       if (s->reads > 0 || s->name.empty() || s->name[0] == '_') continue;
       if (s->range.file != root_) continue;
       diags_
@@ -1649,8 +1651,8 @@ class Analyzer {
         if (d->kind != DeclKind::Import) continue;
         auto& imp = d->as<ImportDecl>();
         if (imp.resolved == kNoFile) continue;
-        if (!moduleUses_.count({m->file, imp.resolved})) {
-          diags_.report(DiagCode::W0003, imp.targetRange, "nothing from `{}` is used", imp.target);
+        if (!module_uses_.count({m->file, imp.resolved})) {
+          diags_.report(DiagCode::W0003, imp.target_range, "nothing from `{}` is used", imp.target);
         }
       }
     }
@@ -1661,11 +1663,11 @@ class Analyzer {
   DiagnosticEngine& diags_;
   std::unique_ptr<Program> program_;
   std::map<std::string, Symbol*> globals_;
-  std::map<const Port*, Type> portTypes_;
-  std::vector<Symbol*> treeLocals_;
+  std::map<const Port*, Type> port_types_;
+  std::vector<Symbol*> tree_locals_;
   std::map<const TreeDecl*, std::vector<std::pair<const TreeDecl*, SourceRange>>> calls_;
-  std::set<std::pair<FileId, FileId>> moduleUses_;  ///< (using file, used module)
-  SourceRange fleetRange_;
+  std::set<std::pair<FileId, FileId>> module_uses_;  ///< (using file, used module)
+  SourceRange fleet_range_;
   TreeContext ctx_;
 };
 

@@ -55,9 +55,9 @@ void writes(const Expr& e, const Node& n, std::vector<Access>& out) {
     writes(*e.as<MemberExpr>().base, n, out);
     return;
   }
-  size_t before = out.size();
+  std::size_t before = out.size();
   reads(e, n, out);
-  for (size_t i = before; i < out.size(); ++i) out[i].write = true;
+  for (std::size_t i = before; i < out.size(); ++i) out[i].write = true;
 }
 
 void collect(const Node& n, std::vector<Access>& out, bool recurse) {
@@ -68,7 +68,7 @@ void collect(const Node& n, std::vector<Access>& out, bool recurse) {
     else
       reads(*a.value, n, out);
   }
-  if (n.assignTarget) writes(*n.assignTarget, n, out);
+  if (n.assign_target) writes(*n.assign_target, n, out);
   if (n.expr) reads(*n.expr, n, out);
   if (!recurse) return;
   for (const NodePtr& c : n.children) collect(*c, out, true);
@@ -90,16 +90,16 @@ std::vector<Access> ownAccesses(const Node& n) {
 
 std::string splitLabel(const Node& n) {
   switch (n.kind) {
-    case NodeKind::Subtree:
-    case NodeKind::Action:
-    case NodeKind::Condition:
+    case IrNodeKind::Subtree:
+    case IrNodeKind::Action:
+    case IrNodeKind::Condition:
       return n.name;
-    case NodeKind::Composite:
+    case IrNodeKind::Composite:
       return paperName(n.composite);
-    case NodeKind::Decorator:
+    case IrNodeKind::Decorator:
       return paperName(n.decorator);
     default:
-      return nodeKindName(n.kind);
+      return irNodeKindName(n.kind);
   }
 }
 

@@ -3,7 +3,7 @@
 namespace canopy::split {
 
 HostAssignment::HostAssignment(const SplitProgram& program)
-    : program_(program), hosts_(program.nodeCount, kNoHost) {
+    : program_(program), hosts_(program.node_count, kNoHost) {
   if (program.instantiated) assign(*program.instantiated);
   for (const NodePtr& r : program.recoveries) {
     if (r) assign(*r);
@@ -14,18 +14,18 @@ HostId HostAssignment::assign(const Node& n) {
   HostId own = program_.instances.at(n.instance).host;
   HostId result = own;
   switch (n.kind) {
-    case NodeKind::Action:
-    case NodeKind::Condition: {
-      bool onPlanner =
+    case IrNodeKind::Action:
+    case IrNodeKind::Condition: {
+      bool on_planner =
           n.target && n.target->decl &&
           n.target->decl->as<ast::ActionDecl>().placement.kind == ast::PlacementKind::Planner;
       if (n.robot != kNoHost)
         result = n.robot;
-      else if (onPlanner)
+      else if (on_planner)
         result = kPlannerHost;
       break;
     }
-    case NodeKind::ForEach:
+    case IrNodeKind::ForEach:
       for (const NodePtr& c : n.children) assign(*c);
       break;
     default: {

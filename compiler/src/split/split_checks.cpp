@@ -58,7 +58,7 @@ std::string SplitChecks::hostName(HostId h) const {
     case HostKind::Robot:
       return "the robot `" + host.name + "`";
     case HostKind::EachRobot:
-      return "each `" + host.robotType + "` robot";
+      return "each `" + host.robot_type + "` robot";
   }
   return host.name;
 }
@@ -75,10 +75,10 @@ void SplitChecks::checkRobotNames() {
   }
 }
 
-void SplitChecks::visit(const Node& n, HostId parentHost) {
+void SplitChecks::visit(const Node& n, HostId parent_host) {
   HostId host = hosts_.host(n);
-  if (host != parentHost) checkSplitName(n, host);
-  if (n.kind == NodeKind::Composite) {
+  if (host != parent_host) checkSplitName(n, host);
+  if (n.kind == IrNodeKind::Composite) {
     if (n.composite == ast::CompositeKind::Parallel ||
         n.composite == ast::CompositeKind::ParallelAll) {
       checkParallel(n);
@@ -106,15 +106,15 @@ void SplitChecks::checkSplitName(const Node& n, HostId server) {
 
 void SplitChecks::checkParallel(const Node& n) {
   struct FirstWrite {
-    size_t child;
+    std::size_t child;
     const Access* access;
   };
-  std::vector<std::vector<Access>> perChild;
-  for (const NodePtr& c : n.children) perChild.push_back(blackboardAccesses(*c));
+  std::vector<std::vector<Access>> per_child;
+  for (const NodePtr& c : n.children) per_child.push_back(blackboardAccesses(*c));
   std::map<VarRef, FirstWrite> first;
-  for (size_t i = 0; i < perChild.size(); ++i) {
+  for (std::size_t i = 0; i < per_child.size(); ++i) {
     HostId hi = hosts_.host(*n.children[i]);
-    for (const Access& a : perChild[i]) {
+    for (const Access& a : per_child[i]) {
       if (!a.write) continue;
       auto [it, inserted] = first.try_emplace(a.var, FirstWrite{i, &a});
       if (inserted || it->second.child == i) continue;
@@ -136,22 +136,23 @@ void SplitChecks::checkParallel(const Node& n) {
 }
 
 void SplitChecks::checkReactive(const Node& n) {
-  size_t reevaluated = 0;
+  std::size_t reevaluated = 0;
   const char* what = nullptr;
-  if (n.kind == NodeKind::Composite && n.composite == ast::CompositeKind::ReactiveSequence) {
+  if (n.kind == IrNodeKind::Composite && n.composite == ast::CompositeKind::ReactiveSequence) {
     reevaluated = n.children.empty() ? 0 : n.children.size() - 1;
     what = "reactive sequence";
-  } else if (n.kind == NodeKind::Composite && n.composite == ast::CompositeKind::ReactiveFallback) {
+  } else if (n.kind == IrNodeKind::Composite &&
+             n.composite == ast::CompositeKind::ReactiveFallback) {
     reevaluated = n.children.empty() ? 0 : n.children.size() - 1;
     what = "reactive fallback";
-  } else if (n.kind == NodeKind::WhileDoElse) {
+  } else if (n.kind == IrNodeKind::WhileDoElse) {
     reevaluated = 1;
     what = "while loop";
   } else {
     return;
   }
   HostId host = hosts_.host(n);
-  for (size_t i = 0; i < reevaluated && i < n.children.size(); ++i) {
+  for (std::size_t i = 0; i < reevaluated && i < n.children.size(); ++i) {
     const Node& c = *n.children[i];
     HostId ch = hosts_.host(c);
     if (ch == host) continue;

@@ -10,14 +10,15 @@ namespace canopy::split {
 
 std::string topicToken(const std::string& name) {
   std::string out;
-  for (size_t i = 0; i < name.size(); ++i) {
+  for (std::size_t i = 0; i < name.size(); ++i) {
     unsigned char c = static_cast<unsigned char>(name[i]);
     bool upper = std::isupper(c) != 0;
     // A capital starts a word unless it continues an acronym (`IMU` in `ReadIMUData`).
     if (upper && i > 0 && !out.empty() && out.back() != '_') {
       unsigned char prev = static_cast<unsigned char>(name[i - 1]);
-      bool nextLower = i + 1 < name.size() && std::islower(static_cast<unsigned char>(name[i + 1]));
-      if (!std::isupper(prev) || nextLower) out += '_';
+      bool next_lower =
+          i + 1 < name.size() && std::islower(static_cast<unsigned char>(name[i + 1]));
+      if (!std::isupper(prev) || next_lower) out += '_';
     }
     out += static_cast<char>(std::tolower(c));
   }
@@ -31,11 +32,11 @@ std::string topicPrefix(const Host& host, const std::string& token) {
 
 namespace {
 
-void appendExpr(std::string& out, const ast::Expr& e, int parentPrecedence);
+void appendExpr(std::string& out, const ast::Expr& e, int parent_precedence);
 
 void appendArgs(std::string& out, const std::vector<ast::Arg>& args) {
   out += '(';
-  for (size_t i = 0; i < args.size(); ++i) {
+  for (std::size_t i = 0; i < args.size(); ++i) {
     if (i) out += ", ";
     if (args[i].name) out += args[i].name->name + (args[i].output ? " -> " : " = ");
     appendExpr(out, *args[i].value, 0);
@@ -43,7 +44,7 @@ void appendArgs(std::string& out, const std::vector<ast::Arg>& args) {
   out += ')';
 }
 
-void appendExpr(std::string& out, const ast::Expr& e, int parentPrecedence) {
+void appendExpr(std::string& out, const ast::Expr& e, int parent_precedence) {
   using ast::ExprKind;
   switch (e.kind) {
     case ExprKind::Int:
@@ -99,17 +100,17 @@ void appendExpr(std::string& out, const ast::Expr& e, int parentPrecedence) {
     case ExprKind::Binary: {
       auto& b = e.as<ast::BinaryExpr>();
       int p = ast::precedence(b.op);
-      if (p < parentPrecedence) out += '(';
+      if (p < parent_precedence) out += '(';
       appendExpr(out, *b.lhs, p);
       out += fmt::format(" {} ", ast::spelling(b.op));
       appendExpr(out, *b.rhs, p + 1);
-      if (p < parentPrecedence) out += ')';
+      if (p < parent_precedence) out += ')';
       break;
     }
     case ExprKind::Array: {
       auto& a = e.as<ast::ArrayLit>();
       out += '[';
-      for (size_t i = 0; i < a.elements.size(); ++i) {
+      for (std::size_t i = 0; i < a.elements.size(); ++i) {
         if (i) out += ", ";
         appendExpr(out, *a.elements[i], 0);
       }
@@ -130,33 +131,33 @@ std::string exprText(const ast::Expr& e) {
   return out;
 }
 
-const char* nodeKindName(NodeKind k) {
+const char* irNodeKindName(IrNodeKind k) {
   switch (k) {
-    case NodeKind::Composite:
+    case IrNodeKind::Composite:
       return "Composite";
-    case NodeKind::Decorator:
+    case IrNodeKind::Decorator:
       return "Decorator";
-    case NodeKind::IfThenElse:
+    case IrNodeKind::IfThenElse:
       return "IfThenElse";
-    case NodeKind::WhileDoElse:
+    case IrNodeKind::WhileDoElse:
       return "WhileDoElse";
-    case NodeKind::ForEach:
+    case IrNodeKind::ForEach:
       return "ForEach";
-    case NodeKind::Subtree:
+    case IrNodeKind::Subtree:
       return "Subtree";
-    case NodeKind::Action:
+    case IrNodeKind::Action:
       return "Action";
-    case NodeKind::Condition:
+    case IrNodeKind::Condition:
       return "Condition";
-    case NodeKind::Check:
+    case IrNodeKind::Check:
       return "Check";
-    case NodeKind::Assign:
+    case IrNodeKind::Assign:
       return "SetBlackboard";
-    case NodeKind::ActionClient:
+    case IrNodeKind::ActionClient:
       return "ActionClient";
-    case NodeKind::ActionServer:
+    case IrNodeKind::ActionServer:
       return "ActionServer";
-    case NodeKind::ServerSet:
+    case IrNodeKind::ServerSet:
       return "ServerSet";
   }
   return "?";

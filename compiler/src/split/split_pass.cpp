@@ -10,7 +10,8 @@ namespace canopy::split {
 namespace {
 
 bool isCall(const Node& n) {
-  return n.kind == NodeKind::Subtree || n.kind == NodeKind::Action || n.kind == NodeKind::Condition;
+  return n.kind == IrNodeKind::Subtree || n.kind == IrNodeKind::Action ||
+         n.kind == IrNodeKind::Condition;
 }
 
 }  // namespace
@@ -28,29 +29,29 @@ void SplitPass::run() {
   program_.recoveries.clear();
 }
 
-void SplitPass::process(NodePtr& slot, HostId parentHost) {
+void SplitPass::process(NodePtr& slot, HostId parent_host) {
   HostId host = hosts_.host(*slot);
-  if (host == parentHost) {
+  if (host == parent_host) {
     for (NodePtr& c : slot->children) process(c, host);
     return;
   }
-  program_.channels.push_back(makeChannel(*slot, parentHost, host));
+  program_.channels.push_back(makeChannel(*slot, parent_host, host));
   int index = static_cast<int>(program_.channels.size() - 1);
   for (NodePtr& c : slot->children) process(c, host);
-  NodePtr client = newNode(NodeKind::ActionClient, *slot);
+  NodePtr client = newNode(IrNodeKind::ActionClient, *slot);
   client->channel = index;
-  NodePtr server = newNode(NodeKind::ActionServer, *slot);
+  NodePtr server = newNode(IrNodeKind::ActionServer, *slot);
   server->channel = index;
   server->instance = slot->instance;
-  if (isCall(*slot)) slot->portsFromChannel = index;
+  if (isCall(*slot)) slot->ports_from_channel = index;
   server->children.push_back(std::move(slot));
   servers_[host].push_back(std::move(server));
   slot = std::move(client);
 }
 
-NodePtr SplitPass::newNode(NodeKind kind, const Node& like) {
+NodePtr SplitPass::newNode(IrNodeKind kind, const Node& like) {
   auto n = std::make_unique<Node>(kind, like.range);
-  n->id = program_.nodeCount++;
+  n->id = program_.node_count++;
   n->doc = like.doc;
   n->instance = like.instance;
   return n;
@@ -69,7 +70,7 @@ void addField(std::vector<Field>& fields, Field f) {
 
 Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
   Channel ch;
-  ch.index = static_cast<uint32_t>(program_.channels.size() + 1);
+  ch.index = static_cast<std::uint32_t>(program_.channels.size() + 1);
   ch.client = client;
   ch.server = server;
   ch.range = cut.range;
@@ -82,18 +83,18 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
   if (program_.hosts.at(server).kind == HostKind::Robot) {
     for (HostId h = 0; h < program_.hosts.size(); ++h) {
       if (program_.hosts[h].kind == HostKind::EachRobot &&
-          program_.hosts[h].robotType == program_.hosts[server].robotType) {
+          program_.hosts[h].robot_type == program_.hosts[server].robot_type) {
         group = h;
       }
     }
   }
-  int uses = ++tokenUses_[{group, token}];
+  int uses = ++token_uses_[{group, token}];
   ch.name = uses == 1 ? token : token + "_" + std::to_string(uses);
-  ch.channelName = topicPrefix(program_.hosts.at(server), ch.name);
-  format::ChannelTopics topics = format::channelTopics(ch.channelName);
-  ch.commandTopic = std::move(topics.command);
-  ch.stateTopic = std::move(topics.state);
-  ch.statusTopic = std::move(topics.status);
+  ch.channel_name = topicPrefix(program_.hosts.at(server), ch.name);
+  format::ChannelTopics topics = format::channelTopics(ch.channel_name);
+  ch.command_topic = std::move(topics.command);
+  ch.state_topic = std::move(topics.state);
+  ch.status_topic = std::move(topics.status);
 
   // A call's arguments are evaluated by the client and travel as its ports. An output
   // parameter is the caller's variable (unsplit it aliases it), so its current value travels
@@ -107,9 +108,9 @@ Channel SplitPass::makeChannel(const Node& cut, HostId client, HostId server) {
       addField(ch.command, std::move(f));
     }
   }
-  std::set<uint32_t> inside;
+  std::set<std::uint32_t> inside;
   forEachNode(cut, [&inside](const Node& n) {
-    if (n.kind == NodeKind::Subtree) inside.insert(n.bodyInstance);
+    if (n.kind == IrNodeKind::Subtree) inside.insert(n.body_instance);
   });
   std::vector<Access> accesses;
   if (isCall(cut)) {
@@ -142,14 +143,14 @@ NodePtr SplitPass::robotRoot(HostId h) {
   if (servers.size() == 1) {
     root = std::move(servers[0]);
   } else {
-    root = newNode(NodeKind::ServerSet, *servers[0]);
+    root = newNode(IrNodeKind::ServerSet, *servers[0]);
     root->range = {};
     root->doc.clear();
     for (NodePtr& s : servers) root->children.push_back(std::move(s));
   }
   if (!recovery) return root;
   process(recovery, h);
-  NodePtr fallback = newNode(NodeKind::Composite, *recovery);
+  NodePtr fallback = newNode(IrNodeKind::Composite, *recovery);
   fallback->range = {};
   fallback->doc.clear();
   fallback->composite = ast::CompositeKind::Fallback;

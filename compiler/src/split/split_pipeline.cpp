@@ -9,7 +9,7 @@ namespace canopy::split {
 
 std::unique_ptr<SplitProgram> runSplitStages(const Program& program, DiagnosticEngine& diags,
                                              SplitStage last) {
-  if (!program.mainTree) return nullptr;
+  if (!program.main_tree) return nullptr;
   auto split = std::make_unique<SplitProgram>();
   Instantiate(program).run(*split);
   HostAssignment hosts(*split);

@@ -26,14 +26,15 @@ class AstPrinter {
   };
 
   std::ostream& line(std::string_view head, const SourceRange& r) {
-    out_ << std::string(static_cast<size_t>(depth_) * 2, ' ') << head << " <" << r.begin.line << ':'
-         << r.begin.column << '-' << r.end.line << ':' << r.end.column << '>';
+    out_ << std::string(static_cast<std::size_t>(depth_) * 2, ' ') << head << " <" << r.begin.line
+         << ':' << r.begin.column << '-' << r.end.line << ':' << r.end.column << '>';
     return out_;
   }
   void doc(const std::string& text) {
     if (text.empty()) return;
     Indent in(depth_);
-    out_ << std::string(static_cast<size_t>(depth_) * 2, ' ') << "Doc \"" << escape(text) << "\"\n";
+    out_ << std::string(static_cast<std::size_t>(depth_) * 2, ' ') << "Doc \"" << escape(text)
+         << "\"\n";
   }
   static std::string escape(const std::string& s) {
     std::string out;
@@ -49,7 +50,7 @@ class AstPrinter {
   }
   static std::string typeRef(const TypeRef& t) {
     std::string s = t.name.name;
-    for (int i = 0; i < t.arrayDepth; ++i) s += "[]";
+    for (int i = 0; i < t.array_depth; ++i) s += "[]";
     return s;
   }
 
@@ -57,7 +58,7 @@ class AstPrinter {
     switch (d.kind) {
       case DeclKind::Import: {
         auto& i = d.as<ImportDecl>();
-        line(i.isFile ? "ImportFile" : "Import", d.range) << ' ' << i.target << '\n';
+        line(i.is_file ? "ImportFile" : "Import", d.range) << ' ' << i.target << '\n';
         break;
       }
       case DeclKind::Fleet: {
@@ -77,7 +78,7 @@ class AstPrinter {
         break;
       case DeclKind::Action: {
         auto& a = d.as<ActionDecl>();
-        line(a.isCondition ? "Condition" : "Action", d.range)
+        line(a.is_condition ? "Condition" : "Action", d.range)
             << ' ' << a.name.name << placement(a.placement) << '\n';
         Indent in(depth_);
         for (const Port& p : a.ports) port(p);
@@ -104,7 +105,7 @@ class AstPrinter {
       case PlacementKind::AnyRobot:
         return " on robot";
       case PlacementKind::RobotType:
-        return " on " + p.robotType.name;
+        return " on " + p.robot_type.name;
     }
     return "";
   }
@@ -113,7 +114,7 @@ class AstPrinter {
     static constexpr const char* kNames[] = {"Planner", "RobotType", "Robots", "OpenRobots"};
     std::ostream& o = line(kNames[static_cast<int>(m.kind)], m.range);
     for (const Ident& n : m.names) o << ' ' << n.name;
-    if (!m.robotType.name.empty()) o << " : " << m.robotType.name;
+    if (!m.robot_type.name.empty()) o << " : " << m.robot_type.name;
     o << '\n';
     Indent in(depth_);
     for (const Setting& s : m.settings) {
@@ -135,9 +136,9 @@ class AstPrinter {
   void port(const Port& p) {
     line(p.dir == PortDir::Out ? "Out" : "In", p.range)
         << ' ' << p.name.name << ": " << typeRef(p.type) << '\n';
-    if (p.defaultValue) {
+    if (p.default_value) {
       Indent in(depth_);
-      expr(*p.defaultValue);
+      expr(*p.default_value);
     }
   }
 
@@ -198,7 +199,7 @@ class AstPrinter {
       }
       case StmtKind::ForEach: {
         auto& c = s.as<ForEachStmt>();
-        line("ForEach", s.range) << ' ' << c.var.name << ": " << c.robotType.name << '\n';
+        line("ForEach", s.range) << ' ' << c.var.name << ": " << c.robot_type.name << '\n';
         Indent in(depth_);
         stmt(*c.body);
         break;

@@ -46,10 +46,10 @@ const char* severityColor(Severity s) {
 }
 
 /// Byte offsets of each code point in `line`, plus one past the end.
-std::vector<size_t> codePointOffsets(std::string_view line) {
-  std::vector<size_t> offsets;
+std::vector<std::size_t> codePointOffsets(std::string_view line) {
+  std::vector<std::size_t> offsets;
   offsets.reserve(line.size() + 1);
-  for (size_t i = 0; i < line.size(); ++i) {
+  for (std::size_t i = 0; i < line.size(); ++i) {
     if ((static_cast<unsigned char>(line[i]) & 0xC0) != 0x80) offsets.push_back(i);
   }
   offsets.push_back(line.size());
@@ -59,38 +59,38 @@ std::vector<size_t> codePointOffsets(std::string_view line) {
 /// Prints the source line of `range` with a `^~~~` under it. Lines longer
 /// than the width are cut to a window around the caret.
 void printSnippet(std::ostream& out, const SourceManager& sources, const SourceRange& range,
-                  const Style& style, const char* caretColor, uint32_t maxWidth) {
+                  const Style& style, const char* caret_color, std::uint32_t max_width) {
   if (!range.valid() || range.file >= sources.size()) return;
   const SourceFile& file = sources.file(range.file);
   std::string_view line = file.line(range.begin.line);
-  std::vector<size_t> cps = codePointOffsets(line);
-  size_t count = cps.size() - 1;
-  size_t first = std::min<size_t>(range.begin.column - 1, count);
-  size_t last = range.end.line == range.begin.line && range.end.column > range.begin.column
-                    ? std::min<size_t>(range.end.column - 1, count)
-                    : count;
+  std::vector<std::size_t> cps = codePointOffsets(line);
+  std::size_t count = cps.size() - 1;
+  std::size_t first = std::min<std::size_t>(range.begin.column - 1, count);
+  std::size_t last = range.end.line == range.begin.line && range.end.column > range.begin.column
+                         ? std::min<std::size_t>(range.end.column - 1, count)
+                         : count;
   if (last <= first) last = first + 1;
 
-  size_t winBegin = 0, winEnd = count;
-  if (count > maxWidth) {
-    winBegin = first > maxWidth / 3 ? first - maxWidth / 3 : 0;
-    winEnd = std::min(count, winBegin + maxWidth);
-    last = std::min(last, winEnd + 1);
+  std::size_t win_begin = 0, win_end = count;
+  if (count > max_width) {
+    win_begin = first > max_width / 3 ? first - max_width / 3 : 0;
+    win_end = std::min(count, win_begin + max_width);
+    last = std::min(last, win_end + 1);
   }
-  auto slice = [&](size_t a, size_t b) {
+  auto slice = [&](std::size_t a, std::size_t b) {
     return line.substr(cps[a], cps[std::min(b, count)] - cps[a]);
   };
-  std::string lineNo = std::to_string(range.begin.line);
-  std::string gutter(lineNo.size(), ' ');
-  out << style.on("\x1b[1;34m") << ' ' << lineNo << " | " << style.off();
-  if (winBegin > 0) out << "...";
-  out << slice(winBegin, winEnd);
-  if (winEnd < count) out << "...";
+  std::string line_no = std::to_string(range.begin.line);
+  std::string gutter(line_no.size(), ' ');
+  out << style.on("\x1b[1;34m") << ' ' << line_no << " | " << style.off();
+  if (win_begin > 0) out << "...";
+  out << slice(win_begin, win_end);
+  if (win_end < count) out << "...";
   out << '\n';
   out << style.on("\x1b[1;34m") << ' ' << gutter << " | " << style.off();
-  std::string pad = winBegin > 0 ? "   " : "";
-  for (size_t i = winBegin; i < first; ++i) pad += line[cps[i]] == '\t' ? '\t' : ' ';
-  out << pad << style.on(caretColor) << '^' << std::string(last - first - 1, '~') << style.off()
+  std::string pad = win_begin > 0 ? "   " : "";
+  for (std::size_t i = win_begin; i < first; ++i) pad += line[cps[i]] == '\t' ? '\t' : ' ';
+  out << pad << style.on(caret_color) << '^' << std::string(last - first - 1, '~') << style.off()
       << '\n';
 }
 
@@ -103,16 +103,16 @@ void printLocation(std::ostream& out, const SourceManager& sources, const Source
 }  // namespace
 
 const DiagInfo& info(DiagCode code) {
-  return kInfos[static_cast<size_t>(code)];
+  return kInfos[static_cast<std::size_t>(code)];
 }
 
 const std::vector<DiagCode>& allDiagCodes() {
-  static const std::vector<DiagCode> codes = [] {
+  static const std::vector<DiagCode> kCodes = [] {
     std::vector<DiagCode> v;
-    for (size_t i = 0; i < std::size(kInfos); ++i) v.push_back(static_cast<DiagCode>(i));
+    for (std::size_t i = 0; i < std::size(kInfos); ++i) v.push_back(static_cast<DiagCode>(i));
     return v;
   }();
-  return codes;
+  return kCodes;
 }
 
 Diagnostic& DiagnosticEngine::report(DiagCode code, SourceRange range, std::string message) {
@@ -120,16 +120,16 @@ Diagnostic& DiagnosticEngine::report(DiagCode code, SourceRange range, std::stri
   return diags_.back();
 }
 
-size_t DiagnosticEngine::errorCount() const {
-  return static_cast<size_t>(std::count_if(diags_.begin(), diags_.end(), [](const Diagnostic& d) {
-    return d.severity == Severity::Error;
-  }));
+std::size_t DiagnosticEngine::errorCount() const {
+  return static_cast<std::size_t>(
+      std::count_if(diags_.begin(), diags_.end(),
+                    [](const Diagnostic& d) { return d.severity == Severity::Error; }));
 }
 
-size_t DiagnosticEngine::warningCount() const {
-  return static_cast<size_t>(std::count_if(diags_.begin(), diags_.end(), [](const Diagnostic& d) {
-    return d.severity == Severity::Warning;
-  }));
+std::size_t DiagnosticEngine::warningCount() const {
+  return static_cast<std::size_t>(
+      std::count_if(diags_.begin(), diags_.end(),
+                    [](const Diagnostic& d) { return d.severity == Severity::Warning; }));
 }
 
 std::vector<Diagnostic> DiagnosticEngine::sorted() const {
@@ -153,18 +153,18 @@ void DiagnosticEngine::printText(std::ostream& out, const RenderOptions& options
     printLocation(out, sources_, d.range);
     out << style.off() << style.on(color) << severityName(d.severity) << '[' << info(d.code).code
         << "]: " << style.off() << style.on("\x1b[1m") << d.message << style.off() << '\n';
-    printSnippet(out, sources_, d.range, style, color, options.maxLineWidth);
+    printSnippet(out, sources_, d.range, style, color, options.max_line_width);
     for (const DiagNote& n : d.notes) {
       printLocation(out, sources_, n.range);
       out << style.on(severityColor(Severity::Note)) << "note: " << style.off() << n.message
           << '\n';
       printSnippet(out, sources_, n.range, style, severityColor(Severity::Note),
-                   options.maxLineWidth);
+                   options.max_line_width);
     }
   }
-  size_t errors = errorCount(), warnings = warningCount();
+  std::size_t errors = errorCount(), warnings = warningCount();
   if (errors + warnings > 0) {
-    auto plural = [](size_t n, const char* word) {
+    auto plural = [](std::size_t n, const char* word) {
       return std::to_string(n) + ' ' + word + (n == 1 ? "" : "s");
     };
     if (errors && warnings)
@@ -206,13 +206,13 @@ void DiagnosticEngine::printJson(std::ostream& out) const {
 
 std::string closestMatch(std::string_view name, const std::vector<std::string>& candidates) {
   auto distance = [](std::string_view a, std::string_view b) {
-    std::vector<size_t> row(b.size() + 1);
-    for (size_t j = 0; j <= b.size(); ++j) row[j] = j;
-    for (size_t i = 1; i <= a.size(); ++i) {
-      size_t diag = row[0];
+    std::vector<std::size_t> row(b.size() + 1);
+    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= a.size(); ++i) {
+      std::size_t diag = row[0];
       row[0] = i;
-      for (size_t j = 1; j <= b.size(); ++j) {
-        size_t up = row[j];
+      for (std::size_t j = 1; j <= b.size(); ++j) {
+        std::size_t up = row[j];
         bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
                     std::tolower(static_cast<unsigned char>(b[j - 1]));
         row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (same ? 0 : 1)});
@@ -222,18 +222,18 @@ std::string closestMatch(std::string_view name, const std::vector<std::string>& 
     return row[b.size()];
   };
   std::string best;
-  size_t bestDistance = SIZE_MAX;
+  std::size_t best_distance = SIZE_MAX;
   for (const std::string& c : candidates) {
     if (c == name) continue;
-    size_t d = distance(name, c);
-    if (d < bestDistance || (d == bestDistance && c < best)) {
-      bestDistance = d;
+    std::size_t d = distance(name, c);
+    if (d < best_distance || (d == best_distance && c < best)) {
+      best_distance = d;
       best = c;
     }
   }
   // A typo is at most a third of the name wrong (and at least one edit away).
-  size_t limit = std::max<size_t>(1, name.size() / 3);
-  return bestDistance <= limit ? best : std::string();
+  std::size_t limit = std::max<std::size_t>(1, name.size() / 3);
+  return best_distance <= limit ? best : std::string();
 }
 
 }  // namespace canopy

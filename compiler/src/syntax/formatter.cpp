@@ -8,9 +8,9 @@ namespace {
 
 using namespace ast;
 
-constexpr size_t kMaxWidth = 100;
-constexpr SourcePos kEndOfFile{std::numeric_limits<uint32_t>::max(),
-                               std::numeric_limits<uint32_t>::max()};
+constexpr std::size_t kMaxWidth = 100;
+constexpr SourcePos kEndOfFile{std::numeric_limits<std::uint32_t>::max(),
+                               std::numeric_limits<std::uint32_t>::max()};
 
 std::string quote(const std::string& value) {
   std::string out = "\"";
@@ -43,7 +43,7 @@ std::string quote(const std::string& value) {
 
 std::string typeRef(const TypeRef& t) {
   std::string s = t.name.name;
-  for (int i = 0; i < t.arrayDepth; ++i) s += "[]";
+  for (int i = 0; i < t.array_depth; ++i) s += "[]";
   return s;
 }
 
@@ -65,15 +65,16 @@ class Formatter {
 
   std::string run(const Module& module) {
     const Decl* previous = nullptr;
-    for (size_t i = 0; i < module.decls.size(); ++i) {
+    for (std::size_t i = 0; i < module.decls.size(); ++i) {
       const Decl& d = *module.decls[i];
       // Consecutive imports are a group; every other declaration stands apart.
-      forceBlank_ = previous && !(previous->kind == DeclKind::Import && d.kind == DeclKind::Import);
+      force_blank_ =
+          previous && !(previous->kind == DeclKind::Import && d.kind == DeclKind::Import);
       SourcePos limit = i + 1 < module.decls.size() ? module.decls[i + 1]->range.begin : kEndOfFile;
       decl(d, limit);
       previous = &d;
     }
-    forceBlank_ = false;
+    force_blank_ = false;
     leading(kEndOfFile);
     return std::move(out_);
   }
@@ -87,14 +88,14 @@ class Formatter {
     });
   }
 
-  size_t firstAt(SourcePos pos) const {
+  std::size_t firstAt(SourcePos pos) const {
     auto it = std::lower_bound(comments_.begin(), comments_.end(), pos,
                                [](const Comment& c, SourcePos p) { return c.range.begin < p; });
-    return static_cast<size_t>(it - comments_.begin());
+    return static_cast<std::size_t>(it - comments_.begin());
   }
 
   bool hasUnusedCommentIn(const SourceRange& r) const {
-    for (size_t i = firstAt(r.begin); i < comments_.size() && comments_[i].range.begin < r.end;
+    for (std::size_t i = firstAt(r.begin); i < comments_.size() && comments_[i].range.begin < r.end;
          ++i) {
       if (!used_[i]) return true;
     }
@@ -103,15 +104,15 @@ class Formatter {
 
   /// A blank line before an own-line item that started on `line`, where the
   /// source had one (at most one, never at the start of a block).
-  void separate(uint32_t line) {
-    if (!atStart_ && (forceBlank_ || line > lastLine_ + 1)) out_ += '\n';
-    atStart_ = false;
-    forceBlank_ = false;
+  void separate(std::uint32_t line) {
+    if (!at_start_ && (force_blank_ || line > last_line_ + 1)) out_ += '\n';
+    at_start_ = false;
+    force_blank_ = false;
   }
 
   void indent() { out_.append(indent_ * 2, ' '); }
 
-  void ownLine(size_t i) {
+  void ownLine(std::size_t i) {
     indent();
     out_ += comments_[i].text;
     out_ += '\n';
@@ -120,11 +121,11 @@ class Formatter {
 
   /// Every unused comment before `pos`, each on its own line.
   void leading(SourcePos pos) {
-    for (size_t i = next_; i < comments_.size() && comments_[i].range.begin < pos; ++i) {
+    for (std::size_t i = next_; i < comments_.size() && comments_[i].range.begin < pos; ++i) {
       if (used_[i]) continue;
       separate(comments_[i].range.begin.line);
       ownLine(i);
-      lastLine_ = std::max(lastLine_, comments_[i].range.end.line);
+      last_line_ = std::max(last_line_, comments_[i].range.end.line);
     }
     while (next_ < comments_.size() && used_[next_]) ++next_;
   }
@@ -132,30 +133,32 @@ class Formatter {
   /// The comments inside an item's header, which is printed on one line:
   /// they go above it. Comments inside array literals stay for the array.
   void hoist(SourcePos from, SourcePos to) {
-    for (size_t i = firstAt(from); i < comments_.size() && comments_[i].range.begin < to; ++i) {
+    for (std::size_t i = firstAt(from); i < comments_.size() && comments_[i].range.begin < to;
+         ++i) {
       if (!used_[i] && !inArray(comments_[i])) ownLine(i);
     }
   }
 
   /// Comments after `after` on source line `line` and before `limit` (the
   /// next item), appended to the current output line.
-  void trailing(SourcePos after, uint32_t line, SourcePos limit) {
-    for (size_t i = firstAt(after); i < comments_.size() && comments_[i].range.begin < limit; ++i) {
+  void trailing(SourcePos after, std::uint32_t line, SourcePos limit) {
+    for (std::size_t i = firstAt(after); i < comments_.size() && comments_[i].range.begin < limit;
+         ++i) {
       const Comment& c = comments_[i];
       if (used_[i] || c.range.begin.line != line) continue;
       out_ += ' ';
       out_ += c.text;
       used_[i] = true;
-      lastLine_ = std::max(lastLine_, c.range.end.line);
+      last_line_ = std::max(last_line_, c.range.end.line);
     }
   }
 
   /// Starts the line of an item spanning `r` whose one-line header ends at
   /// `headerEnd`.
-  void beginItem(const SourceRange& r, SourcePos headerEnd) {
+  void beginItem(const SourceRange& r, SourcePos header_end) {
     leading(r.begin);
     separate(r.begin.line);
-    hoist(r.begin, headerEnd);
+    hoist(r.begin, header_end);
     indent();
   }
 
@@ -163,17 +166,17 @@ class Formatter {
   void endItem(const SourceRange& r, SourcePos limit) {
     trailing(r.end, r.end.line, limit);
     out_ += '\n';
-    lastLine_ = std::max(lastLine_, r.end.line);
+    last_line_ = std::max(last_line_, r.end.line);
   }
 
   /// After an opening bracket that was on source line `line`: comments on
   /// that line stay after it; the contents start a fresh run of items.
-  void open(SourcePos at, SourcePos firstItem) {
-    trailing(at, at.line, firstItem);
+  void open(SourcePos at, SourcePos first_item) {
+    trailing(at, at.line, first_item);
     out_ += '\n';
     ++indent_;
-    atStart_ = true;
-    lastLine_ = at.line;
+    at_start_ = true;
+    last_line_ = at.line;
   }
   /// Before the closing bracket ending at `end`: the rest of the contents'
   /// comments stay inside.
@@ -182,13 +185,13 @@ class Formatter {
     --indent_;
     indent();
     out_ += bracket;
-    atStart_ = false;
-    lastLine_ = end.line;
+    at_start_ = false;
+    last_line_ = end.line;
   }
 
-  size_t column() const {
-    size_t lineStart = out_.rfind('\n');
-    return lineStart == std::string::npos ? out_.size() : out_.size() - lineStart - 1;
+  std::size_t column() const {
+    std::size_t line_start = out_.rfind('\n');
+    return line_start == std::string::npos ? out_.size() : out_.size() - line_start - 1;
   }
 
   // ------------------------------------------------------- array ranges
@@ -226,7 +229,7 @@ class Formatter {
   }
   void collectArrays(const std::vector<Port>& ports) {
     for (const Port& p : ports) {
-      if (p.defaultValue) collectArrays(*p.defaultValue);
+      if (p.default_value) collectArrays(*p.default_value);
     }
   }
   void collectArrays(const Stmt& s) {
@@ -302,14 +305,14 @@ class Formatter {
   // -------------------------------------------------------- declarations
 
   void decl(const Decl& d, SourcePos limit) {
-    SourcePos headerEnd = d.range.end;
-    if (d.kind == DeclKind::Tree) headerEnd = d.as<TreeDecl>().body->range.begin;
-    if (d.kind == DeclKind::Fleet) headerEnd = d.range.begin;
-    beginItem(d.range, headerEnd);
+    SourcePos header_end = d.range.end;
+    if (d.kind == DeclKind::Tree) header_end = d.as<TreeDecl>().body->range.begin;
+    if (d.kind == DeclKind::Fleet) header_end = d.range.begin;
+    beginItem(d.range, header_end);
     switch (d.kind) {
       case DeclKind::Import: {
         auto& i = d.as<ImportDecl>();
-        out_ += "import " + (i.isFile ? quote(i.target) : i.target) + ';';
+        out_ += "import " + (i.is_file ? quote(i.target) : i.target) + ';';
         break;
       }
       case DeclKind::Fleet:
@@ -326,7 +329,7 @@ class Formatter {
         break;
       case DeclKind::Action: {
         auto& a = d.as<ActionDecl>();
-        out_ += (a.isCondition ? "condition " : "action ") + a.name.name;
+        out_ += (a.is_condition ? "condition " : "action ") + a.name.name;
         ports(a.ports);
         placement(a.placement);
         out_ += ';';
@@ -356,17 +359,17 @@ class Formatter {
 
   void ports(const std::vector<Port>& list) {
     out_ += '(';
-    for (size_t i = 0; i < list.size(); ++i) {
+    for (std::size_t i = 0; i < list.size(); ++i) {
       const Port& p = list[i];
       if (i > 0) out_ += ", ";
       if (p.dir == PortDir::Out)
         out_ += "out ";
-      else if (p.explicitDir)
+      else if (p.explicit_dir)
         out_ += "in ";
       out_ += p.name.name + ": " + typeRef(p.type);
-      if (p.defaultValue) {
+      if (p.default_value) {
         out_ += " = ";
-        expr(*p.defaultValue);
+        expr(*p.default_value);
       }
     }
     out_ += ')';
@@ -383,7 +386,7 @@ class Formatter {
         out_ += " on robot";
         break;
       case PlacementKind::RobotType:
-        out_ += " on " + p.robotType.name;
+        out_ += " on " + p.robot_type.name;
         break;
     }
   }
@@ -396,7 +399,7 @@ class Formatter {
     }
     out_ += '{';
     open(f.range.begin, f.members.empty() ? f.range.end : f.members.front().range.begin);
-    for (size_t i = 0; i < f.members.size(); ++i) {
+    for (std::size_t i = 0; i < f.members.size(); ++i) {
       member(f.members[i], i + 1 < f.members.size() ? f.members[i + 1].range.begin : f.range.end);
     }
     close(f.range.end, "}");
@@ -404,7 +407,7 @@ class Formatter {
 
   void member(const FleetMember& m, SourcePos limit) {
     beginItem(m.range, m.settings.empty() ? m.range.end : m.settings.front().range.begin);
-    const Ident* head = &m.robotType;
+    const Ident* head = &m.robot_type;
     switch (m.kind) {
       case FleetMemberKind::Planner:
         out_ += "planner " + m.names.front().name;
@@ -416,11 +419,12 @@ class Formatter {
         break;
       case FleetMemberKind::Robots:
         out_ += "robot ";
-        for (size_t i = 0; i < m.names.size(); ++i) out_ += (i > 0 ? ", " : "") + m.names[i].name;
-        out_ += ": " + m.robotType.name;
+        for (std::size_t i = 0; i < m.names.size(); ++i)
+          out_ += (i > 0 ? ", " : "") + m.names[i].name;
+        out_ += ": " + m.robot_type.name;
         break;
       case FleetMemberKind::OpenRobots:
-        out_ += "robot *: " + m.robotType.name;
+        out_ += "robot *: " + m.robot_type.name;
         break;
     }
     settings(m, head->range.end);
@@ -429,7 +433,7 @@ class Formatter {
 
   /// `{ tick = 100ms; }` on the member's line when it fits and holds no
   /// comment; otherwise one setting per line.
-  void settings(const FleetMember& m, SourcePos headEnd) {
+  void settings(const FleetMember& m, SourcePos head_end) {
     if (m.settings.empty()) {
       out_ += ';';
       return;
@@ -444,8 +448,8 @@ class Formatter {
       }
     }
     out_ += " {";
-    open(headEnd, m.settings.front().range.begin);
-    for (size_t i = 0; i < m.settings.size(); ++i) {
+    open(head_end, m.settings.front().range.begin);
+    for (std::size_t i = 0; i < m.settings.size(); ++i) {
       const Setting& s = m.settings[i];
       beginItem(s.range, s.range.end);
       out_ += s.key.name + " = ";
@@ -486,7 +490,7 @@ class Formatter {
     }
     out_ += '{';
     open(b.range.begin, b.stmts.empty() ? b.range.end : b.stmts.front()->range.begin);
-    for (size_t i = 0; i < b.stmts.size(); ++i) {
+    for (std::size_t i = 0; i < b.stmts.size(); ++i) {
       stmt(*b.stmts[i], i + 1 < b.stmts.size() ? b.stmts[i + 1]->range.begin : b.range.end);
     }
     close(b.range.end, "}");
@@ -539,7 +543,7 @@ class Formatter {
       }
       case StmtKind::ForEach: {
         auto& f = s.as<ForEachStmt>();
-        out_ += "for each " + f.var.name + ": " + f.robotType.name + ' ';
+        out_ += "for each " + f.var.name + ": " + f.robot_type.name + ' ';
         block(*f.body);
         break;
       }
@@ -583,7 +587,7 @@ class Formatter {
 
   void args(const std::vector<Arg>& list) {
     out_ += '(';
-    for (size_t i = 0; i < list.size(); ++i) {
+    for (std::size_t i = 0; i < list.size(); ++i) {
       const Arg& a = list[i];
       if (i > 0) out_ += ", ";
       if (a.name) out_ += a.name->name + (a.output ? " -> " : " = ");
@@ -669,10 +673,10 @@ class Formatter {
   std::string flat(const Expr& e) {
     std::string saved = std::move(out_);
     out_.clear();
-    bool wasFlat = flat_;
+    bool was_flat = flat_;
     flat_ = true;
     expr(e);
-    flat_ = wasFlat;
+    flat_ = was_flat;
     std::swap(saved, out_);
     return saved;
   }
@@ -682,7 +686,7 @@ class Formatter {
   void array(const ArrayLit& a) {
     if (flat_ || !hasUnusedCommentIn(a.range)) {
       std::string line = "[";
-      for (size_t i = 0; i < a.elements.size(); ++i) {
+      for (std::size_t i = 0; i < a.elements.size(); ++i) {
         if (i > 0) line += ", ";
         line += flat(*a.elements[i]);
       }
@@ -695,7 +699,7 @@ class Formatter {
     }
     out_ += '[';
     open(a.range.begin, a.elements.empty() ? a.range.end : a.elements.front()->range.begin);
-    for (size_t i = 0; i < a.elements.size(); ++i) {
+    for (std::size_t i = 0; i < a.elements.size(); ++i) {
       const Expr& x = *a.elements[i];
       beginItem(x.range, x.range.end);
       expr(x);
@@ -708,13 +712,13 @@ class Formatter {
   const std::vector<Comment>& comments_;
   std::vector<bool> used_;
   std::vector<SourceRange> arrays_;
-  size_t next_ = 0;  ///< every comment before this one is used
+  std::size_t next_ = 0;  ///< every comment before this one is used
   std::string out_;
-  size_t indent_ = 0;
-  bool atStart_ = true;      ///< nothing printed yet in the current block
-  bool forceBlank_ = false;  ///< the next item starts a new declaration
-  bool flat_ = false;        ///< printing a one-line candidate
-  uint32_t lastLine_ = 0;    ///< source line where the last printed thing ended
+  std::size_t indent_ = 0;
+  bool at_start_ = true;         ///< nothing printed yet in the current block
+  bool force_blank_ = false;     ///< the next item starts a new declaration
+  bool flat_ = false;            ///< printing a one-line candidate
+  std::uint32_t last_line_ = 0;  ///< source line where the last printed thing ended
 };
 
 }  // namespace

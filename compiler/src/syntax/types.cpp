@@ -36,13 +36,13 @@ std::string Type::str() const {
       s = name.empty() ? "robot" : name;
       break;
   }
-  for (uint8_t i = 0; i < arrayDepth; ++i) s += "[]";
+  for (std::uint8_t i = 0; i < array_depth; ++i) s += "[]";
   return s;
 }
 
 bool assignable(const Type& from, const Type& to) {
   if (from.isError() || to.isError()) return true;
-  if (from.arrayDepth != to.arrayDepth) return false;
+  if (from.array_depth != to.array_depth) return false;
   if (from.kind == to.kind) {
     if (from.kind == TypeKind::Robot) return to.name.empty() || from.name == to.name;
     return from.name == to.name;

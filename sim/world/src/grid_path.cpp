@@ -19,13 +19,13 @@ bool forEachCellOnSegment(const Costmap& map, const Eigen::Vector2d& a, const Ei
   constexpr double kInf = std::numeric_limits<double>::infinity();
   // Parameter t in [0, 1] along a->b at which the segment crosses the next vertical/horizontal
   // grid line.
-  const auto firstCrossing = [&](int cell, int step, double from, double delta, double origin) {
+  const auto first_crossing = [&](int cell, int step, double from, double delta, double origin) {
     if (step == 0) return kInf;
     const double line = origin + res * (cell + (step > 0 ? 1 : 0));
     return (line - from) / delta;
   };
-  double t_x = firstCrossing(c.x, sx, a.x(), d.x(), map.origin().x());
-  double t_y = firstCrossing(c.y, sy, a.y(), d.y(), map.origin().y());
+  double t_x = first_crossing(c.x, sx, a.x(), d.x(), map.origin().x());
+  double t_y = first_crossing(c.y, sy, a.y(), d.y(), map.origin().y());
   const double dt_x = sx == 0 ? kInf : res / std::abs(d.x());
   const double dt_y = sy == 0 ? kInf : res / std::abs(d.y());
   // Each step moves one cell along x, along y, or both through a corner; the remaining steps

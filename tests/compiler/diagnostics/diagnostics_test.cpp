@@ -21,7 +21,7 @@ struct Example {
 /// `\xNN` in a ```task-bytes block stands for the byte NN.
 std::string decodeBytes(const std::string& text) {
   std::string out;
-  for (size_t i = 0; i < text.size(); ++i) {
+  for (std::size_t i = 0; i < text.size(); ++i) {
     if (text.compare(i, 2, "\\x") == 0 && i + 3 < text.size()) {
       out += static_cast<char>(std::stoi(text.substr(i + 2, 2), nullptr, 16));
       i += 3;
@@ -37,24 +37,24 @@ std::map<std::string, Example> readExamples() {
   EXPECT_TRUE(in) << "cannot read " << CANOPY_DIAGNOSTICS_DOC;
   std::map<std::string, Example> out;
   std::string line, section, block;
-  bool inBlock = false, bytes = false, longLine = false;
+  bool in_block = false, bytes = false, long_line = false;
   while (std::getline(in, line)) {
-    if (!inBlock && line.rfind("## ", 0) == 0) {
+    if (!in_block && line.rfind("## ", 0) == 0) {
       section = line.substr(3, line.find(':') - 3);
-    } else if (!inBlock && line.rfind("```task", 0) == 0 && !section.empty()) {
-      inBlock = true;
+    } else if (!in_block && line.rfind("```task", 0) == 0 && !section.empty()) {
+      in_block = true;
       bytes = line == "```task-bytes";
-      longLine = line == "```task-long-line";
+      long_line = line == "```task-long-line";
       block.clear();
-    } else if (inBlock && line == "```") {
-      inBlock = false;
+    } else if (in_block && line == "```") {
+      in_block = false;
       EXPECT_FALSE(out.count(section)) << section << " has two examples";
       // A ```task-long-line block stands for one line of 70,000 spaces.
-      out[section] = {section, longLine ? std::string(70'000, ' ') + "\n"
-                               : bytes  ? decodeBytes(block)
-                                        : block};
+      out[section] = {section, long_line ? std::string(70'000, ' ') + "\n"
+                               : bytes   ? decodeBytes(block)
+                                         : block};
       section.clear();
-    } else if (inBlock) {
+    } else if (in_block) {
       block += line + "\n";
     }
   }

@@ -83,7 +83,7 @@ struct KnownNode {
 /// BehaviorTree.CPP 4.10 (include/behaviortree_cpp/{controls,decorators,actions}/*.h) and Nav2
 /// (nav2_behavior_tree/include/nav2_behavior_tree/plugins/{control,decorator}/*.hpp, rolling).
 const std::map<std::string, KnownNode>& knownNodes() {
-  static const std::map<std::string, KnownNode> nodes = {
+  static const std::map<std::string, KnownNode> kNodes = {
       {"Sequence", {}},
       {"SequenceWithMemory", {}},
       {"ReactiveSequence", {}},
@@ -115,26 +115,27 @@ const std::map<std::string, KnownNode>& knownNodes() {
       {"RecoveryNode", {{"number_of_retries"}, {}}},
       {"RateController", {{"hz"}, {}}},
   };
-  return nodes;
+  return kNodes;
 }
 
 /// How many element children a node may have: decorators one, leaves none.
-std::pair<size_t, size_t> childCount(const std::string& category, const std::string& node) {
-  static const std::set<std::string> decorators = {"Inverter",
-                                                   "ForceSuccess",
-                                                   "ForceFailure",
-                                                   "Repeat",
-                                                   "RetryUntilSuccessful",
-                                                   "KeepRunningUntilFailure",
-                                                   "Timeout",
-                                                   "Delay",
-                                                   "RunOnce"};
-  static const std::set<std::string> leaves = {"Script", "ScriptCondition", "SetBlackboard",
-                                               "Sleep",  "AlwaysSuccess",   "AlwaysFailure",
-                                               "SubTree"};
+std::pair<std::size_t, std::size_t> childCount(const std::string& category,
+                                               const std::string& node) {
+  static const std::set<std::string> kDecorators = {"Inverter",
+                                                    "ForceSuccess",
+                                                    "ForceFailure",
+                                                    "Repeat",
+                                                    "RetryUntilSuccessful",
+                                                    "KeepRunningUntilFailure",
+                                                    "Timeout",
+                                                    "Delay",
+                                                    "RunOnce"};
+  static const std::set<std::string> kLeaves = {"Script", "ScriptCondition", "SetBlackboard",
+                                                "Sleep",  "AlwaysSuccess",   "AlwaysFailure",
+                                                "SubTree"};
   if (node == "IfThenElse" || node == "WhileDoElse") return {2, 3};
-  if (decorators.count(node) || category == "Decorator") return {1, 1};
-  if (leaves.count(node) || category == "Action" || category == "Condition") return {0, 0};
+  if (kDecorators.count(node) || category == "Decorator") return {1, 1};
+  if (kLeaves.count(node) || category == "Action" || category == "Condition") return {0, 0};
   return {1, SIZE_MAX};
 }
 
@@ -194,7 +195,7 @@ std::vector<std::string> checkDocument(const std::string& xml) {
   const std::string* main = root->attribute("main_tree_to_execute");
   if (!main || !trees.count(*main)) problems.push_back("main_tree_to_execute names no tree");
 
-  auto checkNode = [&](const XmlElement& e, auto& self) -> void {
+  auto check_node = [&](const XmlElement& e, auto& self) -> void {
     auto known = knownNodes().find(e.name);
     const ModelEntry* declared = nullptr;
     if (auto it = model.find(e.name); it != model.end()) declared = &it->second;
@@ -237,7 +238,7 @@ std::vector<std::string> checkDocument(const std::string& xml) {
   };
   for (const XmlElement& c : root->children) {
     if (c.name != "BehaviorTree") continue;
-    for (const XmlElement& n : c.children) checkNode(n, checkNode);
+    for (const XmlElement& n : c.children) check_node(n, check_node);
   }
   return problems;
 }
@@ -257,16 +258,16 @@ std::vector<std::filesystem::path> programs() {
   namespace fs = std::filesystem;
   std::vector<fs::path> out;
   fs::path source(CANOPY_SOURCE_DIR);
-  auto tasksIn = [&out](const fs::path& dir) {
+  auto tasks_in = [&out](const fs::path& dir) {
     for (const auto& e : fs::directory_iterator(dir)) {
       if (e.path().extension() == ".task") out.push_back(e.path());
     }
   };
   for (const auto& e : fs::directory_iterator(source / "examples")) {
-    if (e.is_directory()) tasksIn(e.path());
+    if (e.is_directory()) tasks_in(e.path());
   }
-  tasksIn(source / "tests" / "compiler" / "golden" / "split");
-  tasksIn(source / "tests" / "compiler" / "golden" / "btcpp-xml");
+  tasks_in(source / "tests" / "compiler" / "golden" / "split");
+  tasks_in(source / "tests" / "compiler" / "golden" / "btcpp-xml");
   std::sort(out.begin(), out.end());
   return out;
 }
@@ -301,7 +302,7 @@ TEST(BtcppXml, OutputIsDeterministic) {
   for (const auto& file : programs()) {
     std::vector<canopy::btcpp::HostDocument> a = exportFile(file), b = exportFile(file);
     ASSERT_EQ(a.size(), b.size()) << file;
-    for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].xml, b[i].xml) << file;
+    for (std::size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i].xml, b[i].xml) << file;
   }
 }
 
@@ -335,7 +336,7 @@ const char* const kGood = R"(<?xml version="1.0" encoding="UTF-8"?>
 )";
 
 std::string replaced(std::string text, const std::string& from, const std::string& to) {
-  size_t at = text.find(from);
+  std::size_t at = text.find(from);
   EXPECT_NE(at, std::string::npos) << from;
   if (at != std::string::npos) text.replace(at, from.size(), to);
   return text;
@@ -374,8 +375,8 @@ TEST(BtcppXmlChecker, RejectsAnExportWithoutItsModel) {
       exportFile(std::filesystem::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task");
   ASSERT_FALSE(docs.empty());
   std::string xml = docs[1].xml;  // r1: servers, subtrees and Nav2 nodes
-  size_t begin = xml.find("  <TreeNodesModel>");
-  size_t end = xml.find("</TreeNodesModel>");
+  std::size_t begin = xml.find("  <TreeNodesModel>");
+  std::size_t end = xml.find("</TreeNodesModel>");
   ASSERT_NE(begin, std::string::npos);
   xml.replace(begin, end - begin, "  <TreeNodesModel>\n  ");
   EXPECT_FALSE(checkDocument(xml).empty());

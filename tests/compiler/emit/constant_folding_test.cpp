@@ -32,7 +32,7 @@ struct Row {
 };
 
 const std::vector<Row>& table() {
-  static const std::vector<Row> rows = {
+  static const std::vector<Row> kRows = {
       // Integers compare exactly, not through double (2^53 + 1 is no double).
       {"bool", "9007199254740993 == 9007199254740992", "false", "false"},
       {"bool", "9007199254740993 > 9007199254740992", "true", "true"},
@@ -62,12 +62,12 @@ const std::vector<Row>& table() {
       {"string", "\"a\" + \"b\"", "\"ab\"", "ab"},
       {"bool", "\"abc\" < \"abd\"", "true", "true"},
   };
-  return rows;
+  return kRows;
 }
 
 /// Conditions that fail the node at run time (docs/semantics.md): never folded.
 const std::vector<const char*>& failing() {
-  static const std::vector<const char*> conditions = {
+  static const std::vector<const char*> kConditions = {
       "(-9223372036854775807 - 1) / -1 == 0",
       "1 % 0 == 0",
       "1 / 0 == 0",
@@ -76,7 +76,7 @@ const std::vector<const char*>& failing() {
       "-(-9223372036854775807 - 1) > 0",
       "abs(-9223372036854775807 - 1) > 0",
   };
-  return conditions;
+  return kConditions;
 }
 
 std::string programText() {
@@ -84,11 +84,11 @@ std::string programText() {
       "fleet { planner tpu; }\naction ShowBool(in v: bool);\naction ShowInt(in v: int);\naction "
       "ShowFloat(in v: "
       "float);\naction ShowString(in v: string);\naction ShowDuration(in v: duration);\n";
-  for (size_t i = 0; i < table().size(); ++i) {
+  for (std::size_t i = 0; i < table().size(); ++i) {
     out += "const c" + std::to_string(i) + ": " + table()[i].type + " = " + table()[i].expr + ";\n";
   }
   out += "tree main() {\n  sequence {\n";
-  for (size_t i = 0; i < table().size(); ++i) {
+  for (std::size_t i = 0; i < table().size(); ++i) {
     std::string type = table()[i].type;
     type[0] = static_cast<char>(std::toupper(type[0]));
     out += "    Show" + type + "(v = c" + std::to_string(i) + ");\n";
@@ -101,7 +101,7 @@ struct Emitted {
   std::vector<std::string> split;   ///< per row: what the split text says the constant is
   std::vector<std::string> btcpp;   ///< per row: the `v` attribute
   std::vector<std::string> bundle;  ///< per row: the port's constant in canopy syntax
-  std::string splitText, xml, tree;
+  std::string split_text, xml, tree;
 };
 
 Constant constantOf(const format::Value& v) {
@@ -140,11 +140,11 @@ Emitted emitAll() {
 
   std::ostringstream text;
   split::printSplit(text, *program, c.sources());
-  out.splitText = text.str();
-  std::istringstream lines(out.splitText);
+  out.split_text = text.str();
+  std::istringstream lines(out.split_text);
   for (std::string line; std::getline(lines, line);) {
     if (line.find("Action Show") == std::string::npos) continue;
-    const size_t at = line.find(" (= ");
+    const std::size_t at = line.find(" (= ");
     out.split.push_back(at == std::string::npos ? "<unfolded>"
                                                 : line.substr(at + 4, line.rfind("))") - at - 4));
   }
@@ -177,10 +177,10 @@ Emitted emitAll() {
 
 TEST(ConstantFolding, EveryEmitterShowsTheValueTheRuntimeComputes) {
   const Emitted e = emitAll();
-  ASSERT_EQ(e.split.size(), table().size()) << e.splitText;
+  ASSERT_EQ(e.split.size(), table().size()) << e.split_text;
   ASSERT_EQ(e.btcpp.size(), table().size()) << e.xml;
   ASSERT_EQ(e.bundle.size(), table().size()) << e.tree;
-  for (size_t i = 0; i < table().size(); ++i) {
+  for (std::size_t i = 0; i < table().size(); ++i) {
     const Row& r = table()[i];
     EXPECT_EQ(e.split[i], r.canopy) << "--emit=split: " << r.expr;
     EXPECT_EQ(e.btcpp[i], r.btcpp) << "--emit=btcpp-xml: " << r.expr;
@@ -192,22 +192,22 @@ TEST(ConstantFolding, WhatFailsAtRunTimeStaysUnfoldedEverywhere) {
   const Emitted e = emitAll();
   for (const char* f : failing()) {
     const std::string check = std::string("Check(") + f;
-    const size_t at = e.splitText.find(check);
-    ASSERT_NE(at, std::string::npos) << f << "\n" << e.splitText;
-    EXPECT_EQ(e.splitText.compare(at + check.size(), 2, ")\n"), 0)
+    const std::size_t at = e.split_text.find(check);
+    ASSERT_NE(at, std::string::npos) << f << "\n" << e.split_text;
+    EXPECT_EQ(e.split_text.compare(at + check.size(), 2, ")\n"), 0)
         << "--emit=split folds " << f << "\n"
-        << e.splitText;
+        << e.split_text;
   }
   // The export keeps each as a script the node evaluates, never a constant outcome.
   EXPECT_EQ(e.xml.find("<ScriptCondition code=\"true\""), std::string::npos) << e.xml;
   EXPECT_EQ(e.xml.find("<ScriptCondition code=\"false\""), std::string::npos) << e.xml;
   // The bundle evaluates each condition: no condition is a pushed constant alone.
   const format::TreeSpec spec = format::readTree(e.tree);
-  size_t conditions = 0;
+  std::size_t conditions = 0;
   for (const format::NodeSpec& n : spec.nodes) {
     if (n.kind != format::NodeKind::Condition) continue;
     ++conditions;
-    const format::Expression& x = spec.expressions.at(static_cast<size_t>(n.expression));
+    const format::Expression& x = spec.expressions.at(static_cast<std::size_t>(n.expression));
     EXPECT_GT(x.code.size(), 1u) << x.source;
   }
   EXPECT_EQ(conditions, failing().size()) << e.tree;

@@ -32,8 +32,8 @@ struct Parsed {
   std::string outline() const {
     std::ostringstream out;
     printAst(out, *module, sources);
-    static const std::regex range(R"( <\d+:\d+-\d+:\d+>)");
-    return std::regex_replace(out.str(), range, "");
+    static const std::regex kRange(R"( <\d+:\d+-\d+:\d+>)");
+    return std::regex_replace(out.str(), kRange, "");
   }
 };
 

@@ -122,9 +122,9 @@ TEST(Arrays, ExactlyAtTheLimitStaysFlat) {
   // `const a: int[] = [` is 18 columns, `];` 2: 80 columns of elements fit.
   std::string elements;
   while (elements.size() + 4 <= 80) elements += elements.empty() ? "100" : ", 100";
-  std::string flatLine = "const a: int[] = [" + elements + "];";
-  ASSERT_LE(flatLine.size(), 100u);
-  EXPECT_EQ(fmt(flatLine), flatLine + "\n");
+  std::string flat_line = "const a: int[] = [" + elements + "];";
+  ASSERT_LE(flat_line.size(), 100u);
+  EXPECT_EQ(fmt(flat_line), flat_line + "\n");
   std::string longer = "const a: int[] = [" + elements + ", 100, 100, 100, 100];";
   ASSERT_GT(longer.size(), 100u);
   EXPECT_NE(fmt(longer).find("[\n  100,\n"), std::string::npos);

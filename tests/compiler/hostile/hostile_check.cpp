@@ -31,8 +31,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr size_t kTenMegabytes = size_t{10} << 20;
-constexpr size_t kDeep = 100'000;
+constexpr std::size_t kTenMegabytes = std::size_t{10} << 20;
+constexpr std::size_t kDeep = 100'000;
 /// The compiler's whole answer to any input must take no more CPU time
 /// (user + system) than this. CPU time rather than wall time, because tests
 /// share two cores with parallel builds: at a load of 6 the same run took 3x
@@ -42,7 +42,7 @@ constexpr double kCpuLimitSeconds = 2.0;
 constexpr double kWallLimitSeconds = 10.0;
 /// Long lines are cut around the caret and syntax errors are capped, so the
 /// whole stderr stays small whatever the input.
-constexpr size_t kMaxStderrBytes = 64 * 1024;
+constexpr std::size_t kMaxStderrBytes = 64 * 1024;
 /// The child's address space is capped so that a runaway allocation fails
 /// fast instead of pushing a shared machine into swap.
 constexpr rlim_t kAddressSpaceLimit = rlim_t{3} << 30;
@@ -51,7 +51,7 @@ constexpr rlim_t kAddressSpaceLimit = rlim_t{3} << 30;
 struct HostileCase {
   std::string name;
   std::function<std::string()> input;  ///< empty function: pass `path` as is
-  int exitStatus;
+  int exit_status;
   /// An error code that must appear as `file:line:col: error[CODE]`; empty
   /// for exit 2 (I/O errors carry no code) or a clean exit 0.
   std::string code;
@@ -61,17 +61,17 @@ struct HostileCase {
   std::string path;
 };
 
-std::string repeat(std::string_view piece, size_t times) {
+std::string repeat(std::string_view piece, std::size_t times) {
   std::string out;
   out.reserve(piece.size() * times);
-  for (size_t i = 0; i < times; ++i) out += piece;
+  for (std::size_t i = 0; i < times; ++i) out += piece;
   return out;
 }
 
 /// `count` bytes from a fixed seed, so a failure reproduces exactly.
-std::string randomBytes(size_t count, unsigned maxByte) {
+std::string randomBytes(std::size_t count, unsigned max_byte) {
   std::mt19937 rng(20240611);
-  std::uniform_int_distribution<unsigned> byte(0, maxByte);
+  std::uniform_int_distribution<unsigned> byte(0, max_byte);
   std::string out(count, '\0');
   for (char& c : out) c = static_cast<char>(byte(rng));
   return out;
@@ -85,9 +85,9 @@ std::string withBadUtf8(std::string_view bad) {
 
 /// `if` chains whose last branch holds another chain, `levels` deep: the AST
 /// nests `levels * branches` IfStmts while the brackets stay shallow.
-std::string elseIfLattice(size_t levels, size_t branches) {
+std::string elseIfLattice(std::size_t levels, std::size_t branches) {
   std::string open, close;
-  for (size_t i = 0; i < levels; ++i) {
+  for (std::size_t i = 0; i < levels; ++i) {
     open += "if a {} " + repeat("else if a {}\n", branches - 1) + "else if a {\n";
     close += "} ";
   }
@@ -157,11 +157,11 @@ std::vector<HostileCase> allCases() {
 struct RunResult {
   bool signalled = false;
   int signal = 0;
-  int exitStatus = -1;
-  bool killedForHanging = false;
+  int exit_status = -1;
+  bool killed_for_hanging = false;
   double seconds = 0;
-  double cpuSeconds = 0;
-  std::string stderrText;
+  double cpu_seconds = 0;
+  std::string stderr_text;
 };
 
 std::string readAll(const fs::path& path) {
@@ -171,7 +171,7 @@ std::string readAll(const fs::path& path) {
   return s.str();
 }
 
-RunResult runCanopy(const std::string& canopy, const std::string& input, const fs::path& errPath) {
+RunResult runCanopy(const std::string& canopy, const std::string& input, const fs::path& err_path) {
   RunResult r;
   auto start = std::chrono::steady_clock::now();
   pid_t pid = fork();
@@ -180,12 +180,12 @@ RunResult runCanopy(const std::string& canopy, const std::string& input, const f
     std::exit(3);
   }
   if (pid == 0) {
-    int devNull = open("/dev/null", O_WRONLY);
-    int err = open(errPath.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    if (devNull < 0 || err < 0) _exit(127);
+    int dev_null = open("/dev/null", O_WRONLY);
+    int err = open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (dev_null < 0 || err < 0) _exit(127);
     rlimit memory{kAddressSpaceLimit, kAddressSpaceLimit};
     setrlimit(RLIMIT_AS, &memory);
-    dup2(devNull, 1);
+    dup2(dev_null, 1);
     dup2(err, 2);
     execl(canopy.c_str(), canopy.c_str(), "check", input.c_str(), static_cast<char*>(nullptr));
     _exit(127);
@@ -200,18 +200,18 @@ RunResult runCanopy(const std::string& canopy, const std::string& input, const f
       r.seconds = elapsed;
       break;
     }
-    if (elapsed > kWallLimitSeconds && !r.killedForHanging) {
-      r.killedForHanging = true;
+    if (elapsed > kWallLimitSeconds && !r.killed_for_hanging) {
+      r.killed_for_hanging = true;
       kill(pid, SIGKILL);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
   auto seconds = [](timeval t) { return static_cast<double>(t.tv_sec) + t.tv_usec / 1e6; };
-  r.cpuSeconds = seconds(usage.ru_utime) + seconds(usage.ru_stime);
+  r.cpu_seconds = seconds(usage.ru_utime) + seconds(usage.ru_stime);
   r.signalled = WIFSIGNALED(status);
   if (r.signalled) r.signal = WTERMSIG(status);
-  if (WIFEXITED(status)) r.exitStatus = WEXITSTATUS(status);
-  r.stderrText = readAll(errPath);
+  if (WIFEXITED(status)) r.exit_status = WEXITSTATUS(status);
+  r.stderr_text = readAll(err_path);
   return r;
 }
 
@@ -224,64 +224,64 @@ std::string firstPosition(const std::string& text, const std::string& code) {
 }
 
 std::string headOf(const std::string& text) {
-  constexpr size_t kShown = 2000;
+  constexpr std::size_t kShown = 2000;
   if (text.size() <= kShown) return text;
   return text.substr(0, kShown) + "\n... (" + std::to_string(text.size()) + " bytes in all)\n";
 }
 
-int runCase(const std::string& canopy, const HostileCase& c, const fs::path& workDir) {
-  fs::create_directories(workDir);
-  std::string inputPath = c.path;
+int runCase(const std::string& canopy, const HostileCase& c, const fs::path& work_dir) {
+  fs::create_directories(work_dir);
+  std::string input_path = c.path;
   fs::path generated;
   if (c.input) {
-    generated = workDir / (c.name + ".task");
+    generated = work_dir / (c.name + ".task");
     std::ofstream(generated, std::ios::binary) << c.input();
-    inputPath = generated.string();
+    input_path = generated.string();
   }
-  fs::path errPath = workDir / (c.name + ".stderr");
-  RunResult r = runCanopy(canopy, inputPath, errPath);
+  fs::path err_path = work_dir / (c.name + ".stderr");
+  RunResult r = runCanopy(canopy, input_path, err_path);
 
   std::vector<std::string> failures;
-  if (r.killedForHanging) {
+  if (r.killed_for_hanging) {
     failures.push_back("still running after " + std::to_string(kWallLimitSeconds) + " s, killed");
   } else if (r.signalled) {
     failures.push_back("killed by signal " + std::to_string(r.signal) + " (" + strsignal(r.signal) +
                        ")");
-  } else if (r.exitStatus != c.exitStatus) {
-    failures.push_back("exit status " + std::to_string(r.exitStatus) + ", expected " +
-                       std::to_string(c.exitStatus));
+  } else if (r.exit_status != c.exit_status) {
+    failures.push_back("exit status " + std::to_string(r.exit_status) + ", expected " +
+                       std::to_string(c.exit_status));
   }
   if (!c.code.empty()) {
-    std::string at = firstPosition(r.stderrText, c.code);
+    std::string at = firstPosition(r.stderr_text, c.code);
     if (at.empty()) {
       failures.push_back("stderr has no `FILE:LINE:COL: error[" + c.code + "]`");
     } else if (!c.position.empty() && at != c.position) {
       failures.push_back("error[" + c.code + "] at " + at + ", expected " + c.position);
     }
-  } else if (c.exitStatus == 0 && !r.stderrText.empty()) {
+  } else if (c.exit_status == 0 && !r.stderr_text.empty()) {
     failures.push_back("a clean run printed to stderr");
-  } else if (c.exitStatus == 2 && r.stderrText.find("canopy: error: ") == std::string::npos) {
+  } else if (c.exit_status == 2 && r.stderr_text.find("canopy: error: ") == std::string::npos) {
     failures.push_back("stderr has no `canopy: error: ` line");
   }
-  if (r.cpuSeconds > kCpuLimitSeconds) {
-    failures.push_back("took " + std::to_string(r.cpuSeconds) + " s of CPU, limit " +
+  if (r.cpu_seconds > kCpuLimitSeconds) {
+    failures.push_back("took " + std::to_string(r.cpu_seconds) + " s of CPU, limit " +
                        std::to_string(kCpuLimitSeconds) + " s");
   }
-  if (r.stderrText.size() > kMaxStderrBytes) {
-    failures.push_back("stderr is " + std::to_string(r.stderrText.size()) + " bytes, limit " +
+  if (r.stderr_text.size() > kMaxStderrBytes) {
+    failures.push_back("stderr is " + std::to_string(r.stderr_text.size()) + " bytes, limit " +
                        std::to_string(kMaxStderrBytes));
   }
 
-  std::cout << "case " << c.name << ": " << canopy << " check " << inputPath << "\n"
-            << "  exit " << r.exitStatus << ", " << r.seconds << " s wall, " << r.cpuSeconds
-            << " s CPU, stderr " << r.stderrText.size() << " bytes\n";
+  std::cout << "case " << c.name << ": " << canopy << " check " << input_path << "\n"
+            << "  exit " << r.exit_status << ", " << r.seconds << " s wall, " << r.cpu_seconds
+            << " s CPU, stderr " << r.stderr_text.size() << " bytes\n";
   if (failures.empty()) {
     if (!generated.empty()) fs::remove(generated);
-    fs::remove(errPath);
+    fs::remove(err_path);
     return 0;
   }
   for (const std::string& f : failures) std::cout << "FAIL: " << f << "\n";
-  std::cout << "--- stderr ---\n" << headOf(r.stderrText) << "--------------\n";
+  std::cout << "--- stderr ---\n" << headOf(r.stderr_text) << "--------------\n";
   if (!generated.empty()) std::cout << "input kept at " << generated << "\n";
   return 1;
 }

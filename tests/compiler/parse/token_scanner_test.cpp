@@ -45,8 +45,8 @@ std::vector<std::string> scannedTokens(const std::string& text) {
 
 void expectSameTokens(const std::string& text, const std::string& what) {
   std::vector<std::string> expected = antlrTokens(text), actual = scannedTokens(text);
-  size_t n = std::min(expected.size(), actual.size());
-  for (size_t i = 0; i < n; ++i) {
+  std::size_t n = std::min(expected.size(), actual.size());
+  for (std::size_t i = 0; i < n; ++i) {
     ASSERT_EQ(expected[i], actual[i]) << "token " << i << " of " << what;
   }
   ASSERT_EQ(expected.size(), actual.size()) << what;
@@ -54,7 +54,7 @@ void expectSameTokens(const std::string& text, const std::string& what) {
 
 TEST(TokenScanner, AgreesWithTheGrammarOnEveryTaskFile) {
   namespace fs = std::filesystem;
-  size_t files = 0;
+  std::size_t files = 0;
   for (const char* dir : {"examples", "stdlib", "tests"}) {
     for (const auto& entry : fs::recursive_directory_iterator(fs::path(CANOPY_SOURCE_DIR) / dir)) {
       if (entry.path().extension() != ".task") continue;
@@ -127,16 +127,16 @@ TEST(TokenScanner, AgreesOnRandomInput) {
       "#", "\xc3\xa9", "tree", "ms", "min", "//", "/*", "*/", "///", "1.5", "1e3",
   };
   std::mt19937 rng(20261213);
-  std::uniform_int_distribution<size_t> pick(0, alphabet.size() - 1), length(0, 40);
+  std::uniform_int_distribution<std::size_t> pick(0, alphabet.size() - 1), length(0, 40);
   for (int i = 0; i < 20'000; ++i) {
     std::string text;
-    for (size_t n = length(rng); n > 0; --n) text += alphabet[pick(rng)];
+    for (std::size_t n = length(rng); n > 0; --n) text += alphabet[pick(rng)];
     expectSameTokens(text, "random input `" + text + "` (case " + std::to_string(i) + ")");
   }
 }
 
 TEST(TokenScanner, StopsWhenTheFilterSaysSo) {
-  size_t seen = 0;
+  std::size_t seen = 0;
   auto tokens = scanTokens("a b c d e", [&](const antlr4::Token&) { return ++seen < 3; });
   ASSERT_EQ(tokens.size(), 4u);
   EXPECT_EQ(tokens.back()->getType(), antlr4::Token::EOF);

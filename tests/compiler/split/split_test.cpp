@@ -86,7 +86,7 @@ tree main() { parallel all { Task(r = r1); Task(r = r2); } }
   // Task's body: Sequence(r.Go, Wait): Go on the bound robot, Wait on the planner.
   const Node& go1 = *task1.children[0]->children[0];
   const Node& go2 = *task2.children[0]->children[0];
-  ASSERT_EQ(go1.kind, NodeKind::Subtree);
+  ASSERT_EQ(go1.kind, IrNodeKind::Subtree);
   EXPECT_EQ(a->hostOf(go1), "r1");
   EXPECT_EQ(a->hostOf(go2), "r2");
   EXPECT_EQ(a->hostOf(*go1.children[0]->children[0]), "r1");     // ComputePathToPose
@@ -131,12 +131,12 @@ tree main() {
   ASSERT_TRUE(c->split);
   const auto& ch = c->split->channels;
   ASSERT_EQ(ch.size(), 3u);
-  EXPECT_EQ(ch[0].commandTopic, "/r1/go/command");
-  EXPECT_EQ(ch[1].commandTopic, "/r1/go_2/command");
-  EXPECT_EQ(ch[1].channelName, "/r1/go_2");
-  EXPECT_EQ(ch[1].stateTopic, "/r1/go_2/state");
-  EXPECT_EQ(ch[1].statusTopic, "/r1/go_2/status");
-  EXPECT_EQ(ch[2].commandTopic, "/r2/go/command");
+  EXPECT_EQ(ch[0].command_topic, "/r1/go/command");
+  EXPECT_EQ(ch[1].command_topic, "/r1/go_2/command");
+  EXPECT_EQ(ch[1].channel_name, "/r1/go_2");
+  EXPECT_EQ(ch[1].state_topic, "/r1/go_2/state");
+  EXPECT_EQ(ch[1].status_topic, "/r1/go_2/status");
+  EXPECT_EQ(ch[2].command_topic, "/r2/go/command");
   ASSERT_EQ(ch[0].command.size(), 1u);
   EXPECT_EQ(ch[0].command[0].name, "goal");
   EXPECT_EQ(ch[0].command[0].type.str(), "Pose2D");
@@ -147,13 +147,13 @@ TEST(Split, RobotRootIsFallbackOfServerAndRecovery) {
   auto c = compile("tree main() { r1.Go(goal = Pose2D(1.0, 0.0, 0.0)); }\n");
   ASSERT_TRUE(c->split);
   const Node& planner = *c->split->trees[0].root;
-  EXPECT_EQ(planner.kind, NodeKind::ActionClient);
+  EXPECT_EQ(planner.kind, IrNodeKind::ActionClient);
   const Node& robot = *c->split->trees[1].root;
-  ASSERT_EQ(robot.kind, NodeKind::Composite);
+  ASSERT_EQ(robot.kind, IrNodeKind::Composite);
   EXPECT_EQ(robot.composite, ast::CompositeKind::Fallback);
   ASSERT_EQ(robot.children.size(), 2u);
-  EXPECT_EQ(robot.children[0]->kind, NodeKind::ActionServer);
-  EXPECT_EQ(robot.children[1]->kind, NodeKind::Subtree);
+  EXPECT_EQ(robot.children[0]->kind, IrNodeKind::ActionServer);
+  EXPECT_EQ(robot.children[1]->kind, IrNodeKind::Subtree);
   EXPECT_EQ(robot.children[1]->name, "Recover");
   EXPECT_EQ(c->split->trees[2].root, nullptr);  // r2 serves nothing
 }

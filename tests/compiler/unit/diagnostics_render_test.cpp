@@ -34,16 +34,16 @@ TEST(Render, CutsLongLinesAroundTheCaret) {
   DiagnosticEngine diags(sources);
   diags.report(DiagCode::E0002, {f, {1, 5001}, {1, 5002}}, "unexpected character `!`");
   std::ostringstream out;
-  diags.printText(out, {.color = false, .maxLineWidth = 80});
+  diags.printText(out, {.color = false, .max_line_width = 80});
   std::string text = out.str();
   EXPECT_LT(text.size(), 400u) << text;
   EXPECT_NE(text.find("...aaaa"), std::string::npos);
   EXPECT_NE(text.find("a!b"), std::string::npos);
   // The caret sits under the `!`.
-  size_t shown = text.find('\n') + 1;
-  size_t bang = text.find('!', shown) - shown;
-  size_t caretLine = text.find('\n', shown) + 1;
-  EXPECT_EQ(text.find('^', caretLine) - caretLine, bang);
+  std::size_t shown = text.find('\n') + 1;
+  std::size_t bang = text.find('!', shown) - shown;
+  std::size_t caret_line = text.find('\n', shown) + 1;
+  EXPECT_EQ(text.find('^', caret_line) - caret_line, bang);
 }
 
 TEST(Render, JsonCarriesRangesAndNotes) {

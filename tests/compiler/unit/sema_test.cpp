@@ -32,16 +32,16 @@ tree main() { r1.Home(); }
   const Program& p = *c.program();
   ASSERT_TRUE(p.planner);
   EXPECT_EQ(p.planner->name, "tpu");
-  EXPECT_EQ(p.plannerSettings.tickNanoseconds, 100'000'000);
+  EXPECT_EQ(p.planner_settings.tick_nanoseconds, 100'000'000);
   ASSERT_EQ(p.robots.size(), 2u);
   EXPECT_EQ(p.robots[1]->name, "r2");
-  EXPECT_EQ(p.robots[1]->robotType, "Turtle");
-  const RobotTypeInfo& t = p.robotTypes.at("Turtle");
-  EXPECT_EQ(t.settings.tickNanoseconds, 50'000'000);
+  EXPECT_EQ(p.robots[1]->robot_type, "Turtle");
+  const RobotTypeInfo& t = p.robot_types.at("Turtle");
+  EXPECT_EQ(t.settings.tick_nanoseconds, 50'000'000);
   ASSERT_TRUE(t.recovery);
   EXPECT_EQ(t.recovery->name, "Home");
   EXPECT_TRUE(t.open);
-  ASSERT_TRUE(p.mainTree);
+  ASSERT_TRUE(p.main_tree);
 }
 
 TEST(Sema, TickPeriodsAreFoldedLikeEveryConstant) {
@@ -56,8 +56,8 @@ fleet {
 tree main() { AlwaysSuccess(); }
 )");
   ASSERT_TRUE(c.check()) << diagnosticsOf(c);
-  EXPECT_EQ(c.program()->plannerSettings.tickNanoseconds, 100'000'000);
-  EXPECT_EQ(c.program()->robotTypes.at("Turtle").settings.tickNanoseconds, 55'000'000);
+  EXPECT_EQ(c.program()->planner_settings.tick_nanoseconds, 100'000'000);
+  EXPECT_EQ(c.program()->robot_types.at("Turtle").settings.tick_nanoseconds, 55'000'000);
 }
 
 TEST(Sema, AnnotatesCallsWithTargetRobotAndPorts) {

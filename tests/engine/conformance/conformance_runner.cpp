@@ -169,7 +169,7 @@ format::Duration parseTime(const std::string& text, const std::string& where) {
 /// The planner's tree of a `.task` case, its nodes named by their doc comments.
 format::TreeSpec compileCase(const std::string& task_path, const std::string& manifest_path) {
   canopy::CompileOptions options;
-  options.nodeManifests.push_back(manifest_path);
+  options.node_manifests.push_back(manifest_path);
   canopy::Compilation c(options);
   if (!c.parseFile(task_path)) throw std::runtime_error(c.ioError());
   c.check();

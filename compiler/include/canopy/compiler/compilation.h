@@ -24,7 +24,7 @@ struct CompileOptions {
   ParseOptions parse;
   /// User-node manifests (JSON written by the runtime's node registry), whose
   /// nodes are declared as if a module declared them.
-  std::vector<std::string> nodeManifests;
+  std::vector<std::string> node_manifests;
 };
 
 class Compilation {
@@ -46,9 +46,9 @@ class Compilation {
 
   SourceManager& sources() { return sources_; }
   DiagnosticEngine& diags() { return diags_; }
-  const std::string& ioError() const { return ioError_; }
-  const ast::Module& root() const { return *modules_.at(rootIndex_); }
-  ast::Module& root() { return *modules_.at(rootIndex_); }
+  const std::string& ioError() const { return io_error_; }
+  const ast::Module& root() const { return *modules_.at(root_index_); }
+  ast::Module& root() { return *modules_.at(root_index_); }
   const Program* program() const { return program_.get(); }
   /// All modules, imports first and the root module last.
   std::vector<ast::Module*> modules() const;
@@ -56,16 +56,16 @@ class Compilation {
  private:
   void loadPrelude();
   void loadManifests();
-  size_t load(const std::string& path, std::string text);
-  void resolveImports(size_t moduleIndex);
+  std::size_t load(const std::string& path, std::string text);
+  void resolveImports(std::size_t module_index);
 
   CompileOptions options_;
   SourceManager sources_;
   DiagnosticEngine diags_;
   std::vector<std::unique_ptr<ast::Module>> modules_;
-  std::vector<std::string> loadedKeys_;  ///< per module: canonical path or std name
-  size_t rootIndex_ = 0;
-  std::string ioError_;
+  std::vector<std::string> loaded_keys_;  ///< per module: canonical path or std name
+  std::size_t root_index_ = 0;
+  std::string io_error_;
   std::unique_ptr<Program> program_;
   std::unique_ptr<split::SplitProgram> split_;
   bool checked_ = false;

@@ -26,7 +26,7 @@ using P = CanopyParser;
 
 /// The position just past `text` when it starts at `start`.
 SourcePos advancePos(SourcePos start, std::string_view text) {
-  for (size_t i = 0; i < text.size(); ++i) {
+  for (std::size_t i = 0; i < text.size(); ++i) {
     auto c = static_cast<unsigned char>(text[i]);
     if (c == '\n') {
       ++start.line;
@@ -40,25 +40,25 @@ SourcePos advancePos(SourcePos start, std::string_view text) {
 
 /// Whether a token of this kind can contain a line break, so that its end
 /// must be found by walking its text.
-bool maySpanLines(size_t type) {
+bool maySpanLines(std::size_t type) {
   return type == CanopyLexer::BLOCK_COMMENT || type == CanopyLexer::UNTERMINATED_COMMENT ||
          type == CanopyLexer::STRING || type == CanopyLexer::UNTERMINATED_STRING;
 }
 
 SourceRange tokenRange(FileId file, const antlr4::Token* t) {
   if (!t) return {};
-  SourcePos begin{static_cast<uint32_t>(t->getLine()),
-                  static_cast<uint32_t>(t->getCharPositionInLine() + 1)};
+  SourcePos begin{static_cast<std::uint32_t>(t->getLine()),
+                  static_cast<std::uint32_t>(t->getCharPositionInLine() + 1)};
   if (t->getType() == antlr4::Token::EOF) return {file, begin, begin};
   // Token::getText() converts UTF-32 back to a fresh UTF-8 string; on every
   // range that was 11% of the front end's instructions. A one-line token ends
   // its length in code points (ANTLR's indices count code points, as columns
   // do) after its start. Tokens the error strategy conjured have no indices.
-  size_t start = t->getStartIndex(), stop = t->getStopIndex();
+  std::size_t start = t->getStartIndex(), stop = t->getStopIndex();
   if (maySpanLines(t->getType()) || start == INVALID_INDEX || stop < start) {
     return {file, begin, advancePos(begin, t->getText())};
   }
-  return {file, begin, {begin.line, begin.column + static_cast<uint32_t>(stop - start + 1)}};
+  return {file, begin, {begin.line, begin.column + static_cast<std::uint32_t>(stop - start + 1)}};
 }
 
 /// The text of a context that matched one token. RuleContext::getText()
@@ -75,7 +75,7 @@ std::string singleTokenText(antlr4::ParserRuleContext* ctx) {
 // -------------------------------------------------------------------- errors
 
 /// How a token kind reads in an error message: `;`, `sequence`, a name.
-std::string describeTokenType(const antlr4::dfa::Vocabulary& vocab, size_t type) {
+std::string describeTokenType(const antlr4::dfa::Vocabulary& vocab, std::size_t type) {
   switch (type) {
     case antlr4::Token::EOF:
       return "end of file";
@@ -110,11 +110,11 @@ std::string describeToken(const antlr4::Token* t) {
 /// ones that read like a compiler's, and stops after a bounded number.
 class SyntaxErrorStrategy : public antlr4::DefaultErrorStrategy {
  public:
-  SyntaxErrorStrategy(FileId file, DiagnosticEngine& diags, uint32_t limit,
-                      const std::vector<bool>& lexicalError)
-      : file_(file), diags_(diags), limit_(limit), lexicalError_(lexicalError) {}
+  SyntaxErrorStrategy(FileId file, DiagnosticEngine& diags, std::uint32_t limit,
+                      const std::vector<bool>& lexical_error)
+      : file_(file), diags_(diags), limit_(limit), lexical_error_(lexical_error) {}
 
-  uint32_t count() const { return count_; }
+  std::uint32_t count() const { return count_; }
 
  protected:
   void reportNoViableAlternative(antlr4::Parser* parser,
@@ -142,7 +142,7 @@ class SyntaxErrorStrategy : public antlr4::DefaultErrorStrategy {
     antlr4::Token* current = parser->getCurrentToken();
     antlr4::Token* previous = parser->getTokenStream()->LT(-1);
     if (current->getType() == antlr4::Token::EOF && previous) current = previous;
-    size_t expected = getExpectedTokens(parser).getMinElement();
+    std::size_t expected = getExpectedTokens(parser).getMinElement();
     auto token = std::make_unique<antlr4::CommonToken>(
         expected, "<missing " + describeTokenType(parser->getVocabulary(), expected) + ">");
     token->setLine(current->getLine());
@@ -166,11 +166,11 @@ class SyntaxErrorStrategy : public antlr4::DefaultErrorStrategy {
   std::string listTokens(antlr4::Parser* parser, const antlr4::misc::IntervalSet& set) {
     std::vector<std::string> names;
     for (ssize_t type : set.toList()) {
-      names.push_back(describeTokenType(parser->getVocabulary(), static_cast<size_t>(type)));
+      names.push_back(describeTokenType(parser->getVocabulary(), static_cast<std::size_t>(type)));
     }
-    constexpr size_t kShown = 8;
+    constexpr std::size_t kShown = 8;
     std::string out;
-    for (size_t i = 0; i < names.size() && i < kShown; ++i) {
+    for (std::size_t i = 0; i < names.size() && i < kShown; ++i) {
       if (i) out += i + 1 == names.size() ? " or " : ", ";
       out += names[i];
     }
@@ -183,7 +183,8 @@ class SyntaxErrorStrategy : public antlr4::DefaultErrorStrategy {
   }
   void emit(const antlr4::Token* t, std::string message) {
     // A token the lexer already complained about needs no second error.
-    if (t && t->getTokenIndex() < lexicalError_.size() && lexicalError_[t->getTokenIndex()]) return;
+    if (t && t->getTokenIndex() < lexical_error_.size() && lexical_error_[t->getTokenIndex()])
+      return;
     if (++count_ > limit_) return;
     auto& d = diags_.report(DiagCode::E0005, tokenRange(file_, t), std::move(message));
     if (count_ == limit_) {
@@ -193,9 +194,9 @@ class SyntaxErrorStrategy : public antlr4::DefaultErrorStrategy {
 
   FileId file_;
   DiagnosticEngine& diags_;
-  uint32_t limit_;
-  uint32_t count_ = 0;
-  const std::vector<bool>& lexicalError_;
+  std::uint32_t limit_;
+  std::uint32_t count_ = 0;
+  const std::vector<bool>& lexical_error_;
   std::vector<std::unique_ptr<antlr4::Token>> missing_;
 };
 
@@ -214,7 +215,7 @@ class AstBuilder {
   /// most of the front end's memory and allocation time.
   void buildProgram(CanopyParser& parser, ast::Module& module) {
     while (tokens_.LA(1) != antlr4::Token::EOF) {
-      size_t before = tokens_.index();
+      std::size_t before = tokens_.index();
       if (ast::DeclPtr decl = buildItem(parser.item())) module.decls.push_back(std::move(decl));
       parser.getTreeTracker().reset();
       // Error recovery always moves on; this makes sure of it.
@@ -236,7 +237,7 @@ class AstBuilder {
     return node ? tokenRange(file_, node->getSymbol()) : SourceRange{};
   }
   ast::Ident ident(antlr4::tree::TerminalNode* node) const {
-    if (!node || node->getSymbol()->getTokenIndex() == static_cast<size_t>(-1)) return {};
+    if (!node || node->getSymbol()->getTokenIndex() == static_cast<std::size_t>(-1)) return {};
     return {node->getText(), range(node)};
   }
   /// The `///` lines directly above `ctx`, without their markers.
@@ -246,7 +247,7 @@ class AstBuilder {
     for (antlr4::Token* t :
          tokens_.getHiddenTokensToLeft(ctx->getStart()->getTokenIndex(), CanopyLexer::DOC)) {
       std::string text = t->getText();
-      size_t skip = text.size() > 3 && text[3] == ' ' ? 4 : 3;
+      std::size_t skip = text.size() > 3 && text[3] == ' ' ? 4 : 3;
       if (!doc.empty()) doc += '\n';
       doc.append(text, skip);
     }
@@ -259,11 +260,11 @@ class AstBuilder {
     AstBuilder& b;
     bool ok;
     DepthGuard(AstBuilder& builder, SourceRange where)
-        : b(builder), ok(++b.depth_ <= b.options_.maxNesting) {
-      if (!ok && !b.reportedDepth_) {
-        b.reportedDepth_ = true;
+        : b(builder), ok(++b.depth_ <= b.options_.max_nesting) {
+      if (!ok && !b.reported_depth_) {
+        b.reported_depth_ = true;
         b.diags_.report(DiagCode::E0006, where, "nesting deeper than {} levels",
-                        b.options_.maxNesting);
+                        b.options_.max_nesting);
       }
     }
     ~DepthGuard() { --b.depth_; }
@@ -300,11 +301,11 @@ class AstBuilder {
     auto d = std::make_unique<ast::ImportDecl>();
     if (auto* q = ctx->qualifiedName()) {
       d->target = q->getText();
-      d->targetRange = range(q);
+      d->target_range = range(q);
     } else if (auto* s = ctx->STRING()) {
-      d->isFile = true;
+      d->is_file = true;
       d->target = unescape(s);
-      d->targetRange = range(s);
+      d->target_range = range(s);
     }
     return d;
   }
@@ -330,7 +331,7 @@ class AstBuilder {
         if (names) {
           for (auto* n : names->IDENT()) member.names.push_back(ident(n));
         }
-        member.robotType = ident(r->IDENT());
+        member.robot_type = ident(r->IDENT());
         member.settings = buildSettings(r->settings());
       } else {
         continue;
@@ -361,8 +362,8 @@ class AstBuilder {
     ast::TypeRef t;
     if (!ctx) return t;
     t.name = ident(ctx->IDENT());
-    size_t depth = ctx->LBRACKET().size();
-    t.arrayDepth = static_cast<uint8_t>(std::min<size_t>(depth, 255));
+    std::size_t depth = ctx->LBRACKET().size();
+    t.array_depth = static_cast<std::uint8_t>(std::min<std::size_t>(depth, 255));
     t.range = range(ctx);
     return t;
   }
@@ -396,10 +397,10 @@ class AstBuilder {
     for (P::PortContext* p : ctx->port()) {
       ast::Port port;
       port.dir = p->OUT() ? ast::PortDir::Out : ast::PortDir::In;
-      port.explicitDir = p->IN() != nullptr;
+      port.explicit_dir = p->IN() != nullptr;
       port.name = ident(p->IDENT());
       port.type = buildTypeRef(p->typeRef());
-      if (p->expr()) port.defaultValue = buildExpr(p->expr());
+      if (p->expr()) port.default_value = buildExpr(p->expr());
       port.range = range(p);
       out.push_back(std::move(port));
     }
@@ -416,14 +417,14 @@ class AstBuilder {
       pl.kind = ast::PlacementKind::AnyRobot;
     } else if (ctx->IDENT()) {
       pl.kind = ast::PlacementKind::RobotType;
-      pl.robotType = ident(ctx->IDENT());
+      pl.robot_type = ident(ctx->IDENT());
     }
     return pl;
   }
 
   ast::DeclPtr buildAction(P::ActionDeclContext* ctx) {
     auto d = std::make_unique<ast::ActionDecl>();
-    d->isCondition = ctx->CONDITION() != nullptr;
+    d->is_condition = ctx->CONDITION() != nullptr;
     d->name = ident(ctx->IDENT());
     d->ports = buildPorts(ctx->portList());
     d->placement = buildPlacement(ctx->placement());
@@ -474,7 +475,7 @@ class AstBuilder {
     if (auto* c = dynamic_cast<P::CompositeStmtContext*>(ctx)) {
       auto s = std::make_unique<ast::CompositeStmt>();
       s->composite = compositeKind(c->compositeHead());
-      s->keywordRange = range(c->compositeHead());
+      s->keyword_range = range(c->compositeHead());
       s->args = buildArgs(c->args());
       s->body = buildBlock(c->block());
       return s;
@@ -482,7 +483,7 @@ class AstBuilder {
     if (auto* c = dynamic_cast<P::DecoratorStmtContext*>(ctx)) {
       auto s = std::make_unique<ast::DecoratorStmt>();
       s->decorator = decoratorKind(c->decoratorHead());
-      s->keywordRange = range(c->decoratorHead());
+      s->keyword_range = range(c->decoratorHead());
       s->args = buildArgs(c->args());
       if (P::BodyContext* body = c->body()) {
         if (body->block())
@@ -504,7 +505,7 @@ class AstBuilder {
     if (auto* c = dynamic_cast<P::ForEachStmtContext*>(ctx)) {
       auto s = std::make_unique<ast::ForEachStmt>();
       s->var = ident(c->IDENT(0));
-      s->robotType = ident(c->IDENT(1));
+      s->robot_type = ident(c->IDENT(1));
       s->body = buildBlock(c->block());
       return s;
     }
@@ -534,25 +535,25 @@ class AstBuilder {
     if (!ctx) return first;
     // Each `else if` is one more level of IfStmt, so the chain counts toward
     // the nesting of everything inside it.
-    std::vector<P::ElseIfContext*> elseIfs = ctx->elseIf();
-    size_t room = options_.maxNesting > depth_ ? options_.maxNesting - depth_ : 0;
-    if (elseIfs.size() >= room) {
-      size_t keep = room > 0 ? room - 1 : 0;
-      if (!reportedDepth_) {
-        reportedDepth_ = true;
+    std::vector<P::ElseIfContext*> else_ifs = ctx->elseIf();
+    std::size_t room = options_.max_nesting > depth_ ? options_.max_nesting - depth_ : 0;
+    if (else_ifs.size() >= room) {
+      std::size_t keep = room > 0 ? room - 1 : 0;
+      if (!reported_depth_) {
+        reported_depth_ = true;
         diags_
-            .report(DiagCode::E0006, range(elseIfs[keep]), "nesting deeper than {} levels",
-                    options_.maxNesting)
+            .report(DiagCode::E0006, range(else_ifs[keep]), "nesting deeper than {} levels",
+                    options_.max_nesting)
             .notes.push_back({{}, "this `else if` chain counts one level per branch"});
       }
-      elseIfs.resize(keep);
+      else_ifs.resize(keep);
     }
-    uint32_t chain = static_cast<uint32_t>(elseIfs.size());
+    std::uint32_t chain = static_cast<std::uint32_t>(else_ifs.size());
     depth_ += chain;
     std::vector<P::BlockContext*> blocks = ctx->block();
     ast::StmtPtr tail;
     if (ctx->ELSE() && blocks.size() > 1) tail = buildBlock(blocks.back());
-    for (auto it = elseIfs.rbegin(); it != elseIfs.rend(); ++it) {
+    for (auto it = else_ifs.rbegin(); it != else_ifs.rend(); ++it) {
       auto branch = std::make_unique<ast::IfStmt>();
       branch->range = range(*it);
       branch->cond = buildExpr((*it)->expr());
@@ -668,7 +669,7 @@ class AstBuilder {
     using B = ast::BinaryOp;
     auto* op = c->children.size() == 3 ? dynamic_cast<antlr4::tree::TerminalNode*>(c->children[1])
                                        : nullptr;
-    switch (op ? op->getSymbol()->getType() : static_cast<size_t>(CanopyLexer::OROR)) {
+    switch (op ? op->getSymbol()->getType() : static_cast<std::size_t>(CanopyLexer::OROR)) {
       case CanopyLexer::STAR:
         return B::Mul;
       case CanopyLexer::SLASH:
@@ -772,7 +773,7 @@ class AstBuilder {
     if (!node) return {};
     std::string text = node->getText();
     std::string out;
-    for (size_t i = 1; i + 1 < text.size(); ++i) {
+    for (std::size_t i = 1; i + 1 < text.size(); ++i) {
       if (text[i] != '\\') {
         out += text[i];
         continue;
@@ -814,8 +815,8 @@ class AstBuilder {
   antlr4::CommonTokenStream& tokens_;
   DiagnosticEngine& diags_;
   const ParseOptions& options_;
-  uint32_t depth_ = 0;
-  bool reportedDepth_ = false;
+  std::uint32_t depth_ = 0;
+  bool reported_depth_ = false;
 };
 
 // ------------------------------------------------------------ lexical checks
@@ -823,9 +824,9 @@ class AstBuilder {
 /// Reports the lexer's error tokens and marks them, so the parser's errors
 /// about the same tokens can be skipped.
 std::vector<bool> reportLexicalErrors(FileId file, const std::vector<antlr4::Token*>& tokens,
-                                      DiagnosticEngine& diags, uint32_t limit) {
+                                      DiagnosticEngine& diags, std::uint32_t limit) {
   std::vector<bool> marked(tokens.size(), false);
-  uint32_t count = 0;
+  std::uint32_t count = 0;
   for (antlr4::Token* t : tokens) {
     DiagCode code;
     std::string message;
@@ -866,33 +867,33 @@ std::vector<bool> reportLexicalErrors(FileId file, const std::vector<antlr4::Tok
 /// left-associative chain is long).
 class NestingCheck {
  public:
-  static constexpr uint32_t kMaxOperators = 20'000;
+  static constexpr std::uint32_t kMaxOperators = 20'000;
 
-  NestingCheck(FileId file, DiagnosticEngine& diags, uint32_t limit)
+  NestingCheck(FileId file, DiagnosticEngine& diags, std::uint32_t limit)
       : file_(file), diags_(diags), limit_(limit) {}
 
   /// Takes the next token; false once the input is refused.
   bool accept(const antlr4::Token* t) {
     if (t->getChannel() != antlr4::Token::DEFAULT_CHANNEL) return true;
-    size_t type = t->getType();
+    std::size_t type = t->getType();
     switch (type) {
       case CanopyLexer::LPAREN:
       case CanopyLexer::LBRACKET:
       case CanopyLexer::LBRACE:
-        ++brackets;
-        if (type == CanopyLexer::LBRACE) prefixRun = operators = 0;
+        ++brackets_;
+        if (type == CanopyLexer::LBRACE) prefix_run_ = operators_ = 0;
         break;
       case CanopyLexer::RPAREN:
       case CanopyLexer::RBRACKET:
       case CanopyLexer::RBRACE:
-        if (brackets) --brackets;
-        if (type == CanopyLexer::RBRACE) prefixRun = operators = 0;
+        if (brackets_) --brackets_;
+        if (type == CanopyLexer::RBRACE) prefix_run_ = operators_ = 0;
         break;
       case CanopyLexer::SEMI:
-        operators = 0;
+        operators_ = 0;
         [[fallthrough]];
       case CanopyLexer::COMMA:
-        prefixRun = 0;
+        prefix_run_ = 0;
         break;
       case CanopyLexer::PLUS:
       case CanopyLexer::STAR:
@@ -907,7 +908,7 @@ class NestingCheck {
       case CanopyLexer::ANDAND:
       case CanopyLexer::OROR:
       case CanopyLexer::DOT:
-        if (++operators > kMaxOperators) return reportOperators(t);
+        if (++operators_ > kMaxOperators) return reportOperators(t);
         break;
       case CanopyLexer::BANG:
       case CanopyLexer::REPEAT:
@@ -919,25 +920,26 @@ class NestingCheck {
       case CanopyLexer::ONCE:
       case CanopyLexer::THROTTLE:
       case CanopyLexer::KEEP_RUNNING:
-        ++prefixRun;
+        ++prefix_run_;
         break;
       case CanopyLexer::MINUS: {
-        bool afterOperand = previous == CanopyLexer::IDENT || previous == CanopyLexer::INT ||
-                            previous == CanopyLexer::FLOAT || previous == CanopyLexer::DURATION ||
-                            previous == CanopyLexer::STRING || previous == CanopyLexer::RPAREN ||
-                            previous == CanopyLexer::RBRACKET || previous == CanopyLexer::TRUE ||
-                            previous == CanopyLexer::FALSE;
-        if (!afterOperand)
-          ++prefixRun;
-        else if (++operators > kMaxOperators)
+        bool after_operand = previous_ == CanopyLexer::IDENT || previous_ == CanopyLexer::INT ||
+                             previous_ == CanopyLexer::FLOAT ||
+                             previous_ == CanopyLexer::DURATION ||
+                             previous_ == CanopyLexer::STRING || previous_ == CanopyLexer::RPAREN ||
+                             previous_ == CanopyLexer::RBRACKET || previous_ == CanopyLexer::TRUE ||
+                             previous_ == CanopyLexer::FALSE;
+        if (!after_operand)
+          ++prefix_run_;
+        else if (++operators_ > kMaxOperators)
           return reportOperators(t);
         break;
       }
       default:
         break;
     }
-    previous = type;
-    if (brackets + prefixRun > limit_) {
+    previous_ = type;
+    if (brackets_ + prefix_run_ > limit_) {
       diags_.report(DiagCode::E0006, tokenRange(file_, t), "nesting deeper than {} levels", limit_)
           .notes.push_back({{}, "split the expression or tree into smaller named trees"});
       return false;
@@ -956,9 +958,9 @@ class NestingCheck {
 
   FileId file_;
   DiagnosticEngine& diags_;
-  uint32_t limit_;
-  uint32_t brackets = 0, prefixRun = 0, operators = 0;
-  size_t previous = antlr4::Token::INVALID_TYPE;
+  std::uint32_t limit_;
+  std::uint32_t brackets_ = 0, prefix_run_ = 0, operators_ = 0;
+  std::size_t previous_ = antlr4::Token::INVALID_TYPE;
 };
 
 /// Refuses text that is larger or has longer lines than any real program, so
@@ -971,9 +973,9 @@ bool checkSize(const SourceFile& file, DiagnosticEngine& diags) {
                  kMaxSourceBytes >> 20);
     return false;
   }
-  uint32_t line = 1;
-  for (size_t begin = 0; begin < text.size(); ++line) {
-    size_t end = text.find('\n', begin);
+  std::uint32_t line = 1;
+  for (std::size_t begin = 0; begin < text.size(); ++line) {
+    std::size_t end = text.find('\n', begin);
     if (end == std::string::npos) end = text.size();
     if (end - begin > kMaxLineBytes) {
       diags.report(DiagCode::E0009, {file.id(), {line, 1}, {line, 2}},
@@ -1003,27 +1005,27 @@ std::unique_ptr<ast::Module> parseModule(const SourceFile& file, DiagnosticEngin
 
   // TokenScanner produces exactly the tokens of CanopyLexer.g4, much faster
   // than ANTLR's generated lexer (see TokenScanner.h).
-  NestingCheck nesting(file.id(), diags, options.maxNesting);
-  bool nestingOk = true;
+  NestingCheck nesting(file.id(), diags, options.max_nesting);
+  bool nesting_ok = true;
   antlr4::ListTokenSource source(parse::scanTokens(
-      file.text(), [&](const antlr4::Token& t) { return nestingOk = nesting.accept(&t); }));
+      file.text(), [&](const antlr4::Token& t) { return nesting_ok = nesting.accept(&t); }));
   antlr4::CommonTokenStream tokens(&source);
   tokens.fill();
   const std::vector<antlr4::Token*> all = tokens.getTokens();
 
   for (antlr4::Token* t : all) {
-    size_t ch = t->getChannel();
+    std::size_t ch = t->getChannel();
     if (ch == CanopyLexer::DOC || ch == CanopyLexer::COMMENTS) {
       module->comments.push_back({tokenRange(file.id(), t), t->getText(), ch == CanopyLexer::DOC});
     }
   }
-  std::vector<bool> lexical = reportLexicalErrors(file.id(), all, diags, options.maxSyntaxErrors);
-  if (!nestingOk) return module;
+  std::vector<bool> lexical = reportLexicalErrors(file.id(), all, diags, options.max_syntax_errors);
+  if (!nesting_ok) return module;
 
   CanopyParser parser(&tokens);
   parser.removeErrorListeners();
   auto strategy =
-      std::make_shared<SyntaxErrorStrategy>(file.id(), diags, options.maxSyntaxErrors, lexical);
+      std::make_shared<SyntaxErrorStrategy>(file.id(), diags, options.max_syntax_errors, lexical);
   parser.setErrorHandler(strategy);
   AstBuilder builder(file.id(), tokens, diags, options);
   builder.buildProgram(parser, *module);

@@ -18,7 +18,7 @@ void printSplit(std::ostream& out, const SplitProgram& program, const SourceMana
 void printDot(std::ostream& out, const SplitProgram& program);
 
 /// `100ms`, `2s`, `default` for 0.
-std::string tickText(int64_t nanoseconds);
+std::string tickText(std::int64_t nanoseconds);
 /// One line describing a node: `Sequence`, `Action Spin(angle = 3.14)`,
 /// `ActionClient a1 -> /r1/navigate`.
 std::string nodeLabel(const Node& n, const SplitProgram& program);

@@ -35,10 +35,10 @@ class NameResolver {
  public:
   virtual ~NameResolver() = default;
   /// The binding of `name` as read by a node of tree instance `instance`.
-  virtual NameBinding resolve(const ast::NameExpr& name, uint32_t instance) = 0;
+  virtual NameBinding resolve(const ast::NameExpr& name, std::uint32_t instance) = 0;
   /// A slot holding `name`'s value, creating a read-only slot for an array constant (the
   /// stack machine indexes and measures arrays only in slots).
-  virtual std::int32_t slotOf(const ast::NameExpr& name, uint32_t instance) = 0;
+  virtual std::int32_t slotOf(const ast::NameExpr& name, std::uint32_t instance) = 0;
 };
 
 /// canopy's value type as the runtime's; throws for `T[][]` and robots.
@@ -52,29 +52,31 @@ class ExpressionLowering {
       : blackboard_(blackboard), names_(names) {}
 
   /// The value of `e` if it is a compile-time constant.
-  std::optional<format::Value> fold(const ast::Expr& e, uint32_t instance);
+  std::optional<format::Value> fold(const ast::Expr& e, std::uint32_t instance);
   /// A Condition: leaves `e` (bool) on the stack.
-  format::Expression condition(const ast::Expr& e, uint32_t instance);
+  format::Expression condition(const ast::Expr& e, std::uint32_t instance);
   /// A Script: `target = value` for an assignable target (a variable or `array[i]`).
-  format::Expression assignment(const ast::Expr& target, const ast::Expr& value, uint32_t instance);
+  format::Expression assignment(const ast::Expr& target, const ast::Expr& value,
+                                std::uint32_t instance);
   /// Appends to `script` the code storing `value`, converted to `type`, into `slot`. An array
   /// is copied whole (`copy`) from the slot of the array variable or constant `value` names.
   void appendStore(format::Expression& script, std::int32_t slot, const Type& type,
-                   const ast::Expr& value, uint32_t instance);
+                   const ast::Expr& value, std::uint32_t instance);
   /// Appends `copy to from`: array slot `from` copied whole into array slot `to`.
   static void appendSlotCopy(format::Expression& script, std::int32_t to, std::int32_t from);
 
  private:
-  enum class Cell : uint8_t { Bool, Int, Float, String, Pose };
-  Cell emit(const ast::Expr& e, uint32_t instance, format::Expression& out);
-  void emitAs(const ast::Expr& e, const Type& type, uint32_t instance, format::Expression& out);
+  enum class Cell : std::uint8_t { Bool, Int, Float, String, Pose };
+  Cell emit(const ast::Expr& e, std::uint32_t instance, format::Expression& out);
+  void emitAs(const ast::Expr& e, const Type& type, std::uint32_t instance,
+              format::Expression& out);
   void emitConstant(const format::Value& v, SourceRange at, format::Expression& out);
-  Cell emitBinary(const ast::BinaryExpr& b, uint32_t instance, format::Expression& out);
-  Cell emitCall(const ast::CallExpr& c, uint32_t instance, format::Expression& out);
+  Cell emitBinary(const ast::BinaryExpr& b, std::uint32_t instance, format::Expression& out);
+  Cell emitCall(const ast::CallExpr& c, std::uint32_t instance, format::Expression& out);
   void emitStore(std::int32_t slot, SourceRange at, format::Expression& out, bool indexed);
   void appendCopy(format::Expression& script, std::int32_t slot, const ast::Expr& value,
-                  uint32_t instance);
-  std::int32_t arraySlot(const ast::Expr& e, uint32_t instance);
+                  std::uint32_t instance);
+  std::int32_t arraySlot(const ast::Expr& e, std::uint32_t instance);
 
   const format::BlackboardSpec& blackboard_;
   NameResolver& names_;

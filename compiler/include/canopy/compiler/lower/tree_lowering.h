@@ -31,22 +31,22 @@ class TreeLowering final : NameResolver {
   TreeLowering(const split::SplitProgram& program, split::HostId host);
   format::TreeSpec run();
 
-  NameBinding resolve(const ast::NameExpr& name, uint32_t instance) override;
-  std::int32_t slotOf(const ast::NameExpr& name, uint32_t instance) override;
+  NameBinding resolve(const ast::NameExpr& name, std::uint32_t instance) override;
+  std::int32_t slotOf(const ast::NameExpr& name, std::uint32_t instance) override;
 
  private:
-  using VarKey = std::pair<uint32_t, const Symbol*>;
-  using ParamKey = std::pair<uint32_t, std::string>;
+  using VarKey = std::pair<std::uint32_t, const Symbol*>;
+  using ParamKey = std::pair<std::uint32_t, std::string>;
   struct ParamValue {
     const ast::Expr* expr = nullptr;  ///< a constant, folded in `instance`
-    uint32_t instance = 0;
+    std::uint32_t instance = 0;
   };
 
   void lower(const split::Node& n, std::set<std::string>& siblings);
   std::uint32_t open(format::NodeKind kind, std::string base, std::set<std::string>& siblings,
                      const std::string& doc);
   void close(std::uint32_t node) {
-    spec_.nodes[node].end = static_cast<uint32_t>(spec_.nodes.size());
+    spec_.nodes[node].end = static_cast<std::uint32_t>(spec_.nodes.size());
   }
   void lowerChildren(const split::Node& n);
   void lowerComposite(const split::Node& n, std::set<std::string>& siblings);
@@ -70,12 +70,12 @@ class TreeLowering final : NameResolver {
   std::int32_t addSlot(const std::string& name, const Type& type, SourceRange at,
                        format::Value initial = {});
   /// The slot a value of `type` read by `e` can be bound to directly, or -1.
-  std::int32_t directSlot(const ast::Expr& e, const Type& type, uint32_t instance);
+  std::int32_t directSlot(const ast::Expr& e, const Type& type, std::uint32_t instance);
   std::int64_t countArg(const split::Node& n, const char* port, std::int64_t fallback);
   format::Duration durationArg(const split::Node& n, const char* port);
   std::string channelSlotName(int channel, const std::string& field) const;
   /// Inside a `for each` body, a variable of an instance outside it is an error.
-  void checkInstanceLocal(const ast::NameExpr& name, uint32_t owner) const;
+  void checkInstanceLocal(const ast::NameExpr& name, std::uint32_t owner) const;
 
   const split::SplitProgram& program_;
   split::HostId host_;
@@ -83,12 +83,12 @@ class TreeLowering final : NameResolver {
   ExpressionLowering expressions_;
   std::map<std::string, std::int32_t> slots_;
   std::map<VarKey, std::int32_t> vars_;
-  std::map<ParamKey, std::int32_t> paramSlots_;
-  std::map<ParamKey, ParamValue> paramValues_;
-  std::map<uint32_t, std::string> instanceNames_;
-  std::map<std::string, int> instanceCounts_;
-  int forEachDepth_ = 0;
-  std::set<uint32_t> bodyInstances_;  ///< tree instances entered inside a `for each` body
+  std::map<ParamKey, std::int32_t> param_slots_;
+  std::map<ParamKey, ParamValue> param_values_;
+  std::map<std::uint32_t, std::string> instance_names_;
+  std::map<std::string, int> instance_counts_;
+  int for_each_depth_ = 0;
+  std::set<std::uint32_t> body_instances_;  ///< tree instances entered inside a `for each` body
 };
 
 }  // namespace canopy::lower

@@ -26,19 +26,19 @@ namespace canopy {
 
 /// A compile-time value.
 struct Constant {
-  enum class Kind : uint8_t { Bool, Int, Float, String, Duration, Pose, Array, Robot };
+  enum class Kind : std::uint8_t { Bool, Int, Float, String, Duration, Pose, Array, Robot };
   Kind kind = Kind::Bool;
   bool flag = false;            ///< Bool
-  int64_t integer = 0;          ///< Int; Duration in nanoseconds
+  std::int64_t integer = 0;     ///< Int; Duration in nanoseconds
   double real = 0;              ///< Float
   std::string text;             ///< String; Robot: its name; Float: the literal's spelling, if any
   std::vector<Constant> items;  ///< Pose: x, y, yaw (Floats); Array: the elements
 
   static Constant ofBool(bool v);
-  static Constant ofInt(int64_t v);
+  static Constant ofInt(std::int64_t v);
   static Constant ofFloat(double v, std::string spelling = {});
   static Constant ofString(std::string v);
-  static Constant ofDuration(int64_t nanoseconds);
+  static Constant ofDuration(std::int64_t nanoseconds);
   static Constant ofPose(double x, double y, double yaw);
 
   bool operator==(const Constant& other) const;

@@ -17,7 +17,7 @@
 
 namespace canopy {
 
-enum class SymbolKind : uint8_t {
+enum class SymbolKind : std::uint8_t {
   Const,
   GlobalVar,  ///< a planner blackboard variable
   LocalVar,   ///< a tree-local blackboard variable
@@ -46,13 +46,13 @@ struct Symbol {
   const ast::Port* port = nullptr;    ///< Param
   const ast::FleetMember* member = nullptr;  ///< Planner, Robot, RobotType
   const ast::TreeDecl* owner = nullptr;      ///< LocalVar, Param, LoopRobot
-  std::string robotType;                     ///< Robot: its type
-  uint32_t reads = 0;                        ///< filled while checking, for W0001/W0003
+  std::string robot_type;                    ///< Robot: its type
+  std::uint32_t reads = 0;                   ///< filled while checking, for W0001/W0003
 };
 
 /// Settings of a host or robot type, after checking.
 struct HostSettings {
-  int64_t tickNanoseconds = 0;  ///< 0: the runtime's default
+  std::int64_t tick_nanoseconds = 0;  ///< 0: the runtime's default
 };
 struct RobotTypeInfo {
   const Symbol* symbol = nullptr;
@@ -66,13 +66,13 @@ struct Program {
   std::deque<Symbol> symbols;  ///< stable addresses
   std::map<std::string, const Symbol*> globals;
   const Symbol* planner = nullptr;
-  HostSettings plannerSettings;
-  const ast::TreeDecl* mainTree = nullptr;
+  HostSettings planner_settings;
+  const ast::TreeDecl* main_tree = nullptr;
   std::vector<const Symbol*> robots;  ///< named robots in declaration order
-  std::map<std::string, RobotTypeInfo> robotTypes;
+  std::map<std::string, RobotTypeInfo> robot_types;
   /// Settings given on named robots (`robot r1: T { tick = 30ms; }`); they override the type's.
-  std::map<std::string, HostSettings> robotSettings;
-  bool hasFleet = false;
+  std::map<std::string, HostSettings> robot_settings;
+  bool has_fleet = false;
 };
 
 /// Runs semantic analysis over `modules` (the root module last).

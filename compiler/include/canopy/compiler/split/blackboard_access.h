@@ -11,7 +11,7 @@ namespace canopy::split {
 
 /// A variable of one tree instance (instance 0: a planner global).
 struct VarRef {
-  uint32_t instance = 0;
+  std::uint32_t instance = 0;
   const Symbol* symbol = nullptr;
   friend auto operator<=>(const VarRef&, const VarRef&) = default;
 };

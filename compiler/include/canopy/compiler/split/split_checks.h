@@ -30,7 +30,7 @@ class SplitChecks {
 
  private:
   void checkRobotNames();
-  void visit(const Node& n, HostId parentHost);
+  void visit(const Node& n, HostId parent_host);
   void checkSplitName(const Node& n, HostId server);
   void checkParallel(const Node& n);
   void checkReactive(const Node& n);

@@ -19,7 +19,7 @@
 
 namespace canopy::split {
 
-enum class HostKind : uint8_t {
+enum class HostKind : std::uint8_t {
   Planner,    ///< the task planning unit
   Robot,      ///< one named robot of the fleet
   EachRobot,  ///< every robot of a type bound by `for each` (topics under `~/`)
@@ -27,16 +27,16 @@ enum class HostKind : uint8_t {
 
 struct Host {
   HostKind kind;
-  std::string name;                ///< planner or robot name; EachRobot: `each_<Type>`
-  std::string robotType;           ///< Robot, EachRobot
-  const Symbol* symbol = nullptr;  ///< planner, robot, or the `for each` variable
-  int64_t tickNanoseconds = 0;     ///< 0: the runtime's default
+  std::string name;                   ///< planner or robot name; EachRobot: `each_<Type>`
+  std::string robot_type;             ///< Robot, EachRobot
+  const Symbol* symbol = nullptr;     ///< planner, robot, or the `for each` variable
+  std::int64_t tick_nanoseconds = 0;  ///< 0: the runtime's default
 };
-using HostId = uint32_t;
+using HostId = std::uint32_t;
 inline constexpr HostId kPlannerHost = 0;
 inline constexpr HostId kNoHost = UINT32_MAX;
 
-enum class NodeKind : uint8_t {
+enum class IrNodeKind : std::uint8_t {
   Composite,     ///< `composite`, children in order
   Decorator,     ///< `decorator`, one child
   IfThenElse,    ///< children: condition, then, else (optional)
@@ -65,34 +65,35 @@ struct PortBinding {
 struct Instance {
   const ast::TreeDecl* tree = nullptr;  ///< null for instance 0
   HostId host = kPlannerHost;           ///< where the tree's own nodes run
-  uint32_t parent = 0;
+  std::uint32_t parent = 0;
   std::vector<const ast::LocalVarStmt*> locals;  ///< declared (and initialised) on entry
 };
 
 struct Node {
-  NodeKind kind;
-  uint32_t id = 0;  ///< preorder number in the instantiated tree (HostAssignment indexes by it)
+  IrNodeKind kind;
+  std::uint32_t id =
+      0;  ///< preorder number in the instantiated tree (HostAssignment indexes by it)
   SourceRange range;
   std::string doc;
-  uint32_t instance = 0;  ///< the tree instance whose blackboard the node reads
+  std::uint32_t instance = 0;  ///< the tree instance whose blackboard the node reads
 
   ast::CompositeKind composite = ast::CompositeKind::Sequence;
   ast::DecoratorKind decorator = ast::DecoratorKind::Repeat;
-  std::string name;                         ///< called action/condition/tree; ForEach: the variable
-  const Symbol* target = nullptr;           ///< Action, Condition, Subtree
-  HostId robot = kNoHost;                   ///< the host named before the dot, if any
-  std::vector<PortBinding> args;            ///< call ports, control-node arguments
-  const ast::Expr* expr = nullptr;          ///< Check: the condition; Assign: the value
-  const ast::Expr* assignTarget = nullptr;  ///< Assign
-  uint32_t bodyInstance = 0;                ///< Subtree: the instance its body runs in
-  int channel = -1;                         ///< ActionClient, ActionServer
+  std::string name;                 ///< called action/condition/tree; ForEach: the variable
+  const Symbol* target = nullptr;   ///< Action, Condition, Subtree
+  HostId robot = kNoHost;           ///< the host named before the dot, if any
+  std::vector<PortBinding> args;    ///< call ports, control-node arguments
+  const ast::Expr* expr = nullptr;  ///< Check: the condition; Assign: the value
+  const ast::Expr* assign_target = nullptr;  ///< Assign
+  std::uint32_t body_instance = 0;           ///< Subtree: the instance its body runs in
+  int channel = -1;                          ///< ActionClient, ActionServer
   /// The root of a server subtree that is a call: its ports are bound to
   /// this channel's command (inputs) and state (outputs) fields of the same
   /// name instead of to `args[].value`, which the client evaluates.
-  int portsFromChannel = -1;
+  int ports_from_channel = -1;
   std::vector<std::unique_ptr<Node>> children;
 
-  Node(NodeKind k, SourceRange r) : kind(k), range(r) {}
+  Node(IrNodeKind k, SourceRange r) : kind(k), range(r) {}
 };
 using NodePtr = std::unique_ptr<Node>;
 
@@ -101,19 +102,19 @@ struct Field {
   std::string name;
   Type type;
   const ast::Expr* source = nullptr;  ///< the caller's expression or variable
-  uint32_t instance = 0;              ///< the caller's instance, for printing `source`
+  std::uint32_t instance = 0;         ///< the caller's instance, for printing `source`
 };
 
 /// A split point: the action variable a_i = {c_i, x_i, r_i} on the client
 /// and its dual a_i^d on the server (Definitions 2-4).
 struct Channel {
-  uint32_t index = 0;  ///< i
+  std::uint32_t index = 0;  ///< i
   HostId client = kPlannerHost;
   HostId server = kPlannerHost;
-  std::string name;                                   ///< the topic token: `navigate`, `navigate_2`
-  std::string channelName;                            ///< `/r1/navigate`, `~/navigate`: topicPrefix
-  std::string commandTopic, stateTopic, statusTopic;  ///< format::channelTopics(channelName)
-  std::vector<Field> command;                         ///< c_i: values the server reads
+  std::string name;          ///< the topic token: `navigate`, `navigate_2`
+  std::string channel_name;  ///< `/r1/navigate`, `~/navigate`: topicPrefix
+  std::string command_topic, state_topic, status_topic;  ///< format::channelTopics(channelName)
+  std::vector<Field> command;                            ///< c_i: values the server reads
   std::vector<Field> state;  ///< x_i: values the server writes, copied to the caller
   SourceRange range;         ///< the subtree that was cut out
   std::string label;         ///< what was cut out: `Navigate`, `sequence`
@@ -131,8 +132,8 @@ struct SplitProgram {
   /// Per host: its robot type's `recovery` tree instantiated on it, or null.
   /// SplitPass moves them under the robots' roots (eq. 3).
   std::vector<NodePtr> recoveries;
-  uint32_t nodeCount = 0;       ///< ids of instantiated nodes are below this
-  std::vector<HostTree> trees;  ///< one per host, in `hosts` order
+  std::uint32_t node_count = 0;  ///< ids of instantiated nodes are below this
+  std::vector<HostTree> trees;   ///< one per host, in `hosts` order
   std::vector<Channel> channels;
   std::string file;  ///< the root file's path as given, for printing
 };
@@ -146,7 +147,7 @@ std::string topicPrefix(const Host& host, const std::string& token);
 /// The source text of an expression, with minimal parentheses.
 std::string exprText(const ast::Expr& e);
 
-const char* nodeKindName(NodeKind k);
+const char* irNodeKindName(IrNodeKind k);
 /// The paper's name of a control node: `Sequence`, `ReactiveFallback`, `Repeat`.
 std::string paperName(ast::CompositeKind k);
 std::string paperName(ast::DecoratorKind k);

@@ -38,15 +38,15 @@ class SplitPass {
   void run();
 
  private:
-  void process(NodePtr& slot, HostId parentHost);
+  void process(NodePtr& slot, HostId parent_host);
   Channel makeChannel(const Node& cut, HostId client, HostId server);
-  NodePtr newNode(NodeKind kind, const Node& like);
+  NodePtr newNode(IrNodeKind kind, const Node& like);
   NodePtr robotRoot(HostId h);
 
   SplitProgram& program_;
   const HostAssignment& hosts_;
   std::vector<std::vector<NodePtr>> servers_;  ///< per host, in channel order
-  std::map<std::pair<HostId, std::string>, int> tokenUses_;
+  std::map<std::pair<HostId, std::string>, int> token_uses_;
 };
 
 }  // namespace canopy::split

@@ -16,7 +16,7 @@
 
 namespace canopy::split {
 
-enum class SplitStage : uint8_t { CheckSplit, Split };
+enum class SplitStage : std::uint8_t { CheckSplit, Split };
 
 /// Runs the split stages up to `last` over a checked program (sema found no
 /// errors and `program.mainTree` is set). Returns null when a stage reported

@@ -26,13 +26,13 @@ struct Ident {
 
 struct TypeRef {
   Ident name;
-  uint8_t arrayDepth = 0;
+  std::uint8_t array_depth = 0;
   SourceRange range;
 };
 
 // ---------------------------------------------------------------- expressions
 
-enum class ExprKind : uint8_t {
+enum class ExprKind : std::uint8_t {
   Int,
   Float,
   Duration,
@@ -47,8 +47,8 @@ enum class ExprKind : uint8_t {
   Array,
   Error
 };
-enum class UnaryOp : uint8_t { Neg, Not };
-enum class BinaryOp : uint8_t { Mul, Div, Mod, Add, Sub, Lt, Le, Gt, Ge, Eq, Ne, And, Or };
+enum class UnaryOp : std::uint8_t { Neg, Not };
+enum class BinaryOp : std::uint8_t { Mul, Div, Mod, Add, Sub, Lt, Le, Gt, Ge, Eq, Ne, And, Or };
 
 const char* spelling(UnaryOp op);
 const char* spelling(BinaryOp op);
@@ -74,7 +74,7 @@ struct Expr {
 using ExprPtr = std::unique_ptr<Expr>;
 
 struct IntLit : Expr {
-  int64_t value = 0;
+  std::int64_t value = 0;
   IntLit() : Expr(ExprKind::Int) {}
 };
 struct FloatLit : Expr {
@@ -83,7 +83,7 @@ struct FloatLit : Expr {
   FloatLit() : Expr(ExprKind::Float) {}
 };
 struct DurationLit : Expr {
-  int64_t nanoseconds = 0;
+  std::int64_t nanoseconds = 0;
   std::string spelling;  ///< as written: `500ms`
   DurationLit() : Expr(ExprKind::Duration) {}
 };
@@ -149,7 +149,7 @@ struct ErrorExpr : Expr {
 
 // ------------------------------------------------------------- tree statements
 
-enum class StmtKind : uint8_t {
+enum class StmtKind : std::uint8_t {
   Block,
   LocalVar,
   Composite,
@@ -162,7 +162,7 @@ enum class StmtKind : uint8_t {
   Assign
 };
 
-enum class CompositeKind : uint8_t {
+enum class CompositeKind : std::uint8_t {
   Sequence,
   ReactiveSequence,
   MemorySequence,
@@ -174,7 +174,7 @@ enum class CompositeKind : uint8_t {
   RoundRobin,
   Recovery,
 };
-enum class DecoratorKind : uint8_t {
+enum class DecoratorKind : std::uint8_t {
   Repeat,
   Retry,
   Invert,
@@ -231,14 +231,14 @@ struct LocalVarStmt : Stmt {
 };
 struct CompositeStmt : Stmt {
   CompositeKind composite;
-  SourceRange keywordRange;
+  SourceRange keyword_range;
   std::vector<Arg> args;
   std::unique_ptr<Block> body;
   CompositeStmt() : Stmt(StmtKind::Composite) {}
 };
 struct DecoratorStmt : Stmt {
   DecoratorKind decorator;
-  SourceRange keywordRange;
+  SourceRange keyword_range;
   std::vector<Arg> args;
   StmtPtr body;  ///< a Block or a single statement
   DecoratorStmt() : Stmt(StmtKind::Decorator) {}
@@ -262,7 +262,7 @@ struct WhileStmt : Stmt {
 /// type, as robots join and leave.
 struct ForEachStmt : Stmt {
   Ident var;
-  Ident robotType;
+  Ident robot_type;
   std::unique_ptr<Block> body;
   const Symbol* symbol = nullptr;  // sema: the loop variable
   ForEachStmt() : Stmt(StmtKind::ForEach) {}
@@ -286,7 +286,7 @@ struct AssignStmt : Stmt {
 
 // ---------------------------------------------------------------- declarations
 
-enum class DeclKind : uint8_t { Import, Fleet, Type, Const, Var, Action, Tree };
+enum class DeclKind : std::uint8_t { Import, Fleet, Type, Const, Var, Action, Tree };
 
 struct Decl {
   DeclKind kind;
@@ -308,9 +308,9 @@ using DeclPtr = std::unique_ptr<Decl>;
 
 /// `import std.nav;` (a standard-library module) or `import "lib.task";`.
 struct ImportDecl : Decl {
-  bool isFile = false;
+  bool is_file = false;
   std::string target;  ///< `std.nav`, or the file path as written
-  SourceRange targetRange;
+  SourceRange target_range;
   FileId resolved = kNoFile;  // driver: the imported file
   ImportDecl() : Decl(DeclKind::Import) {}
 };
@@ -321,11 +321,11 @@ struct Setting {
   SourceRange range;
 };
 
-enum class FleetMemberKind : uint8_t { Planner, RobotType, Robots, OpenRobots };
+enum class FleetMemberKind : std::uint8_t { Planner, RobotType, Robots, OpenRobots };
 struct FleetMember {
   FleetMemberKind kind;
   std::vector<Ident> names;  ///< Planner/RobotType: one; Robots: one or more; OpenRobots: none
-  Ident robotType;           ///< Robots, OpenRobots
+  Ident robot_type;          ///< Robots, OpenRobots
   std::vector<Setting> settings;
   SourceRange range;
   std::string doc;
@@ -350,26 +350,26 @@ struct GlobalVarDecl : Decl {
   GlobalVarDecl() : Decl(DeclKind::Var) {}
 };
 
-enum class PortDir : uint8_t { In, Out };
+enum class PortDir : std::uint8_t { In, Out };
 struct Port {
   PortDir dir = PortDir::In;
-  bool explicitDir = false;  ///< `in` was written (the formatter keeps it)
+  bool explicit_dir = false;  ///< `in` was written (the formatter keeps it)
   Ident name;
   TypeRef type;
-  ExprPtr defaultValue;  ///< may be null
+  ExprPtr default_value;  ///< may be null
   SourceRange range;
 };
 
-enum class PlacementKind : uint8_t { Unspecified, Planner, AnyRobot, RobotType };
+enum class PlacementKind : std::uint8_t { Unspecified, Planner, AnyRobot, RobotType };
 /// `on planner`, `on robot`, `on Turtle`.
 struct Placement {
   PlacementKind kind = PlacementKind::Unspecified;
-  Ident robotType;
+  Ident robot_type;
   SourceRange range;
 };
 
 struct ActionDecl : Decl {
-  bool isCondition = false;
+  bool is_condition = false;
   Ident name;
   std::vector<Port> ports;
   Placement placement;
@@ -386,7 +386,7 @@ struct TreeDecl : Decl {
 struct Comment {
   SourceRange range;
   std::string text;  ///< as written, including the `//`, `///` or `/* */`
-  bool isDoc = false;
+  bool is_doc = false;
 };
 
 /// One parsed .task file.

@@ -21,9 +21,9 @@
 
 namespace canopy {
 
-enum class Severity : uint8_t { Note, Warning, Error };
+enum class Severity : std::uint8_t { Note, Warning, Error };
 
-enum class DiagCode : uint16_t {
+enum class DiagCode : std::uint16_t {
 #define DIAG(code, severity, summary) code,
 #include "canopy/compiler/syntax/diagnostic_codes.def"
 #undef DIAG
@@ -63,8 +63,8 @@ class DiagnosticEngine {
     return report(code, range, fmt::format(f, std::forward<Args>(args)...));
   }
 
-  size_t errorCount() const;
-  size_t warningCount() const;
+  std::size_t errorCount() const;
+  std::size_t warningCount() const;
   bool hasErrors() const { return errorCount() > 0; }
   /// The diagnostics sorted by position, without duplicates.
   std::vector<Diagnostic> sorted() const;
@@ -72,7 +72,7 @@ class DiagnosticEngine {
   struct RenderOptions {
     bool color = false;
     /// Long lines are cut to this many columns around the caret.
-    uint32_t maxLineWidth = 120;
+    std::uint32_t max_line_width = 120;
   };
   void printText(std::ostream& out, const RenderOptions& options) const;
   void printJson(std::ostream& out) const;

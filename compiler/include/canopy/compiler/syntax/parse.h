@@ -12,9 +12,9 @@ namespace canopy {
 struct ParseOptions {
   /// Deeper nesting (brackets, prefix operators, decorators, `else if`) is
   /// rejected with E0006 before it can exhaust the stack.
-  uint32_t maxNesting = 256;
+  std::uint32_t max_nesting = 256;
   /// Syntax errors after this many in one file are cascades, not news.
-  uint32_t maxSyntaxErrors = 25;
+  std::uint32_t max_syntax_errors = 25;
 };
 
 /// Parses one file. Always returns a module; on syntax errors it holds what

@@ -11,12 +11,12 @@
 
 namespace canopy {
 
-using FileId = uint32_t;
+using FileId = std::uint32_t;
 inline constexpr FileId kNoFile = UINT32_MAX;
 
 struct SourcePos {
-  uint32_t line = 0;    ///< 1-based; 0 means "no position"
-  uint32_t column = 0;  ///< 1-based, in code points
+  std::uint32_t line = 0;    ///< 1-based; 0 means "no position"
+  std::uint32_t column = 0;  ///< 1-based, in code points
 
   friend auto operator<=>(const SourcePos&, const SourcePos&) = default;
 };
@@ -40,15 +40,15 @@ class SourceFile {
   FileId id() const { return id_; }
   const std::string& path() const { return path_; }
   const std::string& text() const { return text_; }
-  uint32_t lineCount() const { return static_cast<uint32_t>(lineStarts_.size()); }
+  std::uint32_t lineCount() const { return static_cast<std::uint32_t>(line_starts_.size()); }
   /// The text of a 1-based line, without its line terminator.
-  std::string_view line(uint32_t line) const;
+  std::string_view line(std::uint32_t line) const;
 
  private:
   FileId id_;
   std::string path_;
   std::string text_;
-  std::vector<uint32_t> lineStarts_;
+  std::vector<std::uint32_t> line_starts_;
 };
 
 /// Owns every file a compilation reads, so ranges stay valid to the end.
@@ -56,7 +56,7 @@ class SourceManager {
  public:
   FileId add(std::string path, std::string text);
   const SourceFile& file(FileId id) const { return *files_.at(id); }
-  size_t size() const { return files_.size(); }
+  std::size_t size() const { return files_.size(); }
 
  private:
   std::vector<std::unique_ptr<SourceFile>> files_;
@@ -65,8 +65,8 @@ class SourceManager {
 /// The largest source file canopy reads, and the longest line it parses.
 /// Real programs are far below both; past them ANTLR's time and memory grow
 /// out of proportion, so the input is refused up front instead (E0009).
-inline constexpr size_t kMaxSourceBytes = size_t{16} << 20;
-inline constexpr size_t kMaxLineBytes = size_t{64} << 10;
+inline constexpr std::size_t kMaxSourceBytes = std::size_t{16} << 20;
+inline constexpr std::size_t kMaxLineBytes = std::size_t{64} << 10;
 
 /// Reads a whole regular file of at most kMaxSourceBytes. Returns false and
 /// sets `error` for a missing file, a directory, a device or pipe, an
@@ -75,6 +75,6 @@ bool readFile(const std::string& path, std::string& out, std::string& error);
 
 /// Checks that `text` is valid UTF-8. On failure reports the position of the
 /// first bad byte.
-bool validateUtf8(std::string_view text, SourcePos& badAt);
+bool validateUtf8(std::string_view text, SourcePos& bad_at);
 
 }  // namespace canopy

@@ -6,7 +6,7 @@
 
 namespace canopy {
 
-enum class TypeKind : uint8_t {
+enum class TypeKind : std::uint8_t {
   Error,  ///< an expression that already failed to check; silences follow-on errors
   Void,   ///< the "value" of a node call used as a statement
   Bool,
@@ -21,26 +21,26 @@ enum class TypeKind : uint8_t {
 
 struct Type {
   TypeKind kind = TypeKind::Error;
-  uint8_t arrayDepth = 0;  ///< `T[]` is depth 1, `T[][]` depth 2
-  std::string name;        ///< Opaque: the type's name; Robot: the robot type, or empty for any
+  std::uint8_t array_depth = 0;  ///< `T[]` is depth 1, `T[][]` depth 2
+  std::string name;  ///< Opaque: the type's name; Robot: the robot type, or empty for any
 
   static Type error() { return {}; }
   static Type of(TypeKind k) { return Type{k, 0, {}}; }
   static Type named(TypeKind k, std::string n) { return Type{k, 0, std::move(n)}; }
 
   bool isError() const { return kind == TypeKind::Error; }
-  bool isArray() const { return arrayDepth > 0; }
+  bool isArray() const { return array_depth > 0; }
   bool isNumeric() const {
     return !isArray() && (kind == TypeKind::Int || kind == TypeKind::Float);
   }
   Type element() const {
     Type t = *this;
-    --t.arrayDepth;
+    --t.array_depth;
     return t;
   }
   Type arrayOf() const {
     Type t = *this;
-    ++t.arrayDepth;
+    ++t.array_depth;
     return t;
   }
   /// `int`, `Pose2D[]`, `robot Turtle`.
