@@ -128,6 +128,7 @@ void Tree::build(const TreeSpec& spec, const TreeOptions& options) {
   registry_ = options.registry;
   robots_ = options.robots;
   channel_factory_ = options.channel_factory;
+  host_context_ = options.host ? options.host : &hostContext();
 
   blackboard_ = std::make_unique<Blackboard>(spec.blackboard);
   arena_ = blackboard_->base();
@@ -309,6 +310,7 @@ std::unique_ptr<Tree::Instance> Tree::startInstance(std::uint32_t i, ForEachStat
   o.channels = &inst->channels;
   o.robots = robots_;
   o.channel_factory = channel_factory_;
+  o.host = host_context_;
   o.on_diagnostic = [this, i, robot](const RuntimeDiagnostic& d) {
     RuntimeDiagnostic p{i + 1 + d.node, fmt::format("{}[{}]/{}", path(i), robot, d.path),
                         d.message};
@@ -464,7 +466,7 @@ void Tree::createUserNode(const TreeSpec& spec, std::uint32_t index, const NodeR
       throw LoadError(fmt::format("{}: '{}' is not a port of {}", path(index), b.port, type->name));
     }
   }
-  NodeContext ctx({*blackboard_, ns, type->ports, constants_, *clock_, wake_,
+  NodeContext ctx({*blackboard_, ns, type->ports, constants_, *clock_, *host_context_, wake_,
                    [](const void* tree, std::uint32_t node) {
                      return static_cast<const Tree*>(tree)->path(node);
                    },

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <map>
 #include <mutex>
 #include <stdexcept>
 
@@ -15,8 +16,8 @@ namespace {
 /// world's fixed `step`; this only sets how often commands and telemetry are exchanged).
 constexpr format::Duration kStepperPeriod = std::chrono::milliseconds(20);
 
-std::string requiredSetting(std::string_view key) {
-  const auto value = engine::hostContext().setting(key);
+std::string requiredSetting(const engine::HostContext& host, std::string_view key) {
+  const auto value = host.setting(key);
   if (!value || value->empty()) {
     throw std::invalid_argument(fmt::format(
         "canopy_nav_sim: the setting '{}' is missing (pass --set {}=FILE to the agent)", key, key));
@@ -26,12 +27,17 @@ std::string requiredSetting(std::string_view key) {
 
 }  // namespace
 
-NavHost::NavHost(const engine::Clock& tree_clock) : clock_(tree_clock) {
-  const engine::HostContext& host = engine::hostContext();
+NavHost::NavHost(const engine::Clock& tree_clock, const engine::HostContext& host)
+    : clock_(tree_clock) {
   if (host.host.empty()) {
     throw std::invalid_argument("canopy_nav_sim: the host context names no robot");
   }
-  const std::string world_path = requiredSetting("sim.world");
+  if (auto robot = host.service<sim::Simulator>("sim.robot")) {
+    simulator_ = std::move(robot);
+    synchronous_ = true;
+    return;
+  }
+  const std::string world_path = requiredSetting(host, "sim.world");
   const std::string scenario(host.setting("sim.scenario").value_or(""));
   sim::WorldConfig world = sim::loadWorld(world_path, scenario);
   if (const auto seed = host.setting("sim.seed")) {
@@ -39,7 +45,7 @@ NavHost::NavHost(const engine::Clock& tree_clock) : clock_(tree_clock) {
   }
   const bool alone = world.robots.size() == 1;
   const double cell = world.telemetry_cell;
-  simulator_ = std::make_unique<sim::Simulator>(std::move(world), host.host, clock_.now());
+  simulator_ = std::make_shared<sim::Simulator>(std::move(world), host.host, clock_.now());
 
   if (host.setting("sim.telemetry").value_or("on") != "off") {
     sim::TelemetryOptions options;
@@ -78,7 +84,7 @@ NavHost::~NavHost() {
   stop_signal_.notify();
   if (stepper_.joinable()) stepper_.join();
   listener_.reset();
-  simulator_->setStateSink({});
+  if (publisher_) simulator_->setStateSink({});
   publisher_.reset();
 }
 
@@ -109,13 +115,17 @@ void NavHost::publish(const sim::RobotState& state) {
   if (listener_) listener_->listenAround(state.x, state.y);
 }
 
-std::shared_ptr<NavHost> NavHost::acquire(const engine::Clock& tree_clock) {
+std::shared_ptr<NavHost> NavHost::acquire(const engine::NodeContext& ctx) {
+  // One per host context: an agent has one; an in-process fleet has one per host, and runs
+  // several fleets at once with `canopy test -j`.
   static std::mutex mutex;
-  static std::weak_ptr<NavHost> current;
+  static std::map<const engine::HostContext*, std::weak_ptr<NavHost>> hosts;
   std::lock_guard lock(mutex);
-  if (auto host = current.lock()) return host;
-  auto host = std::make_shared<NavHost>(tree_clock);
-  current = host;
+  std::weak_ptr<NavHost>& slot = hosts[&ctx.host()];
+  if (auto host = slot.lock()) return host;
+  std::erase_if(hosts, [](const auto& entry) { return entry.second.expired(); });
+  auto host = std::make_shared<NavHost>(ctx.clock(), ctx.host());
+  hosts[&ctx.host()] = host;
   return host;
 }
 

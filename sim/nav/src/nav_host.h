@@ -1,10 +1,12 @@
 #pragma once
 
-// The simulated robot one agent process runs, shared by every navigation node of its tree:
-// the Simulator built from the world file named by the `sim.world` setting, a thread stepping it
-// on the agent's clock, and its telemetry (publishing this robot, listening to the robots near
-// it).
-// The first node constructed creates it; it lives as long as some node holds it.
+// The simulated robot of one host, shared by every navigation node of its tree. In an agent
+// process: the Simulator built from the world file named by the `sim.world` setting, a thread
+// stepping it on the agent's clock, and its telemetry (publishing this robot, listening to the
+// robots near it). In process (`canopy test`): the host context's "sim.robot" service, a
+// Simulator the fleet runner owns and steps on virtual time; no thread, no telemetry, and plans
+// are computed on the spot (`synchronous()`).
+// The first node of a host constructed creates it; it lives as long as some node holds it.
 
 #include <atomic>
 #include <memory>
@@ -13,6 +15,7 @@
 #include <vector>
 
 #include "canopy/engine/clock.h"
+#include "canopy/engine/user_node.h"
 #include "canopy/sim/simulator.h"
 #include "canopy/sim/telemetry.h"
 
@@ -21,7 +24,7 @@ namespace canopy::nav {
 class NavHost {
  public:
   /// Throws std::invalid_argument (a missing setting) or the world file's error.
-  explicit NavHost(const engine::Clock& tree_clock);
+  NavHost(const engine::Clock& tree_clock, const engine::HostContext& host);
   ~NavHost();
   NavHost(const NavHost&) = delete;
   NavHost& operator=(const NavHost&) = delete;
@@ -31,8 +34,11 @@ class NavHost {
   /// mock clock runs without the stepping thread).
   void catchUp() { simulator_->advanceTo(clock_.now()); }
 
-  /// The process's host, created from hostContext() on first use.
-  static std::shared_ptr<NavHost> acquire(const engine::Clock& tree_clock);
+  /// Whether plans are computed at once on the ticking thread (in process, on virtual time).
+  bool synchronous() const { return synchronous_; }
+
+  /// The node's host's NavHost, created from its context on first use.
+  static std::shared_ptr<NavHost> acquire(const engine::NodeContext& ctx);
 
  private:
   void stepLoop(engine::Clock& clock);
@@ -43,7 +49,8 @@ class NavHost {
   void publish(const sim::RobotState& state);
 
   const engine::Clock& clock_;
-  std::unique_ptr<sim::Simulator> simulator_;
+  std::shared_ptr<sim::Simulator> simulator_;
+  bool synchronous_ = false;
   std::unique_ptr<sim::TelemetryPublisher> publisher_;
   std::unique_ptr<sim::TelemetryListener> listener_;
   std::mutex queue_mutex_;

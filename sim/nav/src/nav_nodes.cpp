@@ -33,6 +33,13 @@ class PlanWorker {
   void start(std::shared_ptr<NavHost> host, sim::Pose goal, bool record_goal, Waker waker) {
     join();
     job_ = std::make_shared<PlanJob>();
+    if (host->synchronous()) {
+      // On virtual time a plan takes no time: computed now, taken at the next tick.
+      job_->result = host->simulator().plan(goal, record_goal);
+      job_->done = true;
+      waker.wake();
+      return;
+    }
     thread_ = std::thread([host = std::move(host), job = job_, goal, record_goal, waker] {
       job->result = host->simulator().plan(goal, record_goal);
       job->done = true;
@@ -56,7 +63,7 @@ class PlanWorker {
 /// A node that drives a motion of the simulator (follow, spin) and reports its outcome.
 class MotionNode : public StatefulActionNode {
  protected:
-  explicit MotionNode(const NodeContext& ctx) : host_(NavHost::acquire(ctx.clock())) {}
+  explicit MotionNode(const NodeContext& ctx) : host_(NavHost::acquire(ctx)) {}
   NodeStatus poll() {
     host_->catchUp();
     switch (host_->simulator().motion(motion_).status) {
@@ -90,7 +97,7 @@ class ComputePathToPose final : public StatefulActionNode {
       : goal_(ctx.input<Pose2D>(kGoal)),
         path_(ctx.output<sim::NavPath>(kPath)),
         waker_(ctx.waker()),
-        host_(NavHost::acquire(ctx.clock())) {}
+        host_(NavHost::acquire(ctx)) {}
 
   NodeStatus onStart() override {
     host_->catchUp();
@@ -206,7 +213,7 @@ class ClearCostmap final : public SyncActionNode {
     return {inputPort<std::string>(kMap, "global, local or all", std::string("all"))};
   }
   explicit ClearCostmap(const NodeContext& ctx)
-      : map_(ctx.input<std::string>(kMap)), host_(NavHost::acquire(ctx.clock())) {}
+      : map_(ctx.input<std::string>(kMap)), host_(NavHost::acquire(ctx)) {}
   NodeStatus tick() override {
     host_->catchUp();
     const auto kind = sim::Simulator::costmapKind(map_.get());
@@ -226,7 +233,7 @@ class IsBatteryLow final : public ConditionNode {
   static constexpr std::string_view kDescription = "True while the battery is below a threshold.";
   static PortList providedPorts() { return {inputPort<double>(kThreshold, "charge, 0 to 1", 0.2)}; }
   explicit IsBatteryLow(const NodeContext& ctx)
-      : threshold_(ctx.input<double>(kThreshold)), host_(NavHost::acquire(ctx.clock())) {}
+      : threshold_(ctx.input<double>(kThreshold)), host_(NavHost::acquire(ctx)) {}
   bool check() override {
     host_->catchUp();
     return host_->simulator().battery() < threshold_.get();
@@ -244,7 +251,7 @@ class GoalUpdated final : public ConditionNode {
       "True when the goal changed since this node last ran: a new goal preempted the current one.";
   static PortList providedPorts() { return {inputPort<Pose2D>(kGoal, "the current goal")}; }
   explicit GoalUpdated(const NodeContext& ctx)
-      : goal_(ctx.input<Pose2D>(kGoal)), host_(NavHost::acquire(ctx.clock())) {}
+      : goal_(ctx.input<Pose2D>(kGoal)), host_(NavHost::acquire(ctx)) {}
   bool check() override {
     host_->catchUp();
     const Pose2D goal = goal_.get();
@@ -274,7 +281,7 @@ class GoalReached final : public ConditionNode {
   explicit GoalReached(const NodeContext& ctx)
       : goal_(ctx.input<Pose2D>(kGoal)),
         tolerance_(ctx.input<double>(kTolerance)),
-        host_(NavHost::acquire(ctx.clock())) {}
+        host_(NavHost::acquire(ctx)) {}
   bool check() override {
     host_->catchUp();
     const sim::Pose p = host_->simulator().pose();

@@ -2,6 +2,7 @@
 
 #include "canopy/sim/global_planner.h"
 
+#include <ompl/base/PlannerTerminationCondition.h>
 #include <ompl/base/spaces/RealVectorStateSpace.h>
 #include <ompl/datastructures/NearestNeighborsLinear.h>
 #include <ompl/geometric/SimpleSetup.h>
@@ -86,7 +87,15 @@ std::vector<Eigen::Vector2d> omplPath(const Costmap& map, const Eigen::Vector2d&
   to[0] = goal.x();
   to[1] = goal.y();
   setup.setStartAndGoalStates(from, to);
-  const ob::PlannerStatus status = setup.solve(options.time_limit);
+  // RRTConnect asks the condition once per iteration; counting the questions bounds the
+  // iterations (OMPL 1.5 has no iteration condition of its own).
+  const ob::PlannerStatus status =
+      options.max_iterations > 0
+          ? setup.solve(ob::PlannerTerminationCondition(
+                [asked = std::uint32_t{0}, limit = options.max_iterations]() mutable {
+                  return ++asked > limit;
+                }))
+          : setup.solve(options.time_limit);
   if (status != ob::PlannerStatus::EXACT_SOLUTION) return {};
   std::vector<Eigen::Vector2d> points;
   for (const ob::State* s : setup.getSolutionPath().getStates()) {

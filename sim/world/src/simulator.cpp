@@ -73,6 +73,10 @@ void Simulator::stepLocked() {
   const double dt = world_.step;
   mergeInboxLocked();
   applyEventsLocked(nowLocked() + SimDuration(step_ns_));
+  if (!powered_) {
+    ++steps_;
+    return;
+  }
   observeLocked();
   if (costmaps_dirty_) rebuildCostmapsLocked();
   const Eigen::Vector2d command = motionCommandLocked(dt);
@@ -381,6 +385,7 @@ PlanResult Simulator::plan(const Pose& goal, bool record_goal) {
     from = state_.pose.head<2>();
     options.seed = world_.seed + 7919u * plans_++;
     options.time_limit = world_.planning_time;
+    options.max_iterations = world_.planning_iterations;
     outbox_.push_back(stateLocked());
     flush(lock);
   }
@@ -426,6 +431,53 @@ std::uint64_t Simulator::spin(double angle) {
   m.kind = Motion::Kind::Spin;
   m.spin_left = angle;
   return startMotionLocked(std::move(m));
+}
+
+void Simulator::setPowered(bool on) {
+  std::unique_lock lock(mutex_);
+  if (powered_ == on) return;
+  if (!on) {
+    if (motion_.kind != Motion::Kind::None) {
+      finishMotionLocked(MotionResult::Status::Failed, "power off");
+    }
+    state_.v = 0.0;
+    state_.w = 0.0;
+    outbox_.clear();
+    powered_ = false;
+    return;
+  }
+  powered_ = true;
+  eventLocked("power_on");
+  flush(lock);
+}
+
+bool Simulator::powered() const {
+  std::lock_guard lock(mutex_);
+  return powered_;
+}
+
+namespace {
+std::string bodyId(const std::string& robot) {
+  return "robot:" + robot;
+}
+}  // namespace
+
+void Simulator::addBody(const std::string& robot, double x, double y, double radius) {
+  std::lock_guard lock(mutex_);
+  Obstacle body;
+  body.id = bodyId(robot);
+  body.shape = Obstacle::Shape::Disc;
+  body.center = {x, y};
+  body.radius = radius;
+  std::erase_if(present_, [&](const Obstacle& o) { return o.id == body.id; });
+  present_.push_back(std::move(body));
+}
+
+void Simulator::removeBody(const std::string& robot) {
+  std::lock_guard lock(mutex_);
+  const std::string id = bodyId(robot);
+  // Gone from the world; the costmaps forget it when cleared, as a removed obstacle.
+  std::erase_if(present_, [&](const Obstacle& o) { return o.id == id; });
 }
 
 void Simulator::halt(std::uint64_t id) {

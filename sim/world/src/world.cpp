@@ -97,9 +97,10 @@ WorldConfig loadWorld(const std::string& path, const std::string& scenario_overr
   const Reader r(path);
   const YAML::Node root = r.loadFile();
   if (!root.IsMap()) r.fail("", "not a world file (expected a mapping)");
-  r.onlyKeys(root, "",
-             {"map", "scenario", "seed", "step", "telemetry_period", "sensor_range",
-              "planning_time", "clearance", "stale_after", "telemetry_cell", "defaults", "robots"});
+  r.onlyKeys(
+      root, "",
+      {"map", "scenario", "seed", "step", "telemetry_period", "sensor_range", "planning_time",
+       "planning_iterations", "clearance", "stale_after", "telemetry_cell", "defaults", "robots"});
   WorldConfig w;
   w.path = path;
   if (!root["map"]) r.fail("map", "missing");
@@ -119,6 +120,11 @@ WorldConfig loadWorld(const std::string& path, const std::string& scenario_overr
   w.telemetry_period = positive(r, root, "", "telemetry_period", w.telemetry_period);
   w.sensor_range = positive(r, root, "", "sensor_range", w.sensor_range);
   w.planning_time = positive(r, root, "", "planning_time", w.planning_time);
+  const double iterations = r.number(root, "", "planning_iterations", 0);
+  if (iterations < 0 || iterations > 1e9 || iterations != std::floor(iterations)) {
+    r.fail("planning_iterations", "must be an integer from 0 to 10^9");
+  }
+  w.planning_iterations = static_cast<std::uint32_t>(iterations);
   w.clearance = nonNegative(r, root, "", "clearance", w.clearance);
   w.stale_after = positive(r, root, "", "stale_after", w.stale_after);
   w.telemetry_cell = nonNegative(r, root, "", "telemetry_cell", w.telemetry_cell);

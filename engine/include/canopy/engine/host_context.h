@@ -2,16 +2,19 @@
 
 /// What an agent tells the code it loads about the host it runs: the host's name, the bundle's
 /// robot type, DDS settings, and the free-form `--set key=value` settings of its command line or
-/// config file. An agent process runs exactly one host, so there is one context per process: the
-/// agent sets it before it loads plugins and builds the tree, and user nodes read it in their
-/// constructors (e.g. the simulator's nodes find their world file under "sim.world").
+/// config file. User nodes read it in their constructors through NodeContext::host() (e.g. the
+/// simulator's nodes find their world file under "sim.world").
 ///
-/// Tests and tools that build trees without an agent may set it themselves; the default is an
-/// empty context.
+/// An agent process runs one host and sets the process's context (setHostContext) before it
+/// loads plugins and builds the tree. A program that runs several hosts in one process (the
+/// in-process fleet of `canopy test`) gives each tree its own context through
+/// TreeOptions::host; a tree without one sees the process's. The default is an empty context.
 
+#include <any>
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -30,12 +33,23 @@ struct HostContext {
   /// no agent set one.
   const Clock* clock = nullptr;
   std::map<std::string, std::string, std::less<>> settings;
+  /// Objects the program running the host hands to its nodes, by name: `canopy test` gives the
+  /// simulator's nodes their robot's simulator as "sim.robot". Empty in an agent.
+  std::map<std::string, std::any, std::less<>> services;
 
   /// The setting `key`, if given.
   std::optional<std::string_view> setting(std::string_view key) const {
     const auto it = settings.find(key);
     if (it == settings.end()) return std::nullopt;
     return std::string_view(it->second);
+  }
+  /// The service `key` if there is one holding a std::shared_ptr<T>, else null.
+  template <class T>
+  std::shared_ptr<T> service(std::string_view key) const {
+    const auto it = services.find(key);
+    if (it == services.end()) return nullptr;
+    const auto* held = std::any_cast<std::shared_ptr<T>>(&it->second);
+    return held ? *held : nullptr;
   }
 };
 

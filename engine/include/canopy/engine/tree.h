@@ -24,6 +24,7 @@
 namespace canopy::engine {
 
 class ChannelFactory;
+struct HostContext;
 class NodeRegistry;
 class RobotDirectory;
 class TransitionLog;
@@ -66,6 +67,9 @@ struct TreeOptions {
   /// Makes the client endpoints of a ForEach body's `~/...` channels for each robot; required
   /// when `robots` is set and a ForEach body uses channels.
   ChannelFactory* channel_factory = nullptr;
+  /// The host this tree runs, as its user nodes see it (NodeContext::host()); nullptr: the
+  /// process's context (hostContext()). Must outlive the tree.
+  const HostContext* host = nullptr;
 };
 
 /// Thrown when a spec cannot be instantiated (bad structure, unknown user node type, port type
@@ -277,6 +281,7 @@ class Tree {
   std::uint64_t* goal_ids_ = &next_goal_id_;
   RobotDirectory* robots_ = nullptr;
   ChannelFactory* channel_factory_ = nullptr;
+  const HostContext* host_context_ = nullptr;
   /// Node ranges [first, end) of ForEach bodies: templates, not instantiated here.
   std::vector<std::pair<std::uint32_t, std::uint32_t>> templates_;
 };

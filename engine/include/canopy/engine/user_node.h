@@ -34,6 +34,7 @@
 
 #include "canopy/engine/blackboard.h"
 #include "canopy/engine/clock.h"
+#include "canopy/engine/host_context.h"
 #include "canopy/engine/vocabulary.h"
 
 namespace canopy::engine {
@@ -150,6 +151,7 @@ class NodeContext {
     const PortList& declared_ports;
     std::vector<std::unique_ptr<PortConstantBase>>& constants;
     const Clock& clock;
+    const HostContext& host;
     std::shared_ptr<WakeSignal> wake;
     /// Computes the node's path when asked (only error messages and path() need it).
     std::string (*path_of)(const void* owner, std::uint32_t node);
@@ -160,6 +162,8 @@ class NodeContext {
 
   std::string path() const { return r_.path_of(r_.owner, r_.node); }
   const Clock& clock() const { return r_.clock; }
+  /// The host the tree runs (TreeOptions::host, else the process's hostContext()).
+  const HostContext& host() const { return r_.host; }
   Waker waker() const { return Waker(r_.wake); }
 
   template <class T>

@@ -17,6 +17,9 @@ namespace canopy::sim {
 struct PlanOptions {
   std::uint32_t seed = 1;
   double time_limit = 1.0;  ///< Wall-clock seconds for OMPL.
+  /// When not 0, OMPL stops after this many iterations instead (time_limit is ignored): the
+  /// plan no longer depends on how fast the machine is.
+  std::uint32_t max_iterations = 0;
   /// OMPL's motion-check resolution as a fraction of the space's extent (OMPL's convention).
   double check_resolution = 0.002;
 };

@@ -98,6 +98,16 @@ class Simulator {
   /// this robot's own name. Never blocks on a step in progress.
   void updateOther(const RobotState& other);
 
+  /// Power. Switched off, the robot stops at once where it is (its motion fails, "power off"),
+  /// its battery holds its charge, and it sends no state; its body stays where it stopped.
+  /// Switched on, it carries on from that pose with that battery (docs/simulator.md, "Power").
+  void setPowered(bool on);
+  bool powered() const;
+  /// A powered-off robot's body lying in this robot's world: an obstacle like a scenario's,
+  /// which this robot sees only with its range sensor, since the body sends nothing.
+  void addBody(const std::string& robot, double x, double y, double radius);
+  void removeBody(const std::string& robot);
+
   double battery() const;
   bool docked() const;
   Pose pose() const;
@@ -169,6 +179,7 @@ class Simulator {
   std::string last_event_;
   std::optional<Pose> goal_;
   bool planning_ = false;
+  bool powered_ = true;
   Motion motion_;
   std::uint64_t next_motion_id_ = 1;
   std::vector<std::pair<std::uint64_t, MotionResult>> finished_;  ///< Recent, newest last.

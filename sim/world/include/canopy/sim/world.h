@@ -61,6 +61,9 @@ struct WorldConfig {
   double telemetry_period = 0.1;  ///< Simulated seconds.
   double sensor_range = 2.0;      ///< Metres.
   double planning_time = 1.0;     ///< Wall-clock seconds per plan.
+  /// OMPL iterations per plan; when not 0, they bound planning instead of `planning_time`, so a
+  /// plan depends on the seed alone, not on the machine's speed (`canopy test` sets it).
+  std::uint32_t planning_iterations = 0;
   /// Metres kept free beyond the radius when planning, so a follower cutting a corner of its
   /// path does not touch the obstacle the path goes round.
   double clearance = 0.05;
