@@ -41,6 +41,7 @@ int run(int argc, char** argv) {
   commands["nodes"] = canopy::cli::addNodes(app);
   commands["agent"] = canopy::cli::addAgent(app);
   commands["sim"] = canopy::cli::addSim(app);
+  commands["test"] = canopy::cli::addTest(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");
   std::string topic;

@@ -15,7 +15,7 @@ add_library(canopy_syntax STATIC
   src/syntax/formatter.cpp
 )
 target_include_directories(canopy_syntax PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(canopy_syntax PUBLIC fmt::fmt PRIVATE canopy::warnings nlohmann_json::nlohmann_json)
+target_link_libraries(canopy_syntax PUBLIC fmt::fmt canopy::format PRIVATE canopy::warnings nlohmann_json::nlohmann_json)
 add_library(canopy::syntax ALIAS canopy_syntax)
 
 # canopy::parse — the ANTLR wall: the only library that sees generated code.

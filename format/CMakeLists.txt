@@ -16,6 +16,7 @@ add_library(canopy_format SHARED
   src/expression.cpp
   src/node_kind.cpp
   src/node_manifest.cpp
+  src/spelling.cpp
   src/status.cpp
   src/text_util.cpp
   src/tree_format.cpp

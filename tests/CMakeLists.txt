@@ -6,7 +6,7 @@ include(GoogleTest)
 foreach(dir
     format compiler/unit compiler/parse compiler/golden compiler/diagnostics compiler/formatter
     compiler/hostile compiler/split compiler/emit
-    engine engine/conformance transport agent sim/unit
+    engine engine/conformance transport agent sim/unit sim/runner
     bundle differential fuzz examples style sim/e2e install)
   add_subdirectory(${dir})
 endforeach()

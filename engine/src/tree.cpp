@@ -585,6 +585,8 @@ void Tree::setStatus(std::uint32_t i, NodeStatus s) {
   if (n.status == s) return;
   if (log_) [[unlikely]]
     log_->append(now(), i + log_offset_, n.status, s, log_instance_);
+  if (observer_) [[unlikely]]
+    observer_->onTransition(i, n.status, s);
   n.status = s;
 }
 

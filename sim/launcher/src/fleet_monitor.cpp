@@ -62,7 +62,9 @@ void FleetMonitor::add(const TelemetrySample& s, double received) {
   const bool new_life = !r.seen || r.restarted || s.distance + 1e-9 < r.last.distance ||
                         (s.event_seq < r.last.event_seq && s.sim_time_ns > r.last.sim_time_ns);
   if (new_life) {
-    if (r.seen) r.distance_before = r.distance;
+    // An agent started afresh counts from 0; a robot switched on again (in process, or with
+    // its odometer kept) carries on counting.
+    if (r.seen && s.distance + 1e-9 < r.last.distance) r.distance_before = r.distance;
     ++r.lives;
   }
   if (!new_life && s.event_seq != r.last.event_seq && !s.last_event.empty()) {
@@ -104,6 +106,12 @@ void FleetMonitor::setPowered(const std::string& robot, bool powered, double t) 
 void FleetMonitor::note(const std::string& robot, double t, std::string text) {
   std::lock_guard lock(mutex_);
   events_.push_back({t, robot, std::move(text)});
+}
+
+int FleetMonitor::laps(const std::string& robot) const {
+  std::lock_guard lock(mutex_);
+  const auto it = robots_.find(robot);
+  return it == robots_.end() ? 0 : it->second.laps;
 }
 
 int FleetMonitor::minLaps() const {

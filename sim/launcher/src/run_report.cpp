@@ -195,9 +195,11 @@ std::string trajectorySvg(const RunReportInput& in) {
   }
   // The legend, under the map.
   double y = f.height_m * kPixelsPerMetre + 2 * kMargin + 10;
+  const std::string pace = in.virtual_time ? fmt::format("on virtual time, seed {}", in.seed)
+                                           : fmt::format("at {}×", in.speed);
   s += fmt::format(
-      "<text x=\"{:.0f}\" y=\"{:.0f}\">{} — {:.1f} s simulated at {}× ({}), goals G0–G{}</text>\n",
-      kMargin, y + 4, in.program, in.sim_seconds, in.speed, in.stop_reason,
+      "<text x=\"{:.0f}\" y=\"{:.0f}\">{} — {:.1f} s simulated {} ({}), goals G0–G{}</text>\n",
+      kMargin, y + 4, in.program, in.sim_seconds, pace, in.stop_reason,
       in.goals.empty() ? 0 : in.goals.size() - 1);
   for (std::size_t i = 0; i < in.records.size(); ++i) {
     y += 24;
@@ -219,13 +221,21 @@ std::string summaryJson(const RunReportInput& in) {
   j["world"] = in.world;
   j["scenario"] = in.scenario;
   j["bundle"] = in.bundle;
-  j["speed"] = in.speed;
+  if (in.virtual_time) {
+    j["runner"] = "canopy test";
+    j["seed"] = in.seed;
+  } else {
+    j["runner"] = "canopy sim";
+    j["speed"] = in.speed;
+  }
   j["laps_target"] = in.laps_target;
   j["stop_reason"] = in.stop_reason;
   j["sim_time_s"] = round3(in.sim_seconds);
-  j["wall_time_s"] = round3(in.wall_seconds);
-  j["discovery"] = in.discovery.empty() ? "multicast" : in.discovery;
-  j["startup_s"] = round3(in.startup_seconds);
+  if (!in.virtual_time) {
+    j["wall_time_s"] = round3(in.wall_seconds);
+    j["discovery"] = in.discovery.empty() ? "multicast" : in.discovery;
+    j["startup_s"] = round3(in.startup_seconds);
+  }
   j["goals"] = nlohmann::json::array();
   for (const format::Pose2D& g : in.goals) j["goals"].push_back({g.x, g.y, g.yaw});
   nlohmann::json robots = nlohmann::json::object();
@@ -310,11 +320,18 @@ std::string summaryJson(const RunReportInput& in) {
 }
 
 std::string summaryText(const RunReportInput& in) {
-  std::string s = fmt::format("canopy sim {}\n", in.program);
+  std::string s =
+      fmt::format("{} {}\n", in.virtual_time ? "canopy test" : "canopy sim", in.program);
   s += fmt::format("  world {}{}\n", in.world,
                    in.scenario.empty() ? "" : ", scenario " + in.scenario);
-  s += fmt::format("  stopped: {} after {:.1f} s simulated ({:.1f} s wall, speed {})\n\n",
-                   in.stop_reason, in.sim_seconds, in.wall_seconds, in.speed);
+  if (in.virtual_time) {
+    s += fmt::format(
+        "  stopped: {} after {:.1f} s simulated (in process, virtual time, seed {})\n\n",
+        in.stop_reason, in.sim_seconds, in.seed);
+  } else {
+    s += fmt::format("  stopped: {} after {:.1f} s simulated ({:.1f} s wall, speed {})\n\n",
+                     in.stop_reason, in.sim_seconds, in.wall_seconds, in.speed);
+  }
   s += "Goals reached, in order:\n";
   for (std::size_t i = 0; i < in.records.size(); ++i) {
     const RobotRecord& r = in.records[i];
@@ -344,6 +361,7 @@ std::string summaryText(const RunReportInput& in) {
     s += fmt::format("  {}-{}: {:.2f} m at {:.1f} s (radii sum {:.2f} m){}\n", a.a, a.b, a.distance,
                      a.t, a.min_allowed, a.distance < a.min_allowed ? "  COLLISION" : "");
   }
+  if (in.virtual_time) return s;
   s += fmt::format("\nProcesses (discovery: {}; all ready {:.1f} s after the first start):\n",
                    in.discovery.empty() ? "multicast" : in.discovery, in.startup_seconds);
   std::vector<std::string> killed;

@@ -25,6 +25,7 @@
 #include "canopy/sim_launcher/agent_process.h"
 #include "canopy/sim_launcher/fleet_monitor.h"
 #include "canopy/sim_launcher/progress_view.h"
+#include "canopy/sim_launcher/report_inputs.h"
 #include "canopy/sim_launcher/run_report.h"
 #include "canopy/sim_launcher/trace_analysis.h"
 
@@ -85,59 +86,6 @@ class StopSignals {
   struct sigaction old_int_ = {};
   struct sigaction old_term_ = {};
 };
-
-TelemetrySample toSample(const sim::RobotState& s) {
-  TelemetrySample t;
-  t.robot = s.robot;
-  t.sim_time_ns = s.sim_time_ns;
-  t.x = s.x, t.y = s.y, t.yaw = s.yaw;
-  t.radius = s.radius;
-  t.battery = s.battery;
-  t.charging = s.charging;
-  t.has_goal = s.has_goal;
-  t.goal_x = s.goal_x, t.goal_y = s.goal_y;
-  t.nav_state = sim::toString(s.nav_state);
-  t.distance = s.distance;
-  t.event_seq = s.event_seq;
-  t.last_event = s.last_event;
-  return t;
-}
-
-ReportMap toReportMap(const sim::OccupancyGrid& grid) {
-  ReportMap m;
-  m.width = grid.width();
-  m.height = grid.height();
-  m.resolution = grid.resolution();
-  m.origin_x = grid.origin().x();
-  m.origin_y = grid.origin().y();
-  m.blocked.reserve(grid.values().size());
-  for (std::int8_t v : grid.values()) m.blocked.push_back(v != sim::kFree);
-  return m;
-}
-
-std::vector<ReportObstacle> toReportObstacles(const sim::Scenario& scenario) {
-  std::vector<ReportObstacle> out;
-  for (const sim::ScenarioEvent& e : scenario.events) {
-    if (e.type != sim::ScenarioEvent::Type::ObstacleAdd) continue;
-    const sim::Obstacle& o = e.obstacle;
-    ReportObstacle r;
-    r.id = o.id;
-    r.disc = o.shape == sim::Obstacle::Shape::Disc;
-    r.min_x = o.min.x(), r.min_y = o.min.y(), r.max_x = o.max.x(), r.max_y = o.max.y();
-    r.cx = o.center.x(), r.cy = o.center.y(), r.radius = o.radius;
-    out.push_back(r);
-  }
-  return out;
-}
-
-/// The patrol's goals: the planner's `goals` constant (a Pose2D[] slot of its blackboard).
-std::vector<format::Pose2D> patrolGoals(const format::TreeSpec& planner) {
-  for (const format::SlotSpec& slot : planner.blackboard.slots) {
-    if (slot.name != "goals") continue;
-    if (const auto* poses = slot.initial.get<std::vector<format::Pose2D>>()) return *poses;
-  }
-  return {};
-}
 
 struct Host {
   std::string name;
@@ -490,10 +438,7 @@ void Run::writeReport(const std::string& reason, double sim_seconds) {
   in.events = monitor_->events();
   in.discovery = discovery_address_;
   in.startup_seconds = startup_seconds_;
-  for (const RobotRecord& r : in.records) {
-    const sim::RobotConfig& config = world_.robot(r.name);
-    in.robots.push_back({r.name, config.radius, {config.dock.x, config.dock.y, config.dock.yaw}});
-  }
+  std::vector<HostLogs> logs;
   for (const Host& h : hosts_) {
     ProcessOutcome p{h.name, "not started", h.logs};
     if (h.process) {
@@ -505,24 +450,12 @@ void Run::writeReport(const std::string& reason, double sim_seconds) {
     p.max_rss_kb = h.max_rss_kb;
     p.killed_at_stop = h.killed_at_stop;
     in.processes.push_back(std::move(p));
-    std::vector<std::string> logs;
-    for (const std::string& l : h.logs) {
-      if (fs::exists(l)) logs.push_back(l);
-    }
-    try {
-      if (h.planner && !logs.empty()) {
-        in.client_failures = analyzeClientFailures(planner_tree_, logs.front());
-      } else if (!h.planner) {
-        std::vector<RecoveryRun> runs =
-            analyzeRobotRecoveries(h.name, robot_trees_.at(h.name), logs);
-        in.recoveries.insert(in.recoveries.end(), runs.begin(), runs.end());
-      }
-    } catch (const std::exception& e) {
-      out_ << "canopy: warning: " << e.what() << '\n';
-    }
+    logs.push_back(
+        {h.name, h.planner, h.planner ? &planner_tree_ : &robot_trees_.at(h.name), h.logs});
   }
-  std::stable_sort(in.recoveries.begin(), in.recoveries.end(),
-                   [](const RecoveryRun& a, const RecoveryRun& b) { return a.start < b.start; });
+  std::vector<std::string> warnings;
+  addRunAnalysis(in, world_, logs, warnings);
+  for (const std::string& w : warnings) out_ << "canopy: warning: " << w << '\n';
   writeRunReport(o_.report_dir, in);
 }
 

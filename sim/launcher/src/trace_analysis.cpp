@@ -77,8 +77,7 @@ void collectRuns(const TreeSpec& tree, const std::vector<TraceRecord>& records,
       }
     }
     for (const TraceRecord& r : tick) {
-      if (open == nullptr && r.node == recovery && r.from == NodeStatus::Idle &&
-          r.to != NodeStatus::Idle) {
+      if (open == nullptr && isRecoveryStart({recovery, trigger_root, {}, retry_node}, r)) {
         out.push_back(proto);
         open = &out.back();
         open->start = seconds(r.time);
@@ -176,32 +175,54 @@ std::string leafText(const format::NodeSpec& node) {
   return args.empty() ? node.userType() : node.userType() + "(" + args + ")";
 }
 
+std::vector<RecoveryNode> recoveryNodes(const TreeSpec& tree) {
+  std::vector<RecoveryNode> out;
+  if (tree.nodes.empty()) return out;
+  // The robot's recovery tree: root Fallback(task_server, recovery).
+  const std::vector<std::uint32_t> top = children(tree, 0);
+  if (tree.nodes[0].kind == NodeKind::Fallback && top.size() == 2) {
+    out.push_back({top[1], top[0], "recovery tree", UINT32_MAX});
+  }
+  // Every `recovery` node: its second child recovers from its first child's failure. The run
+  // is named by the `recovery` node itself.
+  for (std::uint32_t i = 0; i < tree.nodes.size(); ++i) {
+    if (tree.nodes[i].kind != NodeKind::Recovery) continue;
+    const std::vector<std::uint32_t> kids = children(tree, i);
+    if (kids.size() == 2) out.push_back({kids[1], kids[0], "task recovery", kids[0]});
+  }
+  return out;
+}
+
+bool isRecoveryStart(const RecoveryNode& recovery, const TraceRecord& record) {
+  return record.node == recovery.node && record.from == NodeStatus::Idle &&
+         record.to != NodeStatus::Idle;
+}
+
+bool isClientFailure(const TreeSpec& tree, const TraceRecord& record) {
+  return record.node < tree.nodes.size() &&
+         tree.nodes[record.node].kind == NodeKind::ActionClient && record.to == NodeStatus::Failure;
+}
+
+std::string channelRobot(const std::string& channel) {
+  const std::size_t slash = channel.find('/', 1);
+  return channel.substr(1, slash == std::string::npos ? std::string::npos : slash - 1);
+}
+
 std::vector<RecoveryRun> analyzeRobotRecoveries(const std::string& robot, const TreeSpec& tree,
                                                 const std::vector<std::string>& logs) {
   std::vector<RecoveryRun> out;
-  if (tree.nodes.empty()) return out;
-  const std::vector<std::uint32_t> top = children(tree, 0);
+  const std::vector<RecoveryNode> recoveries = recoveryNodes(tree);
   for (const std::string& log : logs) {
     const TraceSet set = loadChecked(log, tree);
-    const std::vector<TraceRecord>& records = set.records();
-    // The robot's recovery tree: root Fallback(task_server, recovery).
-    if (tree.nodes[0].kind == NodeKind::Fallback && top.size() == 2) {
+    for (const RecoveryNode& rn : recoveries) {
       RecoveryRun proto;
       proto.robot = robot;
-      proto.kind = "recovery tree";
-      proto.node = set.hosts()[0].paths[top[1]];
-      collectRuns(tree, records, top[1], top[0], proto, UINT32_MAX, out);
-    }
-    // Every `recovery` node: its second child recovers from its first child's failure.
-    for (std::uint32_t i = 0; i < tree.nodes.size(); ++i) {
-      if (tree.nodes[i].kind != NodeKind::Recovery) continue;
-      const std::vector<std::uint32_t> kids = children(tree, i);
-      if (kids.size() != 2) continue;
-      RecoveryRun proto;
-      proto.robot = robot;
-      proto.kind = "task recovery";
-      proto.node = set.hosts()[0].paths[i];
-      collectRuns(tree, records, kids[1], kids[0], proto, kids[0], out);
+      proto.kind = rn.kind;
+      // A task recovery is named by its `recovery` node, the parent of its first child.
+      const std::uint32_t named =
+          rn.retry_node == UINT32_MAX ? rn.node : static_cast<std::uint32_t>(rn.retry_node - 1);
+      proto.node = set.hosts()[0].paths[named];
+      collectRuns(tree, set.records(), rn.node, rn.trigger_root, proto, rn.retry_node, out);
     }
   }
   return out;
@@ -215,11 +236,10 @@ std::vector<ClientFailure> analyzeClientFailures(const TreeSpec& tree, const std
     const format::NodeSpec& n = tree.nodes[r.node];
     if (n.kind != NodeKind::ActionClient) continue;
     if (r.from == NodeStatus::Idle) started[r.node] = seconds(r.time);
-    if (r.to != NodeStatus::Failure) continue;
+    if (!isClientFailure(tree, r)) continue;
     ClientFailure f;
     f.channel = n.channel >= 0 ? tree.channels[static_cast<std::size_t>(n.channel)].name : "";
-    const std::size_t slash = f.channel.find('/', 1);
-    f.robot = f.channel.substr(1, slash == std::string::npos ? std::string::npos : slash - 1);
+    f.robot = channelRobot(f.channel);
     f.node = set.hosts()[0].paths[r.node];
     f.start = started[r.node];
     f.t = seconds(r.time);

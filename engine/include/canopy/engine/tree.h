@@ -48,6 +48,11 @@ class ExecutionObserver {
   virtual void onTicked(std::uint32_t node, NodeStatus result) = 0;
   /// `node` was RUNNING and was halted (its halt hook ran); it is IDLE now.
   virtual void onHalted(std::uint32_t node) = 0;
+  /// `node`'s status changed: the record a transition log writes (transition_log.h), at the
+  /// same moment. Host trees only, not the instances of a ForEach.
+  virtual void onTransition(std::uint32_t node, NodeStatus from, NodeStatus to) {
+    (void)node, (void)from, (void)to;
+  }
 };
 
 struct TreeOptions {

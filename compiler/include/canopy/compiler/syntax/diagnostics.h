@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "canopy/compiler/syntax/source.h"
+#include "canopy/format/spelling.h"
 
 namespace canopy {
 
@@ -82,8 +83,7 @@ class DiagnosticEngine {
   std::vector<Diagnostic> diags_;
 };
 
-/// The closest candidate to `name` by edit distance, or empty when none is
-/// close enough to be a likely typo.
-std::string closestMatch(std::string_view name, const std::vector<std::string>& candidates);
+/// "Did you mean" (format/spelling.h: one rule for every part).
+using format::closestMatch;
 
 }  // namespace canopy

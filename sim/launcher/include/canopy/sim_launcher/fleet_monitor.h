@@ -89,6 +89,8 @@ class FleetMonitor {
 
   /// The fewest laps any robot has completed (0 with no robots).
   int minLaps() const;
+  /// The laps `robot` has completed (0 for a robot not in the list).
+  int laps(const std::string& robot) const;
   /// Whether every robot has sent at least one sample.
   bool allSeen() const;
   /// A copy of the records, in the order of the robot list.

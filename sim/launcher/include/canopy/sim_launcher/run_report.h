@@ -56,6 +56,11 @@ struct ProcessOutcome {
 struct RunReportInput {
   std::string program, world, scenario, bundle;
   double speed = 1;
+  /// `canopy test`'s in-process run on virtual time: the report says so and names the seed,
+  /// and has no wall-clock figures (speed, processes, discovery, lag), so that two runs of one
+  /// test give the same bytes.
+  bool virtual_time = false;
+  std::uint32_t seed = 0;
   int laps_target = 0;
   std::string stop_reason;  ///< "laps", "duration", "interrupted", "planner finished", "error".
   double sim_seconds = 0, wall_seconds = 0;

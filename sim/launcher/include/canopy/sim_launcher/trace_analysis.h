@@ -6,6 +6,7 @@
 /// planner's action clients failed. Node ids in a log are the tree's pre-order indices, so the
 /// TreeSpec gives each record its node's kind and leaf type.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,23 @@ struct ClientFailure {
   double start = 0;  ///< When the failed goal was sent.
   double t = 0;      ///< When the client returned FAILURE.
 };
+
+/// A node whose runs are recoveries: the robot's recovery tree (the second child of its root
+/// `Fallback(task_server, recovery)`) or the second child of a `recovery` node. A run starts
+/// when the node leaves IDLE (isRecoveryStart); `trigger_root` is the subtree whose failing
+/// leaf set it off.
+struct RecoveryNode {
+  std::uint32_t node = 0;
+  std::uint32_t trigger_root = 0;
+  std::string kind;                       ///< "recovery tree" or "task recovery".
+  std::uint32_t retry_node = UINT32_MAX;  ///< Task recoveries: the child tried again after.
+};
+std::vector<RecoveryNode> recoveryNodes(const format::TreeSpec& tree);
+bool isRecoveryStart(const RecoveryNode& recovery, const engine::TraceRecord& record);
+/// Whether the record is an action client failing (the planner's client of a channel).
+bool isClientFailure(const format::TreeSpec& tree, const engine::TraceRecord& record);
+/// The robot a channel name belongs to: `/r2/navigate` -> r2.
+std::string channelRobot(const std::string& channel);
 
 /// A leaf's display text: the user type with its constant ports, "ClearCostmap(map=global)".
 std::string leafText(const format::NodeSpec& node);

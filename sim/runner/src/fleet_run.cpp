@@ -1,0 +1,513 @@
+#include "canopy/sim_runner/fleet_run.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <limits>
+#include <map>
+
+#include "canopy/engine/clock.h"
+#include "canopy/engine/host_context.h"
+#include "canopy/engine/transition_log.h"
+#include "canopy/engine/tree.h"
+#include "canopy/format/bundle.h"
+#include "canopy/sim/simulator.h"
+#include "canopy/sim_launcher/fleet_monitor.h"
+#include "canopy/sim_launcher/report_inputs.h"
+#include "canopy/sim_launcher/run_report.h"
+#include "canopy/transport/in_process.h"
+
+namespace canopy::sim_runner {
+namespace {
+
+namespace fs = std::filesystem;
+using sim_launcher::FleetMonitor;
+
+constexpr Duration kNever = Duration::max();
+
+double seconds(Duration d) {
+  return std::chrono::duration<double>(d).count();
+}
+
+}  // namespace
+
+struct FleetRun::Impl {
+  /// Forwards a host tree's status changes to the listener, stamped with the virtual time.
+  class Observer final : public engine::ExecutionObserver {
+   public:
+    Observer(Impl& run, std::string host) : run_(run), host_(std::move(host)) {}
+    void onTicked(std::uint32_t, NodeStatus) override {}
+    void onHalted(std::uint32_t) override {}
+    void onTransition(std::uint32_t node, NodeStatus from, NodeStatus to) override {
+      if (run_.listener) run_.listener->onTransition(run_.nowSeconds(), host_, node, from, to);
+    }
+
+   private:
+    Impl& run_;
+    std::string host_;
+  };
+
+  struct Host {
+    std::string name;
+    bool planner = false;
+    std::string robot_type;
+    bool open = false;  ///< A robot of an open type: it joins the planner's `for each`.
+    format::TreeSpec spec;
+    engine::HostContext context;
+    std::shared_ptr<sim::Simulator> simulator;  ///< Robots.
+    std::unique_ptr<Observer> observer;
+    std::unique_ptr<engine::TransitionLog> log;
+    std::unique_ptr<engine::Tree> tree;
+    Duration period{0};
+    Duration next_tick{0};
+    Duration wake_at = kNever;
+    int life = 0;
+    bool up = false;
+    std::vector<std::string> logs;
+    std::uint32_t last_event_seq = 0;
+  };
+
+  struct LeaseExpiry {
+    Duration at;
+    std::string robot;
+    int life;  ///< The life that was cut.
+  };
+
+  FleetRunOptions o;
+  RunListener* listener = nullptr;
+  engine::MockClock clock;
+  sim::WorldConfig world;
+  format::BundleManifest manifest;
+  std::vector<format::Pose2D> goals;
+  transport::InProcessFleet fleet;
+  engine::ChannelDirectory directory;
+  std::vector<std::unique_ptr<Host>> hosts;  ///< Robots by name, then the planner.
+  std::vector<const sim::ScenarioEvent*> power_events;
+  std::size_t next_power_event = 0;
+  std::vector<LeaseExpiry> leases;    ///< Pending, by time.
+  std::vector<sim::RobotState> mail;  ///< States the simulators sent during this instant.
+  std::unique_ptr<FleetMonitor> monitor;
+
+  double nowSeconds() const { return seconds(clock.now()); }
+  Host* find(std::string_view name) const {
+    for (const auto& h : hosts) {
+      if (h->name == name) return h.get();
+    }
+    return nullptr;
+  }
+  Host& planner() const { return *hosts.back(); }
+
+  void load();
+  void startHost(Host& h);
+  void powerOff(Host& h);
+  void powerOn(Host& h);
+  void applyEvents(Duration t);
+  void deliverMail();
+  bool tickDue(Duration t);
+  Duration nextInstant(Duration t) const;
+  void writeReport(const std::string& reason);
+};
+
+void FleetRun::Impl::load() {
+  try {
+    world = sim::loadWorld(o.world);
+    manifest = format::loadManifest(o.bundle);
+  } catch (const std::exception& e) {
+    throw RunError(e.what());
+  }
+  if (o.scenario) world.scenario = *o.scenario;
+  world.scenario_path = o.scenario_path;
+  world.seed = o.seed;
+  if (world.planning_iterations == 0) world.planning_iterations = o.planning_iterations;
+
+  std::vector<std::unique_ptr<Host>> robots;
+  std::unique_ptr<Host> planner_host;
+  for (const format::BundleHost& bh : manifest.hosts) {
+    auto h = std::make_unique<Host>();
+    h->name = bh.name;
+    h->planner = bh.kind == "planner";
+    try {
+      h->spec = format::loadBundle(o.bundle, bh.name).tree;
+    } catch (const std::exception& e) {
+      throw RunError(e.what());
+    }
+    if (h->planner) {
+      planner_host = std::move(h);
+      continue;
+    }
+    if (!world.robots.contains(bh.name)) {
+      throw RunError(
+          fmt::format("{}: the program's robot `{}` is not in the world", o.world, bh.name));
+    }
+    robots.push_back(std::move(h));
+  }
+  if (!planner_host) throw RunError("the bundle has no planner");
+  // The world's other robots join as robots of the program's open type.
+  std::vector<const format::BundleRobotType*> open_types;
+  for (const format::BundleRobotType& t : manifest.robot_types) {
+    if (t.open) open_types.push_back(&t);
+  }
+  for (const auto& [name, config] : world.robots) {
+    const bool named =
+        std::any_of(robots.begin(), robots.end(), [&](const auto& r) { return r->name == name; });
+    if (named) continue;
+    if (open_types.size() != 1) {
+      throw RunError(fmt::format(
+          "{}: the world's robot `{}` is not one of the program's robots{}", o.world, name,
+          open_types.empty() ? " (and the program has no `robot *: Type` for robots that join)"
+                             : " (the program has several open types: name each robot in it)"));
+    }
+    auto h = std::make_unique<Host>();
+    h->name = name;
+    h->robot_type = open_types[0]->name;
+    h->open = true;
+    try {
+      h->spec = format::loadBundleForRobot(o.bundle, h->robot_type, name).tree;
+    } catch (const std::exception& e) {
+      throw RunError(e.what());
+    }
+    robots.push_back(std::move(h));
+  }
+  std::sort(robots.begin(), robots.end(),
+            [](const auto& a, const auto& b) { return a->name < b->name; });
+  for (auto& r : robots) hosts.push_back(std::move(r));
+  hosts.push_back(std::move(planner_host));
+
+  for (const format::BundleChannel& ch : manifest.channels) {
+    if (ch.name.starts_with("~")) continue;  // an open type's: one per robot, below
+    transport::InProcessActionChannel& c = fleet.channel(ch.name);
+    directory.addClient(ch.name, c.client());
+    directory.addServer(ch.name, c.server());
+  }
+  std::vector<std::string> robot_names;
+  for (auto& h : hosts) {
+    h->period =
+        h->spec.tick_period > Duration{0} ? h->spec.tick_period : std::chrono::milliseconds(100);
+    if (h->planner) continue;
+    robot_names.push_back(h->name);
+    for (const format::ChannelSpec& ch : h->spec.channels) {
+      if (h->open) directory.addServer(ch.name, fleet.channel(ch.name).server());
+    }
+    h->simulator = std::make_shared<sim::Simulator>(world, h->name);
+    h->simulator->setStateSink([this](const sim::RobotState& s) { mail.push_back(s); });
+  }
+  goals = sim_launcher::patrolGoals(planner().spec);
+  monitor = std::make_unique<FleetMonitor>(robot_names, goals);
+  for (const sim::ScenarioEvent& e : world.scenario.events) {
+    if (e.type == sim::ScenarioEvent::Type::PowerOff ||
+        e.type == sim::ScenarioEvent::Type::PowerOn) {
+      power_events.push_back(&e);
+    }
+  }
+  std::stable_sort(power_events.begin(), power_events.end(),
+                   [](const auto* a, const auto* b) { return a->at < b->at; });
+}
+
+void FleetRun::Impl::startHost(Host& h) {
+  ++h.life;
+  h.up = true;
+  h.context = {};
+  h.context.host = h.name;
+  h.context.kind = h.planner ? "planner" : "robot";
+  h.context.robot_type = h.robot_type;
+  h.context.clock = &clock;
+  h.context.settings["sim.world"] = o.world;
+  if (h.simulator) h.context.services["sim.robot"] = h.simulator;
+  engine::TreeOptions options;
+  options.registry = o.registry;
+  options.clock = &clock;
+  options.channels = &directory;
+  options.robots = &fleet.directory();
+  options.channel_factory = &fleet;
+  options.host = &h.context;
+  options.on_diagnostic = [this, name = h.name](const engine::RuntimeDiagnostic& d) {
+    monitor->note(name, nowSeconds(), fmt::format("diagnostic: {}: {}", d.path, d.message));
+  };
+  try {
+    h.tree = std::make_unique<engine::Tree>(h.spec, options);
+  } catch (const std::exception& e) {
+    throw RunError(fmt::format("host `{}`: {}", h.name, e.what()));
+  }
+  const std::string stem = h.life == 1 ? h.name : fmt::format("{}.{}", h.name, h.life);
+  const std::string log = (fs::path(o.report_dir) / (stem + ".trace")).string();
+  h.log = std::make_unique<engine::TransitionLog>(log, *h.tree);
+  h.logs.push_back(log);
+  h.tree->setTransitionLog(h.log.get());
+  h.observer = std::make_unique<Observer>(*this, h.name);
+  h.tree->setObserver(h.observer.get());
+  h.next_tick = clock.now();
+  h.wake_at = kNever;
+  if (h.open) fleet.join(h.robot_type, h.name);
+}
+
+void FleetRun::Impl::powerOff(Host& h) {
+  const double t = nowSeconds();
+  h.simulator->setPowered(false);
+  // No halt, no goodbye: the host is gone. Its channels' server ends stay, for its next life.
+  h.tree.reset();
+  h.log.reset();
+  h.observer.reset();
+  h.up = false;
+  const sim::RobotState body = h.simulator->state();
+  for (const auto& other : hosts) {
+    if (other.get() != &h && other->simulator) {
+      other->simulator->addBody(h.name, body.x, body.y, body.radius);
+    }
+  }
+  Duration lease = std::chrono::seconds(2);
+  for (const format::BundleChannel& ch : manifest.channels) {
+    if (ch.server == h.name || (h.open && ch.server == "each_" + h.robot_type)) {
+      lease = ch.qos.liveliness_lease;
+      break;
+    }
+  }
+  const LeaseExpiry expiry{clock.now() + lease, h.name, h.life};
+  leases.insert(std::upper_bound(leases.begin(), leases.end(), expiry,
+                                 [](const auto& a, const auto& b) { return a.at < b.at; }),
+                expiry);
+  monitor->setPowered(h.name, false, t);
+  if (listener) listener->onPower(t, h.name, false);
+}
+
+void FleetRun::Impl::powerOn(Host& h) {
+  const double t = nowSeconds();
+  for (const auto& other : hosts) {
+    if (other.get() != &h && other->simulator) other->simulator->removeBody(h.name);
+  }
+  monitor->setPowered(h.name, true, t);
+  h.simulator->setPowered(true);
+  startHost(h);
+  if (listener) listener->onPower(t, h.name, true);
+}
+
+void FleetRun::Impl::applyEvents(Duration t) {
+  while (next_power_event < power_events.size() && power_events[next_power_event]->at <= t) {
+    const sim::ScenarioEvent& e = *power_events[next_power_event++];
+    Host* h = find(e.robot);
+    if (h == nullptr || h->planner) continue;  // the scenario check reports it
+    if (e.type == sim::ScenarioEvent::Type::PowerOff && h->up) powerOff(*h);
+    if (e.type == sim::ScenarioEvent::Type::PowerOn && !h->up) powerOn(*h);
+  }
+  while (!leases.empty() && leases.front().at <= t) {
+    const LeaseExpiry expiry = leases.front();
+    leases.erase(leases.begin());
+    Host* h = find(expiry.robot);
+    // Back within the lease: its new life's writers are alive, nothing is lost.
+    if (h->up) continue;
+    // What the planner's DDS client does when the robot's writers stop asserting liveliness.
+    for (const format::ChannelSpec& ch : h->spec.channels) fleet.channel(ch.name).loseServer();
+    if (h->open && !h->up) fleet.leave(h->robot_type, h->name);
+  }
+}
+
+void FleetRun::Impl::deliverMail() {
+  if (mail.empty()) return;
+  std::vector<sim::RobotState> states;
+  states.swap(mail);
+  const double t = nowSeconds();
+  for (const sim::RobotState& s : states) {
+    monitor->add(sim_launcher::toSample(s), t);
+    Host* h = find(s.robot);
+    if (s.event_seq != h->last_event_seq) {
+      h->last_event_seq = s.event_seq;
+      double x = 0, y = 0;
+      if (listener && sim_launcher::parseGoalReached(s.last_event, x, y)) {
+        listener->onGoalReached(seconds(Duration(s.sim_time_ns)), s.robot, monitor->goalAt(x, y), x,
+                                y);
+      }
+    }
+    for (const auto& other : hosts) {
+      if (other.get() != h && other->simulator) other->simulator->updateOther(s);
+    }
+  }
+}
+
+bool FleetRun::Impl::tickDue(Duration t) {
+  bool planner_done = false;
+  for (const auto& h : hosts) {
+    if (!h->up) continue;
+    const bool periodic = t >= h->next_tick;
+    if (!periodic && t < h->wake_at && t < h->tree->nextDeadline()) continue;
+    const NodeStatus status = h->tree->tickOnce();
+    h->wake_at = kNever;
+    if (periodic) {
+      h->next_tick += h->period;
+      if (h->next_tick <= t) h->next_tick = t + h->period;  // as TickLoop: no burst
+    }
+    // Wake-ups this tick caused, on any host (a reply, a finished plan), land `latency` later.
+    for (const auto& other : hosts) {
+      if (other->up && other->tree->wakeSignal().consume()) {
+        other->wake_at = std::min(other->wake_at, t + o.latency);
+      }
+    }
+    if (status != NodeStatus::Running) {
+      if (h->planner) {
+        planner_done = true;
+      } else {
+        monitor->note(h->name, nowSeconds(), fmt::format("root ended: {}", toString(status)));
+      }
+    }
+  }
+  return planner_done;
+}
+
+Duration FleetRun::Impl::nextInstant(Duration t) const {
+  Duration next = kNever;
+  for (const auto& h : hosts) {
+    if (!h->up) continue;
+    next = std::min({next, h->next_tick, h->wake_at, h->tree->nextDeadline()});
+  }
+  if (next_power_event < power_events.size()) {
+    next = std::min(next, power_events[next_power_event]->at);
+  }
+  if (!leases.empty()) next = std::min(next, leases.front().at);
+  if (o.duration > 0) {
+    next = std::min(
+        next, std::chrono::duration_cast<Duration>(std::chrono::duration<double>(o.duration)));
+  }
+  // Something due now was handled this instant; time always moves on.
+  return next <= t ? t + o.latency : next;
+}
+
+void FleetRun::Impl::writeReport(const std::string& reason) {
+  sim_launcher::RunReportInput in;
+  in.program = o.program;
+  in.world = o.world;
+  in.scenario = o.scenario_path;
+  in.bundle = "bundle";
+  in.virtual_time = true;
+  in.seed = o.seed;
+  in.laps_target = o.laps;
+  in.stop_reason = reason;
+  in.sim_seconds = nowSeconds();
+  in.goals = goals;
+  in.map = sim_launcher::toReportMap(world.map);
+  in.obstacles = sim_launcher::toReportObstacles(world.scenario);
+  in.records = monitor->snapshot();
+  in.events = monitor->events();
+  std::vector<sim_launcher::HostLogs> logs;
+  for (const auto& h : hosts) logs.push_back({h->name, h->planner, &h->spec, h->logs});
+  std::vector<std::string> warnings;
+  sim_launcher::addRunAnalysis(in, world, logs, warnings);
+  for (const std::string& w : warnings) in.events.push_back({in.sim_seconds, "-", "warning: " + w});
+  sim_launcher::writeRunReport(o.report_dir, in);
+}
+
+FleetRun::FleetRun(FleetRunOptions options) : impl_(std::make_unique<Impl>()) {
+  impl_->o = std::move(options);
+  if (impl_->o.registry == nullptr) impl_->o.registry = &engine::NodeRegistry::global();
+  impl_->load();
+  for (const auto& h : impl_->hosts) impl_->startHost(*h);
+}
+
+FleetRun::~FleetRun() {
+  // Trees before the simulators and channels they use.
+  for (const auto& h : impl_->hosts) {
+    h->tree.reset();
+    h->log.reset();
+  }
+}
+
+std::string FleetRun::run(RunListener* listener) {
+  Impl& r = *impl_;
+  r.listener = listener;
+  std::string reason;
+  Duration t{0};
+  while (reason.empty()) {
+    r.clock.set(t);
+    for (const auto& h : r.hosts) {
+      if (h->simulator) h->simulator->advanceTo(t);
+    }
+    r.applyEvents(t);
+    r.deliverMail();
+    const bool planner_done = r.tickDue(t);
+    r.deliverMail();
+    if (listener && !listener->onInstant(r.nowSeconds())) reason = "test decided";
+    if (reason.empty() && planner_done) reason = "planner finished";
+    if (reason.empty() && r.o.laps > 0 && r.monitor->minLaps() >= r.o.laps) reason = "laps";
+    if (reason.empty() && r.o.duration > 0 && r.nowSeconds() >= r.o.duration) reason = "duration";
+    if (reason.empty()) t = r.nextInstant(t);
+  }
+  if (listener) listener->onEnd(r.nowSeconds());
+  r.monitor->note("-", r.nowSeconds(), "stop: " + reason);
+  for (const auto& h : r.hosts) {
+    h->tree.reset();
+    h->log.reset();
+  }
+  r.writeReport(reason);
+  return reason;
+}
+
+double FleetRun::now() const {
+  return impl_->nowSeconds();
+}
+
+std::vector<std::string> FleetRun::hosts() const {
+  std::vector<std::string> out;
+  for (const auto& h : impl_->hosts) out.push_back(h->name);
+  return out;
+}
+
+std::vector<std::string> FleetRun::robots() const {
+  std::vector<std::string> out;
+  for (const auto& h : impl_->hosts) {
+    if (!h->planner) out.push_back(h->name);
+  }
+  return out;
+}
+
+const format::TreeSpec* FleetRun::tree(const std::string& host) const {
+  const Impl::Host* h = impl_->find(host);
+  return h ? &h->spec : nullptr;
+}
+
+NodeStatus FleetRun::status(const std::string& host, std::uint32_t node) const {
+  const Impl::Host* h = impl_->find(host);
+  if (h == nullptr || !h->tree || node >= h->tree->size()) return NodeStatus::Idle;
+  return h->tree->status(node);
+}
+
+std::vector<sim::RobotState> FleetRun::bodies() const {
+  std::vector<sim::RobotState> out;
+  for (const auto& h : impl_->hosts) {
+    if (h->simulator) out.push_back(h->simulator->state());
+  }
+  return out;
+}
+
+const std::vector<format::Pose2D>& FleetRun::goals() const {
+  return impl_->goals;
+}
+
+const sim::WorldConfig& FleetRun::world() const {
+  return impl_->world;
+}
+
+std::vector<std::string> FleetRun::nodePaths(const std::string& host) const {
+  std::vector<std::string> out;
+  const Impl::Host* h = impl_->find(host);
+  if (h == nullptr || !h->tree) return out;
+  for (std::uint32_t i = 0; i < h->tree->size(); ++i) out.push_back(h->tree->path(i));
+  return out;
+}
+
+std::vector<std::string> FleetRun::clientChannels() const {
+  std::vector<std::string> out;
+  const Impl::Host& planner = impl_->planner();
+  for (const format::ChannelSpec& ch : planner.spec.channels) {
+    if (!ch.name.starts_with("~")) out.push_back(ch.name);
+  }
+  for (const auto& h : impl_->hosts) {
+    if (!h->open) continue;
+    for (const format::ChannelSpec& ch : h->spec.channels) out.push_back(ch.name);
+  }
+  return out;
+}
+
+int FleetRun::lapsOf(const std::string& robot) const {
+  return impl_->monitor->laps(robot);
+}
+
+}  // namespace canopy::sim_runner

@@ -1,0 +1,3 @@
+program: ../../../../examples/patrol/patrol.task
+duration: 100s
+expect: [ { laps: 2 }
