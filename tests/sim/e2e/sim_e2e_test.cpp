@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -128,6 +129,38 @@ const json* findRecovery(const json& summary, const std::string& robot, const st
   return nullptr;
 }
 
+/// The same scenario run by `canopy test` (in process, virtual time): its summary.json.
+json runInProcess(const std::string& test) {
+  const fs::path report =
+      fs::temp_directory_path() / ("canopy-test-e2e-" + test + "-" + std::to_string(::getpid()));
+  fs::remove_all(report);
+  const std::string command = std::string(CANOPY_BIN) + " test --report " + report.string() + " " +
+                              (kPatrol / "tests" / (test + ".test.yaml")).string() + " > " +
+                              report.string() + ".out 2>&1";
+  if (std::system(command.c_str()) != 0) return json();
+  for (const auto& entry : fs::directory_iterator(report)) {
+    std::ifstream s(entry.path() / "summary.json");
+    if (s) return json::parse(s, nullptr, false);
+  }
+  return json();
+}
+
+/// One meaning, two runners (docs/testing.md, "canopy test and canopy sim"): per robot, the
+/// goals reached are the same and in the same order, as far as both runs went (they stop at
+/// different times: canopy sim on wall-clock telemetry, canopy test at its first decision).
+void expectSameGoals(const json& dds, const json& in_process) {
+  ASSERT_TRUE(in_process.is_object()) << "canopy test wrote no summary";
+  for (const char* robot : {"r1", "r2", "r3"}) {
+    const std::vector<int> a = goalsOf(dds, robot);
+    const std::vector<int> b = goalsOf(in_process, robot);
+    const std::size_t common = std::min(a.size(), b.size());
+    EXPECT_GE(common, 3u) << robot;
+    EXPECT_EQ(std::vector<int>(a.begin(), a.begin() + static_cast<long>(common)),
+              std::vector<int>(b.begin(), b.begin() + static_cast<long>(common)))
+        << robot << ": canopy sim and canopy test reached other goals";
+  }
+}
+
 TEST(SimPatrol, TwoLapsEveryRobotReachesAllFourGoalsInItsOrder) {
   const SimRun run = runSim("laps", {"--laps", "2", "--domain", "180"});
   ASSERT_EQ(run.status, 0) << run.output;
@@ -159,6 +192,13 @@ TEST(SimPatrol, TwoLapsEveryRobotReachesAllFourGoalsInItsOrder) {
   }
   EXPECT_GE(successes + 1, static_cast<int>(reached));
   EXPECT_GE(successes, 7);
+  // canopy test's two-laps test: the same goals in the same order, no recovery, no client failure.
+  const json in_process = runInProcess("two-laps");
+  expectSameGoals(s, in_process);
+  EXPECT_EQ(s["recoveries"].size(), 0u) << s["recoveries"].dump(1);
+  EXPECT_EQ(in_process["recoveries"].size(), 0u) << in_process["recoveries"].dump(1);
+  EXPECT_EQ(s["client_failures"].size(), 0u);
+  EXPECT_EQ(in_process["client_failures"].size(), 0u);
 }
 
 TEST(SimPatrol, ADiscoveryServerTheLauncherStartsCarriesTheAgentsAndTheirTelemetry) {
@@ -199,6 +239,16 @@ TEST(SimPatrol, ABlockedGoalClearsTheGlobalCostmapRetriesAndRunsTheRecoveryTree)
   EXPECT_TRUE(reached_late) << s["robots"]["r3"]["visits"].dump();
   expectNoCollision(s);
   expectCleanStop(s);
+  // canopy test's blocked-goal test: the same goals in order, and r3 ran the same kinds of
+  // recovery for the same reason (how many times depends on planning time, wall clock in
+  // canopy sim, and may differ).
+  const json in_process = runInProcess("blocked-goal");
+  expectSameGoals(s, in_process);
+  const json* in_cleared =
+      findRecovery(in_process, "r3", "task recovery", "ClearCostmap(map=global)");
+  ASSERT_NE(in_cleared, nullptr) << in_process["recoveries"].dump(1);
+  EXPECT_EQ((*in_cleared)["trigger"], "ComputePathToPose FAILURE");
+  EXPECT_NE(findRecovery(in_process, "r3", "recovery tree", "Spin"), nullptr);
 }
 
 TEST(SimPatrol, ALowBatterySendsTheRobotBackToItsDock) {
