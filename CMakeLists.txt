@@ -29,6 +29,7 @@ endif()
 # The parts, in the order a program flows through them (docs/architecture.md). A part may use
 # the parts listed before it, never one after it.
 add_subdirectory(format)      # the tree, bundle and expression formats both sides share
+add_subdirectory(security)    # DDS Security: keys, certificates, derived permissions
 add_subdirectory(grammar)     # the .task grammar (ANTLR, generated at build time)
 add_subdirectory(stdlib)      # the standard library's .task modules, embedded
 add_subdirectory(compiler)    # .task -> checked, split program -> bundle

@@ -1,0 +1,13 @@
+# DDS Security (label security): the keys directory, the derived governance and permissions
+# (golden files in golden/; CANOPY_UPDATE_GOLDEN=1 rewrites them), the agent's start checks, and
+# secured `canopy agent` processes against attacking participants over loopback DDS. Domain ids
+# 210-219.
+
+find_package(OpenSSL REQUIRED)
+add_executable(canopy_security_tests keys_test.cpp policy_test.cpp startup_check_test.cpp)
+target_link_libraries(canopy_security_tests PRIVATE canopy::security GTest::gtest_main
+                                                    OpenSSL::Crypto canopy::warnings)
+target_compile_definitions(canopy_security_tests PRIVATE
+  CANOPY_SECURITY_GOLDEN="${CMAKE_CURRENT_SOURCE_DIR}/golden")
+gtest_discover_tests(canopy_security_tests PROPERTIES LABELS "security" TIMEOUT 60
+                     DISCOVERY_TIMEOUT 30)

@@ -1,0 +1,56 @@
+<?xml version="1.0" encoding="utf-8"?>
+<dds xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://www.omg.org/spec/DDS-Security/20170801/omg_shared_ca_permissions.xsd">
+  <permissions>
+    <grant name="r1">
+      <subject_name>CN=r1,O=canopy fleet</subject_name>
+      <validity>
+        <not_before>2026-01-01T00:00:00</not_before>
+        <not_after>2027-01-01T00:00:00</not_after>
+      </validity>
+      <allow_rule>
+        <domains><id_range><min>0</min><max>232</max></id_range></domains>
+        <publish>
+          <topics>
+            <topic>/r1/work/state</topic>
+            <topic>/r1/work/status</topic>
+            <topic>/r1/dock/state</topic>
+            <topic>/r1/dock/status</topic>
+          </topics>
+          <partitions>
+            <partition>*.bundle-0123456789abcdef</partition>
+          </partitions>
+        </publish>
+        <publish>
+          <topics>
+            <topic>canopy/presence/robots</topic>
+            <topic>canopy/presence/host/r1</topic>
+            <topic>/sim_state</topic>
+          </topics>
+          <partitions>
+            <partition>*</partition>
+          </partitions>
+        </publish>
+        <subscribe>
+          <topics>
+            <topic>/r1/work/command</topic>
+            <topic>/r1/dock/command</topic>
+          </topics>
+          <partitions>
+            <partition>*.bundle-0123456789abcdef</partition>
+          </partitions>
+        </subscribe>
+        <subscribe>
+          <topics>
+            <topic>canopy/presence/planners</topic>
+            <topic>canopy/presence/host/r1</topic>
+            <topic>/sim_state</topic>
+          </topics>
+          <partitions>
+            <partition>*</partition>
+          </partitions>
+        </subscribe>
+      </allow_rule>
+      <default>DENY</default>
+    </grant>
+  </permissions>
+</dds>
