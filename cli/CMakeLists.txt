@@ -1,3 +1,3 @@
 # The `canopy` program: one binary, one subcommand per step of the workflow.
-add_executable(canopy main.cpp front_end_commands.cpp fmt_command.cpp runtime_commands.cpp agent_command.cpp sim_command.cpp)
-target_link_libraries(canopy PRIVATE canopy::compiler canopy::lower canopy::engine canopy::agent canopy::sim_launcher canopy::version CLI11::CLI11 canopy::warnings)
+add_executable(canopy main.cpp front_end_commands.cpp fmt_command.cpp runtime_commands.cpp agent_command.cpp sim_command.cpp keys_command.cpp)
+target_link_libraries(canopy PRIVATE canopy::compiler canopy::lower canopy::engine canopy::agent canopy::sim_launcher canopy::security canopy::version CLI11::CLI11 canopy::warnings)

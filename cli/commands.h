@@ -26,5 +26,6 @@ Command addTrace(CLI::App& app);
 Command addNodes(CLI::App& app);
 Command addAgent(CLI::App& app);
 Command addSim(CLI::App& app);
+Command addKeys(CLI::App& app);
 
 }  // namespace canopy::cli

@@ -17,6 +17,7 @@
 #include "canopy/compiler/lower/bundle_writer.h"
 #include "canopy/compiler/split/split_pipeline.h"
 #include "canopy/compiler/syntax/ast_printer.h"
+#include "canopy/security/secure_bundle.h"
 #include "commands.h"
 
 namespace canopy::cli {
@@ -118,8 +119,40 @@ int writeBtcppXml(const split::SplitProgram& program, const std::string& dir) {
   return 0;
 }
 
-/// `--emit=bundle` / `-o DIR`: the bundle of docs/bundle-format.md under DIR.
-int writeBundleDir(Compilation& c, const split::SplitProgram& program, const std::string& dir) {
+/// `--secure KEYS`: the security policy of `bundle`'s manifest with the certificates in KEYS
+/// (docs/security.md). Prints each problem as `FILE: error: security: ...`; returns the exit
+/// status (0, 1 problems, 2 I/O) and the policy in `out`.
+int securityPolicy(const lower::Bundle& bundle, const std::string& file, const std::string& keys,
+                   security::SecurityPolicy& out) {
+  try {
+    out = security::policyFor(keys, bundle.files.at("manifest.json"));
+  } catch (const std::exception& e) {
+    std::cerr << "canopy: error: " << e.what() << '\n';
+    return 2;
+  }
+  for (const auto& p : out.problems) {
+    std::cerr << file << ": error: security: " << p.message << '\n';
+  }
+  return out.problems.empty() ? 0 : 1;
+}
+
+/// `canopy check --secure KEYS`: the checks a secured bundle of the program must pass.
+int checkSecurity(Compilation& c, const std::string& file, const std::string& keys) {
+  const split::SplitProgram* program = c.split();
+  if (!program) return 0;
+  lower::Bundle bundle = lower::buildBundle(c, *program);
+  if (!bundle.problems.empty()) {
+    std::cerr << lower::describeProblems(bundle, c.sources());
+    return 1;
+  }
+  security::SecurityPolicy policy;
+  return securityPolicy(bundle, file, keys, policy);
+}
+
+/// `--emit=bundle` / `-o DIR`: the bundle of docs/bundle-format.md under DIR; with `--secure
+/// KEYS` also its signed security folder.
+int writeBundleDir(Compilation& c, const split::SplitProgram& program, const std::string& dir,
+                   const std::string& file = {}, const std::string& keys = {}) {
   if (dir.empty()) {
     std::cerr << "canopy: error: a bundle is a directory: give it with -o DIR\n";
     return 2;
@@ -129,10 +162,22 @@ int writeBundleDir(Compilation& c, const split::SplitProgram& program, const std
     std::cerr << lower::describeProblems(bundle, c.sources());
     return 1;
   }
+  security::SecurityPolicy policy;
+  if (!keys.empty()) {
+    if (const int status = securityPolicy(bundle, file, keys, policy); status != 0) return status;
+  }
   std::string error = lower::writeBundle(bundle, dir);
   if (!error.empty()) {
     std::cerr << "canopy: error: " << error << '\n';
     return 2;
+  }
+  if (!keys.empty()) {
+    try {
+      security::writeSecurityFolder(keys, policy, dir);
+    } catch (const std::exception& e) {
+      std::cerr << "canopy: error: " << e.what() << '\n';
+      return 2;
+    }
   }
   return 0;
 }
@@ -201,11 +246,16 @@ Command addCheck(CLI::App& app) {
   auto options = std::make_shared<FrontEndOptions>();
   cmd->add_option("file", *file, "The .task program ('-' reads standard input)")->required();
   addFrontEndOptions(*cmd, *options);
-  return [file, options] {
+  auto secure = std::make_shared<std::string>();
+  cmd->add_option("--secure", *secure,
+                  "A keys directory (canopy keys): also check the program's DDS permissions");
+  return [file, options, secure] {
     CompileOptions co;
     co.node_manifests = options->node_manifests;
     Compilation c(co);
-    return runFrontEnd(c, *file, *options, LastStage::Check);
+    if (secure->empty()) return runFrontEnd(c, *file, *options, LastStage::Check);
+    const int status = runFrontEnd(c, *file, *options, LastStage::Split);
+    return status != 0 ? status : checkSecurity(c, *file, *secure);
   };
 }
 
@@ -234,7 +284,10 @@ Command addCompile(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("-o,--output", *out, "Write the output here instead of standard output");
   addFrontEndOptions(*cmd, *options);
-  return [file, emit, emit_option, out, options] {
+  auto secure = std::make_shared<std::string>();
+  cmd->add_option("--secure", *secure,
+                  "A keys directory (canopy keys): the bundle gets signed DDS Security documents");
+  return [file, emit, emit_option, out, options, secure] {
     CompileOptions co;
     co.node_manifests = options->node_manifests;
     Compilation c(co);
@@ -249,7 +302,7 @@ Command addCompile(CLI::App& app) {
     const split::SplitProgram* program = wants_split ? c.split() : nullptr;
     if (status != 0) return status;
     if (*emit == "btcpp-xml") return program ? writeBtcppXml(*program, *out) : 0;
-    if (*emit == "bundle") return program ? writeBundleDir(c, *program, *out) : 0;
+    if (*emit == "bundle") return program ? writeBundleDir(c, *program, *out, *file, *secure) : 0;
     std::ofstream file_out;
     std::ostream* o = openOutput(*out, file_out);
     if (!o) return 2;

@@ -41,6 +41,7 @@ int run(int argc, char** argv) {
   commands["nodes"] = canopy::cli::addNodes(app);
   commands["agent"] = canopy::cli::addAgent(app);
   commands["sim"] = canopy::cli::addSim(app);
+  commands["keys"] = canopy::cli::addKeys(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");
   std::string topic;

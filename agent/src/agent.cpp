@@ -24,6 +24,7 @@
 #include "canopy/engine/tree_view.h"
 #include "canopy/format/bundle.h"
 #include "canopy/format/channel_names.h"
+#include "canopy/security/startup_check.h"
 #include "shutdown_signal.h"
 #include "supervised_client.h"
 
@@ -76,6 +77,9 @@ class Agent {
   HostPlan load();
   dds::PresenceInfo announcement(const HostPlan& plan) const;
   dds::ParticipantOptions participantOptions() const;
+  /// `--secure DIR`: the host's security files, checked (security/startup_check.h). Throws
+  /// with the refusal's reason.
+  dds::ParticipantSecurity checkedSecurity() const;
   Endpoints makeEndpoints(dds::DdsParticipant& participant, const format::TreeSpec& spec);
   void onPresence(const dds::PresenceEvent& event);
   void onPeerJoined(const dds::PresenceInfo& peer);
@@ -89,6 +93,7 @@ class Agent {
   const AgentOptions& o_;
   std::string host_;
   HostPlan plan_;
+  dds::ParticipantSecurity security_;
   /// This agent's announcement; set before presence starts, read by its handler.
   dds::PresenceInfo self_;
   std::unique_ptr<dds::Presence> presence_;
@@ -180,7 +185,22 @@ dds::ParticipantOptions Agent::participantOptions() const {
   p.liveliness_lease = o_.lease;
   p.discovery_server = o_.discovery_server;
   p.name = "canopy-agent/" + host_;
+  p.security = security_;
   return p;
+}
+
+dds::ParticipantSecurity Agent::checkedSecurity() const {
+  const security::HostSecurityFiles files =
+      security::findHostSecurityFiles(o_.secure, o_.bundle_dir, host_);
+  security::checkHostSecurity(files, host_, o_.robot_type);
+  dds::ParticipantSecurity s;
+  s.identity_ca = files.ca_certificate.string();
+  s.identity_certificate = files.certificate.string();
+  s.private_key = files.private_key.string();
+  s.identity_crl = files.crl.string();
+  s.governance = files.governance.string();
+  s.permissions = files.permissions.string();
+  return s;
 }
 
 /// What both ends of `channel` agree on: the bundle's digest and the manifest's field types.
@@ -365,6 +385,14 @@ int Agent::run() {
   } catch (const std::exception& e) {
     error("{}", e.what());
     return kExitRefused;
+  }
+  if (!o_.secure.empty()) {
+    try {
+      security_ = checkedSecurity();
+    } catch (const std::exception& e) {
+      error("refused: {}", e.what());
+      return kExitRefused;
+    }
   }
   const auto origin =
       o_.epoch ? std::chrono::steady_clock::time_point(std::chrono::nanoseconds(*o_.epoch))

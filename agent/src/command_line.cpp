@@ -113,6 +113,9 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
   cmd->add_option("--epoch", o->epoch,
                   "Clock origin as CLOCK_MONOTONIC nanoseconds (default: the agent's start)");
   cmd->add_option("--log", a.log, "Write the transition log to this file");
+  cmd->add_option("--secure", a.secure,
+                  "DDS Security: a keys directory with this host's certificate and key (the "
+                  "permissions come from BUNDLE/security)");
   cmd->add_flag("--view", a.view, "A compact live view of the tree on the console");
   cmd->add_flag("--quiet", a.quiet, "Only errors on stderr");
   std::vector<CLI::Option*> configurable;

@@ -5,6 +5,7 @@
 
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
+#include <filesystem>
 #include <mutex>
 #include <stdexcept>
 
@@ -38,6 +39,29 @@ void useDiscoveryServer(fdds::DomainParticipantQos& qos, const std::string& addr
   discovery.m_DiscoveryServers.push_back(server);
 }
 
+std::string fileUri(const std::string& path) {
+  return "file://" + std::filesystem::absolute(path).string();
+}
+
+/// The property names of Fast DDS 2.9's builtin security plugins.
+void useSecurity(fdds::DomainParticipantQos& qos, const ParticipantSecurity& s) {
+  auto& p = qos.properties().properties();
+  p.emplace_back("dds.sec.auth.plugin", "builtin.PKI-DH");
+  p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_ca", fileUri(s.identity_ca));
+  p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_certificate",
+                 fileUri(s.identity_certificate));
+  p.emplace_back("dds.sec.auth.builtin.PKI-DH.private_key", fileUri(s.private_key));
+  if (!s.identity_crl.empty()) {
+    p.emplace_back("dds.sec.auth.builtin.PKI-DH.identity_crl", fileUri(s.identity_crl));
+  }
+  p.emplace_back("dds.sec.access.plugin", "builtin.Access-Permissions");
+  p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions_ca",
+                 fileUri(s.permissions_ca.empty() ? s.identity_ca : s.permissions_ca));
+  p.emplace_back("dds.sec.access.builtin.Access-Permissions.governance", fileUri(s.governance));
+  p.emplace_back("dds.sec.access.builtin.Access-Permissions.permissions", fileUri(s.permissions));
+  p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
+}
+
 fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
   fdds::DomainParticipantQos qos;
   qos.name(o.name);
@@ -58,6 +82,7 @@ fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
   discovery.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 20'000'000);
   discovery.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(0, 500'000'000);
   if (!o.discovery_server.empty()) useDiscoveryServer(qos, o.discovery_server);
+  if (o.security.enabled()) useSecurity(qos, o.security);
   return qos;
 }
 
@@ -92,7 +117,12 @@ DdsParticipant::DdsParticipant(ParticipantOptions options)
   impl_->coalescing = options_.status_coalescing;
   auto* factory = fdds::DomainParticipantFactory::get_instance();
   impl_->participant = factory->create_participant(options_.domain_id, participantQos(options_));
-  if (!impl_->participant) throw std::runtime_error("Fast DDS refused to create a participant");
+  if (!impl_->participant) {
+    throw std::runtime_error(options_.security.enabled()
+                                 ? "Fast DDS refused to create a secured participant (its "
+                                   "security plugins rejected the certificate or permissions)"
+                                 : "Fast DDS refused to create a participant");
+  }
   impl_->command_type = fdds::TypeSupport(new canopy_wire::CommandSamplePubSubType());
   impl_->status_type = fdds::TypeSupport(new canopy_wire::StatusSamplePubSubType());
   impl_->state_type = fdds::TypeSupport(new canopy_wire::StateSamplePubSubType());

@@ -33,6 +33,9 @@ struct AgentOptions {
   double speed = 1.0;
   std::optional<std::int64_t> epoch;  ///< CLOCK_MONOTONIC ns; none: the agent's start.
   std::string log;                    ///< Transition log file; empty: none.
+  /// `--secure DIR`: run a DDS Security participant with the host's certificate and the
+  /// bundle's signed permissions (docs/security.md); empty: unsecured.
+  std::string secure;
   bool view = false;
   bool quiet = false;
 

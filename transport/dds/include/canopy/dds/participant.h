@@ -20,6 +20,20 @@ namespace canopy::dds {
 
 enum class Transport : std::uint8_t { UdpV4, SharedMemory };
 
+/// DDS Security (docs/security.md): the builtin PKI-DH authentication, Access-Permissions
+/// access control and AES-GCM-GMAC cryptography with these files. All empty: no security.
+struct ParticipantSecurity {
+  std::string identity_ca;  ///< The fleet CA's certificate (also the permissions CA).
+  std::string identity_certificate;
+  std::string private_key;
+  std::string identity_crl;  ///< Empty: none.
+  std::string governance;    ///< S/MIME signed.
+  std::string permissions;   ///< S/MIME signed.
+  /// Who signed governance and permissions; empty: `identity_ca` (canopy's fleets use one CA).
+  std::string permissions_ca;
+  bool enabled() const { return !identity_ca.empty(); }
+};
+
 struct ParticipantOptions {
   /// 0..232: Fast DDS 2.9 exits inside create_participant above that.
   std::uint32_t domain_id = 0;
@@ -37,6 +51,8 @@ struct ParticipantOptions {
   /// one sample, and a result is the first sample on the wire. A result (SUCCEEDED, FAILED,
   /// CANCELED, REJECTED) is never held. 0 writes everything at once.
   std::chrono::microseconds status_coalescing{2000};
+  /// The participant's certificates and permissions; see ParticipantSecurity.
+  ParticipantSecurity security;
 };
 
 /// Client-side options of one channel.
