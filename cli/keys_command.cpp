@@ -31,10 +31,11 @@ Command addKeys(CLI::App& app) {
       "  canopy keys init keys/\n"
       "  canopy keys issue keys/ --host r1 --days 90\n"
       "  canopy keys issue keys/ --robot-type Turtle --name t7\n"
+      "  canopy keys issue keys/ --observer monitor     (canopy sim's telemetry reader)\n"
       "  canopy keys revoke keys/ --host r1\n"
       "  canopy compile --secure keys/ patrol.task -o patrol/");
   struct Options {
-    std::string dir, host, robot_type, name, organization = "canopy fleet";
+    std::string dir, host, robot_type, name, observer, organization = "canopy fleet";
     int days = 365;
     int ca_days = 3650;
   };
@@ -52,7 +53,10 @@ Command addKeys(CLI::App& app) {
   auto* type = issue->add_option("--robot-type", o->robot_type,
                                  "The open type (`robot *: T`) of a robot that joins...");
   auto* name = issue->add_option("--name", o->name, "...under this name");
-  host->excludes(type)->excludes(name);
+  auto* observer = issue->add_option(
+      "--observer", o->observer, "A participant that only reads telemetry (canopy sim's monitor)");
+  host->excludes(type)->excludes(name)->excludes(observer);
+  observer->excludes(type)->excludes(name);
   type->needs(name);
   name->needs(type);
   issue->add_option("--days", o->days, "Validity in days (default 365)")
@@ -73,12 +77,14 @@ Command addKeys(CLI::App& app) {
         options.days = o->ca_days;
         printIdentity(security::initFleet(o->dir, options));
       } else if (issue->parsed()) {
-        if (o->host.empty() && o->name.empty()) {
-          std::cerr << "canopy: error: keys issue needs --host NAME or --robot-type T --name N\n";
+        if (o->host.empty() && o->name.empty() && o->observer.empty()) {
+          std::cerr << "canopy: error: keys issue needs --host NAME, --robot-type T --name N or "
+                       "--observer NAME\n";
           return 2;
         }
         security::IssueOptions options;
-        options.name = o->host.empty() ? o->name : o->host;
+        options.name = !o->host.empty() ? o->host : !o->name.empty() ? o->name : o->observer;
+        options.observer = !o->observer.empty();
         options.robot_type = o->robot_type;
         options.valid_for = std::chrono::hours(24) * o->days;
         printIdentity(security::issueHost(o->dir, options));

@@ -72,6 +72,10 @@ Identity identityOf(X509* cert) {
   Identity id;
   id.name = subjectEntry(subject, NID_commonName);
   id.robot_type = subjectEntry(subject, NID_organizationalUnitName);
+  if (id.robot_type == kObserverUnit) {
+    id.observer = true;
+    id.robot_type.clear();
+  }
   id.subject = rfc2253(subject);
   id.not_before = isoTime(X509_get0_notBefore(cert));
   id.not_after = isoTime(X509_get0_notAfter(cert));
@@ -185,6 +189,9 @@ Identity initFleet(const fs::path& dir, const FleetOptions& options) {
 Identity issueHost(const fs::path& dir, const IssueOptions& options) {
   checkName("host name", options.name);
   if (!options.robot_type.empty()) checkName("robot type", options.robot_type);
+  if (options.observer && !options.robot_type.empty()) {
+    throw SecurityError("an observer is not a robot: give no robot type");
+  }
   if (options.valid_for <= options.not_before_offset) {
     throw SecurityError("a certificate must be valid for some time");
   }
@@ -200,6 +207,7 @@ Identity issueHost(const fs::path& dir, const IssueOptions& options) {
   X509_NAME* name = X509_get_subject_name(cert.get());
   addEntry(name, "O", subjectEntry(X509_get_subject_name(ca.cert.get()), NID_organizationName));
   if (!options.robot_type.empty()) addEntry(name, "OU", options.robot_type);
+  if (options.observer) addEntry(name, "OU", std::string(kObserverUnit));
   addEntry(name, "CN", options.name);
   if (X509_set_version(cert.get(), X509_VERSION_3) != 1 ||
       X509_set_issuer_name(cert.get(), X509_get_subject_name(ca.cert.get())) != 1 ||

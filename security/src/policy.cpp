@@ -135,10 +135,11 @@ std::vector<std::string> presenceTopics(bool planner, const std::string& host) {
 }
 
 std::string governanceXml() {
-  // Measured and decided in docs/security.md: encrypting the data (and the submessages around
-  // it) is what keeps one robot from reading another's goals; discovery and liveliness are
-  // encrypted so that a listener learns no topic names; the whole RTPS message is signed, so
-  // an unauthenticated sender's message is dropped before it is parsed.
+  // Measured and decided in docs/performance.md ("DDS Security"): encrypting the data (and the
+  // submessages around it) is what keeps one robot from reading another's goals; discovery and
+  // liveliness are encrypted so that a listener learns no topic names; whole RTPS messages are
+  // encrypted too, which also hides who acknowledges what, at no cost measurable against signing
+  // them.
   return fmt::format(
       "<?xml version=\"1.0\" encoding=\"utf-8\"?>\n"
       "<dds xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\" "
@@ -151,7 +152,7 @@ std::string governanceXml() {
       "      <enable_join_access_control>true</enable_join_access_control>\n"
       "      <discovery_protection_kind>ENCRYPT</discovery_protection_kind>\n"
       "      <liveliness_protection_kind>ENCRYPT</liveliness_protection_kind>\n"
-      "      <rtps_protection_kind>SIGN</rtps_protection_kind>\n"
+      "      <rtps_protection_kind>ENCRYPT</rtps_protection_kind>\n"
       "      <topic_access_rules>\n"
       "        <topic_rule>\n"
       "          <topic_expression>*</topic_expression>\n"
@@ -214,6 +215,12 @@ SecurityPolicy derivePolicy(const format::BundleManifest& manifest, const std::s
       continue;
     }
     const Identity& id = *found->second;
+    if (id.observer) {
+      problem(h.name, fmt::format("the certificate of `{}` is an observer's, but `{}` is a host "
+                                  "of the program; revoke it and issue it without --observer",
+                                  h.name, h.name));
+      continue;
+    }
     if (!id.robot_type.empty()) {
       problem(h.name, fmt::format("the certificate of `{}` is a joining robot's (type {}), but "
                                   "`{}` is a named host of the program; revoke it and issue it "
@@ -245,6 +252,13 @@ SecurityPolicy derivePolicy(const format::BundleManifest& manifest, const std::s
       policy.permissions.push_back(
           {h.name, permissionsXml(robotGrant(id, served[h.name], bundle_partition))});
     }
+  }
+
+  // Observers: telemetry only, in any region partition.
+  for (const Identity& id : identities) {
+    if (!id.observer || hosts.count(id.name) > 0) continue;
+    Grant g{&id, {}, {{{std::string(kSimTelemetryTopic)}, "*"}}};
+    policy.permissions.push_back({id.name, permissionsXml(g)});
   }
 
   // Robots of open types: one document per issued certificate of the type.

@@ -137,27 +137,13 @@ HostSecurityFiles findHostSecurityFiles(const fs::path& secure_dir, const fs::pa
   return f;
 }
 
-void checkHostSecurity(const HostSecurityFiles& files, std::string_view host,
-                       std::string_view robot_type, std::chrono::system_clock::time_point now) {
-  const std::time_t t = std::chrono::system_clock::to_time_t(now);
-  Cert cert = readCertificate(files.certificate);
-  const Identity id = readIdentity(files.certificate);
-  if (id.name != host) {
-    throw SecurityError(fmt::format("{}: the certificate is `{}`'s ({}), not `{}`'s",
-                                    files.certificate.string(), id.name, id.subject, host));
-  }
-  if (id.robot_type != robot_type) {
-    throw SecurityError(
-        robot_type.empty()
-            ? fmt::format("{}: the certificate is for a joining robot of type {}, not for the "
-                          "named host `{}`",
-                          files.certificate.string(), id.robot_type, host)
-            : fmt::format("{}: the certificate is not for a robot of type {} ({})",
-                          files.certificate.string(), robot_type, id.subject));
-  }
-  verifyChain(cert.get(), files, t);
+namespace {
+
+/// Everything but the certificate's role: chain, validity, CRL, key, signatures, the grant.
+void checkFiles(const HostSecurityFiles& files, X509* cert, const Identity& id, std::time_t t) {
+  verifyChain(cert, files, t);
   Key key = readPrivateKey(files.private_key);
-  if (X509_check_private_key(cert.get(), key.get()) != 1) {
+  if (X509_check_private_key(cert, key.get()) != 1) {
     ERR_clear_error();
     throw SecurityError(fmt::format("{}: the private key does not belong to the certificate {}",
                                     files.private_key.string(), files.certificate.string()));
@@ -186,6 +172,54 @@ void checkHostSecurity(const HostSecurityFiles& files, std::string_view host,
                                     files.permissions.string(), grant.not_before, grant.not_after,
                                     iso));
   }
+}
+
+/// The certificate of `files`, after checking it names `name`.
+Cert namedCertificate(const HostSecurityFiles& files, std::string_view name, Identity& id) {
+  Cert cert = readCertificate(files.certificate);
+  id = readIdentity(files.certificate);
+  if (id.name != name) {
+    throw SecurityError(fmt::format("{}: the certificate is `{}`'s ({}), not `{}`'s",
+                                    files.certificate.string(), id.name, id.subject, name));
+  }
+  return cert;
+}
+
+}  // namespace
+
+void checkHostSecurity(const HostSecurityFiles& files, std::string_view host,
+                       std::string_view robot_type, std::chrono::system_clock::time_point now) {
+  Identity id;
+  Cert cert = namedCertificate(files, host, id);
+  if (id.observer) {
+    throw SecurityError(
+        fmt::format("{}: the certificate is an observer's ({}); an agent needs a "
+                    "host's",
+                    files.certificate.string(), id.subject));
+  }
+  if (id.robot_type != robot_type) {
+    throw SecurityError(
+        robot_type.empty()
+            ? fmt::format("{}: the certificate is for a joining robot of type {}, not for the "
+                          "named host `{}`",
+                          files.certificate.string(), id.robot_type, host)
+            : fmt::format("{}: the certificate is not for a robot of type {} ({})",
+                          files.certificate.string(), robot_type, id.subject));
+  }
+  checkFiles(files, cert.get(), id, std::chrono::system_clock::to_time_t(now));
+}
+
+void checkObserverSecurity(const HostSecurityFiles& files, std::string_view name,
+                           std::chrono::system_clock::time_point now) {
+  Identity id;
+  Cert cert = namedCertificate(files, name, id);
+  if (!id.observer) {
+    throw SecurityError(
+        fmt::format("{}: the certificate is not an observer's ({}); issue one "
+                    "with `canopy keys issue KEYS --observer {}`",
+                    files.certificate.string(), id.subject, name));
+  }
+  checkFiles(files, cert.get(), id, std::chrono::system_clock::to_time_t(now));
 }
 
 }  // namespace canopy::security

@@ -68,7 +68,13 @@ TEST_F(Keys, IssueNamesTheHostAndAJoiningRobotsType) {
   const Identity t7 = issueHost(dir_, options("t7", "Turtle"));
   EXPECT_EQ(t7.subject, "CN=t7,OU=Turtle,O=canopy fleet");
   EXPECT_EQ(t7.robot_type, "Turtle");
-  EXPECT_EQ(listHosts(dir_), (std::vector<Identity>{r1, t7}));
+  IssueOptions monitor_options = options("monitor");
+  monitor_options.observer = true;
+  const Identity monitor = issueHost(dir_, monitor_options);
+  EXPECT_EQ(monitor.subject, "CN=monitor,OU=canopy observer,O=canopy fleet");
+  EXPECT_TRUE(monitor.observer);
+  EXPECT_TRUE(monitor.robot_type.empty());
+  EXPECT_EQ(listHosts(dir_), (std::vector<Identity>{monitor, r1, t7}));
   EXPECT_NE(r1.serial, t7.serial);
 }
 

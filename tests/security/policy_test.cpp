@@ -67,9 +67,16 @@ Identity identity(const std::string& name, const std::string& type = {}) {
   return id;
 }
 
+Identity observer(const std::string& name) {
+  Identity id = identity(name);
+  id.observer = true;
+  id.subject = "CN=" + name + ",OU=canopy observer,O=canopy fleet";
+  return id;
+}
+
 std::vector<Identity> fleetIdentities() {
-  return {identity("r1"), identity("r2"), identity("t7", "Worker"), identity("tpu"),
-          identity("x1", "Other")};
+  return {identity("r1"),  identity("r2"),          identity("t7", "Worker"),
+          identity("tpu"), identity("x1", "Other"), observer("monitor")};
 }
 
 void expectGolden(const std::string& file, const std::string& actual) {
@@ -93,12 +100,13 @@ TEST(Policy, GovernanceRefusesTheUnauthenticatedAndEncrypts) {
 TEST(Policy, EachHostGetsItsOwnTopicsInTheBundlesPartition) {
   const SecurityPolicy p = derivePolicy(fleet(), kDigest, fleetIdentities());
   EXPECT_TRUE(p.problems.empty());
-  ASSERT_EQ(p.permissions.size(), 4u);
-  // Manifest order, then the open type's robots; x1 is of no type of the program.
+  ASSERT_EQ(p.permissions.size(), 5u);
+  // Manifest order, observers, then the open type's robots; x1 is of no type of the program.
   EXPECT_EQ(p.permissions[0].host, "tpu");
   EXPECT_EQ(p.permissions[1].host, "r1");
   EXPECT_EQ(p.permissions[2].host, "r2");
-  EXPECT_EQ(p.permissions[3].host, "t7");
+  EXPECT_EQ(p.permissions[3].host, "monitor");
+  EXPECT_EQ(p.permissions[4].host, "t7");
   for (const auto& d : p.permissions) expectGolden(d.host + ".permissions.xml", d.xml);
   EXPECT_EQ(p.governance, governanceXml());
 }

@@ -125,6 +125,18 @@ TEST_F(StartupCheck, AJoinersCertificateOfAnotherTypeIsRefused) {
   EXPECT_NE(refusal("t7").find("is for a joining robot of type Worker"), std::string::npos);
 }
 
+TEST_F(StartupCheck, AnObserversCertificateIsRefused) {
+  IssueOptions o = options("monitor");
+  o.observer = true;
+  permit(issueHost(keys_, o));
+  EXPECT_NE(refusal("monitor").find("the certificate is an observer's"), std::string::npos);
+  const HostSecurityFiles files = findHostSecurityFiles(keys_, bundle_, "monitor");
+  EXPECT_NO_THROW(checkObserverSecurity(files, "monitor"));
+  permit(issueHost(keys_, options("r1")));
+  EXPECT_THROW(checkObserverSecurity(findHostSecurityFiles(keys_, bundle_, "r1"), "r1"),
+               SecurityError);
+}
+
 TEST_F(StartupCheck, ACertificateOfAnotherCaIsRefused) {
   const fs::path other = keys_ / "other";
   initFleet(other);

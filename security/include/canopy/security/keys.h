@@ -9,7 +9,8 @@
 ///   DIR/ca.cert.pem             the CA's self-signed certificate (identity and permissions CA)
 ///   DIR/crl.pem                 the revocation list, signed by the CA
 ///   DIR/hosts/<name>.key.pem    a host's private key (mode 0600)
-///   DIR/hosts/<name>.cert.pem   its certificate: CN=<name>, and OU=<type> for a joining robot
+///   DIR/hosts/<name>.cert.pem   its certificate: CN=<name>, and OU=<type> for a joining robot,
+///                               OU=canopy observer for an observer (a simulator's monitor)
 ///   DIR/revoked/<name>-<serial>.cert.pem   certificates `revokeHost` retired
 
 #include <chrono>
@@ -32,6 +33,8 @@ inline constexpr std::string_view kCaCertFile = "ca.cert.pem";
 inline constexpr std::string_view kCrlFile = "crl.pem";
 inline constexpr std::string_view kHostsFolder = "hosts";
 inline constexpr std::string_view kRevokedFolder = "revoked";
+/// The OU of an observer's certificate; not a type name, so no robot type can collide with it.
+inline constexpr std::string_view kObserverUnit = "canopy observer";
 
 std::filesystem::path hostCertificatePath(const std::filesystem::path& dir, std::string_view name);
 std::filesystem::path hostKeyPath(const std::filesystem::path& dir, std::string_view name);
@@ -40,6 +43,7 @@ std::filesystem::path hostKeyPath(const std::filesystem::path& dir, std::string_
 struct Identity {
   std::string name;        ///< The subject's CN: the host, or a joining robot's name.
   std::string robot_type;  ///< The subject's OU: the open type a joining robot belongs to.
+  bool observer = false;   ///< OU is kObserverUnit: it may only read telemetry.
   std::string subject;     ///< RFC 2253, exactly as Fast DDS prints it (X509_NAME_print_ex).
   std::string not_before;  ///< UTC, xs:dateTime without zone: `2026-12-21T06:00:00`.
   std::string not_after;
@@ -59,6 +63,7 @@ Identity initFleet(const std::filesystem::path& dir, const FleetOptions& options
 struct IssueOptions {
   std::string name;        ///< A host of the program, or a joining robot's name.
   std::string robot_type;  ///< Set for a robot of an open type (`robot *: T`).
+  bool observer = false;   ///< A participant that only reads `/sim_state` (`canopy sim`'s).
   /// The validity window, from now: [now + not_before_offset, now + valid_for].
   std::chrono::seconds valid_for = std::chrono::hours(24 * 365);
   std::chrono::seconds not_before_offset{0};

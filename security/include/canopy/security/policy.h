@@ -14,7 +14,9 @@
 ///  - a robot of an open type T gets one grant per issued certificate of type T (the grant's
 ///    subject is the certificate's), its channels `~/x` becoming `/N/x`; the planner's grant
 ///    covers such channels with the pattern `/*/x/...`;
-///  - everyone: its presence topics (canopy/presence/...), as transport/dds/src/presence.cpp
+///  - an observer (a certificate issued with `observer`, e.g. `canopy sim`'s monitor) may only
+///    subscribe `/sim_state`;
+///  - everyone else: its presence topics (canopy/presence/...), as transport/dds/src/presence.cpp
 ///    makes them.
 ///
 /// Channel topics are granted in the bundle's own partition only (`*bundle-<digest16>`), so a

@@ -36,4 +36,10 @@ void checkHostSecurity(
     const HostSecurityFiles& files, std::string_view host, std::string_view robot_type,
     std::chrono::system_clock::time_point now = std::chrono::system_clock::now());
 
+/// The same checks for an observer's files (`canopy keys issue --observer NAME`: the simulator's
+/// telemetry reader): the certificate must be an observer's named `name`.
+void checkObserverSecurity(
+    const HostSecurityFiles& files, std::string_view name,
+    std::chrono::system_clock::time_point now = std::chrono::system_clock::now());
+
 }  // namespace canopy::security
