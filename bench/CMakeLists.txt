@@ -1,4 +1,4 @@
-foreach(dir frontend engine compile dds sim/planning sim/fleet agents)
+foreach(dir frontend engine compile dds security sim/planning sim/fleet agents)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
