@@ -273,6 +273,8 @@ Command addCompile(CLI::App& app) {
       "          goes to standard output\n"
       "  bundle  the deployable bundle in -o DIR (the default with -o and no --emit);\n"
       "          see docs/bundle-format.md\n"
+      "--secure KEYS (with -o) also writes BUNDLE/security: the governance and one\n"
+      "          permissions document per host, signed by KEYS's CA; docs/security.md\n"
       "Example:\n  canopy compile --emit=split examples/patrol/patrol.task");
   auto file = std::make_shared<std::string>();
   auto emit = std::make_shared<std::string>("check");
@@ -293,6 +295,10 @@ Command addCompile(CLI::App& app) {
     Compilation c(co);
     // `-o DIR` without `--emit` writes the bundle.
     if (emit_option->count() == 0 && !out->empty()) *emit = "bundle";
+    if (!secure->empty() && *emit != "bundle") {
+      std::cerr << "canopy: error: --secure signs a bundle: give it with -o DIR\n";
+      return 2;
+    }
     bool wants_split =
         *emit == "split" || *emit == "dot" || *emit == "btcpp-xml" || *emit == "bundle";
     LastStage last = *emit == "ast" ? LastStage::Parse

@@ -337,22 +337,22 @@ void expectRefusedAtStart(const fs::path& bundle, const fs::path& secure_dir,
 
 TEST_F(SecureAgents, ExpiredRevokedTamperedAndMissingInputsStopTheAgent) {
   const fs::path bundle = scratch / "idle_r1";
-  auto copyKeys = [](const std::string& name) {
+  auto copy_keys = [](const std::string& name) {
     const fs::path dir = scratch / name;
     fs::remove_all(dir);
     fs::copy(keys, dir, fs::copy_options::recursive);
     return dir;
   };
-  const fs::path missing = copyKeys("missing");
+  const fs::path missing = copy_keys("missing");
   fs::remove(security::hostCertificatePath(missing, "r1"));
   expectRefusedAtStart(bundle, missing, "no certificate for `r1`");
 
-  const fs::path expired = copyKeys("expired");
+  const fs::path expired = copy_keys("expired");
   fs::remove(security::hostCertificatePath(expired, "r1"));
   security::issueHost(expired, options("r1", {}, -1h, -48h));
   expectRefusedAtStart(bundle, expired, "the certificate expired on");
 
-  const fs::path revoked = copyKeys("revoked");
+  const fs::path revoked = copy_keys("revoked");
   const std::string cert = readFile(security::hostCertificatePath(revoked, "r1"));
   const std::string key = readFile(security::hostKeyPath(revoked, "r1"));
   security::revokeHost(revoked, "r1");
