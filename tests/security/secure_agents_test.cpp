@@ -1,7 +1,7 @@
 // Secured `canopy agent` processes (--secure) over loopback DDS against attacking participants
 // made here with the transport's own client and server endpoints, so that what they send is a
 // well-formed goal a robot would run if it reached it. Each attack has a control that shows the
-// same attack succeeding where it is allowed. Domain ids 210-219.
+// same attack succeeding where it is allowed. Domain ids 210-218.
 
 #include <gtest/gtest.h>
 
@@ -92,12 +92,15 @@ class SecureAgents : public ::testing::Test {
     keys = scratch / "keys";
     run({"nodes", kPlugin, "-o", (scratch / "nodes.json").string()});
     run({"keys", "init", keys.string()});
-    for (const char* host : {"tpu", "r1", "r2"})
+    for (const char* host : {"tpu", "r1", "r2"}) {
       run({"keys", "issue", keys.string(), "--host", host});
+    }
+    run({"keys", "issue", keys.string(), "--robot-type", "Worker", "--name", "t7"});
     compile("idle_r1", true);
     compile("secret", true);
     compile("secret", false);
     compile("idle_r1", false);
+    compile("join", true);
     // A rogue CA: what a robot's owner can sign with.
     rogue = scratch / "rogue";
     security::initFleet(rogue);
@@ -322,6 +325,25 @@ TEST_F(SecureAgents, ControlWithoutSecurityAnyoneReadsTheCommands) {
   }
   ASSERT_TRUE(read);
   ASSERT_FALSE(g.command.empty());
+}
+
+TEST_F(SecureAgents, ASecuredRobotOfAnOpenTypeJoinsByNameAndGetsWork) {
+  const fs::path bundle = scratch / "join";
+  ASSERT_TRUE(
+      fs::exists(bundle / security::kSecurityFolder / security::kPermissionsFolder / "t7.p7s"));
+  ChildProcess t7(kCanopy,
+                  {"agent", bundle.string(), "--robot-type", "Worker", "--name", "t7", "--domain",
+                   "218", "--plugin", kPlugin, "--lease", "1s", "--secure", keys.string()});
+  ASSERT_TRUE(ready(t7, "t7")) << t7.errText();
+  auto tpu = agent(bundle, "tpu", 218);
+  ASSERT_TRUE(ready(*tpu, "tpu")) << tpu->errText();
+  EXPECT_TRUE(t7.waitForLine("work start job", kStart)) << t7.errText() << tpu->errText();
+  // A name without a certificate of the type is refused before it meets anyone.
+  ChildProcess t8(kCanopy, {"agent", bundle.string(), "--robot-type", "Worker", "--name", "t8",
+                            "--domain", "218", "--secure", keys.string()});
+  EXPECT_EQ(t8.wait(20s), 2);
+  EXPECT_NE(t8.errText().find("refused: no permissions document for `t8`"), std::string::npos)
+      << t8.errText();
 }
 
 /// An agent of `bundle` for r1 with `secure_dir` exits 2 before it is ready, saying `why`.
