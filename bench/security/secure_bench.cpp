@@ -157,7 +157,7 @@ double loadAverage() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::uint32_t domain = 219;
+  std::uint32_t domain = 220;
   int n = 1000;
   int warmup = 100;
   int only = -1;

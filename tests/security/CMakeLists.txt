@@ -1,7 +1,7 @@
 # DDS Security (label security): the keys directory, the derived governance and permissions
 # (golden files in golden/; CANOPY_UPDATE_GOLDEN=1 rewrites them), the agent's start checks, and
 # secured `canopy agent` processes against attacking participants over loopback DDS. Domain ids
-# 210-218 (the benchmark, bench/security, uses 219).
+# 210-219 (the benchmark, bench/security, uses 220).
 
 find_package(OpenSSL REQUIRED)
 add_executable(canopy_security_tests keys_test.cpp policy_test.cpp startup_check_test.cpp)

@@ -1,7 +1,7 @@
 // Secured `canopy agent` processes (--secure) over loopback DDS against attacking participants
 // made here with the transport's own client and server endpoints, so that what they send is a
 // well-formed goal a robot would run if it reached it. Each attack has a control that shows the
-// same attack succeeding where it is allowed. Domain ids 210-218.
+// same attack succeeding where it is allowed. Domain ids 210-219.
 
 #include <gtest/gtest.h>
 
@@ -325,6 +325,36 @@ TEST_F(SecureAgents, ControlWithoutSecurityAnyoneReadsTheCommands) {
   }
   ASSERT_TRUE(read);
   ASSERT_FALSE(g.command.empty());
+}
+
+TEST_F(SecureAgents, ARevokedPlannerCertificateCannotCommandARobotThatHasTheCrl) {
+  // The fleet revokes the planner's certificate and issues it a new one (same subject, so the
+  // bundle's permissions still grant it); the old certificate and key are the attacker's.
+  const fs::path fleet_keys = scratch / "after-revoke";
+  fs::remove_all(fleet_keys);
+  fs::copy(keys, fleet_keys, fs::copy_options::recursive);
+  const fs::path stolen = scratch / "stolen-tpu";
+  fs::create_directories(stolen);
+  fs::copy_file(security::hostCertificatePath(keys, "tpu"), stolen / "tpu.cert.pem",
+                fs::copy_options::overwrite_existing);
+  fs::copy_file(security::hostKeyPath(keys, "tpu"), stolen / "tpu.key.pem",
+                fs::copy_options::overwrite_existing);
+  security::revokeHost(fleet_keys, "tpu");
+  security::issueHost(fleet_keys, options("tpu"));
+
+  const fs::path bundle = scratch / "idle_r1";
+  Fleet f{agent(bundle, "r1", 219, true, fleet_keys), agent(bundle, "r2", 219, true, fleet_keys),
+          agent(bundle, "tpu", 219, true, fleet_keys)};
+  ASSERT_TRUE(ready(*f.r1, "r1")) << f.r1->errText();
+  ASSERT_TRUE(ready(*f.r2, "r2")) << f.r2->errText();
+  ASSERT_TRUE(ready(*f.tpu, "tpu")) << f.tpu->errText();
+  const ChannelTarget t = target(bundle, "r1");
+  dds::ParticipantSecurity old = credentials(bundle, "tpu");
+  old.identity_certificate = (stolen / "tpu.cert.pem").string();
+  old.private_key = (stolen / "tpu.key.pem").string();
+  old.identity_crl.clear();  // The attacker's own copy has no CRL; r1's has.
+  auto p = participant(219, t, old);
+  EXPECT_FALSE(commandR1(*p, t, *f.r1, "revoked"));
 }
 
 TEST_F(SecureAgents, ASecuredRobotOfAnOpenTypeJoinsByNameAndGetsWork) {
