@@ -27,5 +27,6 @@ Command addNodes(CLI::App& app);
 Command addAgent(CLI::App& app);
 Command addSim(CLI::App& app);
 Command addTest(CLI::App& app);
+Command addKeys(CLI::App& app);
 
 }  // namespace canopy::cli

@@ -42,6 +42,7 @@ int run(int argc, char** argv) {
   commands["agent"] = canopy::cli::addAgent(app);
   commands["sim"] = canopy::cli::addSim(app);
   commands["test"] = canopy::cli::addTest(app);
+  commands["keys"] = canopy::cli::addKeys(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");
   std::string topic;
