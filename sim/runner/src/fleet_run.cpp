@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <limits>
 #include <map>
@@ -67,6 +68,7 @@ struct FleetRun::Impl {
     bool up = false;
     std::vector<std::string> logs;
     std::uint32_t last_event_seq = 0;
+    double x = 0, y = 0;  ///< Robots: where its latest state put it.
   };
 
   struct LeaseExpiry {
@@ -191,6 +193,8 @@ void FleetRun::Impl::load() {
       if (h->open) directory.addServer(ch.name, fleet.channel(ch.name).server());
     }
     h->simulator = std::make_shared<sim::Simulator>(world, h->name);
+    h->x = world.robot(h->name).start.x;
+    h->y = world.robot(h->name).start.y;
     h->simulator->setStateSink([this](const sim::RobotState& s) { mail.push_back(s); });
   }
   goals = sim_launcher::patrolGoals(planner().spec);
@@ -318,8 +322,16 @@ void FleetRun::Impl::deliverMail() {
                                 y);
       }
     }
+    h->x = s.x;
+    h->y = s.y;
+    // As over DDS, where a robot listens to the telemetry regions around it (docs/simulator.md):
+    // a robot hears the robots within `telemetry_cell` metres, and the simulator uses only those
+    // within its sensor range. Every robot hears every robot when the world has no regions.
+    const double hearing = world.telemetry_cell;
     for (const auto& other : hosts) {
-      if (other.get() != h && other->simulator) other->simulator->updateOther(s);
+      if (other.get() == h || !other->simulator) continue;
+      if (hearing > 0 && std::hypot(other->x - s.x, other->y - s.y) > hearing) continue;
+      other->simulator->updateOther(s);
     }
   }
 }
