@@ -6,10 +6,15 @@
 #include <chrono>
 #include <ctime>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <sstream>
 
 #include "bundle_build.h"
+#include "canopy/format/bundle.h"
 #include "canopy/format/duration.h"
+#include "canopy/security/keys.h"
+#include "canopy/security/secure_bundle.h"
 #include "canopy/sim_launcher/simulation.h"
 #include "commands.h"
 
@@ -19,6 +24,47 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kAgentProgram = "canopy-agent";
+
+std::string readFile(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  std::ostringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+/// `--secure`: signs the bundle's security folder with the keys in `keys`; a throwaway CA made
+/// there first (`make`) has a certificate for every host and for the launcher's telemetry
+/// reader. Returns an exit status.
+int secureBundle(const std::string& keys, bool make, const std::string& bundle) {
+  try {
+    const std::string manifest_text = readFile(fs::path(bundle) / "manifest.json");
+    if (make) {
+      security::initFleet(keys);
+      for (const format::BundleHost& h : format::readManifest(manifest_text).hosts) {
+        security::IssueOptions issue;
+        issue.name = h.name;
+        issue.valid_for = std::chrono::hours(24);
+        security::issueHost(keys, issue);
+      }
+      security::IssueOptions observer;
+      observer.name = sim_launcher::kSimObserver;
+      observer.observer = true;
+      observer.valid_for = std::chrono::hours(24);
+      security::issueHost(keys, observer);
+    }
+    const security::SecurityPolicy policy = security::policyFor(keys, manifest_text);
+    for (const auto& p : policy.problems) {
+      std::cerr << "canopy: error: security: " << p.message << '\n';
+    }
+    if (!policy.problems.empty()) return 1;
+    security::writeSecurityFolder(keys, policy, bundle);
+  } catch (const std::exception& e) {
+    std::cerr << "canopy: error: " << e.what() << '\n';
+    return 2;
+  }
+  return 0;
+}
 
 }  // namespace
 
@@ -40,7 +86,7 @@ Command addSim(CLI::App& app) {
       "Example:\n"
       "  canopy sim examples/patrol/patrol.task --laps 1 --speed 5");
   struct Options {
-    std::string program, world, scenario, report, duration, partition, lease;
+    std::string program, world, scenario, report, duration, partition, lease, secure;
     std::string discovery = "auto";
     int start_window = 8;
     std::vector<std::string> plugins;
@@ -77,6 +123,10 @@ Command addSim(CLI::App& app) {
                   "Agents starting at once (the rest wait until those are ready; 0: all)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  auto* secure = cmd->add_option("--secure", o->secure,
+                                 "Run the fleet secured (DDS Security, docs/security.md) with the "
+                                 "keys in this folder; alone: a throwaway CA for this run")
+                     ->expected(0, 1);
   // One file per `--plugin`, as for `--nodes`: a vector option would take the program's path.
   cmd->add_option("--plugin", o->plugins, "A node plugin (.so) for the robots; repeat for more")
       ->expected(1)
@@ -84,7 +134,7 @@ Command addSim(CLI::App& app) {
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
       ->check(CLI::ExistingFile);
   addFrontEndOptions(*cmd, o->front_end);
-  return [o] {
+  return [o, secure] {
     sim_launcher::SimulationOptions s;
     std::error_code error;
     const fs::path exe = fs::read_symlink("/proc/self/exe", error);
@@ -137,6 +187,11 @@ Command addSim(CLI::App& app) {
     s.bundle = s.report_dir + "/bundle";
     if (int status = compileBundle(o->program, o->front_end, s.bundle); status != 0) {
       return status;
+    }
+    if (secure->count() > 0) {
+      const std::string keys = o->secure.empty() ? s.report_dir + "/keys" : o->secure;
+      if (int status = secureBundle(keys, o->secure.empty(), s.bundle); status != 0) return status;
+      s.secure = fs::absolute(keys).string();
     }
     s.laps = o->laps;
     s.speed = o->speed;

@@ -8,7 +8,7 @@ add_library(canopy_sim_telemetry STATIC src/telemetry.cpp)
 add_library(canopy::sim_telemetry ALIAS canopy_sim_telemetry)
 target_include_directories(canopy_sim_telemetry PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(canopy_sim_telemetry
-  PUBLIC canopy::sim
-  PRIVATE canopy::dds canopy_sim_wire fmt::fmt canopy::warnings)
+  PUBLIC canopy::sim canopy::dds
+  PRIVATE canopy_sim_wire fmt::fmt canopy::warnings)
 target_compile_features(canopy_sim_telemetry PUBLIC cxx_std_20)
 set_target_properties(canopy_sim_telemetry PROPERTIES POSITION_INDEPENDENT_CODE ON)

@@ -19,6 +19,7 @@
 #include <thread>
 
 #include "canopy/format/bundle.h"
+#include "canopy/security/startup_check.h"
 #include "canopy/sim/scenario.h"
 #include "canopy/sim/telemetry.h"
 #include "canopy/sim/world.h"
@@ -225,6 +226,7 @@ AgentCommand Run::commandFor(Host& host) {
       log};
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
   if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
+  if (!o_.secure.empty()) c.args.insert(c.args.end(), {"--secure", o_.secure});
   if (!discovery_address_.empty()) {
     c.args.insert(c.args.end(), {"--discovery-server", discovery_address_});
   }
@@ -263,6 +265,16 @@ bool Run::startDiscoveryServer(std::size_t robots) {
       o_.discovery == Discovery::Server ||
       (o_.discovery == Discovery::Auto && static_cast<int>(robots) >= o_.discovery_threshold);
   if (!wanted) return true;
+  if (!o_.secure.empty()) {
+    // Secured participants find nobody through Debian's unsecured fast-discovery-server.
+    if (o_.discovery == Discovery::Server) {
+      out_ << "canopy: error: --secure runs need multicast discovery: the discovery server is "
+              "not secured, and secured agents meet nobody through it\n";
+      return false;
+    }
+    out_ << "canopy sim: secured: multicast discovery (the discovery server is not secured)\n";
+    return true;
+  }
   if (o_.fast_discovery_server.empty()) {
     if (o_.discovery == Discovery::Auto) {
       out_ << "canopy sim: fast-discovery-server (Debian's fastdds-tools) is not installed; "
@@ -481,6 +493,18 @@ int Run::execute() {
     options.partition = o_.partition;
     options.cell_size = world_.telemetry_cell;
     options.discovery_server = discovery_address_;
+    if (!o_.secure.empty()) {
+      // Only this certificate's permissions (read /sim_state) let it hear secured robots.
+      const security::HostSecurityFiles files =
+          security::findHostSecurityFiles(o_.secure, o_.bundle, kSimObserver);
+      security::checkObserverSecurity(files, kSimObserver);
+      options.security.identity_ca = files.ca_certificate.string();
+      options.security.identity_certificate = files.certificate.string();
+      options.security.private_key = files.private_key.string();
+      options.security.identity_crl = files.crl.string();
+      options.security.governance = files.governance.string();
+      options.security.permissions = files.permissions.string();
+    }
     telemetry = std::make_unique<sim::TelemetryListener>(
         options, [this](const sim::RobotState& s) { monitor_->add(toSample(s), simNow()); });
   } catch (const std::exception& e) {

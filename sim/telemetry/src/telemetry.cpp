@@ -40,6 +40,7 @@ std::shared_ptr<dds::DdsParticipant> ownParticipant(const TelemetryOptions& opti
   p.domain_id = options.domain_id;
   p.discovery_server = options.discovery_server;
   p.name = "canopy-sim-telemetry";
+  p.security = options.security;
   return std::make_shared<dds::DdsParticipant>(std::move(p));
 }
 

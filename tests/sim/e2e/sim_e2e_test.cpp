@@ -334,3 +334,34 @@ TEST(SimPatrol, CtrlCStopsEveryAgentCleanlyAndStillWritesTheReport) {
   expectCleanStop(s);
   EXPECT_TRUE(fs::exists(run.report / "trajectories.svg"));
 }
+
+namespace {
+
+// `canopy sim --secure` (docs/security.md): a throwaway CA, a certificate per host and one for
+// the launcher's telemetry reader, the bundle's signed permissions; every agent secured. The
+// same patrol, the same outcome as without.
+TEST(SimPatrol, TheWholeFleetRunsSecuredWithAThrowawayCa) {
+  const SimRun run = runSim("secure", {"--secure", "--laps", "1", "--domain", "186"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  EXPECT_EQ(s["stop_reason"], "laps");
+  for (const char* robot : {"r1", "r2", "r3"}) {
+    EXPECT_GE(s["robots"][robot]["laps"].get<int>(), 1) << robot;
+    EXPECT_TRUE(s["robots"][robot]["in_order"].get<bool>()) << robot;
+  }
+  expectNoCollision(s);
+  expectCleanStop(s);
+  for (const char* f :
+       {"keys/ca.cert.pem", "keys/hosts/r1.cert.pem", "keys/hosts/sim_monitor.cert.pem",
+        "bundle/security/governance.p7s", "bundle/security/permissions/tpu.p7s",
+        "bundle/security/permissions/r3.p7s"}) {
+    EXPECT_TRUE(fs::exists(run.report / f)) << f;
+  }
+  // Every agent ran secured.
+  std::ifstream agents(run.report / "logs" / "r1.stderr");
+  const std::string r1((std::istreambuf_iterator<char>(agents)), {});
+  EXPECT_EQ(r1.find("refused"), std::string::npos) << r1;
+}
+
+}  // namespace

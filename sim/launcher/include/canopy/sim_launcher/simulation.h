@@ -18,6 +18,9 @@
 
 namespace canopy::sim_launcher {
 
+/// The observer certificate's name the launcher's telemetry reader uses in a secured run.
+inline constexpr const char* kSimObserver = "sim_monitor";
+
 struct SimulationOptions {
   std::string agent_program;         ///< The `canopy-agent` executable the agents run.
   std::string bundle;                ///< The compiled bundle folder.
@@ -32,6 +35,10 @@ struct SimulationOptions {
   std::uint32_t domain = 0;
   std::string partition;
   std::string lease;  ///< The agents' liveliness lease (wall clock, e.g. "1s"); empty: theirs.
+  /// DDS Security (docs/security.md): the keys directory whose certificates the agents and the
+  /// launcher's telemetry reader (observer `kSimObserver`) use; the bundle holds the signed
+  /// governance and permissions. Empty: unsecured. Secured runs use multicast discovery.
+  std::string secure;
   std::chrono::milliseconds ready_timeout{60'000};  ///< Per agent, from its start, wall clock.
   /// Discovery: Auto uses a discovery server from `discovery_threshold` robots on, Server always,
   /// Multicast never. The server is `fast_discovery_server` (Debian's fastdds-tools), started on

@@ -22,6 +22,7 @@
 #include <optional>
 #include <string>
 
+#include "canopy/dds/participant.h"
 #include "canopy/sim/robot_state.h"
 
 namespace canopy::sim {
@@ -37,6 +38,9 @@ struct TelemetryOptions {
   /// Metres a robot must be past a cell's edge before it counts as in the next cell, so a robot
   /// on an edge does not flap between two partitions.
   double hysteresis = 0.5;
+  /// DDS Security for a participant telemetry makes itself (`canopy sim --secure`: the
+  /// launcher's observer certificate, docs/security.md); empty: none.
+  dds::ParticipantSecurity security = {};
 };
 
 /// The one telemetry topic: "/sim_state".
