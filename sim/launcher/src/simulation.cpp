@@ -16,6 +16,8 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <thread>
 
 #include "canopy/format/bundle.h"
@@ -91,6 +93,11 @@ class StopSignals {
 struct Host {
   std::string name;
   bool planner = false;
+  /// While it is powered off: its body's last state, which the launcher (the world) publishes
+  /// for it, and the publisher it does that with.
+  std::optional<sim::RobotState> body;
+  std::unique_ptr<sim::TelemetryPublisher> body_publisher;
+  double body_published = -1e9;
   std::unique_ptr<AgentProcess> process;
   int life = 1;
   std::vector<std::string> logs;  ///< Transition logs, one per life.
@@ -125,6 +132,7 @@ class Run {
     return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
   }
   void applyPowerEvents(double now);
+  void publishBodies(double now);
   std::string checkStop(double now);
   void stopAll();
   void writeReport(const std::string& reason, double sim_seconds);
@@ -143,6 +151,10 @@ class Run {
   std::vector<const sim::ScenarioEvent*> power_events_;
   std::size_t next_power_event_ = 0;
   std::unique_ptr<FleetMonitor> monitor_;
+  sim::TelemetryOptions telemetry_options_;
+  /// Each robot's newest state, for its body when it is switched off.
+  std::map<std::string, sim::RobotState> last_states_;
+  std::mutex last_states_mutex_;
   Clock::time_point epoch_;
   Clock::time_point wall_start_;
   bool failed_ = false;
@@ -232,6 +244,13 @@ AgentCommand Run::commandFor(Host& host) {
   }
   if (!host.planner) {
     for (const std::string& p : o_.plugins) c.args.insert(c.args.end(), {"--plugin", p});
+    if (host.body) {
+      // Switched on again where it stopped, with the battery it had.
+      c.args.insert(c.args.end(), {"--set",
+                                   fmt::format("sim.pose={:.4f},{:.4f},{:.4f}", host.body->x,
+                                               host.body->y, host.body->yaw),
+                                   "--set", fmt::format("sim.battery={:.4f}", host.body->battery)});
+    }
     c.args.insert(c.args.end(), {"--set", "sim.world=" + o_.world});
     if (!o_.scenario.empty()) c.args.insert(c.args.end(), {"--set", "sim.scenario=" + o_.scenario});
     if (!discovery_address_.empty()) {
@@ -358,11 +377,41 @@ void Run::applyPowerEvents(double now) {
       host->process->kill();
       host->account();
       monitor_->setPowered(host->name, false, simNow());
+      // Its body stays where its last sample put it, for the others' sensors.
+      {
+        std::lock_guard lock(last_states_mutex_);
+        const auto last = last_states_.find(host->name);
+        if (last != last_states_.end()) host->body = last->second;
+      }
+      if (host->body) {
+        host->body->nav_state = sim::NavState::Off;
+        host->body->v = host->body->w = 0;
+        try {
+          host->body_publisher =
+              std::make_unique<sim::TelemetryPublisher>(telemetry_options_, host->name);
+        } catch (const std::exception& ex) {
+          out_ << "canopy: warning: cannot publish the body of " << host->name << ": " << ex.what()
+               << '\n';
+        }
+      }
     } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->process->running()) {
       ++host->life;
       monitor_->setPowered(host->name, true, simNow());
+      host->body_publisher.reset();
       if (!startHost(*host)) failed_ = true;
+      host->body.reset();
     }
+  }
+}
+
+/// The powered-off robots' bodies, published for them once a simulated second (the world's
+/// physics: a body sends nothing itself; docs/simulator.md, "Power").
+void Run::publishBodies(double now) {
+  for (Host& h : hosts_) {
+    if (!h.body || !h.body_publisher || now - h.body_published < 1.0) continue;
+    h.body->sim_time_ns = static_cast<std::int64_t>(now * 1e9);
+    h.body_publisher->publish(*h.body);
+    h.body_published = now;
   }
 }
 
@@ -505,8 +554,14 @@ int Run::execute() {
       options.security.governance = files.governance.string();
       options.security.permissions = files.permissions.string();
     }
-    telemetry = std::make_unique<sim::TelemetryListener>(
-        options, [this](const sim::RobotState& s) { monitor_->add(toSample(s), simNow()); });
+    telemetry_options_ = options;
+    telemetry = std::make_unique<sim::TelemetryListener>(options, [this](const sim::RobotState& s) {
+      if (s.nav_state == sim::NavState::Off) return;  // the launcher's own body samples
+      monitor_->add(toSample(s), simNow());
+      std::lock_guard lock(last_states_mutex_);
+      auto& last = last_states_[s.robot];
+      if (s.sim_time_ns >= last.sim_time_ns) last = s;
+    });
   } catch (const std::exception& e) {
     out_ << "canopy: error: " << e.what() << '\n';
     return 1;
@@ -528,6 +583,7 @@ int Run::execute() {
   while (reason.empty()) {
     const double now = simNow();
     applyPowerEvents(now);
+    publishBodies(now);
     reason = checkStop(now);
     if (Clock::now() - last_draw >= std::chrono::milliseconds(o_.terminal ? 200 : 100)) {
       view.update(monitor_->snapshot(), now);

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -46,6 +47,16 @@ NavHost::NavHost(const engine::Clock& tree_clock, const engine::HostContext& hos
   const bool alone = world.robots.size() == 1;
   const double cell = world.telemetry_cell;
   simulator_ = std::make_shared<sim::Simulator>(std::move(world), host.host, clock_.now());
+  // Switched on again where its last life stopped (`canopy sim` passes both).
+  if (const auto pose = host.setting("sim.pose")) {
+    sim::Pose p;
+    if (std::sscanf(std::string(*pose).c_str(), "%lf,%lf,%lf", &p.x, &p.y, &p.yaw) != 3) {
+      throw std::invalid_argument(
+          fmt::format("canopy_nav_sim: sim.pose `{}` is not x,y,yaw", *pose));
+    }
+    const double battery = std::stod(std::string(host.setting("sim.battery").value_or("1")));
+    simulator_->restore(p, battery);
+  }
 
   if (host.setting("sim.telemetry").value_or("on") != "off") {
     sim::TelemetryOptions options;

@@ -69,6 +69,8 @@ struct FleetRun::Impl {
     std::vector<std::string> logs;
     std::uint32_t last_event_seq = 0;
     double x = 0, y = 0;  ///< Robots: where its latest state put it.
+    /// Switched on again: its next state reaches every robot (each has its body).
+    bool back_on = false;
   };
 
   struct LeaseExpiry {
@@ -254,11 +256,10 @@ void FleetRun::Impl::powerOff(Host& h) {
   h.log.reset();
   h.observer.reset();
   h.up = false;
+  // The body lies in every robot's world (physics, not telemetry: no hearing range).
   const sim::RobotState body = h.simulator->state();
   for (const auto& other : hosts) {
-    if (other.get() != &h && other->simulator) {
-      other->simulator->addBody(h.name, body.x, body.y, body.radius);
-    }
+    if (other.get() != &h && other->simulator) other->simulator->updateOther(body);
   }
   Duration lease = std::chrono::seconds(2);
   for (const format::BundleChannel& ch : manifest.channels) {
@@ -277,10 +278,9 @@ void FleetRun::Impl::powerOff(Host& h) {
 
 void FleetRun::Impl::powerOn(Host& h) {
   const double t = nowSeconds();
-  for (const auto& other : hosts) {
-    if (other.get() != &h && other->simulator) other->simulator->removeBody(h.name);
-  }
+  // Its next state, from this instant on, takes the body out of the others' worlds.
   monitor->setPowered(h.name, true, t);
+  h.back_on = true;
   h.simulator->setPowered(true);
   startHost(h);
   if (listener) listener->onPower(t, h.name, true);
@@ -328,9 +328,13 @@ void FleetRun::Impl::deliverMail() {
     // a robot hears the robots within `telemetry_cell` metres, and the simulator uses only those
     // within its sensor range. Every robot hears every robot when the world has no regions.
     const double hearing = world.telemetry_cell;
+    const bool everyone = h->back_on;
+    h->back_on = false;
     for (const auto& other : hosts) {
       if (other.get() == h || !other->simulator) continue;
-      if (hearing > 0 && std::hypot(other->x - s.x, other->y - s.y) > hearing) continue;
+      if (!everyone && hearing > 0 && std::hypot(other->x - s.x, other->y - s.y) > hearing) {
+        continue;
+      }
       other->simulator->updateOther(s);
     }
   }

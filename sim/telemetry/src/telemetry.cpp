@@ -165,8 +165,9 @@ canopy_sim::SimState toWire(const RobotState& s) {
 }
 
 NavState navStateFrom(const std::string& name) {
-  for (const NavState s : {NavState::Idle, NavState::Planning, NavState::Following,
-                           NavState::Spinning, NavState::BackingUp, NavState::Blocked}) {
+  for (const NavState s :
+       {NavState::Idle, NavState::Planning, NavState::Following, NavState::Spinning,
+        NavState::BackingUp, NavState::Blocked, NavState::Off}) {
     if (name == toString(s)) return s;
   }
   return NavState::Idle;

@@ -14,6 +14,8 @@ const char* toString(NavState state) {
       return "spinning";
     case NavState::BackingUp:
       return "backing_up";
+    case NavState::Off:
+      return "off";
     case NavState::Blocked:
       return "blocked";
   }

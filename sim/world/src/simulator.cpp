@@ -361,6 +361,7 @@ RobotState Simulator::stateLocked() const {
                                             : NavState::Following;
   }
   s.distance = distance_;
+  if (!powered_) s.nav_state = NavState::Off;
   s.goals_reached = goals_reached_;
   s.event_seq = event_seq_;
   s.last_event = last_event_;
@@ -456,25 +457,35 @@ bool Simulator::powered() const {
   return powered_;
 }
 
+void Simulator::restore(const Pose& pose, double battery) {
+  std::lock_guard lock(mutex_);
+  state_.pose = {pose.x, pose.y, pose.yaw};
+  battery_.setLevel(battery);
+  observeLocked();
+  rebuildCostmapsLocked();
+}
+
 namespace {
 std::string bodyId(const std::string& robot) {
   return "robot:" + robot;
 }
 }  // namespace
 
-void Simulator::addBody(const std::string& robot, double x, double y, double radius) {
-  std::lock_guard lock(mutex_);
-  Obstacle body;
-  body.id = bodyId(robot);
-  body.shape = Obstacle::Shape::Disc;
-  body.center = {x, y};
-  body.radius = radius;
-  std::erase_if(present_, [&](const Obstacle& o) { return o.id == body.id; });
-  present_.push_back(std::move(body));
+void Simulator::setBodyLocked(const RobotState& body) {
+  std::erase_if(others_, [&](const RobotState& o) { return o.robot == body.robot; });
+  std::erase_if(bodies_, [&](const RobotState& b) { return b.robot == body.robot; });
+  bodies_.push_back(body);
+  Obstacle o;
+  o.id = bodyId(body.robot);
+  o.shape = Obstacle::Shape::Disc;
+  o.center = {body.x, body.y};
+  o.radius = body.radius;
+  std::erase_if(present_, [&](const Obstacle& p) { return p.id == o.id; });
+  present_.push_back(std::move(o));
 }
 
-void Simulator::removeBody(const std::string& robot) {
-  std::lock_guard lock(mutex_);
+void Simulator::removeBodyLocked(const std::string& robot) {
+  std::erase_if(bodies_, [&](const RobotState& b) { return b.robot == robot; });
   const std::string id = bodyId(robot);
   // Gone from the world; the costmaps forget it when cleared, as a removed obstacle.
   std::erase_if(present_, [&](const Obstacle& o) { return o.id == id; });
@@ -536,6 +547,16 @@ void Simulator::mergeInboxLocked() {
     arrived.swap(inbox_);
   }
   for (const RobotState& other : arrived) {
+    const auto body = std::find_if(bodies_.begin(), bodies_.end(),
+                                   [&](const RobotState& b) { return b.robot == other.robot; });
+    // Samples of a robot may come from its agent and, while it is off, from the world (the
+    // launcher): the newer one says whether it is a body or a robot.
+    if (body != bodies_.end() && other.sim_time_ns < body->sim_time_ns) continue;
+    if (other.nav_state == NavState::Off) {
+      setBodyLocked(other);
+      continue;
+    }
+    if (body != bodies_.end()) removeBodyLocked(other.robot);
     const auto it = std::find_if(others_.begin(), others_.end(),
                                  [&](const RobotState& o) { return o.robot == other.robot; });
     if (it == others_.end()) {

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -314,6 +315,20 @@ TEST(SimPatrol, ARobotPoweredOffFailsItsClientWithinTheLeaseAndRejoinsWhenBack) 
   expectInOrderFrom(goalsOf(s, "r3"), 2, "r3");
   EXPECT_TRUE(fs::exists(run.report / "r3.2.trace"));
   expectCleanStop(s);
+  // Power as physics: r3 came back where it stopped (its first sample of the new life is near
+  // its last one of the old), not at its start pose; nobody drove into its body.
+  const json& trajectory = s["robots"]["r3"]["trajectory"];
+  std::vector<double> last_before, first_after;
+  for (const json& p : trajectory) {
+    if (p[3] == 1) last_before = {p[1].get<double>(), p[2].get<double>()};
+    if (p[3] == 2 && first_after.empty()) first_after = {p[1].get<double>(), p[2].get<double>()};
+  }
+  ASSERT_EQ(last_before.size(), 2u);
+  ASSERT_EQ(first_after.size(), 2u) << trajectory.dump();
+  EXPECT_LT(std::hypot(last_before[0] - first_after[0], last_before[1] - first_after[1]), 0.3);
+  expectNoCollision(s);
+  // canopy test's power-cycle test: the same goals in the same order.
+  expectSameGoals(s, runInProcess("power-cycle"));
 }
 
 }  // namespace

@@ -8,7 +8,8 @@
 
 namespace canopy::sim {
 
-enum class NavState : std::uint8_t { Idle, Planning, Following, Spinning, BackingUp, Blocked };
+/// `Off`: the robot is powered off; its body lies where it stopped (docs/simulator.md, "Power").
+enum class NavState : std::uint8_t { Idle, Planning, Following, Spinning, BackingUp, Blocked, Off };
 const char* toString(NavState state);
 
 struct RobotState {

@@ -95,18 +95,20 @@ class Simulator {
   void clearCostmap(CostmapKind which);
 
   /// Another robot's latest state (from telemetry), used from the next step on; ignored for
-  /// this robot's own name. Never blocks on a step in progress.
+  /// this robot's own name. Never blocks on a step in progress. A state `NavState::Off` is a
+  /// powered-off robot's body: an obstacle this robot sees only with its range sensor, until a
+  /// newer state of that robot says it is on again.
   void updateOther(const RobotState& other);
 
   /// Power. Switched off, the robot stops at once where it is (its motion fails, "power off"),
-  /// its battery holds its charge, and it sends no state; its body stays where it stopped.
-  /// Switched on, it carries on from that pose with that battery (docs/simulator.md, "Power").
+  /// its battery holds its charge, and it sends no state; state() says NavState::Off, which is
+  /// what the other robots are given for its body. Switched on, it carries on from that pose
+  /// with that battery (docs/simulator.md, "Power").
   void setPowered(bool on);
   bool powered() const;
-  /// A powered-off robot's body lying in this robot's world: an obstacle like a scenario's,
-  /// which this robot sees only with its range sensor, since the body sends nothing.
-  void addBody(const std::string& robot, double x, double y, double radius);
-  void removeBody(const std::string& robot);
+  /// Puts the robot at `pose` with `battery` (a robot switched on again in a new agent, where
+  /// its last life left it); before the first step.
+  void restore(const Pose& pose, double battery);
 
   double battery() const;
   bool docked() const;
@@ -139,6 +141,9 @@ class Simulator {
   void applyEventsLocked(SimDuration until);
   void observeLocked();
   void mergeInboxLocked();
+  /// A powered-off robot's body as an obstacle of this robot's world, or gone from it.
+  void setBodyLocked(const RobotState& body);
+  void removeBodyLocked(const std::string& robot);
   void rebuildCostmapsLocked();
   bool dockedLocked() const;
   Eigen::Vector2d motionCommandLocked(double dt);
@@ -188,6 +193,8 @@ class Simulator {
   std::vector<Obstacle> seen_global_;  ///< Observed and not yet cleared.
   std::vector<Obstacle> seen_local_;
   std::vector<RobotState> others_;
+  /// The powered-off robots' bodies: their last state (an obstacle each, in present_).
+  std::vector<RobotState> bodies_;
   /// updateOther's samples, merged into others_ at the next step: the DDS thread that delivers
   /// them never waits for a step.
   std::mutex inbox_mutex_;
