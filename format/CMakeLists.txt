@@ -22,6 +22,7 @@ add_library(canopy_format SHARED
   src/tree_format.cpp
   src/tree_spec.cpp
   src/value.cpp
+  src/xml.cpp
 )
 add_library(canopy::format ALIAS canopy_format)
 target_include_directories(canopy_format PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>

@@ -6,6 +6,7 @@
 #include <map>
 
 #include "canopy/format/channel_names.h"
+#include "canopy/format/xml.h"
 
 namespace canopy::security {
 
@@ -17,29 +18,6 @@ constexpr std::string_view kDomains = "<id_range><min>0</min><max>232</max></id_
 /// neighbours'.
 constexpr std::string_view kSimTelemetryTopic = "/sim_state";
 constexpr std::string_view kPresencePrefix = "canopy/presence/";
-
-std::string escape(std::string_view text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
-}
 
 /// Topics one grant allows in one partition pattern.
 struct Criteria {
@@ -62,9 +40,10 @@ struct Grant {
 void writeCriteria(std::string& out, std::string_view element, const Criteria& c) {
   if (c.topics.empty()) return;
   out += fmt::format("        <{}>\n          <topics>\n", element);
-  for (const auto& t : c.topics) out += fmt::format("            <topic>{}</topic>\n", escape(t));
+  for (const auto& t : c.topics)
+    out += fmt::format("            <topic>{}</topic>\n", format::xmlEscape(t));
   out += "          </topics>\n          <partitions>\n";
-  out += fmt::format("            <partition>{}</partition>\n", escape(c.partition));
+  out += fmt::format("            <partition>{}</partition>\n", format::xmlEscape(c.partition));
   out += fmt::format("          </partitions>\n        </{}>\n", element);
 }
 
@@ -75,8 +54,9 @@ std::string permissionsXml(const Grant& g) {
       "xsi:noNamespaceSchemaLocation=\"http://www.omg.org/spec/DDS-Security/20170801/"
       "omg_shared_ca_permissions.xsd\">\n"
       "  <permissions>\n";
-  out += fmt::format("    <grant name=\"{}\">\n", escape(g.identity->name));
-  out += fmt::format("      <subject_name>{}</subject_name>\n", escape(g.identity->subject));
+  out += fmt::format("    <grant name=\"{}\">\n", format::xmlEscape(g.identity->name));
+  out += fmt::format("      <subject_name>{}</subject_name>\n",
+                     format::xmlEscape(g.identity->subject));
   out += fmt::format(
       "      <validity>\n        <not_before>{}</not_before>\n        <not_after>{}</not_after>\n"
       "      </validity>\n",

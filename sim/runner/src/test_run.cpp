@@ -6,6 +6,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "canopy/format/xml.h"
 #include "canopy/sim_launcher/trace_analysis.h"
 #include "canopy/sim_runner/expectations.h"
 #include "canopy/sim_runner/fleet_run.h"
@@ -37,29 +38,6 @@ TestSubject subjectOf(const FleetRun& run) {
     s.recoveries.emplace_back(h, std::move(paths));
   }
   return s;
-}
-
-std::string xmlEscape(const std::string& text) {
-  std::string out;
-  for (char c : text) {
-    switch (c) {
-      case '&':
-        out += "&amp;";
-        break;
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
 }
 
 }  // namespace
@@ -142,15 +120,15 @@ std::string junitXml(const std::vector<TestResult>& results) {
       results.size(), failures, errors, time);
   for (const TestResult& r : results) {
     out += fmt::format("  <testcase classname=\"{}\" name=\"{}\" time=\"{:.3f}\"",
-                       xmlEscape(r.path), xmlEscape(r.name), r.wall_seconds);
+                       format::xmlEscape(r.path), format::xmlEscape(r.name), r.wall_seconds);
     if (r.verdict == TestResult::Verdict::Passed) {
       out += "/>\n";
       continue;
     }
     const char* tag = r.verdict == TestResult::Verdict::Failed ? "failure" : "error";
     const std::string first = r.message.substr(0, r.message.find('\n'));
-    out += fmt::format(">\n    <{} message=\"{}\">{}</{}>\n  </testcase>\n", tag, xmlEscape(first),
-                       xmlEscape(r.message), tag);
+    out += fmt::format(">\n    <{} message=\"{}\">{}</{}>\n  </testcase>\n", tag,
+                       format::xmlEscape(first), format::xmlEscape(r.message), tag);
   }
   out += "</testsuite>\n";
   return out;

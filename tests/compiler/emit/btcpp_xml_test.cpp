@@ -6,6 +6,7 @@
 // strict on purpose; the tests at the bottom feed it broken documents.
 
 #include "canopy/compiler/emit/btcpp_xml.h"
+#include "canopy/format/xml.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -307,7 +308,7 @@ TEST(BtcppXml, OutputIsDeterministic) {
 }
 
 TEST(BtcppXml, EscapesMarkupInAttributes) {
-  EXPECT_EQ(canopy::btcpp::xmlEscape("a < b && c > \"d\" 'e'\n"),
+  EXPECT_EQ(canopy::format::xmlEscape("a < b && c > \"d\" 'e'\n"),
             "a &lt; b &amp;&amp; c &gt; &quot;d&quot; &apos;e&apos;&#10;");
 }
 

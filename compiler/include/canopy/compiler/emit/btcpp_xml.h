@@ -70,8 +70,4 @@ struct HostDocument {
 /// sema/constant_folding.h, as in the bundle.
 std::vector<HostDocument> exportBtcppXml(const split::SplitProgram& program);
 
-/// `a < b & "c"` → `a &lt; b &amp; &quot;c&quot;`: safe inside a
-/// double-quoted attribute value or element text.
-std::string xmlEscape(const std::string& text);
-
 }  // namespace canopy::btcpp
