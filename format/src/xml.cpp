@@ -22,6 +22,16 @@ std::string xmlEscape(std::string_view text) {
       case '\'':
         out += "&apos;";
         break;
+      // Kept in attribute values, which an XML reader would otherwise normalise to spaces.
+      case '\n':
+        out += "&#10;";
+        break;
+      case '\t':
+        out += "&#9;";
+        break;
+      case '\r':
+        out += "&#13;";
+        break;
       default:
         out += c;
     }

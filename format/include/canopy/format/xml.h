@@ -8,8 +8,8 @@
 
 namespace canopy::format {
 
-/// `text` with & < > " ' replaced by their entities: safe in element text and in attributes
-/// quoted either way.
+/// `text` with & < > " ' and newline, tab and carriage return replaced by entities: safe in
+/// element text and in attribute values quoted either way, whose line breaks then survive.
 std::string xmlEscape(std::string_view text);
 
 }  // namespace canopy::format
