@@ -323,8 +323,11 @@ Command addGraph(CLI::App& app) {
   auto* cmd =
       app.add_subcommand("graph", "Draw the split program as an SVG picture (needs Graphviz)");
   cmd->footer(
-      "Runs `dot -Tsvg` on the output of `canopy compile --emit=dot`: one box per host,\n"
-      "dashed arrows from each action client to its server, labelled with the topic.\n"
+      "Runs `dot -Tsvg` on the split program: one box per host, dashed arrows from each\n"
+      "action client to its server, labelled with the topic. Robots of a type that run the\n"
+      "same tree are drawn once, labelled with their names (\"r1, r2, r3 — Turtle\"), with\n"
+      "one labelled arrow per channel; --per-robot draws every robot's tree, as\n"
+      "`canopy compile --emit=dot` does.\n"
       "Exit status: 0 written, 1 the program has errors, 2 usage or I/O error or no Graphviz.\n"
       "Example:\n  canopy graph examples/patrol/patrol.task -o patrol.svg");
   auto file = std::make_shared<std::string>();
@@ -332,8 +335,10 @@ Command addGraph(CLI::App& app) {
   auto options = std::make_shared<FrontEndOptions>();
   cmd->add_option("file", *file, "The .task program ('-' reads standard input)")->required();
   cmd->add_option("-o,--output", *out, "The SVG file to write")->required();
+  auto per_robot = std::make_shared<bool>(false);
+  cmd->add_flag("--per-robot", *per_robot, "Draw every robot's tree, not one per robot type");
   addFrontEndOptions(*cmd, *options);
-  return [file, out, options] {
+  return [file, out, options, per_robot] {
     std::string dot_exe = findOnPath("dot");
     if (dot_exe.empty()) {
       std::cerr << "canopy: error: `canopy graph` needs Graphviz's `dot`, which is not on PATH; "
@@ -347,7 +352,8 @@ Command addGraph(CLI::App& app) {
     const split::SplitProgram* program = c.split();
     if (status != 0 || !program) return status;
     std::ostringstream dot;
-    split::printDot(dot, *program);
+    split::printDot(dot, *program,
+                    *per_robot ? split::DotLayout::PerHost : split::DotLayout::ByType);
     return runGraphviz(dot_exe, dot.str(), *out);
   };
 }

@@ -1,7 +1,10 @@
 #include "canopy/compiler/emit/split_printer.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
+#include <cctype>
 #include <optional>
 #include <ostream>
 
@@ -257,15 +260,60 @@ std::string dotAttributes(const Node& n, const SplitProgram& program) {
   return {};
 }
 
+/// A node's picture with its host's channels made anonymous (`c1.goal` -> `c.goal`, the server
+/// of `/r1/navigate` -> of `~/navigate`): the same for every robot of a type running one tree.
+std::string anonymousAttributes(const Node& n, const SplitProgram& program) {
+  if (n.kind == IrNodeKind::ActionServer) {
+    return "server " + program.channels.at(static_cast<std::size_t>(n.channel)).name;
+  }
+  std::string text = dotAttributes(n, program);
+  for (const Channel& c : program.channels) {
+    const std::string field = fmt::format("c{}.", c.index);
+    for (std::size_t at = text.find(field); at != std::string::npos; at = text.find(field, at)) {
+      const bool starts = at == 0 || !std::isalnum(static_cast<unsigned char>(text[at - 1]));
+      if (starts) text.replace(at, field.size(), "c.");
+      at += starts ? 2 : field.size();
+    }
+  }
+  return text;
+}
+
+void collectSignature(const Node& n, const SplitProgram& program, std::string& out) {
+  out += anonymousAttributes(n, program);
+  out += '(';
+  for (const NodePtr& c : n.children) collectSignature(*c, program, out);
+  out += ')';
+}
+
 struct DotWriter {
   std::ostream& out;
   const SplitProgram& program;
   std::vector<std::string> client_ids, server_ids;
   int next = 0;
+  /// Drawing a group of robots: their names, for the servers' labels.
+  const std::vector<std::string>* group = nullptr;
+  bool short_labels = false;
 
   std::string emit(const Node& n, const std::string& prefix) {
     std::string id = fmt::format("{}_n{}", prefix, next++);
-    out << fmt::format("    {} [{}];\n", id, dotAttributes(n, program));
+    std::string attributes = dotAttributes(n, program);
+    if (short_labels) {
+      // The shape says what the node is: a box is an action, an ellipse a condition.
+      for (const char* kind : {"label=\"Action ", "label=\"Condition ", "label=\"SetBlackboard"}) {
+        const std::size_t at = attributes.find(kind);
+        if (at == std::string::npos) continue;
+        const std::size_t skip =
+            std::string_view(kind).size() - std::string_view("label=\"").size();
+        attributes.erase(at + std::string_view("label=\"").size(),
+                         std::string_view(kind) == "label=\"SetBlackboard" ? 0 : skip);
+      }
+    }
+    if (group != nullptr && n.kind == IrNodeKind::ActionServer) {
+      const Channel& c = program.channels.at(static_cast<std::size_t>(n.channel));
+      attributes = fmt::format("shape=box, style=\"rounded,bold\", label=\"ActionServer <- ~/{}\"",
+                               dotEscape(c.name));
+    }
+    out << fmt::format("    {} [{}];\n", id, attributes);
     if (n.kind == IrNodeKind::ActionClient) client_ids.at(static_cast<std::size_t>(n.channel)) = id;
     if (n.kind == IrNodeKind::ActionServer) server_ids.at(static_cast<std::size_t>(n.channel)) = id;
     for (const NodePtr& c : n.children) {
@@ -278,27 +326,86 @@ struct DotWriter {
 
 }  // namespace
 
-void printDot(std::ostream& out, const SplitProgram& program) {
+void printDot(std::ostream& out, const SplitProgram& program, DotLayout layout) {
   out << "digraph canopy {\n"
          "  compound=true;\n"
          "  node [fontname=\"Helvetica\"];\n"
          "  edge [arrowhead=none];\n";
+  // By type, trees grow left to right: a behavior tree is much wider than deep, so the picture
+  // is then narrow enough to read at a page's width.
+  if (layout == DotLayout::ByType) out << "  rankdir=LR;\n  ranksep=0.25;\n";
   DotWriter w{out, program, std::vector<std::string>(program.channels.size()),
               std::vector<std::string>(program.channels.size())};
-  for (const HostTree& t : program.trees) {
+  w.short_labels = layout == DotLayout::ByType;
+  // The hosts to draw, each with the robots it stands for (ByType: the first robot of each set
+  // of robots of one type with the same tree).
+  struct Drawn {
+    const HostTree* tree;
+    std::vector<std::string> names;
+    std::string signature;
+  };
+  std::vector<Drawn> drawn;
+  std::vector<std::size_t> drawn_as(program.trees.size(), 0);  // tree -> index into drawn
+  for (std::size_t i = 0; i < program.trees.size(); ++i) {
+    const HostTree& t = program.trees[i];
     if (!t.root) continue;
     const Host& h = program.hosts.at(t.host);
-    std::string id = clusterId(h);
+    std::string signature;
+    if (layout == DotLayout::ByType && h.kind == HostKind::Robot) {
+      signature = h.robot_type + ":";
+      collectSignature(*t.root, program, signature);
+      const auto same = std::find_if(drawn.begin(), drawn.end(),
+                                     [&](const Drawn& d) { return d.signature == signature; });
+      if (same != drawn.end()) {
+        same->names.push_back(h.name);
+        drawn_as[i] = static_cast<std::size_t>(same - drawn.begin());
+        continue;
+      }
+    }
+    drawn_as[i] = drawn.size();
+    drawn.push_back({&t, {h.name}, signature});
+  }
+  for (const Drawn& d : drawn) {
+    const Host& h = program.hosts.at(d.tree->host);
+    const std::string id = clusterId(h);
+    const bool group = d.names.size() > 1;
+    const std::string title =
+        group ? fmt::format("{} — {}", fmt::join(d.names, ", "), h.robot_type) : h.name;
     out << fmt::format("  subgraph cluster_{} {{\n    label=\"{} ({}, tick {})\";\n", id,
-                       dotEscape(h.name), hostKindText(h), tickText(h.tick_nanoseconds));
+                       dotEscape(title), hostKindText(h), tickText(h.tick_nanoseconds));
     w.next = 0;
-    w.emit(*t.root, id);
+    w.group = group ? &d.names : nullptr;
+    w.emit(*d.tree->root, id);
     out << "  }\n";
   }
+  // A robot drawn as part of a group has no nodes of its own: its channels end at the group's
+  // server of the same channel name, and only the first such edge is labelled, with them all.
+  std::vector<std::string> labelled;
   for (const Channel& c : program.channels) {
+    std::string server = w.server_ids.at(c.index - 1);
+    std::string label = c.channel_name;
+    for (std::size_t i = 0; i < program.trees.size() && server.empty(); ++i) {
+      if (program.trees[i].host != c.server) continue;
+      const Drawn& d = drawn.at(drawn_as[i]);
+      for (const Channel& other : program.channels) {
+        if (other.name == c.name && other.server == d.tree->host) {
+          server = w.server_ids.at(other.index - 1);
+        }
+      }
+    }
+    for (const Drawn& d : drawn) {
+      if (d.names.size() < 2 || std::find(d.names.begin(), d.names.end(),
+                                          program.hosts.at(c.server).name) == d.names.end()) {
+        continue;
+      }
+      const std::string key = d.signature + "/" + c.name;
+      const bool first = std::find(labelled.begin(), labelled.end(), key) == labelled.end();
+      if (first) labelled.push_back(key);
+      label = first ? fmt::format("/{{{}}}/{}", fmt::join(d.names, ","), c.name) : "";
+    }
     out << fmt::format(
         "  {} -> {} [style=dashed, arrowhead=normal, constraint=false, label=\"{}\"];\n",
-        w.client_ids.at(c.index - 1), w.server_ids.at(c.index - 1), dotEscape(c.channel_name));
+        w.client_ids.at(c.index - 1), server, dotEscape(label));
   }
   out << "}\n";
 }

@@ -234,5 +234,32 @@ TEST(Split, OutputIsDeterministic) {
   EXPECT_NE(da.str().find("label=\"/r2/spin\""), std::string::npos);
 }
 
+TEST(Split, TheGraphByTypeDrawsARobotTypesTreeOnceWithOneLabelledEdgePerChannel) {
+  auto c = compile("tree main() { parallel all { r1.Spin(); r2.Spin(); } }\n");
+  ASSERT_TRUE(c->split);
+  std::ostringstream by_type, per_host;
+  printDot(by_type, *c->split, DotLayout::ByType);
+  printDot(per_host, *c->split, DotLayout::PerHost);
+  const std::string g = by_type.str();
+  const auto count = [](const std::string& text, const std::string& what) {
+    std::size_t n = 0;
+    for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1))
+      ++n;
+    return n;
+  };
+  EXPECT_EQ(count(g, "subgraph cluster_"), 2u) << g;  // the planner, and r1 and r2 once
+  EXPECT_NE(g.find("label=\"r1, r2 — Turtle (robot Turtle"), std::string::npos) << g;
+  EXPECT_EQ(count(g, "style=dashed, arrowhead=normal"), 2u) << g;  // both clients still point
+  EXPECT_EQ(count(g, "label=\"/{r1,r2}/spin\""), 1u) << g;         // one label for the type
+  EXPECT_NE(g.find("ActionServer <- ~/spin"), std::string::npos) << g;
+  EXPECT_EQ(count(per_host.str(), "subgraph cluster_"), 3u);
+  // A robot whose tree differs is drawn on its own.
+  auto d = compile("tree main() { parallel all { r1.Spin(); r2.Wait(1s); } }\n");
+  ASSERT_TRUE(d->split);
+  std::ostringstream mixed;
+  printDot(mixed, *d->split, DotLayout::ByType);
+  EXPECT_EQ(count(mixed.str(), "subgraph cluster_"), 3u) << mixed.str();
+}
+
 }  // namespace
 }  // namespace canopy::split

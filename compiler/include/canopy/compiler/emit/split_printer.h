@@ -15,7 +15,13 @@
 namespace canopy::split {
 
 void printSplit(std::ostream& out, const SplitProgram& program, const SourceManager& sources);
-void printDot(std::ostream& out, const SplitProgram& program);
+/// How printDot draws the robots: PerHost, one cluster per host; ByType, the robots of a type
+/// whose trees are the same (but for their own channels) drawn once, labelled with their names
+/// ("r1, r2, r3 — Turtle"), with one labelled edge per channel of the type. `canopy graph`
+/// draws ByType unless asked (`--per-robot`); the picture then reads at 800 px for the patrol.
+enum class DotLayout { PerHost, ByType };
+void printDot(std::ostream& out, const SplitProgram& program,
+              DotLayout layout = DotLayout::PerHost);
 
 /// `100ms`, `2s`, `default` for 0.
 std::string tickText(std::int64_t nanoseconds);
