@@ -174,6 +174,11 @@ InProcessActionChannel& InProcessFleet::channel(const std::string& name) {
   return *slot;
 }
 
+void InProcessFleet::restartClients(bool resync) {
+  std::lock_guard lock(mutex_);
+  for (auto& [name, channel] : channels_) channel->restartClient(resync);
+}
+
 ChannelDirectory InProcessFleet::serverDirectory(const std::vector<std::string>& names) {
   ChannelDirectory d;
   for (const std::string& name : names) d.addServer(name, channel(name).server());

@@ -153,7 +153,8 @@ void FleetRun::Impl::load() {
   for (const format::BundleRobotType& t : manifest.robot_types) {
     if (t.open) open_types.push_back(&t);
   }
-  for (const auto& [name, config] : world.robots) {
+  for (const auto& entry : world.robots) {
+    const std::string& name = entry.first;
     const bool named =
         std::any_of(robots.begin(), robots.end(), [&](const auto& r) { return r->name == name; });
     if (named) continue;
@@ -250,6 +251,17 @@ void FleetRun::Impl::startHost(Host& h) {
 
 void FleetRun::Impl::powerOff(Host& h) {
   const double t = nowSeconds();
+  if (h.planner) {
+    // The planner's process dies: its clients go with it; the robots' running goals go on
+    // (docs/protocol.md: nothing halts within the lease).
+    h.tree.reset();
+    h.log.reset();
+    h.observer.reset();
+    h.up = false;
+    monitor->note(h.name, t, "power_off (planner)");
+    if (listener) listener->onPower(t, h.name, false);
+    return;
+  }
   h.simulator->setPowered(false);
   // No halt, no goodbye: the host is gone. Its channels' server ends stay, for its next life.
   h.tree.reset();
@@ -278,6 +290,15 @@ void FleetRun::Impl::powerOff(Host& h) {
 
 void FleetRun::Impl::powerOn(Host& h) {
   const double t = nowSeconds();
+  if (h.planner) {
+    // A new planner process: new client sessions, whose first goal a robot still running the
+    // same command adopts (ServerResync).
+    fleet.restartClients(true);
+    monitor->note(h.name, t, "power_on (planner)");
+    startHost(h);
+    if (listener) listener->onPower(t, h.name, true);
+    return;
+  }
   // Its next state, from this instant on, takes the body out of the others' worlds.
   monitor->setPowered(h.name, true, t);
   h.back_on = true;
@@ -290,7 +311,7 @@ void FleetRun::Impl::applyEvents(Duration t) {
   while (next_power_event < power_events.size() && power_events[next_power_event]->at <= t) {
     const sim::ScenarioEvent& e = *power_events[next_power_event++];
     Host* h = find(e.robot);
-    if (h == nullptr || h->planner) continue;  // the scenario check reports it
+    if (h == nullptr) continue;  // the scenario check reports it
     if (e.type == sim::ScenarioEvent::Type::PowerOff && h->up) powerOff(*h);
     if (e.type == sim::ScenarioEvent::Type::PowerOn && !h->up) powerOn(*h);
   }

@@ -463,13 +463,13 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
     error(e, fmt::format("unknown {} `{}`", what, name), withSuggestion(name, names));
     return false;
   };
-  const auto inRun = [&](const Expectation& e, double t, const char* what) {
+  const auto in_run = [&](const Expectation& e, double t, const char* what) {
     if (t <= file.duration) return true;
     error(e, fmt::format("{} {} is after the run's end ({})", what, timeText(t),
                          timeText(file.duration)));
     return false;
   };
-  const auto goalKnown = [&](const Expectation& e, int goal) {
+  const auto goal_known = [&](const Expectation& e, int goal) {
     if (subject.goal_count == 0) {
       error(e, "the program has no `const goals: Pose2D[]` whose indices a test could name");
       return false;
@@ -480,9 +480,9 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
     return false;
   };
   for (Expectation& e : file.expectations) {
-    if (e.within >= 0) inRun(e, e.within, "within");
-    if (e.at >= 0) inRun(e, e.at, "at");
-    if (e.after >= 0) inRun(e, e.after, "after");
+    if (e.within >= 0) in_run(e, e.within, "within");
+    if (e.at >= 0) in_run(e, e.at, "at");
+    if (e.after >= 0) in_run(e, e.after, "after");
     switch (e.kind) {
       case Kind::Laps:
         for (const std::string& r : e.robots) known(e, r, subject.robots, "robot");
@@ -492,7 +492,7 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
         break;
       case Kind::Reaches:
         known(e, e.robot, subject.robots, "robot");
-        if (!e.pose) goalKnown(e, e.goal);
+        if (!e.pose) goal_known(e, e.goal);
         if (e.after >= 0 && e.within >= 0 && e.within <= e.after) {
           error(e, fmt::format("can never be decided: `within` {} is not after `after` {}",
                                timeText(e.within), timeText(e.after)));
@@ -500,7 +500,7 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
         break;
       case Kind::Order:
         known(e, e.robot, subject.robots, "robot");
-        for (int g : e.goals) goalKnown(e, g);
+        for (int g : e.goals) goal_known(e, g);
         break;
       case Kind::Clearance:
         if (subject.robots.size() < 2) {
@@ -553,7 +553,7 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
           error(e, fmt::format("can never be decided: the scenario has no {} event for {}", type,
                                robot));
         } else {
-          inRun(e, e.after + e.within, "the end of the window,");
+          in_run(e, e.after + e.within, "the end of the window,");
         }
         break;
       }

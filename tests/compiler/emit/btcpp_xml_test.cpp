@@ -6,7 +6,6 @@
 // strict on purpose; the tests at the bottom feed it broken documents.
 
 #include "canopy/compiler/emit/btcpp_xml.h"
-#include "canopy/format/xml.h"
 
 #include <fmt/format.h>
 #include <gtest/gtest.h>
@@ -23,6 +22,7 @@
 #include <vector>
 
 #include "canopy/compiler/compilation.h"
+#include "canopy/format/xml.h"
 
 namespace {
 

@@ -104,6 +104,8 @@ class InProcessFleet final : public ChannelFactory {
   }
   /// The in-process channel named `name`, created on first use.
   InProcessActionChannel& channel(const std::string& name);
+  /// What a planner process started again does, on every channel (restartClient).
+  void restartClients(bool resync = true);
   /// A ChannelDirectory with the server end of every channel in `names`.
   ChannelDirectory serverDirectory(const std::vector<std::string>& names);
   /// How many clients the factory has handed out (tests check instances were built).
