@@ -18,6 +18,7 @@ target_link_libraries(canopy_ompl INTERFACE ${CANOPY_OMPL_LIBRARY})
 add_library(canopy_sim STATIC
   src/battery.cpp
   src/costmap.cpp
+  src/diagnostics.cpp
   src/diff_drive.cpp
   src/global_planner.cpp
   src/grid_path.cpp
@@ -27,6 +28,7 @@ add_library(canopy_sim STATIC
   src/path_follower.cpp
   src/robot_state.cpp
   src/scenario.cpp
+  src/scenario_check.cpp
   src/simulator.cpp
   src/world.cpp)
 add_library(canopy::sim ALIAS canopy_sim)

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
+#include <iterator>
 
 #include "yaml_util.h"
 
@@ -20,6 +22,13 @@ constexpr TypeName kTypes[] = {{ScenarioEvent::Type::ObstacleAdd, "obstacle_add"
                                {ScenarioEvent::Type::Battery, "battery"},
                                {ScenarioEvent::Type::PowerOff, "power_off"},
                                {ScenarioEvent::Type::PowerOn, "power_on"}};
+
+SourceMark markOf(const YAML::Node& node) {
+  if (!node) return {};
+  const YAML::Mark mark = node.Mark();
+  if (mark.is_null()) return {};
+  return {mark.line + 1, mark.column + 1};
+}
 
 Obstacle readObstacle(const Reader& r, const YAML::Node& e, const std::string& key) {
   Obstacle o;
@@ -52,6 +61,10 @@ ScenarioEvent readEvent(const Reader& r, const YAML::Node& e, const std::string&
   if (!e["at"]) r.fail(key + ".at", "missing");
   if (!e["type"]) r.fail(key + ".type", "missing");
   ScenarioEvent event;
+  event.at_mark = markOf(e["at"]);
+  event.type_mark = markOf(e["type"]);
+  event.robot_mark = markOf(e["robot"]);
+  event.id_mark = markOf(e["id"]);
   const double at = r.number(e["at"], key + ".at");
   if (!(at >= 0.0) || !std::isfinite(at)) r.fail(key + ".at", "must be a time >= 0 (seconds)");
   event.at = std::chrono::nanoseconds(std::llround(at * 1e9));
@@ -95,9 +108,11 @@ ScenarioEvent readEvent(const Reader& r, const YAML::Node& e, const std::string&
   return event;
 }
 
-Scenario readScenario(const Reader& r, const YAML::Node& root) {
+Scenario readScenario(const Reader& r, std::string text) {
+  const YAML::Node root = r.loadText(text);
   Scenario scenario;
   scenario.path = r.file();
+  scenario.source = std::move(text);
   if (!root || root.IsNull()) return scenario;
   r.requireMap(root, "");
   r.onlyKeys(root, "", {"events"});
@@ -136,14 +151,32 @@ std::vector<Obstacle> Scenario::obstaclesAt(std::chrono::nanoseconds t) const {
   return present;
 }
 
+std::string Scenario::line(int line) const {
+  std::size_t begin = 0;
+  for (int i = 1; i < line; ++i) {
+    begin = source.find('\n', begin);
+    if (begin == std::string::npos) return {};
+    ++begin;
+  }
+  if (line < 1 || begin >= source.size()) return {};
+  std::size_t end = source.find('\n', begin);
+  if (end == std::string::npos) end = source.size();
+  if (end > begin && source[end - 1] == '\r') --end;
+  return source.substr(begin, end - begin);
+}
+
 Scenario loadScenario(const std::string& path) {
   const Reader r(path);
-  return readScenario(r, r.loadFile());
+  std::ifstream in(path, std::ios::binary);
+  if (!in) r.fail("", "cannot read the file");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (in.bad()) r.fail("", "cannot read the file");
+  return readScenario(r, std::move(text));
 }
 
 Scenario parseScenario(const std::string& text, const std::string& name) {
   const Reader r(name);
-  return readScenario(r, r.loadText(text));
+  return readScenario(r, text);
 }
 
 }  // namespace canopy::sim

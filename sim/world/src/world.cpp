@@ -5,6 +5,7 @@
 
 #include "canopy/sim/costmap.h"
 #include "canopy/sim/map_loader.h"
+#include "canopy/sim/scenario_check.h"
 #include "yaml_util.h"
 
 namespace canopy::sim {
@@ -159,6 +160,9 @@ WorldConfig loadWorld(const std::string& path, const std::string& scenario_overr
     } catch (const ScenarioError& e) {
       r.fail("scenario", e.what());
     }
+    // The run's end is not known here: its warnings are the caller's (checkScenario).
+    std::vector<Diagnostic> problems = checkScenario(w, w.scenario);
+    if (errorCount(problems) > 0) throw DiagnosticError(std::move(problems));
   }
   return w;
 }

@@ -6,6 +6,7 @@ add_executable(canopy_sim_unit_tests
   planner_test.cpp
   motion_test.cpp
   world_scenario_test.cpp
+  scenario_check_test.cpp
   simulator_test.cpp
   telemetry_test.cpp
   nav_nodes_test.cpp)

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "canopy/sim/diagnostics.h"
 #include "canopy/sim/obstacle.h"
 
 namespace canopy::sim {
@@ -24,19 +25,29 @@ struct ScenarioEvent {
   std::string robot;   ///< Battery, PowerOff, PowerOn.
   Obstacle obstacle;   ///< ObstacleAdd (ObstacleRemove: only obstacle.id).
   double level = 0.0;  ///< Battery.
+  /// Where the event's fields are in the file, for diagnostics (line 0 when absent).
+  SourceMark at_mark;     ///< Its `at` value.
+  SourceMark type_mark;   ///< Its `type` value.
+  SourceMark robot_mark;  ///< Its `robot` value.
+  SourceMark id_mark;     ///< Its `id` value.
 };
 
 const char* toString(ScenarioEvent::Type type);
 
 struct Scenario {
   std::string path;
+  std::string source;                 ///< The file's text, for diagnostics' snippets.
   std::vector<ScenarioEvent> events;  ///< Sorted by time, stable.
+
+  /// Line `line` (1-based) of the source, without its end; empty past the end.
+  std::string line(int line) const;
 
   /// The obstacles present at simulated time `t` (added at or before t and not removed since).
   std::vector<Obstacle> obstaclesAt(std::chrono::nanoseconds t) const;
 };
 
-/// Throws ScenarioError naming the file, the event's index and the problem.
+/// Throws ScenarioError naming the file, the event's index and the problem. Whether the events
+/// make sense against a world (robots, obstacles, power) is checkScenario's (scenario_check.h).
 Scenario loadScenario(const std::string& path);
 /// The same from YAML text; `name` is used in messages.
 Scenario parseScenario(const std::string& text, const std::string& name);

@@ -76,7 +76,9 @@ struct WorldConfig {
 };
 
 /// Reads the world file, its map and its scenario (`scenario_override`, when not empty,
-/// replaces the file's own `scenario`).
+/// replaces the file's own `scenario`). Throws WorldError for the first problem of the files'
+/// form, and DiagnosticError (diagnostics.h) with every error of the scenario against the
+/// world's robots (checkScenario, scenario_check.h).
 WorldConfig loadWorld(const std::string& path, const std::string& scenario_override = {});
 
 }  // namespace canopy::sim
