@@ -33,6 +33,8 @@ Command addTrace(CLI::App& app) {
       "or reply it took in come after the other host's records that sent it, whatever\n"
       "the clocks say; otherwise by time, so the time column of different hosts may go\n"
       "back. Times are seconds, or take a unit: 1.5s, 250ms, 20us, 2min.\n"
+      "The log of an agent that was killed reads up to its last record; a record cut\n"
+      "off while being written is reported (a warning naming its byte), not an error.\n"
       "A `for each` runs one instance of its body per robot: their records show the\n"
       "robot in the path, `main/ForEach[t1]/Shuttle#1/go_to`, and --robot keeps one.\n"
       "Examples:\n"
@@ -61,6 +63,8 @@ Command addTrace(CLI::App& app) {
       std::cerr << "canopy: error: " << e.what() << '\n';
       return 2;
     }
+    // A log whose writer was killed may end in a torn record: what comes before it is whole.
+    for (const std::string& w : traces.warnings()) std::cerr << "canopy: warning: " << w << '\n';
     engine::TraceFilter filter;
     filter.host = o->host;
     filter.node = o->node;

@@ -1,8 +1,13 @@
 #include "canopy/engine/transition_log.h"
 
+#include <fcntl.h>
 #include <fmt/format.h>
+#include <sys/uio.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <bit>
+#include <cerrno>
 #include <cstring>
 #include <fstream>
 #include <iterator>
@@ -29,23 +34,130 @@ void putString(std::string& out, std::string_view s) {
 
 }  // namespace
 
+namespace {
+
+/// write(2)s all of `parts`, again after a partial write or a signal. A failed write (a full
+/// disk) loses those records, as a failed fwrite did.
+void writeAll(int fd, iovec* parts, int count) {
+  while (count > 0) {
+    const ssize_t n = ::writev(fd, parts, count);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return;
+    }
+    auto left = static_cast<std::size_t>(n);
+    while (count > 0 && left >= parts->iov_len) {
+      left -= parts->iov_len;
+      ++parts;
+      --count;
+    }
+    if (count > 0) {
+      parts->iov_base = static_cast<char*>(parts->iov_base) + left;
+      parts->iov_len -= left;
+    }
+  }
+}
+
+}  // namespace
+
 TransitionLog::TransitionLog(const std::string& path, const Tree& tree, std::size_t buffer_records)
-    : buffer_(new Record[std::max<std::size_t>(buffer_records, 2)]),
-      capacity_(std::max<std::size_t>(buffer_records, 2)) {
+    : ring_(new Record[std::bit_ceil(std::max<std::size_t>(buffer_records, 2))]),
+      mask_(std::bit_ceil(std::max<std::size_t>(buffer_records, 2)) - 1),
+      limit_(mask_ + 1) {
   static_assert(std::endian::native == std::endian::little, "records are written as in memory");
-  file_ = std::fopen(path.c_str(), "wb");
-  if (!file_) throw std::runtime_error(fmt::format("cannot open transition log '{}'", path));
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) throw std::runtime_error(fmt::format("cannot open transition log '{}'", path));
   std::string header(kMagic, sizeof kMagic);
   putU32(header, kVersion);
   putString(header, tree.host());
   putU32(header, tree.size());
   for (std::uint32_t i = 0; i < tree.size(); ++i) putString(header, tree.path(i));
-  std::fwrite(header.data(), 1, header.size(), file_);
+  iovec part{header.data(), header.size()};
+  writeAll(fd_, &part, 1);
+  const auto tick = std::chrono::duration_cast<std::chrono::milliseconds>(tree.tickPeriod());
+  period_ = tick.count() > 0
+                ? std::clamp(tick, std::chrono::milliseconds(1), std::chrono::milliseconds(1000))
+                : std::chrono::milliseconds(100);
+  writer_ = std::thread([this] { writerLoop(); });
 }
 
 TransitionLog::~TransitionLog() {
-  flush();
-  std::fclose(file_);
+  {
+    std::lock_guard lock(wake_mutex_);
+    stop_ = true;
+  }
+  wake_.notify_one();
+  writer_.join();
+  writeOut();
+  ::close(fd_);
+}
+
+void TransitionLog::writerLoop() {
+  std::unique_lock lock(wake_mutex_);
+  while (!stop_) {
+    wake_.wait_for(lock, period_);
+    if (stop_) break;
+    // What the ticking thread has not written: the last tick of a tree that has gone quiet.
+    lock.unlock();
+    writeOut();
+    lock.lock();
+  }
+}
+
+void TransitionLog::writeOut() {
+  std::lock_guard lock(write_mutex_);
+  const std::uint64_t end = published_.load(std::memory_order_acquire);
+  const std::uint64_t from = written_.load(std::memory_order_relaxed);
+  if (from == end) return;
+  const std::size_t first = from & mask_;
+  const auto n = static_cast<std::size_t>(end - from);
+  const std::size_t head = std::min(n, mask_ + 1 - first);
+  iovec parts[2] = {{&ring_[first], head * sizeof(Record)},
+                    {&ring_[0], (n - head) * sizeof(Record)}};
+  writeAll(fd_, parts, n > head ? 2 : 1);
+  writes_.fetch_add(1, std::memory_order_relaxed);
+  written_.store(end, std::memory_order_release);
+}
+
+void TransitionLog::beginTick(std::int64_t time, std::size_t records) {
+  if (time != tick_time_) {
+    // The ticks before this one are complete: into the file with one write, unless the last
+    // one was less than kBatch ago (a tree ticking back to back, as in a benchmark).
+    tick_time_ = time;
+    if (time - batch_start_ >= kBatch.count() &&
+        written_.load(std::memory_order_acquire) != count_) {
+      writeOut();
+      batch_start_ = time;
+    }
+  }
+  limit_ = written_.load(std::memory_order_acquire) + mask_ + 1;
+  if (count_ + records > limit_) {
+    writeOut();
+    limit_ = count_ + mask_ + 1;
+  }
+}
+
+void TransitionLog::appendItem(std::int64_t time, std::string_view bytes) {
+  const std::size_t n = bytes.size() / sizeof(Record);
+  if (time != tick_time_ || count_ + n > limit_) beginTick(time, std::min(n, mask_ + 1));
+  if (n > mask_ + 1) {
+    // More than the ring holds: after everything before it, straight to the file.
+    writeOut();
+    std::lock_guard lock(write_mutex_);
+    iovec part{const_cast<char*>(bytes.data()), bytes.size()};
+    writeAll(fd_, &part, 1);
+    writes_.fetch_add(1, std::memory_order_relaxed);
+    count_ += n;
+    published_.store(count_, std::memory_order_release);
+    written_.store(count_, std::memory_order_release);
+    limit_ = count_ + mask_ + 1;
+    return;
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    std::memcpy(&ring_[(count_ + i) & mask_], bytes.data() + i * sizeof(Record), sizeof(Record));
+  }
+  count_ += n;
+  published_.store(count_, std::memory_order_release);
 }
 
 std::uint16_t TransitionLog::declareInstance(std::int64_t time, std::uint32_t foreach_node,
@@ -64,11 +176,7 @@ std::uint16_t TransitionLog::declareInstance(std::int64_t time, std::uint32_t fo
   putU32(bytes, foreach_node);
   bytes.append(robot.substr(0, length - 4));
   bytes.resize((bytes.size() + sizeof(Record) - 1) / sizeof(Record) * sizeof(Record), '\0');
-  // Rare (a robot joining): into the stdio buffer after the records buffered before it, no
-  // flush to the file.
-  writeBuffered();
-  std::fwrite(bytes.data(), 1, bytes.size(), file_);
-  written_ += bytes.size() / sizeof(Record);
+  appendItem(time, bytes);  // rare: a robot joining
   return id;
 }
 
@@ -87,32 +195,20 @@ void TransitionLog::message(std::int64_t time, MessageEvent event, std::uint8_t 
     std::memcpy(bytes.data(), &head, sizeof head);
     bytes.append(channel.substr(0, length));
     bytes.resize((bytes.size() + sizeof(Record) - 1) / sizeof(Record) * sizeof(Record), '\0');
-    // Once per channel: after the records buffered before it, as an instance declaration is.
-    writeBuffered();
-    std::fwrite(bytes.data(), 1, bytes.size(), file_);
-    written_ += bytes.size() / sizeof(Record);
+    appendItem(time, bytes);  // once per channel
   }
-  if (count_ + 2 > capacity_) flush();
-  buffer_[count_++] = Record{time, kMessage, static_cast<std::uint8_t>(event), kind, known->second};
-  Record& payload = buffer_[count_++];
+  const Record head{time, kMessage, static_cast<std::uint8_t>(event), kind, known->second};
   static_assert(sizeof(Record) == sizeof goal_id + sizeof node + sizeof instance + 2);
-  std::memset(&payload, 0, sizeof payload);
-  auto* bytes = reinterpret_cast<unsigned char*>(&payload);
-  std::memcpy(bytes, &goal_id, sizeof goal_id);
-  std::memcpy(bytes + 8, &node, sizeof node);
-  std::memcpy(bytes + 12, &instance, sizeof instance);
-}
-
-void TransitionLog::writeBuffered() {
-  if (count_ == 0) return;
-  std::fwrite(buffer_.get(), sizeof(Record), count_, file_);
-  written_ += count_;
-  count_ = 0;
+  char bytes[2 * sizeof(Record)] = {};
+  std::memcpy(bytes, &head, sizeof head);
+  std::memcpy(bytes + sizeof head, &goal_id, sizeof goal_id);
+  std::memcpy(bytes + sizeof head + 8, &node, sizeof node);
+  std::memcpy(bytes + sizeof head + 12, &instance, sizeof instance);
+  appendItem(time, std::string_view(bytes, sizeof bytes));
 }
 
 void TransitionLog::flush() {
-  writeBuffered();
-  std::fflush(file_);
+  writeOut();
 }
 
 namespace {
@@ -173,9 +269,6 @@ void TraceSet::add(std::string_view bytes, std::string_view name) {
   host.paths.reserve(nodes);
   for (std::uint32_t i = 0; i < nodes; ++i) host.paths.push_back(r.string("a node path"));
   const std::string_view records = r.rest();
-  if (records.size() % sizeof(TransitionLog::Record) != 0) {
-    throw std::runtime_error(fmt::format("{}: the last record is truncated", name));
-  }
   if (hosts_.size() >= 0xffff) throw std::runtime_error("too many hosts");
   const auto host_index = static_cast<std::uint16_t>(hosts_.size());
   std::vector<TraceRecord> added;
@@ -183,20 +276,32 @@ void TraceSet::add(std::string_view bytes, std::string_view name) {
   std::vector<Placed> placed;
   added.reserve(records.size() / sizeof(TransitionLog::Record));
   constexpr std::size_t kRecord = sizeof(TransitionLog::Record);
+  // Where the log stops: its end, or a record cut short by it (transition_log.h).
+  const auto tear = [&](std::size_t at, std::string_view what) {
+    host.torn =
+        fmt::format("{}: the last record, at byte {}, is torn ({})", name, r.position() + at, what);
+  };
   for (std::size_t at = 0; at < records.size(); at += kRecord) {
+    if (records.size() - at < kRecord) {
+      tear(at, fmt::format("{} of its {} bytes", records.size() - at, kRecord));
+      break;
+    }
     TransitionLog::Record raw;
     std::memcpy(&raw, records.data() + at, sizeof raw);
     auto corrupt = [&] {
       return std::runtime_error(
           fmt::format("{}: record at byte {} is corrupt", name, r.position() + at));
     };
+    const auto cut = [&](std::size_t whole) {
+      if (records.size() - at >= whole) return false;
+      tear(at, fmt::format("{} of its {} bytes", records.size() - at, whole));
+      return true;
+    };
     if (raw.node == TransitionLog::kDeclaration && version >= 2) {
       const std::size_t length = raw.from | (std::size_t{raw.to} << 8);
       const std::size_t padded = (length + kRecord - 1) / kRecord * kRecord;
-      if (length < 4 || raw.instance != host.instances.size() + 1 ||
-          records.size() - at - kRecord < padded) {
-        throw corrupt();
-      }
+      if (length < 4 || raw.instance != host.instances.size() + 1) throw corrupt();
+      if (cut(kRecord + padded)) break;
       const std::string_view payload = records.substr(at + kRecord, length);
       std::uint32_t foreach_node = 0;
       for (int i = 0; i < 4; ++i) {
@@ -211,18 +316,18 @@ void TraceSet::add(std::string_view bytes, std::string_view name) {
     if (raw.node == TransitionLog::kChannelDeclaration && version >= 3) {
       const std::size_t length = raw.from | (std::size_t{raw.to} << 8);
       const std::size_t padded = (length + kRecord - 1) / kRecord * kRecord;
-      if (raw.instance != host.channels.size() || records.size() - at - kRecord < padded) {
-        throw corrupt();
-      }
+      if (raw.instance != host.channels.size()) throw corrupt();
+      if (cut(kRecord + padded)) break;
       host.channels.emplace_back(records.substr(at + kRecord, length));
       at += padded;
       continue;
     }
     if (raw.node == TransitionLog::kMessage && version >= 3) {
-      if (records.size() - at < 2 * kRecord || raw.instance >= host.channels.size() ||
+      if (raw.instance >= host.channels.size() ||
           raw.from > static_cast<std::uint8_t>(MessageEvent::ReceivedReply)) {
         throw corrupt();
       }
+      if (cut(2 * kRecord)) break;
       const char* payload = records.data() + at + kRecord;
       TraceMessage m;
       m.time = Duration{raw.time};
@@ -362,6 +467,14 @@ TraceSet TraceSet::load(const std::vector<std::string>& files) {
     set.add(bytes, file);
   }
   return set;
+}
+
+std::vector<std::string> TraceSet::warnings() const {
+  std::vector<std::string> out;
+  for (const TraceHost& host : hosts_) {
+    if (!host.torn.empty()) out.push_back(host.torn);
+  }
+  return out;
 }
 
 int TraceSet::findHost(std::string_view name) const {

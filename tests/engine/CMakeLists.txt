@@ -7,6 +7,7 @@ add_executable(canopy_engine_tests
   blackboard_test.cpp
   tick_loop_test.cpp
   transition_log_test.cpp
+  transition_log_crash_test.cpp
   clock_test.cpp
 )
 target_link_libraries(canopy_engine_tests PRIVATE

@@ -106,7 +106,13 @@ TEST(TransitionLog, MergesHostsByTimeAndRejectsDamagedFiles) {
     bytes.assign(std::istreambuf_iterator<char>(in), {});
   }
   TraceSet damaged;
-  EXPECT_THROW(damaged.add(bytes.substr(0, bytes.size() - 3), "cut"), std::runtime_error);
+  // A file cut short reads up to its last whole record and says what was cut off.
+  damaged.add(bytes.substr(0, bytes.size() - 3), "cut");
+  EXPECT_TRUE(damaged.records().empty());
+  EXPECT_EQ(
+      damaged.warnings(),
+      std::vector<std::string>{fmt::format(
+          "cut: the last record, at byte {}, is torn (13 of its 16 bytes)", bytes.size() - 16)});
   EXPECT_THROW(damaged.add("not a log", "junk"), std::runtime_error);
   std::filesystem::remove(pa);
   std::filesystem::remove(pb);
@@ -179,8 +185,12 @@ TEST(TransitionLog, InstanceDeclarationsAreCheckedAndVersionOneLogsStillRead) {
   message_without_channel.record(1, 0, 0, 0, 0);
   EXPECT_THROW(TraceSet().add(message_without_channel.bytes, "channel"), std::runtime_error);
   HandLog too_long(2);
-  too_long.declare(1, 0, "r", 200);  // the payload runs past the end of the file
-  EXPECT_THROW(TraceSet().add(too_long.bytes, "long"), std::runtime_error);
+  too_long.declare(1, 0, "r", 200);  // the payload runs past the end of the file: torn
+  TraceSet long_set;
+  long_set.add(too_long.bytes, "long");
+  ASSERT_EQ(long_set.warnings().size(), 1u);
+  EXPECT_NE(long_set.warnings()[0].find("is torn (32 of its 224 bytes)"), std::string::npos)
+      << long_set.warnings()[0];
 }
 
 /// Two trees in one process joined by the in-process channel `/r1/nav`.

@@ -1,8 +1,12 @@
 #pragma once
 
 /// The transition log: every status change of every node of one host tree, cheap enough to
-/// leave on. Appending is a 16-byte store into a buffer; the buffer is written out with one
-/// fwrite when full, on flush() and on destruction. Nothing is formatted while ticking.
+/// leave on, and durable: a process that is killed (SIGKILL, a crash) leaves a log that reads to
+/// within one tick of its end (docs/traces.md, "Durability"). Appending is a 16-byte store into
+/// a ring buffer. The records of a tick are written (one write(2)) when the next tick that logs
+/// anything begins (ticks less than 1 ms apart together), and a thread of the log's own writes
+/// whatever has waited for one tick period, so a quiet tree's last tick reaches the file too.
+/// Nothing is formatted while ticking.
 ///
 /// File format, version 3, all integers little-endian:
 ///
@@ -37,6 +41,9 @@
 ///                          in the upper 32 bits; the lower 32 bits name the goal)
 ///            u32 node, u16 instance  the client or server node (as in a transition)
 ///            u16 0
+///   end      the end of the file; a record or declaration cut short by it (a writer killed
+///            inside a write, a file cut) is torn: readers read what comes before it
+///            (TraceSet::warnings names its byte)
 ///
 /// Each robot's instance of a `for each` body logs under the body's node ids, so the instance
 /// says which robot a record is about; readers show its path as `<ForEach path>[robot]/...`
@@ -49,13 +56,17 @@
 /// such messages came before); otherwise by time. Timestamps alone do not give that order: a
 /// tick's time is sampled once, when it first needs it, which may be after the tick sent a goal
 /// or before it took in a reply that another host sent later.
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
 #include <cstdint>
-#include <cstdio>
 #include <functional>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -70,23 +81,24 @@ enum class MessageEvent : std::uint8_t { SentCommand, ReceivedCommand, SentReply
 
 class TransitionLog {
  public:
-  /// Creates (truncates) `path` and writes the header describing `tree`. Throws
-  /// std::runtime_error if the file cannot be opened. Attach with tree.setTransitionLog(this).
+  /// Creates (truncates) `path`, writes the header describing `tree` and starts the writing
+  /// thread, which wakes every tick period of the tree (1 ms to 1 s; 100 ms without one). The
+  /// ring holds `buffer_records` records (rounded up to a power of two); when it is full the
+  /// appending thread writes it out itself. Throws std::runtime_error if the file cannot be
+  /// opened. Attach with tree.setTransitionLog(this).
   TransitionLog(const std::string& path, const Tree& tree, std::size_t buffer_records = 4096);
   ~TransitionLog();
   TransitionLog(const TransitionLog&) = delete;
   TransitionLog& operator=(const TransitionLog&) = delete;
 
+  /// From the ticking thread only, as every other member but flush().
   void append(std::int64_t time, std::uint32_t node, NodeStatus from, NodeStatus to,
               std::uint16_t instance = 0) {
-    if (count_ == capacity_) [[unlikely]]
-      flush();
-    Record& r = buffer_[count_++];
-    r.time = time;
-    r.node = node;
-    r.from = static_cast<std::uint8_t>(from);
-    r.to = static_cast<std::uint8_t>(to);
-    r.instance = instance;
+    if (time != tick_time_ || count_ == limit_) [[unlikely]]
+      beginTick(time, 1);
+    ring_[count_ & mask_] = Record{time, node, static_cast<std::uint8_t>(from),
+                                   static_cast<std::uint8_t>(to), instance};
+    published_.store(++count_, std::memory_order_release);
   }
   /// The instance id of robot `robot`'s instance of ForEach node `foreach_node`, declared in
   /// the log the first time the pair is seen (a robot that rejoins keeps its id). Called when a
@@ -99,9 +111,12 @@ class TransitionLog {
   /// once per message, never per tick; a channel is declared the first time it is seen.
   void message(std::int64_t time, MessageEvent event, std::uint8_t kind, std::string_view channel,
                std::uint64_t goal_id, std::uint32_t node, std::uint16_t instance);
-  /// Writes the buffered records and fflush()es the file.
+  /// Writes every record appended so far to the file (the kernel's; a killed process loses
+  /// none of them).
   void flush();
-  std::uint64_t recordCount() const { return written_ + count_; }
+  std::uint64_t recordCount() const { return count_; }
+  /// write(2) calls so far: about one per tick that logged anything.
+  std::uint64_t writeCount() const { return writes_.load(std::memory_order_relaxed); }
 
   struct Record {
     std::int64_t time;
@@ -116,14 +131,40 @@ class TransitionLog {
   static constexpr std::uint32_t kChannelDeclaration = 0xFFFFFFFD;
 
  private:
-  void writeBuffered();  ///< The buffered records into the file's stdio buffer.
+  /// A new tick (its `time` differs from the last record's): writes the ticks before it. Also
+  /// when the ring has no room for `records` more: waits for nothing, writes it out.
+  void beginTick(std::int64_t time, std::size_t records);
+  /// Appends whole records (a declaration or message) to the ring, or straight to the file
+  /// when they are more than it holds.
+  void appendItem(std::int64_t time, std::string_view bytes);
+  /// Writes the published records not yet written (either thread; serialised by write_mutex_).
+  void writeOut();
+  void writerLoop();
+
   std::map<std::pair<std::uint32_t, std::string>, std::uint16_t> instances_;
   std::map<std::string, std::uint16_t, std::less<>> channels_;
-  std::FILE* file_ = nullptr;
-  std::unique_ptr<Record[]> buffer_;
-  std::size_t count_ = 0;
-  std::size_t capacity_ = 0;
-  std::uint64_t written_ = 0;
+  int fd_ = -1;
+  std::unique_ptr<Record[]> ring_;
+  std::size_t mask_ = 0;  ///< Ring size - 1.
+  // Record counts since the log began: appended (the ticking thread's), published to the
+  // writers, written to the file. The ring holds [written_, count_); limit_ is how far the
+  // ticking thread may append before it must look at written_ again.
+  std::uint64_t count_ = 0;
+  std::uint64_t limit_ = 0;
+  std::int64_t tick_time_ = INT64_MIN;
+  std::int64_t batch_start_ = INT64_MIN / 2;  ///< The time of the last write at a new tick.
+  /// Ticks that begin closer together than this (tree time) are written together: a write(2)
+  /// per tick of a tree ticking back to back costs more than the tree.
+  static constexpr std::chrono::nanoseconds kBatch = std::chrono::milliseconds(1);
+  std::atomic<std::uint64_t> published_{0};
+  std::atomic<std::uint64_t> written_{0};
+  std::atomic<std::uint64_t> writes_{0};
+  std::mutex write_mutex_;
+  std::mutex wake_mutex_;
+  std::condition_variable wake_;
+  bool stop_ = false;  ///< Guarded by wake_mutex_.
+  std::chrono::milliseconds period_{100};
+  std::thread writer_;
 };
 
 struct TraceRecord {
@@ -159,6 +200,9 @@ struct TraceHost {
   std::vector<TraceInstance> instances;  ///< By instance id - 1.
   std::vector<std::string> channels;     ///< By channel id (log version 3).
   std::uint32_t version = 0;             ///< The file's log format version.
+  /// Empty, or what was cut off the end of the file: "r3.trace: the last record, at byte 1234,
+  /// is torn (7 of its 16 bytes)". The records before it are read.
+  std::string torn;
 };
 
 /// Which records to keep. Empty strings match everything; `node` matches a path and every
@@ -177,12 +221,16 @@ struct TraceFilter {
 /// tree at a chosen moment.
 class TraceSet {
  public:
-  /// Reads and merges log files. Throws std::runtime_error naming the file and the problem.
+  /// Reads and merges log files. Throws std::runtime_error naming the file and the problem; a
+  /// torn last record (a writer killed while storing it, a file cut short) is no error: the
+  /// records before it are read, and warnings() says what was cut off.
   static TraceSet load(const std::vector<std::string>& files);
   /// Parses one file's bytes (`name` is used in error messages).
   void add(std::string_view bytes, std::string_view name);
 
   const std::vector<TraceHost>& hosts() const { return hosts_; }
+  /// TraceHost::torn of every host whose log ends in a torn record.
+  std::vector<std::string> warnings() const;
   /// All records in causal order (see the file format above): each host's in file order, a
   /// tick that took in another host's command or reply after the tick that sent it, otherwise
   /// by time (equal times keep file order). Times of different hosts may therefore go back.
