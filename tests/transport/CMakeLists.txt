@@ -18,6 +18,14 @@ endif()
 add_dependencies(canopy_dds_tests canopy_dds_peer)
 gtest_discover_tests(canopy_dds_tests PROPERTIES LABELS dds TIMEOUT 60 DISCOVERY_TIMEOUT 30)
 
+# The protocol over a lossy network: the test UDPv4 transport drops 0, 10, 30 and 100 % of every
+# message (domains 121-124).
+add_executable(canopy_lossy_network_tests lossy_network_test.cpp)
+target_link_libraries(canopy_lossy_network_tests PRIVATE
+  canopy::dds canopy::engine_testing fastrtps fmt::fmt GTest::gtest_main canopy::warnings)
+gtest_discover_tests(canopy_lossy_network_tests PROPERTIES LABELS dds TIMEOUT 120
+                     DISCOVERY_TIMEOUT 30)
+
 add_executable(canopy_channel_protocol_tests in_process_protocol_test.cpp)
 target_link_libraries(canopy_channel_protocol_tests PRIVATE
   canopy::engine canopy::engine_testing canopy::transport GTest::gtest_main canopy::warnings)

@@ -1,5 +1,6 @@
 #include <fastdds/rtps/transport/UDPv4TransportDescriptor.h>
 #include <fastdds/rtps/transport/shared_mem/SharedMemTransportDescriptor.h>
+#include <fastdds/rtps/transport/test_UDPv4TransportDescriptor.h>
 #include <fastrtps/utils/IPLocator.h>
 #include <fmt/format.h>
 
@@ -38,16 +39,35 @@ void useDiscoveryServer(fdds::DomainParticipantQos& qos, const std::string& addr
   discovery.m_DiscoveryServers.push_back(server);
 }
 
+/// UDPv4, or Fast DDS's test UDPv4 transport when the profile drops messages: the same
+/// transport with a drop counter per message kind on its send path.
+std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> udpTransport(
+    const NetworkProfile& network) {
+  if (!network.lossy()) {
+    return std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
+  }
+  auto lossy = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
+  lossy->percentageOfMessagesToDrop = network.loss;
+  lossy->dropDataMessagesPercentage = network.data;
+  lossy->dropDataFragMessagesPercentage = network.data_frag;
+  lossy->dropHeartbeatMessagesPercentage = network.heartbeat;
+  lossy->dropAckNackMessagesPercentage = network.acknack;
+  lossy->dropGapMessagesPercentage = network.gap;
+  return lossy;
+}
+
 fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
   fdds::DomainParticipantQos qos;
   qos.name(o.name);
   qos.transport().use_builtin_transports = false;
   if (o.transport == Transport::SharedMemory) {
+    if (o.network.lossy()) {
+      throw std::runtime_error("a network profile needs the UDPv4 transport, not shared memory");
+    }
     qos.transport().user_transports.push_back(
         std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   } else {
-    qos.transport().user_transports.push_back(
-        std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>());
+    qos.transport().user_transports.push_back(udpTransport(o.network));
   }
   // Each participant on a host takes the next free metatraffic port of its domain; Fast DDS gives
   // up after 100 taken ones, so the 101st agent on one machine silently discovered nobody.

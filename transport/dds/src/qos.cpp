@@ -35,6 +35,11 @@ Qos channelQos(Qos q, std::chrono::milliseconds lease) {
 fdds::DataWriterQos actionWriterQos(std::chrono::milliseconds lease) {
   fdds::DataWriterQos q = channelQos(fdds::DATAWRITER_QOS_DEFAULT, lease);
   q.liveliness().announcement_period = toDds(lease / 4);
+  // A lost sample is repaired when a heartbeat makes the reader ask for it: Fast DDS's 3 s
+  // period made a goal on a lossy link wait seconds (docs/protocol.md, "Lossy networks"). The
+  // periodic heartbeat runs only while a sample is unacknowledged, so a healthy link pays
+  // nothing for a shorter one.
+  q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
   return q;
 }
 

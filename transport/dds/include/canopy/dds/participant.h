@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "canopy/dds/network_profile.h"
 #include "canopy/engine/remote_channel.h"
 
 namespace eprosima::fastdds::dds {
@@ -37,6 +38,8 @@ struct ParticipantOptions {
   /// one sample, and a result is the first sample on the wire. A result (SUCCEEDED, FAILED,
   /// CANCELED, REJECTED) is never held. 0 writes everything at once.
   std::chrono::microseconds status_coalescing{2000};
+  /// Messages this participant drops on sending (UDPv4 only): a lossy network for tests.
+  NetworkProfile network;
 };
 
 /// Client-side options of one channel.
