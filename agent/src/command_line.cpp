@@ -86,7 +86,7 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
       "  canopy agent join/ --robot-type Turtle --name t7 --domain 3");
   struct Options {
     agent::AgentOptions agent;
-    std::string tick, lease, config;
+    std::string tick, lease, config, network_profile;
     std::vector<std::string> settings;
     std::int64_t epoch = 0;
   };
@@ -113,6 +113,9 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
   cmd->add_option("--epoch", o->epoch,
                   "Clock origin as CLOCK_MONOTONIC nanoseconds (default: the agent's start)");
   cmd->add_option("--log", a.log, "Write the transition log to this file");
+  cmd->add_option("--network-profile", o->network_profile,
+                  "Drop messages as a lossy network would: loss=10% (also data, data_frag, "
+                  "heartbeat, acknack, gap), or a file of such KEY=N% lines");
   cmd->add_flag("--view", a.view, "A compact live view of the tree on the console");
   cmd->add_flag("--quiet", a.quiet, "Only errors on stderr");
   std::vector<CLI::Option*> configurable;
@@ -134,6 +137,9 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
             parseOptionDuration("--lease", o->lease));
       }
       if (cmd->count("--epoch") > 0) options.epoch = o->epoch;
+      if (!o->network_profile.empty()) {
+        options.network = loadNetworkProfile("--network-profile", o->network_profile);
+      }
       for (const auto& s : o->settings) addSetting(s, options.settings);
     } catch (const std::exception& e) {
       std::cerr << "canopy-agent: error: " << e.what() << '\n';

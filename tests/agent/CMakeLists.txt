@@ -27,3 +27,10 @@ target_compile_definitions(canopy_crash_log_tests PRIVATE
 add_dependencies(canopy_crash_log_tests canopy canopy-agent canopy_agents_work_nodes)
 gtest_discover_tests(canopy_crash_log_tests PROPERTIES LABELS "dds;agents" TIMEOUT 90
                      DISCOVERY_TIMEOUT 30)
+
+# --network-profile's spec and file forms (no DDS).
+add_executable(canopy_network_profile_tests network_profile_test.cpp)
+target_link_libraries(canopy_network_profile_tests PRIVATE canopy::agent GTest::gtest_main
+                                                           canopy::warnings)
+gtest_discover_tests(canopy_network_profile_tests PROPERTIES LABELS "unit;agents"
+                     DISCOVERY_TIMEOUT 30)

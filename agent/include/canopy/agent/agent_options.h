@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "canopy/dds/network_profile.h"
 #include "canopy/format/value.h"
 
 namespace canopy::agent {
@@ -35,6 +36,8 @@ struct AgentOptions {
   std::string log;                    ///< Transition log file; empty: none.
   bool view = false;
   bool quiet = false;
+  /// Messages the agent's participant drops (`--network-profile`): a lossy network for tests.
+  dds::NetworkProfile network;
 
   /// The host's name: `host`, or `name` for a robot of an open type.
   const std::string& hostName() const { return host.empty() ? name : host; }
@@ -51,6 +54,11 @@ format::Duration parseOptionDuration(std::string_view option, std::string_view t
 /// "key=value" into `settings`. Throws OptionError when there is no `=` or the key is empty.
 void addSetting(std::string_view assignment,
                 std::map<std::string, std::string, std::less<>>& settings);
+
+/// A network profile (dds/network_profile.h): `key=N%` items separated by commas or new
+/// lines (`#` comments; keys loss, data, data_frag, heartbeat, acknack, gap; N a whole percent),
+/// or the name of a file that holds them. Throws OptionError naming `option` and the item.
+dds::NetworkProfile loadNetworkProfile(std::string_view option, const std::string& spec_or_file);
 
 /// Checks the combination: a bundle, exactly one of --host or --robot-type with --name, a known
 /// transport, a positive speed and lease. Throws OptionError.
