@@ -186,6 +186,7 @@ dds::ParticipantOptions Agent::participantOptions() const {
   p.discovery_server = o_.discovery_server;
   p.name = "canopy-agent/" + host_;
   p.security = security_;
+  p.network = o_.network;
   return p;
 }
 

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "canopy/dds/network_profile.h"
 #include "canopy/engine/remote_channel.h"
 
 namespace eprosima::fastdds::dds {
@@ -53,6 +54,8 @@ struct ParticipantOptions {
   std::chrono::microseconds status_coalescing{2000};
   /// The participant's certificates and permissions; see ParticipantSecurity.
   ParticipantSecurity security;
+  /// Messages this participant drops on sending (UDPv4 only): a lossy network for tests.
+  NetworkProfile network;
 };
 
 /// Client-side options of one channel.
