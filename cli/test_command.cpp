@@ -212,6 +212,7 @@ int runTests(const Options& o) {
     std::unique_lock lock(mutex);
     finished.wait(lock, [&] { return done[i]; });
     const TestResult& r = results[i];
+    std::cerr << r.warnings;
     switch (r.verdict) {
       case TestResult::Verdict::Passed:
         ++passed;

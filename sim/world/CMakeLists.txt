@@ -36,6 +36,6 @@ target_include_directories(canopy_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(canopy_sim
   PUBLIC Eigen3::Eigen Threads::Threads
-  PRIVATE canopy_ompl yaml-cpp fmt::fmt canopy::warnings)
+  PRIVATE canopy_ompl yaml-cpp fmt::fmt canopy::format canopy::warnings)
 target_compile_features(canopy_sim PUBLIC cxx_std_20)
 set_target_properties(canopy_sim PROPERTIES POSITION_INDEPENDENT_CODE ON)

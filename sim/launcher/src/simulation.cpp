@@ -22,7 +22,9 @@
 
 #include "canopy/format/bundle.h"
 #include "canopy/security/startup_check.h"
+#include "canopy/sim/diagnostics.h"
 #include "canopy/sim/scenario.h"
+#include "canopy/sim/scenario_check.h"
 #include "canopy/sim/telemetry.h"
 #include "canopy/sim/world.h"
 #include "canopy/sim_launcher/agent_process.h"
@@ -164,9 +166,18 @@ int Run::prepare() {
   try {
     world_ = sim::loadWorld(o_.world, o_.scenario);
     manifest_ = format::loadManifest(o_.bundle);
+  } catch (const sim::DiagnosticError& e) {
+    out_ << e.what();  // every problem of the scenario, rendered as the compiler's are
+    return 2;
   } catch (const std::exception& e) {
     out_ << "canopy: error: " << e.what() << '\n';
     return 2;
+  }
+  if (o_.duration > 0) {
+    const auto end = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::duration<double>(o_.duration));
+    const std::vector<sim::Diagnostic> late = sim::checkScenario(world_, world_.scenario, end);
+    if (!late.empty()) out_ << sim::renderDiagnostics(late);  // warnings: the run goes on
   }
   std::vector<std::string> robots;
   for (const format::BundleHost& h : manifest_.hosts) {

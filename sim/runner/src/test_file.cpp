@@ -11,6 +11,7 @@
 
 #include "canopy/format/duration.h"
 #include "canopy/format/spelling.h"
+#include "canopy/sim/diagnostics.h"
 
 namespace canopy::sim_runner {
 namespace {
@@ -321,6 +322,21 @@ std::string describe(const Expectation& e) {
   return "?";
 }
 
+/// The test file with every line blanked but its top-level `events:` block: a scenario whose
+/// events keep their lines and columns, for the scenario reader and its diagnostics.
+std::string eventsOnly(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string line, out;
+  bool inside = false;
+  while (std::getline(in, line)) {
+    const bool top_level = !line.empty() && line[0] != ' ' && line[0] != '\t' && line[0] != '#';
+    if (top_level) inside = line.starts_with("events:");
+    if (inside) out += line;
+    out += '\n';
+  }
+  return out;
+}
+
 std::string resolve(const std::string& test_path, const std::string& relative) {
   return (fs::path(test_path).parent_path() / relative).lexically_normal().string();
 }
@@ -328,19 +344,23 @@ std::string resolve(const std::string& test_path, const std::string& relative) {
 }  // namespace
 
 std::string renderDiagnostic(const TestDiagnostic& d, const std::string& source) {
-  std::string out =
-      fmt::format("{}:{}:{}: {}: {}\n", d.file, d.pos.line, d.pos.column,
-                  d.severity == TestDiagnostic::Severity::Error ? "error" : "warning", d.message);
+  sim::Diagnostic out;
+  out.severity =
+      d.severity == TestDiagnostic::Severity::Error ? sim::Severity::Error : sim::Severity::Warning;
+  out.code = d.code;
+  out.file = d.file;
+  out.mark = {d.pos.line, d.pos.column};
+  out.message = d.message;
   std::istringstream lines(source);
   std::string line;
   for (int i = 1; std::getline(lines, line); ++i) {
-    if (i != d.pos.line) continue;
-    out += fmt::format("  {}\n  {}^\n", line,
-                       std::string(static_cast<std::size_t>(std::max(0, d.pos.column - 1)), ' '));
-    break;
+    if (i == d.pos.line) {
+      out.source_line = line;
+      break;
+    }
   }
-  if (!d.note.empty()) out += fmt::format("  note: {}\n", d.note);
-  return out;
+  if (!d.note.empty()) out.notes.push_back({{}, {}, 1, {}, d.note});
+  return sim::renderDiagnostic(out);
 }
 
 bool readTestFile(const std::string& path, TestFile& out, std::vector<TestDiagnostic>& diags) {
@@ -402,11 +422,9 @@ bool readTestFile(const std::string& path, TestFile& out, std::vector<TestDiagno
     if (const YAML::Node n = root["scenario"]) {
       out.scenario_path = resolve(path, r.text(n, "scenario").value_or(""));
       out.scenario = sim::loadScenario(out.scenario_path);
-    } else if (const YAML::Node events = root["events"]) {
-      YAML::Node scenario;
-      scenario["events"] = events;
+    } else if (root["events"]) {
       out.scenario_path = path;
-      out.scenario = sim::parseScenario(YAML::Dump(scenario), path + " (events)");
+      out.scenario = sim::parseScenario(eventsOnly(path), path);
     }
   } catch (const std::exception& e) {
     r.error(root["scenario"] ? root["scenario"] : root["events"], e.what());
@@ -452,31 +470,35 @@ bool readTestFile(const std::string& path, TestFile& out, std::vector<TestDiagno
 
 bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestDiagnostic>& diags) {
   bool ok = true;
-  const auto error = [&](const Expectation& e, std::string message, std::string note = {}) {
-    diags.push_back(
-        {TestDiagnostic::Severity::Error, file.path, e.pos, std::move(message), std::move(note)});
+  const auto error = [&](const Expectation& e, const char* code, std::string message,
+                         std::string note = {}) {
+    diags.push_back({TestDiagnostic::Severity::Error, file.path, e.pos, std::move(message),
+                     std::move(note), code});
     ok = false;
   };
   const auto known = [&](const Expectation& e, const std::string& name,
                          const std::vector<std::string>& names, const char* what) {
     if (std::find(names.begin(), names.end(), name) != names.end()) return true;
-    error(e, fmt::format("unknown {} `{}`", what, name), withSuggestion(name, names));
+    error(e, "T0002", fmt::format("unknown {} `{}`", what, name), withSuggestion(name, names));
     return false;
   };
   const auto in_run = [&](const Expectation& e, double t, const char* what) {
     if (t <= file.duration) return true;
-    error(e, fmt::format("{} {} is after the run's end ({})", what, timeText(t),
-                         timeText(file.duration)));
+    error(e, "T0003",
+          fmt::format("{} {} is after the run's end ({})", what, timeText(t),
+                      timeText(file.duration)));
     return false;
   };
   const auto goal_known = [&](const Expectation& e, int goal) {
     if (subject.goal_count == 0) {
-      error(e, "the program has no `const goals: Pose2D[]` whose indices a test could name");
+      error(e, "T0004",
+            "the program has no `const goals: Pose2D[]` whose indices a test could name");
       return false;
     }
     if (goal >= 0 && static_cast<std::size_t>(goal) < subject.goal_count) return true;
-    error(e, fmt::format("goal {} does not exist: the program's goals are 0 to {}", goal,
-                         subject.goal_count - 1));
+    error(e, "T0002",
+          fmt::format("goal {} does not exist: the program's goals are 0 to {}", goal,
+                      subject.goal_count - 1));
     return false;
   };
   for (Expectation& e : file.expectations) {
@@ -487,15 +509,17 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
       case Kind::Laps:
         for (const std::string& r : e.robots) known(e, r, subject.robots, "robot");
         if (subject.goal_count == 0) {
-          error(e, "laps can never be counted: the program has no `const goals: Pose2D[]`");
+          error(e, "T0004",
+                "laps can never be counted: the program has no `const goals: Pose2D[]`");
         }
         break;
       case Kind::Reaches:
         known(e, e.robot, subject.robots, "robot");
         if (!e.pose) goal_known(e, e.goal);
         if (e.after >= 0 && e.within >= 0 && e.within <= e.after) {
-          error(e, fmt::format("can never be decided: `within` {} is not after `after` {}",
-                               timeText(e.within), timeText(e.after)));
+          error(e, "T0004",
+                fmt::format("can never be decided: `within` {} is not after `after` {}",
+                            timeText(e.within), timeText(e.after)));
         }
         break;
       case Kind::Order:
@@ -504,7 +528,7 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
         break;
       case Kind::Clearance:
         if (subject.robots.size() < 2) {
-          error(e, "can never be decided: the run has fewer than two robots");
+          error(e, "T0004", "can never be decided: the run has fewer than two robots");
         }
         break;
       case Kind::Recovery: {
@@ -512,14 +536,15 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
         const auto it = std::find_if(subject.recoveries.begin(), subject.recoveries.end(),
                                      [&](const auto& r) { return r.first == e.robot; });
         if (it == subject.recoveries.end() || it->second.empty()) {
-          error(e, fmt::format("can never be decided: {}'s tree has no recovery", e.robot));
+          error(e, "T0004",
+                fmt::format("can never be decided: {}'s tree has no recovery", e.robot));
           break;
         }
         if (!e.node.empty() &&
             std::none_of(it->second.begin(), it->second.end(), [&](const std::string& p) {
               return p.find(e.node) != std::string::npos;
             })) {
-          error(e, fmt::format("no recovery of {} matches `{}`", e.robot, e.node),
+          error(e, "T0002", fmt::format("no recovery of {} matches `{}`", e.robot, e.node),
                 withSuggestion(e.node, it->second));
         }
         break;
@@ -532,8 +557,9 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
         std::string type, robot;
         words >> type >> robot;
         if ((type != "power_off" && type != "power_on") || robot.empty()) {
-          error(e, fmt::format("`after: {}` is a time or `power_off ROBOT` / `power_on ROBOT`",
-                               e.after_event));
+          error(e, "T0001",
+                fmt::format("`after: {}` is a time or `power_off ROBOT` / `power_on ROBOT`",
+                            e.after_event));
           break;
         }
         if (!known(e, robot, subject.robots, "robot")) break;
@@ -550,8 +576,9 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
           }
         }
         if (!found) {
-          error(e, fmt::format("can never be decided: the scenario has no {} event for {}", type,
-                               robot));
+          error(e, "T0004",
+                fmt::format("can never be decided: the scenario has no {} event for {}", type,
+                            robot));
         } else {
           in_run(e, e.after + e.within, "the end of the window,");
         }
@@ -566,7 +593,7 @@ bool checkTestFile(TestFile& file, const TestSubject& subject, std::vector<TestD
         const std::vector<std::string>& paths = it->second;
         const auto node = std::find(paths.begin(), paths.end(), e.node);
         if (node == paths.end()) {
-          error(e, fmt::format("{}'s tree has no node `{}`", e.host, e.node),
+          error(e, "T0002", fmt::format("{}'s tree has no node `{}`", e.host, e.node),
                 withSuggestion(e.node, paths));
           break;
         }

@@ -7,6 +7,8 @@
 #include <sstream>
 
 #include "canopy/format/xml.h"
+#include "canopy/sim/diagnostics.h"
+#include "canopy/sim/scenario_check.h"
 #include "canopy/sim_launcher/trace_analysis.h"
 #include "canopy/sim_runner/expectations.h"
 #include "canopy/sim_runner/fleet_run.h"
@@ -70,11 +72,22 @@ TestResult runTest(TestFile file, const std::string& bundle, const std::string& 
     return result;
   }
   std::vector<TestDiagnostic> diags;
-  if (!checkTestFile(file, subjectOf(*run), diags)) {
-    const std::string source = readAll(file.path);
-    for (const TestDiagnostic& d : diags) result.message += renderDiagnostic(d, source);
-    return result;
+  const bool expectations_ok = checkTestFile(file, subjectOf(*run), diags);
+  const std::string source = readAll(file.path);
+  for (const TestDiagnostic& d : diags) result.message += renderDiagnostic(d, source);
+  // The scenario against the world, as `canopy sim` checks it, and the run's end.
+  bool scenario_ok = true;
+  if (file.scenario) {
+    const auto end = std::chrono::duration_cast<std::chrono::nanoseconds>(
+        std::chrono::duration<double>(file.duration));
+    for (const sim::Diagnostic& d :
+         sim::checkScenario(run->world(), *file.scenario, end, run->hosts().back())) {
+      scenario_ok &= d.severity != sim::Severity::Error;
+      (d.severity == sim::Severity::Error ? result.message : result.warnings) +=
+          sim::renderDiagnostic(d);
+    }
   }
+  if (!expectations_ok || !scenario_ok) return result;
   ExpectationChecker checker(file, *run);
   try {
     result.stop_reason = run->run(&checker);

@@ -57,17 +57,20 @@ std::size_t errorCount(const std::vector<Diagnostic>& diagnostics) {
                     [](const Diagnostic& d) { return d.severity == Severity::Error; }));
 }
 
+std::string renderDiagnostic(const Diagnostic& d) {
+  std::string out = fmt::format("{}{}[{}]: {}\n", location(d.file, d.mark),
+                                severityName(d.severity), d.code, d.message);
+  printSnippet(out, d.mark.line, d.mark.column, d.width, d.source_line);
+  for (const DiagnosticNote& n : d.notes) {
+    out += fmt::format("{}note: {}\n", location(n.file, n.mark), n.message);
+    printSnippet(out, n.mark.line, n.mark.column, n.width, n.source_line);
+  }
+  return out;
+}
+
 std::string renderDiagnostics(const std::vector<Diagnostic>& diagnostics) {
   std::string out;
-  for (const Diagnostic& d : diagnostics) {
-    out += fmt::format("{}{}[{}]: {}\n", location(d.file, d.mark), severityName(d.severity), d.code,
-                       d.message);
-    printSnippet(out, d.mark.line, d.mark.column, d.width, d.source_line);
-    for (const DiagnosticNote& n : d.notes) {
-      out += fmt::format("{}note: {}\n", location(n.file, n.mark), n.message);
-      printSnippet(out, n.mark.line, n.mark.column, n.width, n.source_line);
-    }
-  }
+  for (const Diagnostic& d : diagnostics) out += renderDiagnostic(d);
   const std::size_t errors = errorCount(diagnostics);
   const std::size_t warnings = diagnostics.size() - errors;
   const auto plural = [](std::size_t n, const char* word) {
@@ -82,37 +85,6 @@ std::string renderDiagnostics(const std::vector<Diagnostic>& diagnostics) {
     out += plural(warnings, "warning") + " generated.\n";
   }
   return out;
-}
-
-std::string closestName(std::string_view name, const std::vector<std::string>& candidates) {
-  const auto distance = [](std::string_view a, std::string_view b) {
-    std::vector<std::size_t> row(b.size() + 1);
-    for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
-    for (std::size_t i = 1; i <= a.size(); ++i) {
-      std::size_t diagonal = row[0];
-      row[0] = i;
-      for (std::size_t j = 1; j <= b.size(); ++j) {
-        const std::size_t up = row[j];
-        const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) ==
-                          std::tolower(static_cast<unsigned char>(b[j - 1]));
-        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (same ? 0 : 1)});
-        diagonal = up;
-      }
-    }
-    return row[b.size()];
-  };
-  std::string best;
-  std::size_t best_distance = SIZE_MAX;
-  for (const std::string& c : candidates) {
-    if (c == name) continue;
-    const std::size_t d = distance(name, c);
-    if (d < best_distance || (d == best_distance && c < best)) {
-      best_distance = d;
-      best = c;
-    }
-  }
-  const std::size_t limit = std::max<std::size_t>(1, name.size() / 3);
-  return best_distance <= limit ? best : std::string();
 }
 
 DiagnosticError::DiagnosticError(std::vector<Diagnostic> diagnostics)

@@ -4,6 +4,8 @@
 
 #include <map>
 
+#include "canopy/format/spelling.h"
+
 namespace canopy::sim {
 
 namespace {
@@ -30,7 +32,8 @@ std::size_t scalarWidth(const std::string& line, int column) {
 
 class Checker {
  public:
-  Checker(const WorldConfig& world, const Scenario& scenario) : world_(world), scenario_(scenario) {
+  Checker(const WorldConfig& world, const Scenario& scenario, std::string planner)
+      : world_(world), scenario_(scenario), planner_(std::move(planner)) {
     for (const auto& [name, robot] : world.robots) robots_.push_back(name);
   }
 
@@ -52,10 +55,10 @@ class Checker {
           knownRobot(e);
           break;
         case ScenarioEvent::Type::PowerOff:
-          if (knownRobot(e)) powerOff(e);
+          if (isPlanner(e) || knownRobot(e)) powerOff(e);
           break;
         case ScenarioEvent::Type::PowerOn:
-          if (knownRobot(e)) powerOn(e);
+          if (isPlanner(e) || knownRobot(e)) powerOn(e);
           break;
       }
     }
@@ -90,12 +93,15 @@ class Checker {
     return n;
   }
 
+  /// The planner may be switched off and on too (`canopy test`, which runs it in process).
+  bool isPlanner(const ScenarioEvent& e) const { return !planner_.empty() && e.robot == planner_; }
+
   /// S0001 for a robot the world does not have.
   bool knownRobot(const ScenarioEvent& e) {
     if (world_.robots.contains(e.robot)) return true;
     Diagnostic& d =
         report(Severity::Error, "S0001", e.robot_mark, fmt::format("unknown robot `{}`", e.robot));
-    const std::string near = closestName(e.robot, robots_);
+    const std::string near = format::closestMatch(e.robot, robots_);
     if (!near.empty()) {
       d.notes.push_back(note(fmt::format("did you mean `{}`?", near)));
     } else {
@@ -166,7 +172,7 @@ class Checker {
     for (const ScenarioEvent& other : scenario_.events) {
       if (other.type == ScenarioEvent::Type::ObstacleAdd) ids.push_back(other.obstacle.id);
     }
-    const std::string near = closestName(id, ids);
+    const std::string near = format::closestMatch(id, ids);
     d.notes.push_back(near.empty() ? note(fmt::format("no obstacle_add has the id `{}`", id))
                                    : note(fmt::format("did you mean `{}`?", near)));
   }
@@ -188,6 +194,7 @@ class Checker {
   const WorldConfig& world_;
   const Scenario& scenario_;
   std::vector<std::string> robots_;
+  std::string planner_;
   std::map<std::string, const ScenarioEvent*, std::less<>> present_;   ///< Obstacle: its add.
   std::map<std::string, const ScenarioEvent*, std::less<>> removed_;   ///< Obstacle: its remove.
   std::map<std::string, const ScenarioEvent*, std::less<>> off_;       ///< Robot: its power_off.
@@ -198,8 +205,9 @@ class Checker {
 }  // namespace
 
 std::vector<Diagnostic> checkScenario(const WorldConfig& world, const Scenario& scenario,
-                                      std::chrono::nanoseconds run_end) {
-  return Checker(world, scenario).run(run_end);
+                                      std::chrono::nanoseconds run_end,
+                                      const std::string& planner) {
+  return Checker(world, scenario, planner).run(run_end);
 }
 
 }  // namespace canopy::sim

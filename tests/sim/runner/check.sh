@@ -57,32 +57,40 @@ case $case in
     "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-robot.test.yaml" \
       > "$work/out" 2>&1
     expect_status 2 $? "$work/out"
-    expect_text "$work/out" "bad-robot.test.yaml:4:5: error: unknown robot \`r4\`"
+    expect_text "$work/out" "bad-robot.test.yaml:4:5: error[T0002]: unknown robot \`r4\`"
     expect_text "$work/out" "note: did you mean \`r1\`?"
-    expect_text "$work/out" "bad-robot.test.yaml:5:5: error: goal 7 does not exist: the program's goals are 0 to 3" ;;
+    expect_text "$work/out" "bad-robot.test.yaml:5:5: error[T0002]: goal 7 does not exist: the program's goals are 0 to 3" ;;
   bad-time)
     "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-time.test.yaml" \
       > "$work/out" 2>&1
     expect_status 2 $? "$work/out"
-    expect_text "$work/out" "bad-time.test.yaml:4:5: error: within 150 s is after the run's end (100 s)"
-    expect_text "$work/out" "bad-time.test.yaml:5:5: error: can never be decided: \`within\` 20 s is not after \`after\` 30 s" ;;
+    expect_text "$work/out" "bad-time.test.yaml:4:5: error[T0003]: within 150 s is after the run's end (100 s)"
+    expect_text "$work/out" "bad-time.test.yaml:5:5: error[T0004]: can never be decided: \`within\` 20 s is not after \`after\` 30 s" ;;
   bad-undecidable)
     "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-undecidable.test.yaml" \
       > "$work/out" 2>&1
     expect_status 2 $? "$work/out"
-    expect_text "$work/out" "bad-undecidable.test.yaml:4:5: error: can never be decided: the scenario has no power_off event for r3"
-    expect_text "$work/out" "bad-undecidable.test.yaml:5:5: error: unknown channel of the planner \`/r3/navigat\`"
+    expect_text "$work/out" "bad-undecidable.test.yaml:4:5: error[T0004]: can never be decided: the scenario has no power_off event for r3"
+    expect_text "$work/out" "bad-undecidable.test.yaml:5:5: error[T0002]: unknown channel of the planner \`/r3/navigat\`"
     expect_text "$work/out" "did you mean \`/r3/navigate\`?" ;;
   bad-keys)
     "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-keys.test.yaml" \
       > "$work/out" 2>&1
     expect_status 2 $? "$work/out"
-    expect_text "$work/out" "bad-keys.test.yaml:2:1: error: unknown key \`duraton\` in a test file"
+    expect_text "$work/out" "bad-keys.test.yaml:2:1: error[T0001]: unknown key \`duraton\` in a test file"
     expect_text "$work/out" "did you mean \`duration\`?"
-    expect_text "$work/out" "bad-keys.test.yaml:4:5: error: unknown expectation \`reachs\`"
+    expect_text "$work/out" "bad-keys.test.yaml:4:5: error[T0001]: unknown expectation \`reachs\`"
     expect_text "$work/out" "did you mean \`reaches\`?"
-    expect_text "$work/out" "bad-keys.test.yaml:5:44: error: \`RUNING\` is not a node status"
+    expect_text "$work/out" "bad-keys.test.yaml:5:44: error[T0001]: \`RUNING\` is not a node status"
     expect_text "$work/out" "did you mean \`RUNNING\`?" ;;
+  bad-events)
+    # The test's own events are a scenario, checked against the world and the run's end.
+    "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-events.test.yaml" \
+      > "$work/out" 2>&1
+    expect_status 2 $? "$work/out"
+    expect_text "$work/out" "bad-events.test.yaml:4:40: error[S0001]: unknown robot \`r9\`"
+    expect_text "$work/out" "note: did you mean \`r1\`?"
+    expect_text "$work/out" "bad-events.test.yaml:5:11: warning[S0006]: this battery at 150 s comes after the run's end (100 s)" ;;
   bad-yaml)
     "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-yaml.test.yaml" \
       > "$work/out" 2>&1

@@ -22,6 +22,9 @@ struct FilePos {
   int column = 0;
 };
 
+/// A problem of a test file. Codes (docs/testing.md): T0001 a malformed file, T0002 an unknown
+/// name, T0003 a time outside the run, T0004 an expectation that can never be decided; the
+/// scenario's own problems keep their S codes (docs/simulator.md).
 struct TestDiagnostic {
   enum class Severity { Error, Warning };
   Severity severity = Severity::Error;
@@ -29,9 +32,11 @@ struct TestDiagnostic {
   FilePos pos;
   std::string message;
   std::string note;  ///< "did you mean `r3`?", or empty.
+  std::string code = "T0001";
 };
 
-/// `file:line:col: error: message`, the source line and a caret under the column, then the note.
+/// `file:line:col: error[T0002]: message`, the source line and a caret under the column, then
+/// the note: the simulator's diagnostics' layout (sim/diagnostics.h), which it renders.
 std::string renderDiagnostic(const TestDiagnostic& d, const std::string& source);
 
 /// One thing that must happen (or must not). Each is decided as the run goes: it passes, or it

@@ -2,6 +2,7 @@
 
 /// One `canopy test` file run to its verdict, and the JUnit XML of a set of them.
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,8 @@ struct TestResult {
   /// Error: the diagnostics, rendered.
   std::string message;
   std::string report_dir;
+  /// Warnings of a test that ran (a scenario event after the run's end), rendered.
+  std::string warnings;
 };
 
 /// Checks `file` against the compiled `bundle`, runs it and decides it; writes the run report

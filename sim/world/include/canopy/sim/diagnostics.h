@@ -9,7 +9,8 @@
 ///     note: did you mean `r1`?
 ///
 /// canopy::sim may not depend on the compiler, so this is the sim's own small renderer: no
-/// colour, no JSON, one line per snippet. Codes are listed in docs/simulator.md.
+/// colour, no JSON, one line per snippet. Codes are listed in docs/simulator.md (S...) and
+/// docs/testing.md (T..., `canopy test`'s files); "did you mean" is format/spelling.h's.
 
 #include <cstdint>
 #include <stdexcept>
@@ -54,9 +55,8 @@ std::size_t errorCount(const std::vector<Diagnostic>& diagnostics);
 /// Every diagnostic with its snippet and notes, then "2 errors generated." (and warnings).
 std::string renderDiagnostics(const std::vector<Diagnostic>& diagnostics);
 
-/// The closest candidate to `name` by edit distance (case-insensitive), or empty when none is
-/// close enough to be a likely typo: at most a third of the name wrong, at least one edit.
-std::string closestName(std::string_view name, const std::vector<std::string>& candidates);
+/// One diagnostic with its snippet and notes.
+std::string renderDiagnostic(const Diagnostic& diagnostic);
 
 /// Thrown with every error found (and the warnings found with them); what() is the rendered
 /// text, so a caller that only prints what() still shows everything.

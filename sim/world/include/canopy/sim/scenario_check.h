@@ -6,6 +6,7 @@
 /// examples: docs/simulator.md.
 
 #include <chrono>
+#include <string>
 #include <vector>
 
 #include "canopy/sim/diagnostics.h"
@@ -20,7 +21,9 @@ constexpr std::chrono::nanoseconds kNoRunEnd = std::chrono::nanoseconds::max();
 /// and, for an event after `run_end` (simulated time since the clock's origin), a warning
 /// (S0006). loadWorld raises the errors at load time (DiagnosticError); `canopy sim` and
 /// `canopy test`, which know the run's end, call this for the warnings.
+/// `planner`, when given, may be switched off and on as well (canopy test runs it in process).
 std::vector<Diagnostic> checkScenario(const WorldConfig& world, const Scenario& scenario,
-                                      std::chrono::nanoseconds run_end = kNoRunEnd);
+                                      std::chrono::nanoseconds run_end = kNoRunEnd,
+                                      const std::string& planner = {});
 
 }  // namespace canopy::sim
