@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "canopy/engine/transition_log.h"
+#include "hand_log.h"
 #include "test_support.h"
 
 namespace canopy::engine {
@@ -132,32 +133,8 @@ TEST(TransitionLogCrash, AQuietTreesLastTickReachesTheFileWithoutAnotherTick) {
   std::filesystem::remove(killed);
 }
 
-/// A log of host "h" (nodes "root", "root/body") written byte by byte.
-struct HandLog {
-  std::string bytes = "CNPYTRC1";
-  HandLog() {
-    u32(3);
-    str("h");
-    u32(2);
-    str("root");
-    str("root/body");
-  }
-  void u32(std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) bytes += static_cast<char>((v >> (8 * i)) & 0xff);
-  }
-  void str(std::string_view s) {
-    u32(static_cast<std::uint32_t>(s.size()));
-    bytes += s;
-  }
-  void record(std::int64_t time, std::uint32_t node, std::uint8_t from, std::uint8_t to,
-              std::uint16_t instance) {
-    TransitionLog::Record r{time, node, from, to, instance};
-    bytes.append(reinterpret_cast<const char*>(&r), sizeof r);
-  }
-};
-
 TEST(TransitionLogCrash, ALogCutAtAnyByteReadsUpToItsLastWholeRecord) {
-  HandLog log;
+  HandLog log(3);
   const std::size_t header = log.bytes.size();
   // Where each item starts and how long it is; transitions are counted as they end.
   struct Item {
