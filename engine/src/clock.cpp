@@ -5,11 +5,19 @@
 namespace canopy::engine {
 
 void WakeSignal::notify() {
+  WakeSignal* target = nullptr;
   {
     std::lock_guard lock(mutex_);
     pending_ = true;
+    target = target_;
   }
   cv_.notify_one();
+  if (target) target->notify();
+}
+
+void WakeSignal::forwardTo(WakeSignal* target) {
+  std::lock_guard lock(mutex_);
+  target_ = target;
 }
 
 bool WakeSignal::consume() {

@@ -19,11 +19,15 @@ class WakeSignal {
   /// Blocks until notified or until `deadline` of std::chrono::steady_clock; consumes the
   /// notification. Returns true when notified.
   bool waitUntil(std::chrono::steady_clock::time_point deadline);
+  /// Every notify() from now on also notifies `target` (null: none): the trees of a TickGroup
+  /// wake the group's one thread. `target` must outlive the forwarding.
+  void forwardTo(WakeSignal* target);
 
  private:
   std::mutex mutex_;
   std::condition_variable cv_;
   bool pending_ = false;
+  WakeSignal* target_ = nullptr;  // guarded by mutex_
 };
 
 /// The time source of one tree and its tick loop. Time points are nanoseconds since the
