@@ -1,14 +1,19 @@
 #include "canopy/agent/agent.h"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <poll.h>
 #include <unistd.h>
 
-#include <condition_variable>
+#include <algorithm>
+#include <atomic>
 #include <cstdio>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <sstream>
+#include <thread>
 
 #include "canopy/agent/bundle_identity.h"
 #include "canopy/dds/participant.h"
@@ -57,118 +62,216 @@ struct Endpoints {
   engine::ChannelDirectory directory;
 };
 
-class Agent {
+class Process;
+
+/// One host of the process: its plan, context, endpoints, tree, transition log and presence.
+/// A robot's tree joins the process's TickGroup once a planner of its bundle has been seen.
+class HostAgent {
  public:
-  explicit Agent(const AgentOptions& options) : o_(options), host_(options.hostName()) {}
-  int run();
+  HostAgent(Process& process, std::string host, HostPlan plan);
+  ~HostAgent();
+  HostAgent(const HostAgent&) = delete;
+  HostAgent& operator=(const HostAgent&) = delete;
+
+  const std::string& name() const { return host_; }
+  const HostPlan& plan() const { return plan_; }
+  bool isPlanner() const { return plan_.kind == "planner"; }
+  /// Makes its endpoints, tree and transition log (`log`, empty: none) with `settings` over the
+  /// process's, then announces it. Throws.
+  void start(const std::string& log,
+             const std::map<std::string, std::string, std::less<>>& settings);
+  /// A power cut (`off HOST` on a --power-control process): the tree is no longer ticked and
+  /// writes nothing, the beats stop, the host's plugins are told (HostContext::powered). The
+  /// host stays as it is until it is switched on again or the process ends, so its peers find
+  /// it gone after a lease, as they would a robot that lost power.
+  void powerOff();
+  bool poweredOff() const { return powered_ && !powered_->load(); }
+  /// A clean stop: halting sends CANCEL for every running client goal and makes a server report
+  /// its goal as failed; the endpoints write at once, before the participant goes. A refused
+  /// host then stays until the other side has heard it, so that it can log why.
+  void shutdown(bool refused);
 
  private:
   template <class... Args>
-  void error(fmt::format_string<Args...> format, Args&&... args) {
-    fmt::print(stderr, "canopy-agent[{}]: {}\n", host_,
-               fmt::format(format, std::forward<Args>(args)...));
-    std::fflush(stderr);
-  }
+  void error(fmt::format_string<Args...> format, Args&&... args);
   template <class... Args>
-  void note(fmt::format_string<Args...> format, Args&&... args) {
-    if (!o_.quiet) error(format, std::forward<Args>(args)...);
-  }
+  void note(fmt::format_string<Args...> format, Args&&... args);
 
-  HostPlan load();
-  dds::PresenceInfo announcement(const HostPlan& plan) const;
-  dds::ParticipantOptions participantOptions() const;
-  /// `--secure DIR`: the host's security files, checked (security/startup_check.h). Throws
-  /// with the refusal's reason.
-  dds::ParticipantSecurity checkedSecurity() const;
-  Endpoints makeEndpoints(dds::DdsParticipant& participant, const format::TreeSpec& spec);
+  dds::PresenceInfo announcement() const;
+  Endpoints makeEndpoints(const format::TreeSpec& spec);
   void onPresence(const dds::PresenceEvent& event);
   void onPeerJoined(const dds::PresenceInfo& peer);
   void onPeerLeft(const dds::PresenceInfo& peer);
-  void requestStop(int code);
-  /// A robot waits here until it has seen a planner of its bundle; false when stopped first.
-  bool waitForGate();
-  int tick(engine::Tree& tree);
-  int idle();
+  /// Puts the tree in the process's TickGroup (once: when the gate opens).
+  void startTicking();
 
+  Process& process_;
   const AgentOptions& o_;
   std::string host_;
   HostPlan plan_;
-  dds::ParticipantSecurity security_;
-  /// This agent's announcement; set before presence starts, read by its handler.
+  engine::HostContext context_;
+  std::shared_ptr<std::atomic<bool>> powered_;
+  /// The live robots of every type, for the planner's `for each` nodes; fed from presence.
+  /// Before the tree, which holds wake-up callbacks in it.
+  engine::RobotDirectory robots_;
+  Endpoints endpoints_;
+  std::unique_ptr<engine::ChannelFactory> factory_;
+  std::unique_ptr<engine::Tree> tree_;
+  std::unique_ptr<engine::TransitionLog> log_;
+  std::unique_ptr<engine::TreeView> view_;
+  /// This host's announcement; set before presence starts, read by its handler.
   dds::PresenceInfo self_;
   std::unique_ptr<dds::Presence> presence_;
 
   std::mutex mutex_;
-  std::condition_variable changed_;
-  engine::TickLoop* loop_ = nullptr;  // guarded by mutex_, like the two below
-  std::optional<int> stop_code_;
-  bool gate_open_ = false;
-  engine::Tree* tree_ = nullptr;
-  /// The instance of each peer host this agent works with (the first live one of its bundle).
+  bool ticking_ = false;                    // guarded by mutex_, like the three below
+  std::optional<engine::TickGroup::Id> in_group_;
+  /// The instance of each peer host this host works with (the first live one of its bundle).
   std::map<std::string, std::uint64_t> members_;
   /// The tree's client endpoints, failed when their server's host leaves.
   std::vector<SupervisedClient*> supervised_;
-  /// The live robots of every type, for the planner's `for each` nodes; fed from presence.
-  engine::RobotDirectory robots_;
 };
 
-HostPlan Agent::load() {
+/// The process: options, clock, plugins, signals, the one DDS participant and the one TickGroup
+/// that every host of it shares, and the power switches of --power-control.
+class Process {
+ public:
+  explicit Process(const AgentOptions& options)
+      : o_(options),
+        label_(fmt::format("{}", fmt::join(options.hostNames(), ","))),
+        clock_(options.epoch ? std::chrono::steady_clock::time_point(
+                                   std::chrono::nanoseconds(*options.epoch))
+                             : std::chrono::steady_clock::now(),
+               options.speed),
+        group_(clock_) {}
+  int run();
+
+  const AgentOptions& options() const { return o_; }
+  engine::ScaledClock& clock() { return clock_; }
+  engine::TickGroup& group() { return group_; }
+  dds::DdsParticipant& participant() { return *participant_; }
+  const dds::ParticipantSecurity& security() const { return security_; }
+  const std::string& label() const { return label_; }
+  /// Ends run() with `code` (the first one given wins); any thread.
+  void requestStop(int code);
+
+  template <class... Args>
+  void error(fmt::format_string<Args...> format, Args&&... args) {
+    fmt::print(stderr, "canopy-agent[{}]: {}\n", label_,
+               fmt::format(format, std::forward<Args>(args)...));
+    std::fflush(stderr);
+  }
+
+ private:
+  dds::ParticipantOptions participantOptions() const;
+  /// `--secure DIR`: the host's security files, checked (security/startup_check.h). Throws
+  /// with the refusal's reason.
+  dds::ParticipantSecurity checkedSecurity() const;
+  /// Reads power switches from stdin until stopped (--power-control).
+  void powerControl();
+  void powerSwitch(const std::string& line);
+
+  const AgentOptions& o_;
+  std::string label_;
+  engine::ScaledClock clock_;
+  engine::TickGroup group_;
+  dds::ParticipantSecurity security_;
+  std::shared_ptr<dds::DdsParticipant> participant_;
+
+  std::mutex stop_mutex_;
+  std::optional<int> stop_code_;  // guarded by stop_mutex_
+  std::mutex hosts_mutex_;        ///< Held while a power switch replaces a host.
+  std::vector<std::unique_ptr<HostAgent>> hosts_;  // guarded by hosts_mutex_
+  std::atomic<bool> stopping_{false};
+};
+
+template <class... Args>
+void HostAgent::error(fmt::format_string<Args...> format, Args&&... args) {
+  fmt::print(stderr, "canopy-agent[{}]: {}\n", host_,
+             fmt::format(format, std::forward<Args>(args)...));
+  std::fflush(stderr);
+}
+
+template <class... Args>
+void HostAgent::note(fmt::format_string<Args...> format, Args&&... args) {
+  if (!o_.quiet) error(format, std::forward<Args>(args)...);
+}
+
+HostPlan loadPlan(const AgentOptions& o, const std::string& name) {
   HostPlan plan;
-  plan.manifest = format::loadManifest(o_.bundle_dir);
-  plan.digest = bundleDigest(o_.bundle_dir);
+  plan.manifest = format::loadManifest(o.bundle_dir);
+  plan.digest = bundleDigest(o.bundle_dir);
   for (const auto& h : plan.manifest.hosts) {
     if (h.kind == "planner") plan.planner = h.name;
   }
-  if (!o_.host.empty()) {
+  if (!o.hosts.empty()) {
     const format::BundleHost* host = nullptr;
     std::string names;
     for (const auto& h : plan.manifest.hosts) {
-      if (h.name == o_.host) host = &h;
+      if (h.name == name) host = &h;
       names += (names.empty() ? "" : ", ") + h.name;
     }
     if (!host) {
-      throw OptionError(fmt::format("the bundle {} has no host `{}` (its hosts: {})", o_.bundle_dir,
-                                    o_.host, names));
+      throw OptionError(fmt::format("the bundle {} has no host `{}` (its hosts: {})", o.bundle_dir,
+                                    name, names));
     }
     plan.kind = host->kind;
     plan.robot_type = host->robot_type;
-    if (!host->tree.empty()) plan.tree = format::loadBundle(o_.bundle_dir, o_.host).tree;
+    if (!host->tree.empty()) plan.tree = format::loadBundle(o.bundle_dir, name).tree;
     return plan;
   }
   const format::BundleRobotType* type = nullptr;
   for (const auto& t : plan.manifest.robot_types) {
-    if (t.name == o_.robot_type) type = &t;
+    if (t.name == o.robot_type) type = &t;
   }
   if (!type) {
     throw OptionError(
-        fmt::format("the bundle {} has no robot type `{}`", o_.bundle_dir, o_.robot_type));
+        fmt::format("the bundle {} has no robot type `{}`", o.bundle_dir, o.robot_type));
   }
   if (!type->open) {
     throw OptionError(fmt::format(
         "robot type `{}` is not open: only its named robots run (`robot *: {}` lets others join)",
-        o_.robot_type, o_.robot_type));
+        o.robot_type, o.robot_type));
   }
   for (const auto& h : plan.manifest.hosts) {
-    if (h.name == o_.name) {
-      throw OptionError(fmt::format("`{}` is a named host of the bundle: run it with --host {}",
-                                    o_.name, o_.name));
+    if (h.name == name) {
+      throw OptionError(
+          fmt::format("`{}` is a named host of the bundle: run it with --host {}", name, name));
     }
   }
   plan.kind = "robot";
-  plan.robot_type = o_.robot_type;
+  plan.robot_type = o.robot_type;
   if (!type->tree.empty()) {
-    plan.tree = format::loadBundleForRobot(o_.bundle_dir, o_.robot_type, o_.name).tree;
+    plan.tree = format::loadBundleForRobot(o.bundle_dir, o.robot_type, name).tree;
   }
   return plan;
 }
 
-dds::PresenceInfo Agent::announcement(const HostPlan& plan) const {
+HostAgent::HostAgent(Process& process, std::string host, HostPlan plan)
+    : process_(process),
+      o_(process.options()),
+      host_(std::move(host)),
+      plan_(std::move(plan)),
+      powered_(std::make_shared<std::atomic<bool>>(true)) {}
+
+HostAgent::~HostAgent() {
+  // Presence first: its handler uses everything below (and may put the tree in the group).
+  presence_.reset();
+  if (in_group_) process_.group().remove(*in_group_);
+  if (tree_) {
+    if (view_) view_->flush();
+    tree_->setObserver(nullptr);
+    tree_->setTransitionLog(nullptr);
+  }
+}
+
+dds::PresenceInfo HostAgent::announcement() const {
   dds::PresenceInfo self;
   self.host = host_;
-  self.kind = plan.kind;
-  self.robot_type = plan.robot_type;
-  self.digest = plan.digest;
-  for (const auto& s : plan.manifest.sources) self.sources.push_back({s.path, s.sha256});
+  self.kind = plan_.kind;
+  self.robot_type = plan_.robot_type;
+  self.digest = plan_.digest;
+  for (const auto& s : plan_.manifest.sources) self.sources.push_back({s.path, s.sha256});
   self.instance = dds::newInstanceId();
   self.start_time = std::chrono::duration_cast<std::chrono::nanoseconds>(
                         std::chrono::system_clock::now().time_since_epoch())
@@ -177,23 +280,26 @@ dds::PresenceInfo Agent::announcement(const HostPlan& plan) const {
   return self;
 }
 
-dds::ParticipantOptions Agent::participantOptions() const {
+dds::ParticipantOptions Process::participantOptions() const {
   dds::ParticipantOptions p;
   p.domain_id = o_.domain;
-  p.partition = channelPartition(o_.partition, plan_.digest);
+  p.partition = channelPartition(o_.partition, bundleDigest(o_.bundle_dir));
   p.transport = o_.transport == "shm" ? dds::Transport::SharedMemory : dds::Transport::UdpV4;
   p.liveliness_lease = o_.lease;
   p.discovery_server = o_.discovery_server;
-  p.name = "canopy-agent/" + host_;
+  p.name = "canopy-agent/" + label_;
   p.security = security_;
   p.network = o_.network;
   return p;
 }
 
-dds::ParticipantSecurity Agent::checkedSecurity() const {
+dds::ParticipantSecurity Process::checkedSecurity() const {
+  // One participant, one identity: a process that carries several robots is secured as its
+  // first host (docs/security.md).
+  const std::string& host = o_.hostNames().front();
   const security::HostSecurityFiles files =
-      security::findHostSecurityFiles(o_.secure, o_.bundle_dir, host_);
-  security::checkHostSecurity(files, host_, o_.robot_type);
+      security::findHostSecurityFiles(o_.secure, o_.bundle_dir, host);
+  security::checkHostSecurity(files, host, o_.robot_type);
   dds::ParticipantSecurity s;
   s.identity_ca = files.ca_certificate.string();
   s.identity_certificate = files.certificate.string();
@@ -203,7 +309,6 @@ dds::ParticipantSecurity Agent::checkedSecurity() const {
   s.permissions = files.permissions.string();
   return s;
 }
-
 /// What both ends of `channel` agree on: the bundle's digest and the manifest's field types.
 dds::ChannelContract contractOf(const format::BundleChannel& channel, std::string_view digest) {
   dds::ChannelContract contract;
@@ -234,7 +339,8 @@ class DdsChannelFactory final : public engine::ChannelFactory {
   const HostPlan& plan_;
 };
 
-Endpoints Agent::makeEndpoints(dds::DdsParticipant& participant, const format::TreeSpec& spec) {
+Endpoints HostAgent::makeEndpoints(const format::TreeSpec& spec) {
+  dds::DdsParticipant& participant = process_.participant();
   Endpoints e;
   for (const auto& channel : spec.channels) {
     // A `for each` body's channels are made per robot, by the DdsChannelFactory.
@@ -258,16 +364,16 @@ Endpoints Agent::makeEndpoints(dds::DdsParticipant& participant, const format::T
   return e;
 }
 
-void Agent::onPresence(const dds::PresenceEvent& event) {
+void HostAgent::onPresence(const dds::PresenceEvent& event) {
   const auto& peer = event.info;
   if (event.kind == dds::PresenceEvent::Kind::Joined) {
     onPeerJoined(peer);
-  } else if (peer.host != host_ && (plan_.kind == "planner" || peer.kind == "planner")) {
+  } else if (peer.host != host_ && (isPlanner() || peer.kind == "planner")) {
     onPeerLeft(peer);
   }
 }
 
-void Agent::onPeerLeft(const dds::PresenceInfo& peer) {
+void HostAgent::onPeerLeft(const dds::PresenceInfo& peer) {
   std::vector<SupervisedClient*> lost;
   {
     std::lock_guard lock(mutex_);
@@ -284,7 +390,7 @@ void Agent::onPeerLeft(const dds::PresenceInfo& peer) {
   if (peer.kind == "robot") robots_.robots(peer.robot_type).remove(peer.host);
 }
 
-void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
+void HostAgent::onPeerJoined(const dds::PresenceInfo& peer) {
   const dds::PresenceInfo& self = self_;
   if (peer.host == host_) {
     // The older agent keeps the name; ties (same nanosecond) go by instance id.
@@ -295,7 +401,7 @@ void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
           "refused: host `{}` is already run by another live agent (pid {}, instance {:016x}); "
           "stop it first or choose another name",
           host_, peer.pid, peer.instance);
-      requestStop(kExitRefused);
+      process_.requestStop(kExitRefused);
     } else {
       error(
           "a second agent for host `{}` appeared (pid {}, instance {:016x}); it is refused, "
@@ -305,19 +411,20 @@ void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
     return;
   }
   const bool compatible = peer.digest == plan_.digest;
-  if (plan_.kind == "robot" && peer.kind == "planner") {
+  if (!isPlanner() && peer.kind == "planner") {
     if (!compatible) {
       error("refused: this robot's bundle differs from planner {}'s: {}", peer.host,
             describeMismatch(self, peer));
-      requestStop(kExitRefused);
+      process_.requestStop(kExitRefused);
       return;
     }
     note("planner {} found", peer.host);
-    std::lock_guard lock(mutex_);
-    members_[peer.host] = peer.instance;
-    gate_open_ = true;
-    changed_.notify_all();
-  } else if (plan_.kind == "planner" && peer.kind == "robot") {
+    {
+      std::lock_guard lock(mutex_);
+      members_[peer.host] = peer.instance;
+    }
+    startTicking();
+  } else if (isPlanner() && peer.kind == "robot") {
     if (!compatible) {
       error("refusing robot {} (pid {}): its bundle differs from this planner's: {}", peer.host,
             peer.pid, describeMismatch(self, peer));
@@ -332,57 +439,185 @@ void Agent::onPeerJoined(const dds::PresenceInfo& peer) {
   }
 }
 
-void Agent::requestStop(int code) {
+void HostAgent::startTicking() {
   std::lock_guard lock(mutex_);
-  if (!stop_code_) stop_code_ = code;
-  if (loop_) loop_->stop();
-  if (tree_) tree_->wakeSignal().notify();
-  changed_.notify_all();
-}
-
-bool Agent::waitForGate() {
-  std::unique_lock lock(mutex_);
-  if (plan_.kind != "robot") gate_open_ = true;
-  changed_.wait(lock, [&] { return gate_open_ || stop_code_; });
-  return !stop_code_;
-}
-
-int Agent::tick(engine::Tree& tree) {
-  const bool planner = plan_.kind == "planner";
-  for (;;) {
-    engine::TickLoop loop(tree, o_.tick);
-    {
-      std::lock_guard lock(mutex_);
-      if (stop_code_) return *stop_code_;
-      loop_ = &loop;
-    }
-    const NodeStatus status = loop.run();
-    {
-      std::lock_guard lock(mutex_);
-      loop_ = nullptr;
-      if (stop_code_) return *stop_code_;
-    }
-    if (planner) {
+  if (ticking_ || !tree_ || !powered_->load()) return;
+  ticking_ = true;
+  engine::TickGroup::Finished finished;
+  if (isPlanner()) {
+    finished = [this](NodeStatus status) {
       note("done: the root returned {}", format::toString(status));
-      return status == NodeStatus::Success ? 0 : 1;
+      process_.requestStop(status == NodeStatus::Success ? 0 : 1);
+      return false;
+    };
+  } else {
+    // A robot runs until signalled: its root finished (a server failed), so it starts again at
+    // the next period rather than at once.
+    finished = [](NodeStatus) { return true; };
+  }
+  in_group_ = process_.group().add(*tree_, o_.tick, std::move(finished));
+}
+
+void HostAgent::start(const std::string& log,
+                      const std::map<std::string, std::string, std::less<>>& settings) {
+  context_.host = host_;
+  context_.kind = plan_.kind;
+  context_.robot_type = plan_.robot_type;
+  context_.domain_id = o_.domain;
+  context_.partition = o_.partition;
+  context_.clock = &process_.clock();
+  context_.settings = o_.settings;
+  for (const auto& [key, value] : settings) context_.settings[key] = value;
+  context_.powered = powered_;
+  if (plan_.tree) {
+    endpoints_ = makeEndpoints(*plan_.tree);
+    factory_ = std::make_unique<DdsChannelFactory>(process_.participant(), plan_);
+    engine::TreeOptions options;
+    options.clock = &process_.clock();
+    options.channels = &endpoints_.directory;
+    options.robots = &robots_;
+    options.channel_factory = factory_.get();
+    options.host = &context_;
+    options.on_diagnostic = [this](const engine::RuntimeDiagnostic& d) {
+      error("{}: {}", d.path, d.message);
+    };
+    tree_ = std::make_unique<engine::Tree>(*plan_.tree, std::move(options));
+    if (!log.empty()) {
+      log_ = std::make_unique<engine::TransitionLog>(log, *tree_);
+      tree_->setTransitionLog(log_.get());
     }
-    // A robot runs until signalled: its root finished (a server failed), so it starts again
-    // at the next period rather than at once.
-    const Duration period = o_.tick > Duration{0} ? o_.tick : tree.tickPeriod();
-    tree.clock().sleepUntil(tree.clock().now() + period, tree.wakeSignal());
+    if (o_.view) {
+      view_ = std::make_unique<engine::TreeView>(*tree_, stdout, isatty(STDOUT_FILENO) != 0);
+      tree_->setObserver(view_.get());
+    }
+    std::lock_guard lock(mutex_);
+    for (auto& client : endpoints_.supervised) supervised_.push_back(client.get());
+  }
+  self_ = announcement();
+  presence_ = std::make_unique<dds::Presence>(
+      process_.participant(), o_.partition, self_,
+      [this](const dds::PresenceEvent& e) { onPresence(e); });
+  fmt::print("canopy-agent: ready host={}\n", host_);
+  std::fflush(stdout);
+  // A planner ticks at once; a robot once it has seen a planner of its bundle.
+  if (isPlanner()) startTicking();
+}
+
+void HostAgent::powerOff() {
+  powered_->store(false);
+  std::optional<engine::TickGroup::Id> id;
+  {
+    std::lock_guard lock(mutex_);
+    id = std::exchange(in_group_, std::nullopt);
+  }
+  if (id) process_.group().remove(*id);  // after this, no tick of it runs
+  if (presence_) presence_->silence();
+  if (log_) log_->flush();
+  fmt::print("canopy-agent: off host={}\n", host_);
+  std::fflush(stdout);
+}
+
+void HostAgent::shutdown(bool refused) {
+  if (poweredOff()) return;  // a switched-off robot says nothing more
+  if (tree_) {
+    tree_->halt();
+    if (view_) view_->flush();
+  }
+  if (refused && presence_) presence_->lingerUntilHeard(std::chrono::seconds(2));
+}
+
+void Process::requestStop(int code) {
+  {
+    std::lock_guard lock(stop_mutex_);
+    if (!stop_code_) stop_code_ = code;
+  }
+  stopping_ = true;
+  group_.stop();
+}
+
+void Process::powerSwitch(const std::string& line) {
+  std::istringstream words(line);
+  std::string verb;
+  std::string host;
+  words >> verb >> host;
+  if (verb.empty()) return;
+  std::string log;
+  std::map<std::string, std::string, std::less<>> settings;
+  for (std::string word; words >> word;) {
+    std::string value;
+    if ((word != "--set" && word != "--log") || !(words >> value)) {
+      error("power control: `{}` is not `off HOST` or `on HOST [--set K=V]... [--log FILE]`",
+            line);
+      return;
+    }
+    try {
+      if (word == "--log") log = value;
+      if (word == "--set") addSetting(value, settings);
+    } catch (const std::exception& e) {
+      error("power control: {}", e.what());
+      return;
+    }
+  }
+  std::lock_guard lock(hosts_mutex_);
+  const auto it = std::find_if(hosts_.begin(), hosts_.end(),
+                               [&](const auto& h) { return h->name() == host; });
+  if (it == hosts_.end() || (*it)->isPlanner() || (verb != "off" && verb != "on")) {
+    error("power control: `{}`: not `off` or `on` and a robot of this process", line);
+    return;
+  }
+  if (verb == "off") {
+    if (!(*it)->poweredOff()) (*it)->powerOff();
+    return;
+  }
+  if (!(*it)->poweredOff()) {
+    error("power control: {} is on", host);
+    return;
+  }
+  // Switched on again: a new life with a new instance id. The old one goes first, or the new
+  // presence would hear the old one's last announcement and take it for a second agent.
+  it->reset();
+  try {
+    auto fresh = std::make_unique<HostAgent>(*this, host, loadPlan(o_, host));
+    fresh->start(log.empty() ? o_.logFor(host) : log, settings);
+    *it = std::move(fresh);
+  } catch (const std::exception& e) {
+    error("cannot switch {} on: {}", host, e.what());
+    hosts_.erase(it);
   }
 }
 
-int Agent::idle() {
-  std::unique_lock lock(mutex_);
-  changed_.wait(lock, [&] { return stop_code_.has_value(); });
-  return *stop_code_;
+void Process::powerControl() {
+  std::string pending;
+  char buffer[4096];
+  while (!stopping_) {
+    pollfd in{STDIN_FILENO, POLLIN, 0};
+    if (::poll(&in, 1, 100) <= 0) continue;
+    const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer);
+    if (n <= 0) return;  // the launcher closed the pipe
+    pending.append(buffer, static_cast<std::size_t>(n));
+    for (auto eol = pending.find('\n'); eol != std::string::npos; eol = pending.find('\n')) {
+      powerSwitch(pending.substr(0, eol));
+      pending.erase(0, eol + 1);
+    }
+  }
 }
 
-int Agent::run() {
+int Process::run() {
   try {
     validate(o_);
-    plan_ = load();
+  } catch (const std::exception& e) {
+    error("{}", e.what());
+    return kExitRefused;
+  }
+  std::vector<std::unique_ptr<HostAgent>> hosts;
+  try {
+    for (const std::string& name : o_.hostNames()) {
+      hosts.push_back(std::make_unique<HostAgent>(*this, name, loadPlan(o_, name)));
+    }
+    if (hosts.size() > 1 && std::any_of(hosts.begin(), hosts.end(),
+                                        [](const auto& h) { return h->isPlanner(); })) {
+      throw OptionError("the planner runs in a process of its own: give it --host alone");
+    }
   } catch (const std::exception& e) {
     error("{}", e.what());
     return kExitRefused;
@@ -395,19 +630,18 @@ int Agent::run() {
       return kExitRefused;
     }
   }
-  const auto origin =
-      o_.epoch ? std::chrono::steady_clock::time_point(std::chrono::nanoseconds(*o_.epoch))
-               : std::chrono::steady_clock::now();
-  engine::ScaledClock clock(origin, o_.speed);
-  engine::HostContext context;
-  context.host = host_;
-  context.kind = plan_.kind;
-  context.robot_type = plan_.robot_type;
-  context.domain_id = o_.domain;
-  context.partition = o_.partition;
-  context.clock = &clock;
-  context.settings = o_.settings;
-  engine::setHostContext(std::move(context));
+  // The process's own context, for plugins that read it rather than their tree's: its one host.
+  if (hosts.size() == 1) {
+    engine::HostContext context;
+    context.host = hosts.front()->name();
+    context.kind = hosts.front()->plan().kind;
+    context.robot_type = hosts.front()->plan().robot_type;
+    context.domain_id = o_.domain;
+    context.partition = o_.partition;
+    context.clock = &clock_;
+    context.settings = o_.settings;
+    engine::setHostContext(std::move(context));
+  }
   try {
     for (const auto& plugin : o_.plugins) engine::NodeRegistry::global().loadPlugin(plugin);
   } catch (const std::exception& e) {
@@ -416,13 +650,13 @@ int Agent::run() {
   }
 
   ShutdownSignal signals([this](int signal) {
-    note("{}: cancelling running goals and shutting down", strsignal(signal));
+    if (!o_.quiet) error("{}: cancelling running goals and shutting down", strsignal(signal));
     requestStop(0);
   });
   try {
-    auto participant = std::make_shared<dds::DdsParticipant>(participantOptions());
-    // Plugins put their own topics on it (canopy/dds/process_participant.h) until the tree is
-    // gone: `shared` is destroyed after `tree`.
+    participant_ = std::make_shared<dds::DdsParticipant>(participantOptions());
+    // Plugins put their own topics on it (canopy/dds/process_participant.h) until the trees are
+    // gone: `shared` is destroyed after the hosts.
     struct SharedParticipant {
       explicit SharedParticipant(std::shared_ptr<dds::DdsParticipant> p) {
         dds::setProcessParticipant(std::move(p));
@@ -430,71 +664,34 @@ int Agent::run() {
       ~SharedParticipant() { dds::setProcessParticipant(nullptr); }
       SharedParticipant(const SharedParticipant&) = delete;
       SharedParticipant& operator=(const SharedParticipant&) = delete;
-    } shared(participant);
-    Endpoints endpoints;
-    if (plan_.tree) endpoints = makeEndpoints(*participant, *plan_.tree);
-    DdsChannelFactory factory(*participant, plan_);
-    std::unique_ptr<engine::Tree> tree;
-    if (plan_.tree) {
-      engine::TreeOptions options;
-      options.clock = &clock;
-      options.channels = &endpoints.directory;
-      options.robots = &robots_;
-      options.channel_factory = &factory;
-      options.on_diagnostic = [this](const engine::RuntimeDiagnostic& d) {
-        error("{}: {}", d.path, d.message);
-      };
-      tree = std::make_unique<engine::Tree>(*plan_.tree, std::move(options));
-    }
-    std::unique_ptr<engine::TransitionLog> log;
-    if (tree && !o_.log.empty()) {
-      log = std::make_unique<engine::TransitionLog>(o_.log, *tree);
-      tree->setTransitionLog(log.get());
-    }
-    std::unique_ptr<engine::TreeView> view;
-    if (tree && o_.view) {
-      view = std::make_unique<engine::TreeView>(*tree, stdout, isatty(STDOUT_FILENO) != 0);
-      tree->setObserver(view.get());
+    } shared(participant_);
+    for (auto& host : hosts) host->start(o_.logFor(host->name()), {});
+    if (hosts.size() > 1) {
+      fmt::print("canopy-agent: ready hosts={}\n", label_);
+      std::fflush(stdout);
     }
     {
-      std::lock_guard lock(mutex_);
-      tree_ = tree.get();
-      for (auto& client : endpoints.supervised) supervised_.push_back(client.get());
+      std::lock_guard lock(hosts_mutex_);
+      hosts_ = std::move(hosts);
     }
-    self_ = announcement(plan_);
-    presence_ = std::make_unique<dds::Presence>(
-        *participant, o_.partition, self_, [this](const dds::PresenceEvent& e) { onPresence(e); });
-    fmt::print("canopy-agent: ready host={}\n", host_);
-    std::fflush(stdout);
-
+    std::thread control;
+    if (o_.power_control) control = std::thread([this] { powerControl(); });
+    group_.run();
+    stopping_ = true;
+    if (control.joinable()) control.join();
     int code = 0;
-    if (!tree) {
-      code = idle();
-    } else if (waitForGate()) {
-      code = tick(*tree);
-    } else {
-      std::lock_guard lock(mutex_);
-      code = *stop_code_;
-    }
-    if (tree) {
-      // Halting sends CANCEL for every running client goal and makes a server report its goal
-      // as failed; the endpoints write at once, before the participant goes.
-      tree->halt();
-      if (view) view->flush();
-      tree->setObserver(nullptr);
-      tree->setTransitionLog(nullptr);
-    }
-    // A refused agent stays until the other side has heard it, so that it can log why.
-    if (code == kExitRefused) presence_->lingerUntilHeard(std::chrono::seconds(2));
-    presence_.reset();
     {
-      std::lock_guard lock(mutex_);
-      tree_ = nullptr;
-      supervised_.clear();
+      std::lock_guard lock(stop_mutex_);
+      code = stop_code_.value_or(0);
     }
+    // The group's thread has returned: nothing ticks while the trees halt.
+    for (auto& host : hosts_) host->shutdown(code == kExitRefused);
+    hosts_.clear();
     return code;
   } catch (const std::exception& e) {
-    presence_.reset();
+    stopping_ = true;
+    hosts_.clear();
+    hosts.clear();
     error("{}", e.what());
     return kExitRefused;
   }
@@ -503,7 +700,7 @@ int Agent::run() {
 }  // namespace
 
 int runAgent(const AgentOptions& options) {
-  return Agent(options).run();
+  return Process(options).run();
 }
 
 }  // namespace canopy::agent

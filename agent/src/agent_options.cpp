@@ -96,16 +96,48 @@ dds::NetworkProfile loadNetworkProfile(std::string_view option, const std::strin
   return profile;
 }
 
+std::string AgentOptions::logFor(std::string_view host) const {
+  std::string path = log;
+  for (auto at = path.find("{host}"); at != std::string::npos; at = path.find("{host}", at)) {
+    path.replace(at, 6, host);
+    at += host.size();
+  }
+  return path;
+}
+
+void addNameList(std::string_view option, std::string_view list, std::vector<std::string>& out) {
+  while (true) {
+    const auto comma = list.find(',');
+    const std::string_view item = trimmed(list.substr(0, comma));
+    if (item.empty()) throw OptionError(fmt::format("{}: an empty name in `{}`", option, list));
+    out.emplace_back(item);
+    if (comma == std::string_view::npos) return;
+    list.remove_prefix(comma + 1);
+  }
+}
+
 void validate(const AgentOptions& o) {
   if (o.bundle_dir.empty()) throw OptionError("no bundle directory given");
-  const bool by_host = !o.host.empty();
-  const bool by_type = !o.robot_type.empty() || !o.name.empty();
+  const bool by_host = !o.hosts.empty();
+  const bool by_type = !o.robot_type.empty() || !o.names.empty();
   if (by_host == by_type) {
-    throw OptionError("give either --host NAME or --robot-type TYPE --name NAME");
+    throw OptionError("give either --host NAME (or --hosts A,B) or --robot-type TYPE --name NAME");
   }
-  if (by_type && (o.robot_type.empty() || o.name.empty())) {
+  if (by_type && (o.robot_type.empty() || o.names.empty())) {
     throw OptionError("--robot-type and --name go together");
   }
+  const auto& names = o.hostNames();
+  for (auto it = names.begin(); it != names.end(); ++it) {
+    if (std::find(std::next(it), names.end(), *it) != names.end()) {
+      throw OptionError(fmt::format("host `{}` is named twice", *it));
+    }
+  }
+  if (names.size() > 1 && !o.log.empty() && o.log.find("{host}") == std::string::npos) {
+    throw OptionError(fmt::format(
+        "--log {}: with several hosts, name each host's log with {{host}} (e.g. {{host}}.trace)",
+        o.log));
+  }
+  if (names.size() > 1 && o.view) throw OptionError("--view shows one host's tree: give one host");
   if (o.transport != "udp" && o.transport != "shm") {
     throw OptionError(fmt::format("--transport `{}`: use udp or shm", o.transport));
   }

@@ -83,10 +83,11 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
       "Examples:\n"
       "  canopy agent patrol/ --host r1 --plugin build/sim/nav/libcanopy_nav_sim.so\n"
       "  canopy agent patrol/ --host tpu --view\n"
+      "  canopy agent patrol/ --hosts r1,r2,r3 --log 'logs/{host}.trace'\n"
       "  canopy agent join/ --robot-type Turtle --name t7 --domain 3");
   struct Options {
     agent::AgentOptions agent;
-    std::string tick, lease, config, network_profile;
+    std::string tick, lease, config, network_profile, host, hosts, name, names;
     std::vector<std::string> settings;
     std::int64_t epoch = 0;
   };
@@ -95,9 +96,13 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
   const std::vector<CLI::Option*> before = cmd->get_options();
   cmd->add_option("bundle", a.bundle_dir, "The bundle directory `canopy compile -o` wrote")
       ->required();
-  cmd->add_option("--host", a.host, "A host the bundle names (planner or robot)");
+  cmd->add_option("--host", o->host, "A host the bundle names (planner or robot)");
+  cmd->add_option("--hosts", o->hosts,
+                  "Several robots the bundle names, in one process: r1,r2,r3 (one participant, "
+                  "one ticking thread; each robot keeps its own tree, topics and presence)");
   cmd->add_option("--robot-type", a.robot_type, "A robot of this open type (`robot *: T`)...");
-  cmd->add_option("--name", a.name, "...joining under this name");
+  cmd->add_option("--name", o->name, "...joining under this name");
+  cmd->add_option("--names", o->names, "...or several, in one process: t7,t8");
   cmd->add_option("--domain", a.domain, "DDS domain id, 0 to 232 (default 0)");
   cmd->add_option("--partition", a.partition, "DDS partition; only equal partitions meet");
   cmd->add_option("--transport", a.transport, "udp or shm (default udp)");
@@ -121,6 +126,9 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
                   "heartbeat, acknack, gap), or a file of such KEY=N% lines");
   cmd->add_flag("--view", a.view, "A compact live view of the tree on the console");
   cmd->add_flag("--quiet", a.quiet, "Only errors on stderr");
+  cmd->add_flag("--power-control", a.power_control,
+                "Read power switches from stdin: `off HOST`, `on HOST [--set K=V]... [--log F]` "
+                "(canopy sim's power cuts for robots that share a process)");
   std::vector<CLI::Option*> configurable;
   for (CLI::Option* option : cmd->get_options()) {
     if (std::find(before.begin(), before.end(), option) == before.end() &&
@@ -144,6 +152,10 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
         options.network = loadNetworkProfile("--network-profile", o->network_profile);
       }
       for (const auto& s : o->settings) addSetting(s, options.settings);
+      if (!o->host.empty()) options.hosts.push_back(o->host);
+      if (!o->hosts.empty()) addNameList("--hosts", o->hosts, options.hosts);
+      if (!o->name.empty()) options.names.push_back(o->name);
+      if (!o->names.empty()) addNameList("--names", o->names, options.names);
     } catch (const std::exception& e) {
       std::cerr << "canopy-agent: error: " << e.what() << '\n';
       return 2;

@@ -6,7 +6,7 @@ add_library(canopy_agents_work_nodes MODULE work_nodes.cpp)
 target_link_libraries(canopy_agents_work_nodes PRIVATE canopy::engine canopy::dds canopy::warnings)
 
 add_executable(canopy_agents_tests agents_test.cpp)
-target_link_libraries(canopy_agents_tests PRIVATE GTest::gtest_main canopy::warnings)
+target_link_libraries(canopy_agents_tests PRIVATE GTest::gtest_main fmt::fmt canopy::warnings)
 target_compile_definitions(canopy_agents_tests PRIVATE
   CANOPY_BIN="$<TARGET_FILE:canopy>"
   CANOPY_WORK_NODES="$<TARGET_FILE:canopy_agents_work_nodes>"

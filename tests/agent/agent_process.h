@@ -22,14 +22,15 @@ class ChildProcess {
   /// Runs `program` with `args` in `cwd` (empty: the test's own).
   ChildProcess(const std::string& program, std::vector<std::string> args,
                const std::filesystem::path& cwd = {}) {
-    int out[2], err[2];
-    if (pipe(out) != 0 || pipe(err) != 0) throw std::runtime_error("pipe failed");
+    int in[2], out[2], err[2];
+    if (pipe(in) != 0 || pipe(out) != 0 || pipe(err) != 0) throw std::runtime_error("pipe failed");
     pid_ = fork();
     if (pid_ < 0) throw std::runtime_error("fork failed");
     if (pid_ == 0) {
+      dup2(in[0], STDIN_FILENO);
       dup2(out[1], STDOUT_FILENO);
       dup2(err[1], STDERR_FILENO);
-      for (int fd : {out[0], out[1], err[0], err[1]}) close(fd);
+      for (int fd : {in[0], in[1], out[0], out[1], err[0], err[1]}) close(fd);
       if (!cwd.empty() && chdir(cwd.c_str()) != 0) _exit(126);
       std::vector<char*> argv;
       argv.push_back(const_cast<char*>(program.c_str()));
@@ -38,8 +39,10 @@ class ChildProcess {
       execv(program.c_str(), argv.data());
       _exit(127);
     }
+    close(in[0]);
     close(out[1]);
     close(err[1]);
+    stdin_ = in[1];
     streams_[0].fd = out[0];
     streams_[1].fd = err[0];
   }
@@ -49,11 +52,16 @@ class ChildProcess {
       waitpid(pid_, nullptr, 0);
     }
     for (auto& s : streams_) close(s.fd);
+    close(stdin_);
   }
   ChildProcess(const ChildProcess&) = delete;
   ChildProcess& operator=(const ChildProcess&) = delete;
 
   pid_t pid() const { return pid_; }
+  /// Writes `text` to the child's standard input.
+  bool send(const std::string& text) {
+    return ::write(stdin_, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  }
 
   /// Waits for a stdout line equal to `line` (seen before or within `timeout`).
   bool waitForLine(const std::string& line, std::chrono::milliseconds timeout) {
@@ -165,6 +173,7 @@ class ChildProcess {
   }
 
   pid_t pid_ = -1;
+  int stdin_ = -1;
   bool reaped_ = false;
   Stream streams_[2];
 };

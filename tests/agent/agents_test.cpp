@@ -2,6 +2,7 @@
 // robots compiled from tests/agent/programs, with the node plugin work_nodes.cpp whose lines on
 // stdout say what each robot is doing. Each test has its own DDS domain id (130-159).
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -74,6 +75,100 @@ class Agents : public ::testing::Test {
 
   static inline fs::path scratch;
 };
+
+/// `canopy agent BUNDLE --hosts r1,r2,r3` on `domain`: several robots in one process.
+std::unique_ptr<ChildProcess> robotsInOneProcess(const fs::path& bundle, const std::string& hosts,
+                                                 int domain, std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {
+      "agent",    bundle.string(), "--hosts", hosts, "--domain", std::to_string(domain),
+      "--plugin", kPlugin,         "--lease", "1s"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return std::make_unique<ChildProcess>(kCanopy, std::move(args));
+}
+
+TEST_F(Agents, RobotsSharingAProcessEachGetWorkAndAreSeenApart) {
+  const fs::path bundle = scratch / "fleet";
+  const fs::path logs = scratch / "shared-logs";
+  fs::create_directories(logs);
+  auto robots = robotsInOneProcess(bundle, "r1,r2,r3", 150,
+                                   {"--log", (logs / "{host}.trace").string()});
+  ASSERT_TRUE(robots->waitForLine("canopy-agent: ready hosts=r1,r2,r3", kStart))
+      << robots->errText();
+  auto tpu = agent(bundle, "tpu", 150);
+  for (const char* r : {"r1", "r2", "r3"}) {
+    EXPECT_TRUE(robots->waitForLine(std::string("work start ") + r, kStart)) << robots->errText();
+    // Each robot has a presence of its own: the planner hears three robots of one pid.
+    EXPECT_TRUE(tpu->waitForError(fmt::format("robot {} joined (pid {})", r, robots->pid()), 1s))
+        << tpu->errText();
+  }
+  EXPECT_EQ(robots->count("canopy-agent: ready host=r2"), 1);
+  // Each is in its second job (1.5 s long) when the process is stopped.
+  for (const char* r : {"r1", "r2", "r3"}) {
+    ASSERT_TRUE(robots->waitForCount(std::string("work start ") + r, 2, kStart))
+        << robots->errText();
+  }
+  robots->signal(SIGTERM);
+  EXPECT_EQ(robots->wait(kStart), 0) << robots->errText();
+  // A clean stop halts every robot's work, and each robot wrote its own log.
+  for (const char* r : {"r1", "r2", "r3"}) {
+    EXPECT_EQ(robots->count(std::string("work halted ") + r), 1) << robots->errText();
+    EXPECT_GT(fs::file_size(logs / (std::string(r) + ".trace")), 0u);
+  }
+  tpu->signal(SIGTERM);
+  EXPECT_EQ(tpu->wait(kStart), 0) << tpu->errText();
+}
+
+TEST_F(Agents, OneRobotOfASharedProcessLosesPowerAloneAndComesBack) {
+  const fs::path bundle = scratch / "fleet";
+  auto robots = robotsInOneProcess(bundle, "r1,r2,r3", 151, {"--power-control"});
+  auto tpu = agent(bundle, "tpu", 151);
+  ASSERT_TRUE(robots->waitForLine("work start r2", kStart)) << robots->errText();
+  ASSERT_TRUE(tpu->waitForError("robot r2 joined", kStart)) << tpu->errText();
+  ASSERT_TRUE(robots->send("off r2\n"));
+  ASSERT_TRUE(robots->waitForLine("canopy-agent: off host=r2", kStart)) << robots->errText();
+  const auto cut = std::chrono::steady_clock::now();
+  // Found gone through its presence, within the lease (1 s) and a tick, like a killed process.
+  ASSERT_TRUE(tpu->waitForLine("note lost r2", 10s)) << tpu->errText();
+  EXPECT_LT(std::chrono::steady_clock::now() - cut, 3s);
+  EXPECT_TRUE(tpu->waitForError("robot r2 left", 1s)) << tpu->errText();
+  // A power cut halts nothing: the robot just stops. Its neighbours in the process work on.
+  EXPECT_EQ(robots->count("work halted r2"), 0);
+  const int done_r1 = robots->count("work done r1");
+  EXPECT_TRUE(robots->waitForCount("work done r1", done_r1 + 1, kStart)) << robots->errText();
+  EXPECT_TRUE(robots->waitForCount("work start r3", 2, kStart)) << robots->errText();
+  // Switched on again: a new life, announced and ready, that the planner gives work.
+  const int started_r2 = robots->count("work start r2");
+  ASSERT_TRUE(robots->send("on r2\n"));
+  EXPECT_TRUE(robots->waitForCount("canopy-agent: ready host=r2", 2, kStart)) << robots->errText();
+  EXPECT_TRUE(robots->waitForCount("work start r2", started_r2 + 1, kStart)) << robots->errText();
+  EXPECT_TRUE(tpu->waitForCount("note lost r2", 1, 1s));
+  // Nonsense on the control line is refused with a reason, and changes nothing.
+  ASSERT_TRUE(robots->send("off r9\nreboot r1\n"));
+  EXPECT_TRUE(robots->waitForError("power control: `off r9`", kStart)) << robots->errText();
+  EXPECT_TRUE(robots->waitForError("power control: `reboot r1`", kStart)) << robots->errText();
+  robots->signal(SIGTERM);
+  EXPECT_EQ(robots->wait(kStart), 0) << robots->errText();
+  tpu->signal(SIGTERM);
+  EXPECT_EQ(tpu->wait(kStart), 0) << tpu->errText();
+}
+
+TEST_F(Agents, ASharedProcessRefusesAPlannerAmongItsHostsAndOneLogForAll) {
+  const fs::path bundle = scratch / "fleet";
+  auto with_planner = robotsInOneProcess(bundle, "r1,tpu", 152);
+  EXPECT_EQ(with_planner->wait(kStart), 2);
+  EXPECT_TRUE(with_planner->waitForError("the planner runs in a process of its own", 1s))
+      << with_planner->errText();
+  auto one_log = robotsInOneProcess(bundle, "r1,r2", 152, {"--log", "all.trace"});
+  EXPECT_EQ(one_log->wait(kStart), 2);
+  EXPECT_TRUE(one_log->waitForError("with several hosts, name each host's log with {host}", 1s))
+      << one_log->errText();
+  auto twice = robotsInOneProcess(bundle, "r1,r1", 152);
+  EXPECT_EQ(twice->wait(kStart), 2);
+  EXPECT_TRUE(twice->waitForError("host `r1` is named twice", 1s)) << twice->errText();
+  auto unknown = robotsInOneProcess(bundle, "r1,r7", 152);
+  EXPECT_EQ(unknown->wait(kStart), 2);
+  EXPECT_TRUE(unknown->waitForError("has no host `r7`", 1s)) << unknown->errText();
+}
 
 TEST_F(Agents, PlannerDrivesARobotAndExitsWithItsRootsStatus) {
   auto robot = agent(scratch / "once", "r1", 130);
@@ -228,7 +323,7 @@ TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
     ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--robot-type",
                              "Worker", "--name", "w9"});
     EXPECT_EQ(p.wait(kStart), 2);
-    EXPECT_TRUE(p.waitForError("either --host NAME or --robot-type TYPE --name NAME", 1s))
+    EXPECT_TRUE(p.waitForError("either --host NAME (or --hosts A,B) or --robot-type TYPE --name NAME", 1s))
         << p.errText();
   }
   {
@@ -251,7 +346,7 @@ TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
     ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--config",
                              (scratch / "typo.json").string()});
     EXPECT_EQ(p.wait(kStart), 2);
-    EXPECT_TRUE(p.waitForError("typo.json: unknown key `tik` (the keys are host, robot-type", 1s))
+    EXPECT_TRUE(p.waitForError("typo.json: unknown key `tik` (the keys are host, hosts, robot-type", 1s))
         << p.errText();
   }
   {

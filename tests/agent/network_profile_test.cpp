@@ -63,7 +63,7 @@ TEST(NetworkProfile, EveryBadItemIsAClearError) {
 TEST(NetworkProfile, NeedsTheUdpTransport) {
   AgentOptions o;
   o.bundle_dir = "b";
-  o.host = "r1";
+  o.hosts = {"r1"};
   o.transport = "shm";
   o.network.loss = 10;
   EXPECT_THROW(validate(o), OptionError);

@@ -29,7 +29,7 @@ std::string requiredSetting(const engine::HostContext& host, std::string_view ke
 }  // namespace
 
 NavHost::NavHost(const engine::Clock& tree_clock, const engine::HostContext& host)
-    : clock_(tree_clock) {
+    : clock_(tree_clock), powered_(host.powered) {
   if (host.host.empty()) {
     throw std::invalid_argument("canopy_nav_sim: the host context names no robot");
   }
@@ -102,8 +102,10 @@ NavHost::~NavHost() {
 void NavHost::stepLoop(engine::Clock& clock) {
   format::Duration next = clock.now();
   while (!stop_) {
-    simulator_->advanceTo(clock.now());
-    publishQueued();
+    if (!powered_ || powered_->load()) {
+      simulator_->advanceTo(clock.now());
+      publishQueued();
+    }
     next += kStepperPeriod;
     if (next < clock.now()) next = clock.now();
     clock.sleepUntil(next, stop_signal_);

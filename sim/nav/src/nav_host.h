@@ -57,6 +57,8 @@ class NavHost {
   std::vector<sim::RobotState> queue_;
   engine::WakeSignal stop_signal_;
   std::atomic<bool> stop_{false};
+  /// The host's power (HostContext::powered): a switched-off robot neither moves nor publishes.
+  std::shared_ptr<const std::atomic<bool>> powered_;
   std::thread stepper_;
 };
 

@@ -100,7 +100,6 @@ struct Presence::Impl final : fdds::DataReaderListener {
   fdds::TypeSupport type{new canopy_wire::PresenceSamplePubSubType()};
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
-  std::vector<fdds::Topic*> topics;
   std::vector<fdds::DataWriter*> writers;  ///< Role topic, host topic.
   std::vector<fdds::DataReader*> readers;  ///< The other role's topic, host topic.
   std::chrono::milliseconds lease{1000};
@@ -123,12 +122,14 @@ struct Presence::Impl final : fdds::DataReaderListener {
   std::mutex heartbeat_mutex;
   std::condition_variable heartbeat_stop;
   bool stopping = false;  // guarded by heartbeat_mutex
+  bool silent = false;    // guarded by heartbeat_mutex
 
   /// Every quarter lease until stopped: announces this agent again, and reports every peer not
   /// heard from for a lease as gone.
   void beat() {
     std::unique_lock lock(heartbeat_mutex);
     while (!heartbeat_stop.wait_for(lock, lease / 4, [&] { return stopping; })) {
+      if (silent) continue;
       for (auto* writer : writers) writer->write(&sample);
       expire();
     }
@@ -205,11 +206,7 @@ Presence::Presence(DdsParticipant& participant, const std::string& partition, Pr
   Impl& d = *impl_;
   d.self_instance = self_.instance;
   d.handler = std::move(handler);
-  // The agent's one DomainParticipant, found by its domain: DdsParticipant keeps its Fast DDS
-  // entities to itself, and presence needs only the participant.
-  d.participant = fdds::DomainParticipantFactory::get_instance()->lookup_participant(
-      participant.options().domain_id);
-  if (!d.participant) throw std::runtime_error("presence: no DDS participant on the domain");
+  d.participant = participant.native();
   d.type.register_type(d.participant);
   fdds::PublisherQos pub = fdds::PUBLISHER_QOS_DEFAULT;
   fdds::SubscriberQos sub = fdds::SUBSCRIBER_QOS_DEFAULT;
@@ -225,10 +222,14 @@ Presence::Presence(DdsParticipant& participant, const std::string& partition, Pr
   const auto lease = participant.options().liveliness_lease;
   d.lease = lease;
   const PresenceTopics names = presenceTopics(self_);
+  // Several robots of one process share the participant and so the role topics: each finds
+  // the topic another made, and the participant deletes them with itself.
   auto topic = [&](const std::string& name) {
+    if (auto* found = d.participant->lookup_topicdescription(name)) {
+      return static_cast<fdds::Topic*>(found);
+    }
     auto* t = d.participant->create_topic(name, d.type.get_type_name(), fdds::TOPIC_QOS_DEFAULT);
     if (!t) throw std::runtime_error(fmt::format("presence: Fast DDS refused topic {}", name));
-    d.topics.push_back(t);
     return t;
   };
   fdds::Topic* write_role = topic(names.write_role);
@@ -265,7 +266,11 @@ Presence::~Presence() {
   for (auto* r : d.readers) d.subscriber->delete_datareader(r);
   d.participant->delete_publisher(d.publisher);
   d.participant->delete_subscriber(d.subscriber);
-  for (auto* t : d.topics) d.participant->delete_topic(t);
+}
+
+void Presence::silence() {
+  std::lock_guard lock(impl_->heartbeat_mutex);
+  impl_->silent = true;
 }
 
 void Presence::lingerUntilHeard(std::chrono::milliseconds timeout) {

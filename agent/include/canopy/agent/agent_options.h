@@ -20,9 +20,10 @@ namespace canopy::agent {
 
 struct AgentOptions {
   std::string bundle_dir;
-  std::string host;        ///< A host the bundle names (`--host`)...
-  std::string robot_type;  ///< ...or a robot of an open type (`--robot-type` with `--name`).
-  std::string name;
+  /// The hosts the bundle names that this process runs (`--host`, `--hosts r1,r2`)...
+  std::vector<std::string> hosts;
+  std::string robot_type;  ///< ...or robots of an open type (`--robot-type` with `--name`).
+  std::vector<std::string> names;
   std::uint32_t domain = 0;
   std::string partition;
   std::string transport = "udp";          ///< "udp" or "shm".
@@ -33,7 +34,9 @@ struct AgentOptions {
   std::map<std::string, std::string, std::less<>> settings;  ///< `--set key=value`.
   double speed = 1.0;
   std::optional<std::int64_t> epoch;  ///< CLOCK_MONOTONIC ns; none: the agent's start.
-  std::string log;                    ///< Transition log file; empty: none.
+  /// Transition log file; empty: none. With several hosts it names each host's file through
+  /// `{host}` (`logs/{host}.trace`).
+  std::string log;
   /// `--secure DIR`: run a DDS Security participant with the host's certificate and the
   /// bundle's signed permissions (docs/security.md); empty: unsecured.
   std::string secure;
@@ -41,9 +44,15 @@ struct AgentOptions {
   bool quiet = false;
   /// Messages the agent's participant drops (`--network-profile`): a lossy network for tests.
   dds::NetworkProfile network;
+  /// `--power-control`: read power switches for this process's robots from standard input
+  /// (`off r3`, `on r3 [--set KEY=VALUE]... [--log FILE]`; docs/agents.md), as `canopy sim`
+  /// does for robots that share a process.
+  bool power_control = false;
 
-  /// The host's name: `host`, or `name` for a robot of an open type.
-  const std::string& hostName() const { return host.empty() ? name : host; }
+  /// The names of the hosts this process runs: `hosts`, or `names` for robots of an open type.
+  const std::vector<std::string>& hostNames() const { return hosts.empty() ? names : hosts; }
+  /// The transition log of `host`: `log` with `{host}` replaced; empty when there is none.
+  std::string logFor(std::string_view host) const;
 };
 
 /// A usage or configuration error; the agent exits 2 with its message.
@@ -63,8 +72,13 @@ void addSetting(std::string_view assignment,
 /// or the name of a file that holds them. Throws OptionError naming `option` and the item.
 dds::NetworkProfile loadNetworkProfile(std::string_view option, const std::string& spec_or_file);
 
-/// Checks the combination: a bundle, exactly one of --host or --robot-type with --name, a known
-/// transport, a positive speed and lease. Throws OptionError.
+/// `a,b,c` (a `--hosts` or `--names` value) appended to `out`; empty items are refused. Throws
+/// OptionError naming `option`.
+void addNameList(std::string_view option, std::string_view list, std::vector<std::string>& out);
+
+/// Checks the combination: a bundle, exactly one of --host/--hosts or --robot-type with --name,
+/// no host twice, a `{host}` in --log when there are several hosts, --view with one host only, a
+/// known transport, a positive speed and lease. Throws OptionError.
 void validate(const AgentOptions& options);
 
 }  // namespace canopy::agent

@@ -11,6 +11,7 @@
 /// TreeOptions::host; a tree without one sees the process's. The default is an empty context.
 
 #include <any>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -36,6 +37,12 @@ struct HostContext {
   /// Objects the program running the host hands to its nodes, by name: `canopy test` gives the
   /// simulator's nodes their robot's simulator as "sim.robot". Empty in an agent.
   std::map<std::string, std::any, std::less<>> services;
+  /// False once the host's power is cut while its process runs on (a robot of a process that
+  /// carries several, docs/agents.md): its tree is no longer ticked, and code with threads of
+  /// its own (the simulator's stepping) stops too. Null: always on.
+  std::shared_ptr<const std::atomic<bool>> powered;
+
+  bool isPowered() const { return !powered || powered->load(); }
 
   /// The setting `key`, if given.
   std::optional<std::string_view> setting(std::string_view key) const {

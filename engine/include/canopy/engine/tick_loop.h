@@ -91,6 +91,7 @@ class TickGroup {
   explicit TickGroup(Clock& clock) : clock_(clock) {}
   TickGroup(const TickGroup&) = delete;
   TickGroup& operator=(const TickGroup&) = delete;
+  /// The trees still in the group must still exist (remove them before they go).
   ~TickGroup();
 
   /// Adds `tree` (on this group's clock), first due at once. `period` 0: the tree's own.

@@ -63,6 +63,10 @@ class Presence {
   Presence& operator=(const Presence&) = delete;
 
   const PresenceInfo& self() const { return self_; }
+  /// Stops the beats and leaves the writers as they are: what a power cut does to a robot of a
+  /// process that carries several (its peers report it gone a lease later, as for a killed
+  /// process; deleting the writers would tell them at once, like a clean exit).
+  void silence();
   /// Waits, up to `timeout`, until a reader of the other role has matched this agent's
   /// announcement and acknowledged it: an agent that refuses to run and exits at once would
   /// otherwise be gone before the peer it refused had heard of it, and the peer could not say why.
