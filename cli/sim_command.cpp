@@ -89,6 +89,7 @@ Command addSim(CLI::App& app) {
     std::string program, world, scenario, report, duration, partition, lease, secure;
     std::string discovery = "auto";
     int start_window = 8;
+    int robots_per_process = 0;
     std::vector<std::string> plugins;
     int laps = 0;
     double speed = 1;
@@ -121,6 +122,11 @@ Command addSim(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--start-window", o->start_window,
                   "Agents starting at once (the rest wait until those are ready; 0: all)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  cmd->add_option("--robots-per-process", o->robots_per_process,
+                  "Robots each agent process carries (one participant and one ticking thread; "
+                  "0: one each up to 8 robots, then at most 8 robot processes)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   auto* secure = cmd->add_option("--secure", o->secure,
@@ -204,6 +210,7 @@ Command addSim(CLI::App& app) {
                                                 : Discovery::Auto;
     s.fast_discovery_server = findInPath("fast-discovery-server");
     s.start_window = o->start_window;
+    s.robots_per_process = o->robots_per_process;
     s.terminal = ::isatty(1) != 0;
     return sim_launcher::runSimulation(s);
   };

@@ -1,6 +1,7 @@
 #include "canopy/sim_launcher/agent_process.h"
 
 #include <fcntl.h>
+#include <pthread.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/resource.h>
@@ -87,7 +88,18 @@ void AgentProcess::start() {
   if (running()) throw std::runtime_error("agent " + host_ + " is already running");
   SpawnSetup setup;
   const int flags = O_WRONLY | O_CREAT | O_TRUNC;
-  posix_spawn_file_actions_addopen(&setup.actions, 0, "/dev/null", O_RDONLY, 0);
+  int control[2] = {-1, -1};
+  if (command_.control_pipe) {
+    // Close-on-exec both: only the child's dup as its stdin survives, so no other agent inherits
+    // the write end (which would keep the pipe open after this launcher closed it).
+    if (::pipe2(control, O_CLOEXEC) != 0) {
+      throw std::runtime_error("cannot make the control pipe of " + host_ + ": " +
+                               std::strerror(errno));
+    }
+    posix_spawn_file_actions_adddup2(&setup.actions, control[0], 0);
+  } else {
+    posix_spawn_file_actions_addopen(&setup.actions, 0, "/dev/null", O_RDONLY, 0);
+  }
   posix_spawn_file_actions_addopen(&setup.actions, 1, command_.stdout_path.c_str(), flags, 0644);
   posix_spawn_file_actions_addopen(&setup.actions, 2, command_.stderr_path.c_str(), flags, 0644);
   // Its own process group: the terminal's SIGINT goes to `canopy sim` only, and a power cut
@@ -112,13 +124,42 @@ void AgentProcess::start() {
   pid_t pid = -1;
   const int error = ::posix_spawn(&pid, command_.executable.c_str(), &setup.actions,
                                   &setup.attributes, argv.data(), environ);
+  if (control[0] >= 0) ::close(control[0]);
+  if (error != 0 && control[1] >= 0) ::close(control[1]);
   if (error != 0) {
     throw std::runtime_error("cannot start the agent for " + host_ + " (" + command_.executable +
                              "): " + std::strerror(error));
   }
   pid_ = pid;
+  control_ = control[1];
   ready_ = false;
   track(pid);
+}
+
+bool AgentProcess::send(const std::string& line) {
+  if (control_ < 0 || !running()) return false;
+  const std::string text = line + '\n';
+  // A write to a pipe whose reader has gone raises SIGPIPE, which would end the launcher: block
+  // it for this thread while writing, and take one that was raised.
+  sigset_t pipe_signal, old;
+  sigemptyset(&pipe_signal);
+  sigaddset(&pipe_signal, SIGPIPE);
+  pthread_sigmask(SIG_BLOCK, &pipe_signal, &old);
+  const bool ok = ::write(control_, text.data(), text.size()) == static_cast<ssize_t>(text.size());
+  if (!ok) {
+    // A SIGPIPE raised for this thread is pending: take it before unblocking.
+    const timespec none = {0, 0};
+    sigtimedwait(&pipe_signal, nullptr, &none);
+  }
+  pthread_sigmask(SIG_SETMASK, &old, nullptr);
+  return ok;
+}
+
+void AgentProcess::ended() {
+  untrack(pid_);
+  pid_ = -1;
+  if (control_ >= 0) ::close(control_);
+  control_ = -1;
 }
 
 bool AgentProcess::ready() {
@@ -153,8 +194,7 @@ std::optional<ExitStatus> AgentProcess::poll() {
   rusage usage = {};
   const pid_t r = ::wait4(pid_, &status, WNOHANG, &usage);
   if (r != pid_) return std::nullopt;
-  untrack(pid_);
-  pid_ = -1;
+  ended();
   last_exit_ = fromWaitStatus(status, usage);
   return last_exit_;
 }
@@ -177,8 +217,7 @@ ExitStatus AgentProcess::kill() {
   rusage usage = {};
   while (::wait4(pid, &status, 0, &usage) < 0 && errno == EINTR) {
   }
-  untrack(pid);
-  pid_ = -1;
+  ended();
   last_exit_ = fromWaitStatus(status, usage);
   return *last_exit_;
 }

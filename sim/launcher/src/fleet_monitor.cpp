@@ -100,7 +100,7 @@ void FleetMonitor::setPowered(const std::string& robot, bool powered, double t) 
     it->second.powered = powered;
     if (powered) it->second.restarted = true;
   }
-  note(robot, t, powered ? "power_on (agent restarted)" : "power_off (agent killed)");
+  note(robot, t, powered ? "power_on" : "power_off");
 }
 
 void FleetMonitor::note(const std::string& robot, double t, std::string text) {

@@ -92,6 +92,8 @@ class StopSignals {
   struct sigaction old_term_ = {};
 };
 
+struct Unit;
+
 struct Host {
   std::string name;
   bool planner = false;
@@ -100,12 +102,34 @@ struct Host {
   std::optional<sim::RobotState> body;
   std::unique_ptr<sim::TelemetryPublisher> body_publisher;
   double body_published = -1e9;
-  std::unique_ptr<AgentProcess> process;
+  bool powered = true;
+  Unit* unit = nullptr;  ///< The agent process that runs it.
   int life = 1;
   std::vector<std::string> logs;  ///< Transition logs, one per life.
-  double cpu_seconds = 0;         ///< Over every life.
+  /// This life's transition log: `<host>.trace`, then `<host>.<life>.trace`.
+  std::string nextLog(const std::string& report_dir) {
+    const std::string stem = life == 1 ? name : fmt::format("{}.{}", name, life);
+    logs.push_back((fs::path(report_dir) / (stem + ".trace")).string());
+    return logs.back();
+  }
+};
+
+/// One agent process and the hosts it runs: the planner alone, a robot alone (a power cut is
+/// SIGKILL), or several robots (`--hosts`; a power cut is `off HOST` on its control pipe).
+struct Unit {
+  std::vector<Host*> hosts;
+  std::unique_ptr<AgentProcess> process;
+  double cpu_seconds = 0;  ///< Over every run of the process.
   long max_rss_kb = 0;
   bool killed_at_stop = false;
+
+  bool shared() const { return hosts.size() > 1; }
+  bool planner() const { return hosts.front()->planner; }
+  std::string name() const {
+    std::string names;
+    for (const Host* h : hosts) names += (names.empty() ? "" : ",") + h->name;
+    return names;
+  }
   /// Adds the resources of the run that just ended.
   void account() {
     if (!process || !process->lastExit()) return;
@@ -121,15 +145,20 @@ class Run {
 
  private:
   int prepare();
-  AgentCommand commandFor(Host& host);
-  bool startHost(Host& host);
+  /// Groups the robots into processes of robots_per_process (docs/simulator.md).
+  void groupUnits();
+  AgentCommand commandFor(Unit& unit);
+  bool startUnit(Unit& unit);
   /// Starts the discovery server when the options ask for one; false when it cannot start.
   bool startDiscoveryServer(std::size_t robots);
   /// Starts `hosts`, at most start_window of them not yet ready at a time, and waits until all
   /// are ready; false on a timeout, an exit or a stop signal.
-  bool startAndWait(const std::vector<Host*>& hosts);
-  /// Whether `host` is ready; reports and returns false in `ok` when it failed.
-  bool readyOrFailed(Host& host, Clock::time_point started, bool& ok);
+  bool startAndWait(const std::vector<Unit*>& units);
+  /// Whether `unit` is ready; reports and returns false in `ok` when it failed.
+  bool readyOrFailed(Unit& unit, Clock::time_point started, bool& ok);
+  /// The switches themselves: a killed or restarted process, or a line on a shared one's pipe.
+  void powerOff(Host& host);
+  void powerOn(Host& host);
   double simNow() const {
     return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
   }
@@ -147,6 +176,7 @@ class Run {
   std::map<std::string, format::TreeSpec> robot_trees_;
   std::vector<format::Pose2D> goals_;
   std::vector<Host> hosts_;                  ///< Robots first, the planner last.
+  std::vector<Unit> units_;                  ///< Likewise; they point into hosts_.
   std::unique_ptr<AgentProcess> discovery_;  ///< The discovery server, when one runs.
   std::string discovery_address_;            ///< Its "ip:port"; empty: multicast.
   double startup_seconds_ = 0;
@@ -223,44 +253,81 @@ int Run::prepare() {
     }
   }
   monitor_ = std::make_unique<FleetMonitor>(robots, goals_);
+  groupUnits();
   std::error_code ignored;
   fs::create_directories(fs::path(o_.report_dir) / "logs", ignored);
   return 0;
 }
 
-AgentCommand Run::commandFor(Host& host) {
-  const std::string stem = host.life == 1 ? host.name : fmt::format("{}.{}", host.name, host.life);
-  const std::string log = (fs::path(o_.report_dir) / (stem + ".trace")).string();
-  host.logs.push_back(log);
+/// The settings that switch a robot on where its body stopped, with the battery it had.
+std::vector<std::string> restoreSettings(const sim::RobotState& body) {
+  return {fmt::format("sim.pose={:.4f},{:.4f},{:.4f}", body.x, body.y, body.yaw),
+          fmt::format("sim.battery={:.4f}", body.battery)};
+}
+
+int robotsPerProcess(const SimulationOptions& o, std::size_t robots) {
+  if (o.robots_per_process > 0) return o.robots_per_process;
+  // Up to 8 robots, one process each, as on real robots; beyond, at most 8 robot processes:
+  // every process costs a participant, its threads and discovery traffic (docs/performance.md).
+  return static_cast<int>((robots + 7) / 8);
+}
+
+void Run::groupUnits() {
+  std::size_t robots = 0;
+  for (const Host& h : hosts_) robots += h.planner ? 0 : 1;
+  const auto per = static_cast<std::size_t>(robotsPerProcess(o_, robots));
+  // As even as the count allows: 30 robots at 4 a process are 8 processes of 3 or 4.
+  const std::size_t processes = (robots + per - 1) / std::max<std::size_t>(per, 1);
+  std::size_t next = 0;
+  for (std::size_t p = 0; p < processes; ++p) {
+    const std::size_t size = robots / processes + (p < robots % processes ? 1 : 0);
+    Unit unit;
+    for (std::size_t k = 0; k < size; ++k) unit.hosts.push_back(&hosts_[next++]);
+    units_.push_back(std::move(unit));
+  }
+  Unit planner;
+  planner.hosts.push_back(&hosts_.back());
+  units_.push_back(std::move(planner));
+  for (Unit& u : units_) {
+    for (Host* h : u.hosts) h->unit = &u;
+  }
+}
+
+AgentCommand Run::commandFor(Unit& unit) {
   AgentCommand c;
   c.executable = o_.agent_program;
-  c.args = {
-      o_.bundle,
-      "--host",
-      host.name,
-      "--domain",
-      std::to_string(o_.domain),
-      "--speed",
-      fmt::format("{}", o_.speed),
-      "--epoch",
-      std::to_string(
-          std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
-      "--log",
-      log};
+  c.args = {o_.bundle};
+  std::string log;
+  if (unit.shared()) {
+    c.args.insert(c.args.end(), {"--hosts", unit.name(), "--power-control"});
+    for (Host* h : unit.hosts) h->nextLog(o_.report_dir);  // <host>.trace, by {host}
+    log = (fs::path(o_.report_dir) / "{host}.trace").string();
+    c.ready_text = "canopy-agent: ready hosts=" + unit.name();
+    c.control_pipe = true;
+  } else {
+    c.args.insert(c.args.end(), {"--host", unit.hosts.front()->name});
+    log = unit.hosts.front()->nextLog(o_.report_dir);
+  }
+  c.args.insert(
+      c.args.end(),
+      {"--domain", std::to_string(o_.domain), "--speed", fmt::format("{}", o_.speed), "--epoch",
+       std::to_string(
+           std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
+       "--log", log});
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
   if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
   if (!o_.secure.empty()) c.args.insert(c.args.end(), {"--secure", o_.secure});
   if (!discovery_address_.empty()) {
     c.args.insert(c.args.end(), {"--discovery-server", discovery_address_});
   }
-  if (!host.planner) {
+  if (!unit.planner()) {
     for (const std::string& p : o_.plugins) c.args.insert(c.args.end(), {"--plugin", p});
-    if (host.body) {
+    const Host& first = *unit.hosts.front();
+    if (!unit.shared() && first.body) {
       // Switched on again where it stopped, with the battery it had.
-      c.args.insert(c.args.end(), {"--set",
-                                   fmt::format("sim.pose={:.4f},{:.4f},{:.4f}", host.body->x,
-                                               host.body->y, host.body->yaw),
-                                   "--set", fmt::format("sim.battery={:.4f}", host.body->battery)});
+      for (const std::string& s : restoreSettings(*first.body)) {
+        c.args.insert(c.args.end(), {"--set", s});
+      }
     }
     c.args.insert(c.args.end(), {"--set", "sim.world=" + o_.world});
     if (!o_.scenario.empty()) c.args.insert(c.args.end(), {"--set", "sim.scenario=" + o_.scenario});
@@ -268,20 +335,24 @@ AgentCommand Run::commandFor(Host& host) {
       c.args.insert(c.args.end(), {"--set", "sim.discovery_server=" + discovery_address_});
     }
   }
+  const std::string stem = unit.shared() ? fmt::format("robots-{}", unit.name())
+                           : unit.hosts[0]->life == 1
+                               ? unit.hosts[0]->name
+                               : fmt::format("{}.{}", unit.hosts[0]->name, unit.hosts[0]->life);
   c.stdout_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stdout")).string();
   c.stderr_path = (fs::path(o_.report_dir) / "logs" / (stem + ".stderr")).string();
   return c;
 }
 
-bool Run::startHost(Host& host) {
-  AgentCommand command = commandFor(host);
-  if (!host.process) {
-    host.process = std::make_unique<AgentProcess>(host.name, std::move(command));
+bool Run::startUnit(Unit& unit) {
+  AgentCommand command = commandFor(unit);
+  if (!unit.process) {
+    unit.process = std::make_unique<AgentProcess>(unit.name(), std::move(command));
   } else {
-    host.process->setCommand(std::move(command));
+    unit.process->setCommand(std::move(command));
   }
   try {
-    host.process->start();
+    unit.process->start();
   } catch (const std::exception& e) {
     out_ << "canopy: error: " << e.what() << '\n';
     return false;
@@ -342,33 +413,35 @@ bool Run::startDiscoveryServer(std::size_t robots) {
   return true;
 }
 
-bool Run::readyOrFailed(Host& host, Clock::time_point started, bool& ok) {
-  if (host.process->ready()) return true;
-  const auto exit = host.process->poll();
+bool Run::readyOrFailed(Unit& unit, Clock::time_point started, bool& ok) {
+  if (unit.process->ready()) return true;
+  const auto exit = unit.process->poll();
   // The planner makes every robot's channels before it is ready: allow it 2 s per robot (with
   // 100 robot agents saturating the 2 cores it took 110 s).
-  const auto timeout = host.planner ? std::max<std::chrono::milliseconds>(
-                                          o_.ready_timeout, std::chrono::seconds(2 * hosts_.size()))
-                                    : o_.ready_timeout;
+  const auto timeout = unit.planner()
+                           ? std::max<std::chrono::milliseconds>(
+                                 o_.ready_timeout, std::chrono::seconds(2 * hosts_.size()))
+                           : o_.ready_timeout;
   if (!exit && Clock::now() < started + timeout) return false;
   out_ << fmt::format("canopy: error: the agent of `{}` did not get ready ({}); its stderr:\n{}",
-                      host.name, exit ? exit->describe() : "timed out", host.process->stderrTail());
+                      unit.name(), exit ? exit->describe() : "timed out",
+                      unit.process->stderrTail());
   ok = false;
   return false;
 }
 
-bool Run::startAndWait(const std::vector<Host*>& hosts) {
-  std::vector<std::pair<Host*, Clock::time_point>> starting;
+bool Run::startAndWait(const std::vector<Unit*>& units) {
+  std::vector<std::pair<Unit*, Clock::time_point>> starting;
   std::size_t next = 0;
   bool ok = true;
-  while (ok && (next < hosts.size() || !starting.empty())) {
+  while (ok && (next < units.size() || !starting.empty())) {
     if (g_stop_signal.load() != 0) return false;
     std::erase_if(starting, [&](const auto& s) { return readyOrFailed(*s.first, s.second, ok); });
-    while (ok && next < hosts.size() &&
+    while (ok && next < units.size() &&
            (o_.start_window <= 0 || static_cast<int>(starting.size()) < o_.start_window)) {
-      Host* host = hosts[next++];
-      if (!startHost(*host)) return false;
-      starting.emplace_back(host, Clock::now());
+      Unit* unit = units[next++];
+      if (!startUnit(*unit)) return false;
+      starting.emplace_back(unit, Clock::now());
     }
     if (ok && !starting.empty()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
@@ -384,35 +457,60 @@ void Run::applyPowerEvents(double now) {
     auto host = std::find_if(hosts_.begin(), hosts_.end(),
                              [&](const Host& h) { return h.name == e.robot && !h.planner; });
     if (host == hosts_.end()) continue;
-    if (e.type == sim::ScenarioEvent::Type::PowerOff && host->process->running()) {
-      host->process->kill();
-      host->account();
-      monitor_->setPowered(host->name, false, simNow());
-      // Its body stays where its last sample put it, for the others' sensors.
-      {
-        std::lock_guard lock(last_states_mutex_);
-        const auto last = last_states_.find(host->name);
-        if (last != last_states_.end()) host->body = last->second;
-      }
-      if (host->body) {
-        host->body->nav_state = sim::NavState::Off;
-        host->body->v = host->body->w = 0;
-        try {
-          host->body_publisher =
-              std::make_unique<sim::TelemetryPublisher>(telemetry_options_, host->name);
-        } catch (const std::exception& ex) {
-          out_ << "canopy: warning: cannot publish the body of " << host->name << ": " << ex.what()
-               << '\n';
-        }
-      }
-    } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->process->running()) {
-      ++host->life;
-      monitor_->setPowered(host->name, true, simNow());
-      host->body_publisher.reset();
-      if (!startHost(*host)) failed_ = true;
-      host->body.reset();
+    if (e.type == sim::ScenarioEvent::Type::PowerOff && host->powered) {
+      powerOff(*host);
+    } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->powered) {
+      powerOn(*host);
     }
   }
+}
+
+void Run::powerOff(Host& host) {
+  Unit& unit = *host.unit;
+  if (unit.shared()) {
+    if (!unit.process->send("off " + host.name)) {
+      out_ << fmt::format("canopy: warning: cannot switch {} off: its process is gone\n",
+                          host.name);
+    }
+  } else {
+    unit.process->kill();
+    unit.account();
+  }
+  host.powered = false;
+  monitor_->setPowered(host.name, false, simNow());
+  // Its body stays where its last sample put it, for the others' sensors.
+  {
+    std::lock_guard lock(last_states_mutex_);
+    const auto last = last_states_.find(host.name);
+    if (last != last_states_.end()) host.body = last->second;
+  }
+  if (!host.body) return;
+  host.body->nav_state = sim::NavState::Off;
+  host.body->v = host.body->w = 0;
+  try {
+    host.body_publisher = std::make_unique<sim::TelemetryPublisher>(telemetry_options_, host.name);
+  } catch (const std::exception& ex) {
+    out_ << "canopy: warning: cannot publish the body of " << host.name << ": " << ex.what()
+         << '\n';
+  }
+}
+
+void Run::powerOn(Host& host) {
+  Unit& unit = *host.unit;
+  ++host.life;
+  host.powered = true;
+  monitor_->setPowered(host.name, true, simNow());
+  host.body_publisher.reset();
+  if (unit.shared()) {
+    std::string line = fmt::format("on {} --log {}", host.name, host.nextLog(o_.report_dir));
+    if (host.body) {
+      for (const std::string& s : restoreSettings(*host.body)) line += " --set " + s;
+    }
+    if (!unit.process->send(line)) failed_ = true;
+  } else if (!startUnit(unit)) {
+    failed_ = true;
+  }
+  host.body.reset();
 }
 
 /// The powered-off robots' bodies, published for them once a simulated second (the world's
@@ -442,17 +540,17 @@ std::string Run::checkStop(double now) {
       return "error";
     }
   }
-  for (Host& h : hosts_) {
-    const auto exit = h.process->poll();
+  for (Unit& u : units_) {
+    const auto exit = u.process->poll();
     if (!exit) continue;
-    h.account();
-    if (h.planner) {
-      monitor_->note(h.name, now, "planner finished: " + exit->describe());
+    u.account();
+    if (u.planner()) {
+      monitor_->note(u.name(), now, "planner finished: " + exit->describe());
       return exit->code == 0 && exit->signal == 0 ? "planner finished" : "planner failed";
     }
-    monitor_->note(h.name, now, "agent ended unexpectedly: " + exit->describe());
-    out_ << fmt::format("canopy: error: the agent of `{}` ended ({}); its stderr:\n{}", h.name,
-                        exit->describe(), h.process->stderrTail());
+    monitor_->note(u.name(), now, "agent ended unexpectedly: " + exit->describe());
+    out_ << fmt::format("canopy: error: the agent of `{}` ended ({}); its stderr:\n{}", u.name(),
+                        exit->describe(), u.process->stderrTail());
     failed_ = true;
     return "error";
   }
@@ -462,22 +560,22 @@ std::string Run::checkStop(double now) {
 void Run::stopAll() {
   // The planner first, so it cancels its goals while the robots still listen; then the robots.
   for (bool planner : {true, false}) {
-    for (Host& h : hosts_) {
-      if (h.planner == planner && h.process && h.process->running()) h.process->signal(SIGINT);
+    for (Unit& u : units_) {
+      if (u.planner() == planner && u.process && u.process->running()) u.process->signal(SIGINT);
     }
     // One deadline for the group: agents that hang do not add up their timeouts.
     const auto deadline = Clock::now() + o_.stop_timeout;
     std::vector<std::string> killed;
-    for (Host& h : hosts_) {
-      if (h.planner != planner || !h.process || !h.process->running()) continue;
+    for (Unit& u : units_) {
+      if (u.planner() != planner || !u.process || !u.process->running()) continue;
       const auto left =
           std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now());
-      if (!h.process->wait(std::max(left, std::chrono::milliseconds(0)))) {
-        h.process->kill();
-        h.killed_at_stop = true;
-        killed.push_back(h.name);
+      if (!u.process->wait(std::max(left, std::chrono::milliseconds(0)))) {
+        u.process->kill();
+        u.killed_at_stop = true;
+        killed.push_back(u.name());
       }
-      h.account();
+      u.account();
     }
     if (!killed.empty()) {
       out_ << fmt::format(
@@ -510,18 +608,21 @@ void Run::writeReport(const std::string& reason, double sim_seconds) {
   in.events = monitor_->events();
   in.discovery = discovery_address_;
   in.startup_seconds = startup_seconds_;
-  std::vector<HostLogs> logs;
-  for (const Host& h : hosts_) {
-    ProcessOutcome p{h.name, "not started", h.logs};
-    if (h.process) {
-      p.exit = h.process->running()    ? "running"
-               : h.process->lastExit() ? h.process->lastExit()->describe()
+  for (const Unit& u : units_) {
+    ProcessOutcome p{u.name(), "not started", {}};
+    for (const Host* h : u.hosts) p.logs.insert(p.logs.end(), h->logs.begin(), h->logs.end());
+    if (u.process) {
+      p.exit = u.process->running()    ? "running"
+               : u.process->lastExit() ? u.process->lastExit()->describe()
                                        : "not started";
     }
-    p.cpu_seconds = h.cpu_seconds;
-    p.max_rss_kb = h.max_rss_kb;
-    p.killed_at_stop = h.killed_at_stop;
+    p.cpu_seconds = u.cpu_seconds;
+    p.max_rss_kb = u.max_rss_kb;
+    p.killed_at_stop = u.killed_at_stop;
     in.processes.push_back(std::move(p));
+  }
+  std::vector<HostLogs> logs;
+  for (const Host& h : hosts_) {
     logs.push_back(
         {h.name, h.planner, h.planner ? &planner_tree_ : &robot_trees_.at(h.name), h.logs});
   }
@@ -577,16 +678,16 @@ int Run::execute() {
     out_ << "canopy: error: " << e.what() << '\n';
     return 1;
   }
-  out_ << fmt::format("canopy sim: {} robots, speed {}, report in {}\n", robots.size(), o_.speed,
-                      o_.report_dir);
+  out_ << fmt::format("canopy sim: {} robots in {} agent processes, speed {}, report in {}\n",
+                      robots.size(), units_.size() - 1, o_.speed, o_.report_dir);
   // The robots first (a window of them at a time: discovery is most of an agent's start-up),
   // then the planner.
-  std::vector<Host*> robot_hosts;
-  for (Host& h : hosts_) {
-    if (!h.planner) robot_hosts.push_back(&h);
+  std::vector<Unit*> robot_units;
+  for (Unit& u : units_) {
+    if (!u.planner()) robot_units.push_back(&u);
   }
   const auto first_start = Clock::now();
-  const bool started = startAndWait(robot_hosts) && startAndWait({&hosts_.back()});
+  const bool started = startAndWait(robot_units) && startAndWait({&units_.back()});
   startup_seconds_ = std::chrono::duration<double>(Clock::now() - first_start).count();
   std::string reason = !started ? (g_stop_signal.load() != 0 ? "interrupted" : "error") : "";
   ProgressView view(out_, o_.terminal, o_.laps);

@@ -1,6 +1,7 @@
 // The paper's experiment end to end: `canopy sim` on examples/patrol with three robot agents and
 // the planner over DDS, faster than real time, asserted from the run report (summary.json) and
-// the transition logs. Each test has its own DDS domain (180-199).
+// the transition logs. Each test has its own DDS domain (180-199, and 225-229 for robots that share
+// a process).
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -274,9 +275,12 @@ TEST(SimPatrol, ALowBatterySendsTheRobotBackToItsDock) {
   expectCleanStop(s);
 }
 
-TEST(SimPatrol, ARobotPoweredOffFailsItsClientWithinTheLeaseAndRejoinsWhenBack) {
-  const SimRun run = runSim("power", {"--scenario", (kPatrol / "power-cycle.yaml").string(),
-                                      "--duration", "70s", "--domain", "183"});
+/// The power-cycle scenario over DDS, with `extra` options for canopy sim.
+void checkPowerCycle(const std::string& name, std::vector<std::string> extra) {
+  std::vector<std::string> args = {"--scenario", (kPatrol / "power-cycle.yaml").string(),
+                                   "--duration", "70s"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  const SimRun run = runSim(name, args);
   ASSERT_EQ(run.status, 0) << run.output;
   const json& s = run.summary;
   ASSERT_TRUE(s.is_object()) << run.output;
@@ -329,6 +333,16 @@ TEST(SimPatrol, ARobotPoweredOffFailsItsClientWithinTheLeaseAndRejoinsWhenBack) 
   expectNoCollision(s);
   // canopy test's power-cycle test: the same goals in the same order.
   expectSameGoals(s, runInProcess("power-cycle"));
+}
+
+TEST(SimPatrol, ARobotPoweredOffFailsItsClientWithinTheLeaseAndRejoinsWhenBack) {
+  checkPowerCycle("power", {"--domain", "183"});
+}
+
+// The three robots in one agent process: r3's power cut is `off r3` on its control pipe, and
+// nothing the planner or the other robots see differs.
+TEST(SimPatrol, ARobotOfASharedProcessPoweredOffAloneBehavesTheSame) {
+  checkPowerCycle("power-shared", {"--domain", "225", "--robots-per-process", "3"});
 }
 
 }  // namespace

@@ -23,6 +23,9 @@ struct AgentCommand {
   std::string stderr_path;
   /// Text a line of stdout contains once the process is ready; empty: the agent's ready line.
   std::string ready_text;
+  /// Give the child a pipe as its standard input, for send() (the power switches of an agent
+  /// that carries several robots); otherwise it reads /dev/null.
+  bool control_pipe = false;
 };
 
 /// How a child ended: an exit status or the signal that killed it.
@@ -55,6 +58,9 @@ class AgentProcess {
 
   /// Sends `signal` to the child's process group.
   void signal(int signal);
+  /// Writes `line` and a newline to the child's control pipe; false when it has none or the
+  /// child is gone.
+  bool send(const std::string& line);
   /// Reaps the child if it has exited; returns its status then.
   std::optional<ExitStatus> poll();
   /// Waits up to `timeout` for the child to exit.
@@ -72,7 +78,11 @@ class AgentProcess {
  private:
   std::string host_;
   AgentCommand command_;
+  /// Ends a run: the control pipe is closed, the child forgotten.
+  void ended();
+
   pid_t pid_ = -1;
+  int control_ = -1;  ///< The write end of the child's stdin, with control_pipe.
   bool ready_ = false;
   std::optional<ExitStatus> last_exit_;
 };

@@ -6,7 +6,8 @@
 /// after N laps, a duration, the planner's end or SIGINT/SIGTERM; then every agent is stopped
 /// with SIGINT (SIGKILL after a bounded wait) and the report is written (run_report.h).
 ///
-/// Report folder layout: bundle/ (the compiled program), logs/<host>[.<life>].{stdout,stderr},
+/// Report folder layout: bundle/ (the compiled program), logs/<host>[.<life>].{stdout,stderr}
+/// (logs/robots-<r1,r2,...>.{stdout,stderr} for a process of several robots),
 /// <host>[.<life>].trace (transition logs), trajectories.svg, events.log, summary.json,
 /// summary.txt.
 
@@ -51,6 +52,10 @@ struct SimulationOptions {
   /// Agents started but not yet ready at any time: the rest wait, so a large fleet does not
   /// start all at once on a small machine. 0: no limit.
   int start_window = 8;
+  /// Robots per agent process (`canopy agent --hosts`): one participant and one ticking thread
+  /// for each group, each robot still its own host on the wire. 0: by the fleet's size, one
+  /// each up to 8 robots, then at most 8 robot processes.
+  int robots_per_process = 0;
   /// How long agents have after SIGINT before they are SIGKILLed (the report says which were).
   std::chrono::milliseconds stop_timeout{5'000};
   bool terminal = false;        ///< Draw the progress view in place with ANSI escapes.
