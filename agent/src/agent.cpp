@@ -124,7 +124,7 @@ class HostAgent {
   std::unique_ptr<dds::Presence> presence_;
 
   std::mutex mutex_;
-  bool ticking_ = false;                    // guarded by mutex_, like the three below
+  bool ticking_ = false;  // guarded by mutex_, like the three below
   std::optional<engine::TickGroup::Id> in_group_;
   /// The instance of each peer host this host works with (the first live one of its bundle).
   std::map<std::string, std::uint64_t> members_;
@@ -139,9 +139,9 @@ class Process {
   explicit Process(const AgentOptions& options)
       : o_(options),
         label_(fmt::format("{}", fmt::join(options.hostNames(), ","))),
-        clock_(options.epoch ? std::chrono::steady_clock::time_point(
-                                   std::chrono::nanoseconds(*options.epoch))
-                             : std::chrono::steady_clock::now(),
+        clock_(options.epoch
+                   ? std::chrono::steady_clock::time_point(std::chrono::nanoseconds(*options.epoch))
+                   : std::chrono::steady_clock::now(),
                options.speed),
         group_(clock_) {}
   int run();
@@ -179,8 +179,8 @@ class Process {
   std::shared_ptr<dds::DdsParticipant> participant_;
 
   std::mutex stop_mutex_;
-  std::optional<int> stop_code_;  // guarded by stop_mutex_
-  std::mutex hosts_mutex_;        ///< Held while a power switch replaces a host.
+  std::optional<int> stop_code_;                   // guarded by stop_mutex_
+  std::mutex hosts_mutex_;                         ///< Held while a power switch replaces a host.
   std::vector<std::unique_ptr<HostAgent>> hosts_;  // guarded by hosts_mutex_
   std::atomic<bool> stopping_{false};
 };
@@ -212,8 +212,8 @@ HostPlan loadPlan(const AgentOptions& o, const std::string& name) {
       names += (names.empty() ? "" : ", ") + h.name;
     }
     if (!host) {
-      throw OptionError(fmt::format("the bundle {} has no host `{}` (its hosts: {})", o.bundle_dir,
-                                    name, names));
+      throw OptionError(
+          fmt::format("the bundle {} has no host `{}` (its hosts: {})", o.bundle_dir, name, names));
     }
     plan.kind = host->kind;
     plan.robot_type = host->robot_type;
@@ -494,9 +494,9 @@ void HostAgent::start(const std::string& log,
     for (auto& client : endpoints_.supervised) supervised_.push_back(client.get());
   }
   self_ = announcement();
-  presence_ = std::make_unique<dds::Presence>(
-      process_.participant(), o_.partition, self_,
-      [this](const dds::PresenceEvent& e) { onPresence(e); });
+  presence_ =
+      std::make_unique<dds::Presence>(process_.participant(), o_.partition, self_,
+                                      [this](const dds::PresenceEvent& e) { onPresence(e); });
   fmt::print("canopy-agent: ready host={}\n", host_);
   std::fflush(stdout);
   // A planner ticks at once; a robot once it has seen a planner of its bundle.
@@ -546,8 +546,7 @@ void Process::powerSwitch(const std::string& line) {
   for (std::string word; words >> word;) {
     std::string value;
     if ((word != "--set" && word != "--log") || !(words >> value)) {
-      error("power control: `{}` is not `off HOST` or `on HOST [--set K=V]... [--log FILE]`",
-            line);
+      error("power control: `{}` is not `off HOST` or `on HOST [--set K=V]... [--log FILE]`", line);
       return;
     }
     try {
@@ -559,8 +558,8 @@ void Process::powerSwitch(const std::string& line) {
     }
   }
   std::lock_guard lock(hosts_mutex_);
-  const auto it = std::find_if(hosts_.begin(), hosts_.end(),
-                               [&](const auto& h) { return h->name() == host; });
+  const auto it =
+      std::find_if(hosts_.begin(), hosts_.end(), [&](const auto& h) { return h->name() == host; });
   if (it == hosts_.end() || (*it)->isPlanner() || (verb != "off" && verb != "on")) {
     error("power control: `{}`: not `off` or `on` and a robot of this process", line);
     return;
@@ -614,8 +613,8 @@ int Process::run() {
     for (const std::string& name : o_.hostNames()) {
       hosts.push_back(std::make_unique<HostAgent>(*this, name, loadPlan(o_, name)));
     }
-    if (hosts.size() > 1 && std::any_of(hosts.begin(), hosts.end(),
-                                        [](const auto& h) { return h->isPlanner(); })) {
+    if (hosts.size() > 1 &&
+        std::any_of(hosts.begin(), hosts.end(), [](const auto& h) { return h->isPlanner(); })) {
       throw OptionError("the planner runs in a process of its own: give it --host alone");
     }
   } catch (const std::exception& e) {

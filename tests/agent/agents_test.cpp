@@ -90,8 +90,8 @@ TEST_F(Agents, RobotsSharingAProcessEachGetWorkAndAreSeenApart) {
   const fs::path bundle = scratch / "fleet";
   const fs::path logs = scratch / "shared-logs";
   fs::create_directories(logs);
-  auto robots = robotsInOneProcess(bundle, "r1,r2,r3", 150,
-                                   {"--log", (logs / "{host}.trace").string()});
+  auto robots =
+      robotsInOneProcess(bundle, "r1,r2,r3", 150, {"--log", (logs / "{host}.trace").string()});
   ASSERT_TRUE(robots->waitForLine("canopy-agent: ready hosts=r1,r2,r3", kStart))
       << robots->errText();
   auto tpu = agent(bundle, "tpu", 150);
@@ -323,7 +323,8 @@ TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
     ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--robot-type",
                              "Worker", "--name", "w9"});
     EXPECT_EQ(p.wait(kStart), 2);
-    EXPECT_TRUE(p.waitForError("either --host NAME (or --hosts A,B) or --robot-type TYPE --name NAME", 1s))
+    EXPECT_TRUE(
+        p.waitForError("either --host NAME (or --hosts A,B) or --robot-type TYPE --name NAME", 1s))
         << p.errText();
   }
   {
@@ -346,7 +347,8 @@ TEST_F(Agents, MalformedInputExitsTwoWithAClearMessage) {
     ChildProcess p(kCanopy, {"agent", (scratch / "once").string(), "--host", "r1", "--config",
                              (scratch / "typo.json").string()});
     EXPECT_EQ(p.wait(kStart), 2);
-    EXPECT_TRUE(p.waitForError("typo.json: unknown key `tik` (the keys are host, hosts, robot-type", 1s))
+    EXPECT_TRUE(
+        p.waitForError("typo.json: unknown key `tik` (the keys are host, hosts, robot-type", 1s))
         << p.errText();
   }
   {

@@ -118,7 +118,7 @@ class TickGroup {
   Clock& clock_;
   WakeSignal wake_;  ///< Every member's signal forwards here.
   std::atomic<bool> stop_{false};
-  mutable std::mutex mutex_;      ///< Held while a pass ticks; add/remove wait for it.
+  mutable std::mutex mutex_;     ///< Held while a pass ticks; add/remove wait for it.
   std::vector<Member> members_;  // guarded by mutex_
   Id next_id_ = 1;               // guarded by mutex_
   std::atomic<std::uint64_t> passes_{0};
