@@ -94,13 +94,25 @@ TransitionLog::~TransitionLog() {
 
 void TransitionLog::writerLoop() {
   std::unique_lock lock(wake_mutex_);
+  std::chrono::milliseconds sleep = period_;
   while (!stop_) {
-    wake_.wait_for(lock, period_);
+    const bool napping = napping_.load();
+    wake_.wait_for(lock, sleep, [&] { return stop_ || (napping && !napping_.load()); });
     if (stop_) break;
+    if (napping && !napping_.load()) {
+      // A tick with records woke it: look within a period, once that tick has ended.
+      sleep = period_;
+      continue;
+    }
     // What the ticking thread has not written: the last tick of a tree that has gone quiet.
     lock.unlock();
+    const bool pending =
+        written_.load(std::memory_order_acquire) != published_.load(std::memory_order_acquire);
     writeOut();
     lock.lock();
+    // A tree that stays quiet is looked at less and less often (its next records wake this).
+    sleep = pending ? period_ : std::min(sleep * 2, kLongestNap);
+    napping_.store(sleep > period_);
   }
 }
 
@@ -120,6 +132,12 @@ void TransitionLog::writeOut() {
 }
 
 void TransitionLog::beginTick(std::int64_t time, std::size_t records) {
+  if (napping_.load(std::memory_order_relaxed)) [[unlikely]] {
+    // The first records after a quiet spell: the writer looks again within a period.
+    std::lock_guard lock(wake_mutex_);
+    napping_.store(false);
+    wake_.notify_one();
+  }
   if (time != tick_time_) {
     // The ticks before this one are complete: into the file with one write, unless the last
     // one was less than kBatch ago (a tree ticking back to back, as in a benchmark).

@@ -87,7 +87,7 @@ def write_program(folder, n, centres, robot_tick="50ms"):
             f.write("  %s: { start: [%.2f, %.2f, 0.0] }\n" % (name, x, y))
 
 
-def run(build, n, speed, seconds, domain, discovery, robot_tick):
+def run(build, n, speed, seconds, domain, discovery, robot_tick, per_process):
     folder = tempfile.mkdtemp(prefix="canopy-fleet-%d-" % n)
     cols, rows, centres = squares(n)
     write_map(folder, cols, rows)
@@ -99,7 +99,8 @@ def run(build, n, speed, seconds, domain, discovery, robot_tick):
     startup = 2.0 + (0.4 if n <= 30 else 2.2) * n
     cmd = [canopy, "sim", os.path.join(folder, "fleet.task"), "--speed", str(speed),
            "--duration", "%gs" % ((startup + seconds) * speed), "--report", report,
-           "--domain", str(domain), "--discovery", discovery]
+           "--domain", str(domain), "--discovery", discovery,
+           "--robots-per-process", str(per_process)]
     load_before = os.getloadavg()[0]
     started = time.monotonic()
     out = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -142,11 +143,14 @@ def main():
     p.add_argument("--domain", type=int, default=199)
     p.add_argument("--discovery", default="auto", choices=["auto", "multicast", "server"])
     p.add_argument("--robot-tick", default="50ms", help="the robots' tick period in the program")
+    p.add_argument("--robots-per-process", type=int, default=0,
+                   help="canopy sim --robots-per-process (0: its default, by fleet size)")
     a = p.parse_args()
     rows = []
     for n in [int(x) for x in a.robots.split(",")]:
         for speed in [float(x) for x in a.speeds.split(",")]:
-            r = run(a.build, n, speed, a.seconds, a.domain, a.discovery, a.robot_tick)
+            r = run(a.build, n, speed, a.seconds, a.domain, a.discovery, a.robot_tick,
+                    a.robots_per_process)
             print(json.dumps(r), flush=True)
             rows.append(r)
     print("\n| robots | speed | start-up | telemetry lag mean / max (sim s) | goals reached | "

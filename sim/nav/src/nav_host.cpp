@@ -13,9 +13,13 @@ namespace canopy::nav {
 
 namespace {
 
-/// Simulated time between two wake-ups of the stepping thread (the physics still steps at the
-/// world's fixed `step`; this only sets how often commands and telemetry are exchanged).
-constexpr format::Duration kStepperPeriod = std::chrono::milliseconds(20);
+/// The least simulated time between two wake-ups of the stepping thread. It wakes once a
+/// telemetry period (the physics still steps at the world's fixed `step`, and ticks catch the
+/// simulation up themselves), and at once when a tick queued a sample to publish.
+constexpr format::Duration kMinStepperPeriod = std::chrono::milliseconds(20);
+
+/// True on a stepping thread, whose own samples it publishes before it sleeps.
+thread_local bool t_stepping = false;
 
 std::string requiredSetting(const engine::HostContext& host, std::string_view key) {
   const auto value = host.setting(key);
@@ -68,8 +72,15 @@ NavHost::NavHost(const engine::Clock& tree_clock, const engine::HostContext& hos
     publisher_ = std::make_unique<sim::TelemetryPublisher>(options, host.host);
     if (host.clock != nullptr) {
       simulator_->setStateSink([this](const sim::RobotState& s) {
-        std::lock_guard lock(queue_mutex_);
-        queue_.push_back(s);
+        bool first = false;
+        {
+          std::lock_guard lock(queue_mutex_);
+          first = queue_.empty();
+          queue_.push_back(s);
+        }
+        // Samples queued by a tick (an event, a telemetry period it stepped over) go out now,
+        // not at the stepper's next period.
+        if (first && !t_stepping) stop_signal_.notify();
       });
     } else {
       simulator_->setStateSink([this](const sim::RobotState& s) { publish(s); });
@@ -84,6 +95,9 @@ NavHost::NavHost(const engine::Clock& tree_clock, const engine::HostContext& hos
   // The agent's clock steps the world even while no navigation node runs (Wait, a lost
   // planner), so battery, telemetry and events keep going.
   if (host.clock != nullptr) {
+    period_ = std::max(kMinStepperPeriod,
+                       std::chrono::duration_cast<format::Duration>(
+                           std::chrono::duration<double>(simulator_->world().telemetry_period)));
     // sleepUntil is not const, but a clock's sleep changes nothing the ticking thread reads.
     stepper_ =
         std::thread([this, clock = const_cast<engine::Clock*>(host.clock)] { stepLoop(*clock); });
@@ -100,13 +114,14 @@ NavHost::~NavHost() {
 }
 
 void NavHost::stepLoop(engine::Clock& clock) {
+  t_stepping = true;
   format::Duration next = clock.now();
   while (!stop_) {
     if (!powered_ || powered_->load()) {
       simulator_->advanceTo(clock.now());
       publishQueued();
     }
-    next += kStepperPeriod;
+    next += period_;
     if (next < clock.now()) next = clock.now();
     clock.sleepUntil(next, stop_signal_);
   }

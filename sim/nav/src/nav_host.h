@@ -59,6 +59,7 @@ class NavHost {
   std::atomic<bool> stop_{false};
   /// The host's power (HostContext::powered): a switched-off robot neither moves nor publishes.
   std::shared_ptr<const std::atomic<bool>> powered_;
+  format::Duration period_{0};  ///< The stepping thread's: the world's telemetry period.
   std::thread stepper_;
 };
 

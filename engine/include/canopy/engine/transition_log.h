@@ -163,6 +163,11 @@ class TransitionLog {
   std::mutex wake_mutex_;
   std::condition_variable wake_;
   bool stop_ = false;  ///< Guarded by wake_mutex_.
+  /// The writer found nothing to write last time and sleeps longer (up to kLongestNap): the next
+  /// tick with records wakes it, so a quiet tree's log costs no wake-ups per period. Set under
+  /// wake_mutex_; the ticking thread reads it without, and takes the mutex only when it is set.
+  std::atomic<bool> napping_{false};
+  static constexpr std::chrono::milliseconds kLongestNap{1000};
   std::chrono::milliseconds period_{100};
   std::thread writer_;
 };
