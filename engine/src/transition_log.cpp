@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <fmt/format.h>
+#include <pthread.h>
 #include <sys/uio.h>
 #include <unistd.h>
 
@@ -78,7 +79,10 @@ TransitionLog::TransitionLog(const std::string& path, const Tree& tree, std::siz
   period_ = tick.count() > 0
                 ? std::clamp(tick, std::chrono::milliseconds(1), std::chrono::milliseconds(1000))
                 : std::chrono::milliseconds(100);
-  writer_ = std::thread([this] { writerLoop(); });
+  writer_ = std::thread([this] {
+    pthread_setname_np(pthread_self(), "canopy-log");
+    writerLoop();
+  });
 }
 
 TransitionLog::~TransitionLog() {

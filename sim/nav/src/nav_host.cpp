@@ -1,6 +1,7 @@
 #include "nav_host.h"
 
 #include <fmt/format.h>
+#include <pthread.h>
 
 #include <cstdio>
 #include <map>
@@ -114,6 +115,7 @@ NavHost::~NavHost() {
 }
 
 void NavHost::stepLoop(engine::Clock& clock) {
+  pthread_setname_np(pthread_self(), "canopy-nav-step");
   t_stepping = true;
   format::Duration next = clock.now();
   while (!stop_) {

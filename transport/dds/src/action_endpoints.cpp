@@ -1,4 +1,5 @@
 #include <fmt/format.h>
+#include <pthread.h>
 
 #include <atomic>
 #include <condition_variable>
@@ -666,7 +667,10 @@ std::unique_ptr<DdsActionServer> DdsParticipant::makeServer(const std::string& c
   if (!impl->status_writer || !impl->state_writer || !impl->command_reader) {
     throw std::runtime_error(fmt::format("cannot create the DDS server of '{}'", channel));
   }
-  impl->flusher = std::thread([server = impl.get()] { server->flushLoop(); });
+  impl->flusher = std::thread([server = impl.get()] {
+    pthread_setname_np(pthread_self(), "canopy-flush");
+    server->flushLoop();
+  });
   return std::make_unique<DdsActionServer>(std::move(impl));
 }
 

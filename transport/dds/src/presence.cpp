@@ -1,6 +1,7 @@
 #include "canopy/dds/presence.h"
 
 #include <fmt/format.h>
+#include <pthread.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -250,7 +251,10 @@ Presence::Presence(DdsParticipant& participant, const std::string& partition, Pr
       throw std::runtime_error("presence: the announcement could not be written");
     }
   }
-  d.heartbeat = std::thread([&d] { d.beat(); });
+  d.heartbeat = std::thread([&d] {
+    pthread_setname_np(pthread_self(), "canopy-presence");
+    d.beat();
+  });
 }
 
 Presence::~Presence() {
