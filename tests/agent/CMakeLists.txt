@@ -34,3 +34,16 @@ target_link_libraries(canopy_network_profile_tests PRIVATE canopy::agent GTest::
                                                            canopy::warnings)
 gtest_discover_tests(canopy_network_profile_tests PROPERTIES LABELS "unit;agents"
                      DISCOVERY_TIMEOUT 30)
+
+# Cut links: agents in two network namespaces joined by a veth pair that the test takes down
+# and up again (DDS domains 190-191; needs root, skipped with the reason where not permitted).
+add_executable(canopy_link_cut_tests link_cut_test.cpp)
+target_link_libraries(canopy_link_cut_tests PRIVATE canopy::engine GTest::gtest_main
+                                                    canopy::warnings)
+target_compile_definitions(canopy_link_cut_tests PRIVATE
+  CANOPY_BIN="$<TARGET_FILE:canopy>"
+  CANOPY_WORK_NODES="$<TARGET_FILE:canopy_agents_work_nodes>"
+  CANOPY_AGENT_PROGRAMS="${CMAKE_CURRENT_SOURCE_DIR}/programs")
+add_dependencies(canopy_link_cut_tests canopy canopy_agents_work_nodes)
+gtest_discover_tests(canopy_link_cut_tests PROPERTIES LABELS "dds;agents" TIMEOUT 120
+                     DISCOVERY_TIMEOUT 30)
