@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <utility>
 
 namespace canopy::transport {
@@ -18,6 +19,31 @@ bool isTerminal(ReplyKind kind) {
 InProcessActionChannel::InProcessActionChannel(std::string name)
     : name_(std::move(name)), client_(*this), server_(*this) {}
 
+void InProcessActionChannel::setLink(ChannelLink link) {
+  std::scoped_lock lock(to_server_.mutex, to_client_.mutex);
+  link_ = std::move(link);
+}
+
+std::optional<engine::Duration> InProcessActionChannel::nextArrival() {
+  const engine::Duration t = now();
+  std::optional<engine::Duration> next;
+  {
+    std::lock_guard lock(to_server_.mutex);
+    if (!goals_.empty() && goals_.front().arrives > t) next = goals_.front().arrives;
+  }
+  std::lock_guard lock(to_client_.mutex);
+  if (!replies_.empty() && replies_.front().arrives > t) {
+    next = next ? std::min(*next, replies_.front().arrives) : replies_.front().arrives;
+  }
+  return next;
+}
+
+engine::Duration InProcessActionChannel::arrival(engine::Duration& last) const {
+  const engine::Duration t = now();
+  last = std::max(last, link_.delay ? t + link_.delay() : t);
+  return last;
+}
+
 void InProcessActionChannel::loseServer() {
   std::optional<std::uint64_t> outstanding;
   std::uint64_t session = 0;
@@ -26,9 +52,21 @@ void InProcessActionChannel::loseServer() {
     outstanding = std::exchange(client_.outstanding_, std::nullopt);
     session = client_.session_;
   }
-  if (outstanding) {
-    deliverToClient(ReplyMessage{(session << 32) | *outstanding, ReplyKind::ServerLost, {}});
+  if (!outstanding) return;
+  // Local to the client, as the DDS listener's liveliness report: after the replies that have
+  // arrived, ahead of whatever the link still holds (which then concerns a goal the client no
+  // longer waits for).
+  std::function<void()> wake;
+  {
+    std::lock_guard lock(to_client_.mutex);
+    const engine::Duration t = now();
+    const auto held = std::find_if(replies_.begin(), replies_.end(),
+                                   [&](const QueuedReply& r) { return r.arrives > t; });
+    replies_.insert(
+        held, QueuedReply{ReplyMessage{(session << 32) | *outstanding, ReplyKind::ServerLost, {}}, t});
+    wake = to_client_.wake;
   }
+  if (wake) wake();
 }
 
 void InProcessActionChannel::restartClient(bool resync) {
@@ -40,11 +78,17 @@ void InProcessActionChannel::restartClient(bool resync) {
   replies_.clear();
 }
 
+void InProcessActionChannel::restartServer() {
+  std::lock_guard lock(to_server_.mutex);
+  filter_ = ServerGoalFilter();
+  resync_ = ServerResync();
+}
+
 void InProcessActionChannel::deliverToClient(ReplyMessage message) {
   std::function<void()> wake;
   {
     std::lock_guard lock(to_client_.mutex);
-    replies_.push_back(std::move(message));
+    replies_.push_back(QueuedReply{std::move(message), arrival(last_reply_arrival_)});
     wake = to_client_.wake;
   }
   if (wake) wake();
@@ -69,7 +113,8 @@ void InProcessActionChannel::Client::send(GoalMessage message) {
       outstanding_.reset();
     }
     message.goal_id = (std::uint64_t{session_} << 32) | (message.goal_id & 0xffffffffu);
-    c_.goals_.push_back(QueuedGoal{std::move(message), may_adopt});
+    c_.goals_.push_back(
+        QueuedGoal{std::move(message), may_adopt, c_.arrival(c_.last_goal_arrival_)});
     wake = c_.to_server_.wake;
   }
   if (wake) wake();
@@ -84,8 +129,8 @@ bool InProcessActionChannel::Client::poll(ReplyMessage& out) {
     }
     {
       std::lock_guard lock(c_.to_client_.mutex);
-      if (c_.replies_.empty()) return false;
-      out = std::move(c_.replies_.front());
+      if (c_.replies_.empty() || c_.replies_.front().arrives > c_.now()) return false;
+      out = std::move(c_.replies_.front().message);
       c_.replies_.pop_front();
     }
     if (goalSession(out.goal_id) != session) {
@@ -118,7 +163,7 @@ bool InProcessActionChannel::Server::poll(GoalMessage& out) {
     bool may_adopt = false;
     {
       std::lock_guard lock(c_.to_server_.mutex);
-      if (c_.goals_.empty()) return false;
+      if (c_.goals_.empty() || c_.goals_.front().arrives > c_.now()) return false;
       out = std::move(c_.goals_.front().message);
       may_adopt = c_.goals_.front().may_adopt;
       c_.goals_.pop_front();

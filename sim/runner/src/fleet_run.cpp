@@ -3,11 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <random>
 
 #include "canopy/engine/clock.h"
 #include "canopy/engine/host_context.h"
@@ -27,6 +29,9 @@ namespace fs = std::filesystem;
 using sim_launcher::FleetMonitor;
 
 constexpr Duration kNever = Duration::max();
+/// How often a reliable writer with an unacknowledged sample heartbeats, so how long a lost
+/// sample waits for its repair (docs/protocol.md, QoS).
+constexpr Duration kRepairPeriod = std::chrono::milliseconds(100);
 
 double seconds(Duration d) {
   return std::chrono::duration<double>(d).count();
@@ -79,6 +84,35 @@ struct FleetRun::Impl {
     int life;  ///< The life that was cut.
   };
 
+  /// A scenario's `network` event: `loss` on `robot`'s link from `from` to `to` (every robot's
+  /// link when `robot` is empty or the planner).
+  struct Burst {
+    Duration from, to;
+    double loss;
+    std::string robot;
+  };
+  /// What the planner hears of a robot while a burst is on its link, for one of the two ways
+  /// the DDS planner can lose it: presence beats, and its writers' liveliness (each asserted
+  /// every quarter lease, reliably: docs/agents.md, docs/protocol.md). A beat is dropped with
+  /// the link's loss; a dropped or unacknowledged one is repaired at the next heartbeat, 100 ms
+  /// later, if the heartbeat, the reader's ACKNACK and the data all get through; a newer beat
+  /// replaces it. The robot is lost when nothing got through for a lease (its clients fail),
+  /// and back with the next beat that does.
+  struct Hearing {
+    Duration lease{0};
+    Duration last_heard{0};
+    Duration next_attempt = kNever;
+    int attempts_to_beat = 0;  ///< Repair rounds until the next beat is written.
+    bool unacknowledged = false;
+    bool lost = false;
+  };
+  /// A channel on a link, and when the first message it holds back arrives (after the instant).
+  struct LinkedChannel {
+    transport::InProcessActionChannel* channel;
+    std::string robot;
+    std::optional<Duration> held;
+  };
+
   FleetRunOptions o;
   RunListener* listener = nullptr;
   engine::MockClock clock;
@@ -93,6 +127,12 @@ struct FleetRun::Impl {
   std::vector<LeaseExpiry> leases;    ///< Pending, by time.
   std::vector<sim::RobotState> mail;  ///< States the simulators sent during this instant.
   std::unique_ptr<FleetMonitor> monitor;
+  std::vector<Burst> bursts;
+  /// By robot, when the scenario has bursts: [0] presence, [1] writer liveliness.
+  std::map<std::string, std::array<Hearing, 2>> hearing;
+  std::vector<LinkedChannel> linked;
+  std::mt19937_64 network_rng;  ///< Seeded by the run's seed: the same drops every run.
+  int network_expiries = 0;
 
   double nowSeconds() const { return seconds(clock.now()); }
   Host* find(std::string_view name) const {
@@ -108,6 +148,13 @@ struct FleetRun::Impl {
   void powerOff(Host& h);
   void powerOn(Host& h);
   void applyEvents(Duration t);
+  void setUpNetwork();
+  double lossAt(const std::string& robot, Duration t) const;
+  Duration linkDelay(const std::string& robot);
+  bool through(double loss, int messages);
+  void attempt(const Host& h, Hearing& heard, Duration t);
+  void hear(Host& h, std::array<Hearing, 2>& ways, Duration t);
+  void networkDue(Duration t);
   void deliverMail();
   bool tickDue(Duration t);
   Duration nextInstant(Duration t) const;
@@ -210,6 +257,132 @@ void FleetRun::Impl::load() {
   }
   std::stable_sort(power_events.begin(), power_events.end(),
                    [](const auto* a, const auto* b) { return a->at < b->at; });
+  setUpNetwork();
+}
+
+void FleetRun::Impl::setUpNetwork() {
+  for (const sim::ScenarioEvent& e : world.scenario.events) {
+    if (e.type != sim::ScenarioEvent::Type::Network) continue;
+    const std::string robot = e.robot == planner().name ? std::string() : e.robot;
+    bursts.push_back(Burst{e.at, e.at + e.length, e.loss, robot});
+  }
+  if (bursts.empty()) return;
+  network_rng.seed(0x6e6574776f726bULL ^ o.seed);
+  for (const auto& h : hosts) {
+    if (h->planner) continue;
+    Duration lease = std::chrono::seconds(2);
+    for (const format::BundleChannel& ch : manifest.channels) {
+      if (ch.server == h->name || (h->open && ch.server == "each_" + h->robot_type)) {
+        lease = ch.qos.liveliness_lease;
+      }
+    }
+    for (Hearing& heard : hearing[h->name]) heard.lease = lease;
+    for (const format::ChannelSpec& ch : h->spec.channels) {
+      transport::InProcessActionChannel& c = fleet.channel(ch.name);
+      c.setLink({&clock, [this, robot = h->name] { return linkDelay(robot); }});
+      linked.push_back(LinkedChannel{&c, h->name, std::nullopt});
+    }
+  }
+}
+
+double FleetRun::Impl::lossAt(const std::string& robot, Duration t) const {
+  double kept = 1.0;  // overlapping bursts drop independently
+  for (const Burst& b : bursts) {
+    if (t >= b.from && t < b.to && (b.robot.empty() || b.robot == robot)) kept *= 1.0 - b.loss;
+  }
+  return 1.0 - kept;
+}
+
+bool FleetRun::Impl::through(double loss, int messages) {
+  std::uniform_real_distribution<double> draw(0.0, 1.0);
+  bool all = true;
+  for (int i = 0; i < messages; ++i) all = (loss <= 0.0 || draw(network_rng) >= loss) && all;
+  return all;
+}
+
+Duration FleetRun::Impl::linkDelay(const std::string& robot) {
+  // Sent once, dropped with the loss of its moment; then repaired at the writer's heartbeats,
+  // each round needing three messages through (heartbeat, ACKNACK, the data again). Every burst
+  // ends, so a sample sent into a cut link arrives at the first repair after it.
+  const Duration t = clock.now();
+  if (through(lossAt(robot, t), 1)) return Duration{0};
+  Duration delay = kRepairPeriod;
+  while (!through(lossAt(robot, t + delay), 3)) delay += kRepairPeriod;
+  return delay;
+}
+
+void FleetRun::Impl::attempt(const Host& h, Hearing& heard, Duration t) {
+  const double loss = lossAt(h.name, t);
+  const int beat_every = static_cast<int>(heard.lease / 4 / kRepairPeriod);
+  bool got_through = false;
+  if (heard.attempts_to_beat <= 0) {
+    heard.attempts_to_beat = std::max(beat_every, 1);
+    got_through = through(loss, 1);  // a new beat, written once
+    heard.unacknowledged = !got_through;
+  } else if (heard.unacknowledged) {
+    got_through = through(loss, 3);
+    heard.unacknowledged = !got_through;
+  }
+  --heard.attempts_to_beat;
+  if (got_through) {
+    heard.last_heard = t;
+    heard.lost = false;
+  } else if (t - heard.last_heard > heard.lease) {
+    heard.lost = true;
+  }
+  const bool quiet = loss <= 0.0 && !heard.lost && !heard.unacknowledged;
+  heard.next_attempt = quiet ? kNever : t + kRepairPeriod;
+}
+
+void FleetRun::Impl::hear(Host& h, std::array<Hearing, 2>& ways, Duration t) {
+  const auto lost = [&] { return ways[0].lost || ways[1].lost; };
+  const bool was_lost = lost();
+  for (Hearing& heard : ways) {
+    if (heard.next_attempt <= t) attempt(h, heard, t);
+  }
+  if (!was_lost && lost()) {
+    // What the planner's DDS client does when the robot's writers stop asserting liveliness, or
+    // its agent when the robot's presence is not heard for a lease: whichever comes first.
+    ++network_expiries;
+    monitor->note(h.name, nowSeconds(), "lease expired: not heard for a lease (network)");
+    for (const format::ChannelSpec& ch : h.spec.channels) fleet.channel(ch.name).loseServer();
+    if (h.open) fleet.leave(h.robot_type, h.name);
+  } else if (was_lost && !lost()) {
+    monitor->note(h.name, nowSeconds(), "heard again after a lease expiry (network)");
+    if (h.open) fleet.join(h.robot_type, h.name);
+  }
+}
+
+void FleetRun::Impl::networkDue(Duration t) {
+  if (bursts.empty()) return;
+  for (const Burst& b : bursts) {
+    if (b.from != t) continue;
+    for (auto& [robot, ways] : hearing) {
+      for (Hearing& heard : ways) {
+        if ((!b.robot.empty() && b.robot != robot) || heard.next_attempt != kNever) continue;
+        heard.last_heard = t;
+        heard.next_attempt = t;
+        heard.attempts_to_beat = 0;
+      }
+    }
+  }
+  for (auto& [robot, ways] : hearing) {
+    Host& h = *find(robot);
+    if (h.up) {
+      hear(h, ways, t);
+    } else {
+      // A powered-off robot's lease is the power cut's.
+      for (Hearing& heard : ways) heard = Hearing{heard.lease, t};
+    }
+  }
+  // A message the link held back arrives: its two ends take it in at once.
+  for (LinkedChannel& l : linked) {
+    if (!l.held || *l.held > t) continue;
+    l.held.reset();
+    for (Host* end : {find(l.robot), &planner()}) {
+      if (end->up) end->wake_at = std::min(end->wake_at, t);
+    }
+  }
 }
 
 void FleetRun::Impl::startHost(Host& h) {
@@ -299,6 +472,10 @@ void FleetRun::Impl::powerOn(Host& h) {
     if (listener) listener->onPower(t, h.name, true);
     return;
   }
+  // A new agent process: new server endpoints, which know none of the old life's goals (the
+  // channel's old resync state would adopt a restarted planner's goal into a goal this life
+  // never runs).
+  for (const format::ChannelSpec& ch : h.spec.channels) fleet.channel(ch.name).restartServer();
   // Its next state, from this instant on, takes the body out of the others' worlds.
   monitor->setPowered(h.name, true, t);
   h.back_on = true;
@@ -400,6 +577,15 @@ Duration FleetRun::Impl::nextInstant(Duration t) const {
     next = std::min(next, power_events[next_power_event]->at);
   }
   if (!leases.empty()) next = std::min(next, leases.front().at);
+  for (const Burst& b : bursts) {
+    if (b.from > t) next = std::min(next, b.from);
+  }
+  for (const auto& [robot, ways] : hearing) {
+    for (const Hearing& heard : ways) next = std::min(next, heard.next_attempt);
+  }
+  for (const LinkedChannel& l : linked) {
+    if (l.held) next = std::min(next, *l.held);
+  }
   if (o.duration > 0) {
     next = std::min(
         next, std::chrono::duration_cast<Duration>(std::chrono::duration<double>(o.duration)));
@@ -458,9 +644,11 @@ std::string FleetRun::run(RunListener* listener) {
       if (h->simulator) h->simulator->advanceTo(t);
     }
     r.applyEvents(t);
+    r.networkDue(t);
     r.deliverMail();
     const bool planner_done = r.tickDue(t);
     r.deliverMail();
+    for (Impl::LinkedChannel& l : r.linked) l.held = l.channel->nextArrival();
     if (listener && !listener->onInstant(r.nowSeconds())) reason = "test decided";
     if (reason.empty() && planner_done) reason = "planner finished";
     if (reason.empty() && r.o.laps > 0 && r.monitor->minLaps() >= r.o.laps) reason = "laps";

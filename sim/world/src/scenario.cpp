@@ -21,7 +21,8 @@ constexpr TypeName kTypes[] = {{ScenarioEvent::Type::ObstacleAdd, "obstacle_add"
                                {ScenarioEvent::Type::ObstacleRemove, "obstacle_remove"},
                                {ScenarioEvent::Type::Battery, "battery"},
                                {ScenarioEvent::Type::PowerOff, "power_off"},
-                               {ScenarioEvent::Type::PowerOn, "power_on"}};
+                               {ScenarioEvent::Type::PowerOn, "power_on"},
+                               {ScenarioEvent::Type::Network, "network"}};
 
 SourceMark markOf(const YAML::Node& node) {
   if (!node) return {};
@@ -56,6 +57,33 @@ Obstacle readObstacle(const Reader& r, const YAML::Node& e, const std::string& k
   return o;
 }
 
+/// `loss: 30%` (whole percents, as --network-profile's) for `for: 20` seconds, on `robot`'s
+/// link or, without one, the whole fleet's.
+void readNetwork(const Reader& r, const YAML::Node& e, const std::string& key,
+                 ScenarioEvent& event) {
+  r.onlyKeys(e, key, {"at", "type", "robot", "loss", "for"});
+  if (e["robot"]) event.robot = r.text(e["robot"], key + ".robot");
+  if (!e["loss"]) r.fail(key + ".loss", "missing (a share of messages, e.g. 30%)");
+  std::string loss = r.text(e["loss"], key + ".loss");
+  const bool percent = !loss.empty() && loss.back() == '%';
+  if (percent) loss.pop_back();
+  std::size_t used = 0;
+  int value = -1;
+  try {
+    value = std::stoi(loss, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (!percent || used != loss.size() || value < 0 || value > 100) {
+    r.fail(key + ".loss", "must be whole percents from 0% to 100% (e.g. 30%)");
+  }
+  event.loss = value / 100.0;
+  if (!e["for"]) r.fail(key + ".for", "missing (how long the burst lasts, seconds)");
+  const double length = r.number(e["for"], key + ".for");
+  if (!(length > 0.0) || !std::isfinite(length)) r.fail(key + ".for", "must be a time > 0 (seconds)");
+  event.length = std::chrono::nanoseconds(std::llround(length * 1e9));
+}
+
 ScenarioEvent readEvent(const Reader& r, const YAML::Node& e, const std::string& key) {
   r.requireMap(e, key);
   if (!e["at"]) r.fail(key + ".at", "missing");
@@ -73,7 +101,7 @@ ScenarioEvent readEvent(const Reader& r, const YAML::Node& e, const std::string&
                                    [&](const TypeName& t) { return type == t.name; });
   if (found == std::end(kTypes)) {
     r.fail(key + ".type", fmt::format("unknown event type '{}' (obstacle_add, obstacle_remove, "
-                                      "battery, power_off, power_on)",
+                                      "battery, power_off, power_on, network)",
                                       type));
   }
   event.type = found->type;
@@ -103,6 +131,9 @@ ScenarioEvent readEvent(const Reader& r, const YAML::Node& e, const std::string&
     case ScenarioEvent::Type::PowerOn:
       r.onlyKeys(e, key, {"at", "type", "robot"});
       event.robot = robot();
+      break;
+    case ScenarioEvent::Type::Network:
+      readNetwork(r, e, key, event);
       break;
   }
   return event;

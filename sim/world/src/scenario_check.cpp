@@ -60,6 +60,10 @@ class Checker {
         case ScenarioEvent::Type::PowerOn:
           if (isPlanner(e) || knownRobot(e)) powerOn(e);
           break;
+        case ScenarioEvent::Type::Network:
+          // Without a robot it is the whole fleet's; the planner's link is the planner's.
+          if (!e.robot.empty() && !isPlanner(e)) knownRobot(e);
+          break;
       }
     }
     return sortDiagnostics(std::move(out_));

@@ -117,6 +117,7 @@ void Simulator::applyEventsLocked(SimDuration until) {
         break;
       case ScenarioEvent::Type::PowerOff:
       case ScenarioEvent::Type::PowerOn:
+      case ScenarioEvent::Type::Network:
         break;  // the launcher's
     }
   }

@@ -7,3 +7,14 @@ foreach(case examples identical seed broken bad-robot bad-time bad-undecidable b
                    ${CMAKE_CURRENT_BINARY_DIR}/${case} ${case} $<TARGET_FILE:warehouse_nodes>)
   set_tests_properties(canopy-test/${case} PROPERTIES LABELS "test" TIMEOUT 120)
 endforeach()
+
+# The soak's short version (bench/sim/soak/soak.py, issue 17 §5): 30 robots for 4 simulated
+# minutes with the soak's fault mix (power cycles, loss bursts, a planner restart), seeded.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME canopy-test/soak-short
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/sim/soak/soak.py
+                   ${CMAKE_BINARY_DIR} --robots 30 --minutes 4 --seed 1
+                   --work ${CMAKE_CURRENT_BINARY_DIR}/soak-short)
+  set_tests_properties(canopy-test/soak-short PROPERTIES LABELS "test" TIMEOUT 120)
+endif()

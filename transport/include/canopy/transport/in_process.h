@@ -16,6 +16,7 @@
 #include <string_view>
 #include <vector>
 
+#include "canopy/engine/clock.h"
 #include "canopy/engine/remote_channel.h"
 #include "canopy/engine/robot_directory.h"
 #include "canopy/transport/protocol.h"
@@ -28,12 +29,26 @@ using engine::ChannelDirectory;
 using engine::ChannelFactory;
 using engine::RobotDirectory;
 
+/// What the network between a channel's two ends does to its messages (canopy test's loss
+/// bursts, docs/testing.md): each message sent at `clock.now()` may be taken in `delay()` later
+/// (0: at once). A reliable DDS writer repairs what a lossy link drops, so loss shows as delay,
+/// never as a message gone; messages keep their order, as a reliable writer's do. Without a
+/// link every message may be taken in at once.
+struct ChannelLink {
+  const engine::Clock* clock = nullptr;
+  std::function<engine::Duration()> delay;
+};
+
 /// Two mutex-protected queues; both endpoints live as long as the channel. Goal ids on the
 /// server side carry the client's session in their upper 32 bits, as on DDS; the first client's
 /// session is 0, so its ids pass unchanged.
 class InProcessActionChannel {
  public:
   explicit InProcessActionChannel(std::string name = "in-process");
+  /// Puts the channel on `link` (both directions); its messages sent from now on are delayed.
+  void setLink(ChannelLink link);
+  /// When the first message held back by the link may be taken in; nullopt if none is held.
+  std::optional<engine::Duration> nextArrival();
   ActionClientEndpoint& client() { return client_; }
   /// What the DDS client does when the server's liveliness lease expires: the client's
   /// outstanding goal (if any) gets ServerLost. Stands in for a robot process dying.
@@ -43,6 +58,10 @@ class InProcessActionChannel {
   /// server (ServerResync) when `resync`. The server side keeps running.
   void restartClient(bool resync = true);
   ActionServerEndpoint& server() { return server_; }
+  /// What a robot process started again does (a power cycle): its server endpoint is new, so it
+  /// has seen no goal and runs none; the goals the client sent meanwhile wait for it, as the
+  /// client's latched command does on DDS.
+  void restartServer();
 
  private:
   class Client final : public ActionClientEndpoint {
@@ -77,15 +96,27 @@ class InProcessActionChannel {
   struct QueuedGoal {
     GoalMessage message;
     bool may_adopt = false;
+    engine::Duration arrives{0};
   };
+  struct QueuedReply {
+    ReplyMessage message;
+    engine::Duration arrives{0};
+  };
+  /// When a message sent now on the link may be taken in: never before `last`, the previous
+  /// message of the same direction.
+  engine::Duration arrival(engine::Duration& last) const;
+  engine::Duration now() const { return link_.clock ? link_.clock->now() : engine::Duration{0}; }
   void deliverToClient(ReplyMessage message);
   void serverSend(ReplyMessage message);
   std::string name_;
   Queue to_server_, to_client_;
   ServerGoalFilter filter_;  // guarded by to_server_.mutex
   ServerResync resync_;      // the server's thread only
+  ChannelLink link_;  // set before use, read by both ends
   std::deque<QueuedGoal> goals_;
-  std::deque<ReplyMessage> replies_;
+  std::deque<QueuedReply> replies_;
+  engine::Duration last_goal_arrival_{0};   // guarded by to_server_.mutex
+  engine::Duration last_reply_arrival_{0};  // guarded by to_client_.mutex
   Client client_;
   Server server_;
 };

@@ -19,12 +19,14 @@ class ScenarioError : public std::runtime_error {
 };
 
 struct ScenarioEvent {
-  enum class Type { ObstacleAdd, ObstacleRemove, Battery, PowerOff, PowerOn };
+  enum class Type { ObstacleAdd, ObstacleRemove, Battery, PowerOff, PowerOn, Network };
   std::chrono::nanoseconds at{0};  ///< Simulated time since the clock's origin.
   Type type = Type::ObstacleAdd;
-  std::string robot;   ///< Battery, PowerOff, PowerOn.
+  std::string robot;   ///< Battery, PowerOff, PowerOn; Network: empty for the whole fleet.
   Obstacle obstacle;   ///< ObstacleAdd (ObstacleRemove: only obstacle.id).
   double level = 0.0;  ///< Battery.
+  double loss = 0.0;   ///< Network: the share of messages the link drops, 0 to 1.
+  std::chrono::nanoseconds length{0};  ///< Network: how long the burst lasts (`for`).
   /// Where the event's fields are in the file, for diagnostics (line 0 when absent).
   SourceMark at_mark;     ///< Its `at` value.
   SourceMark type_mark;   ///< Its `type` value.
