@@ -37,3 +37,15 @@ add_test(NAME DdsNetns.ActionRoundTripAcrossTwoNamespaces
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/netns_round_trip.sh $<TARGET_FILE:canopy_dds_peer> 118)
 set_tests_properties(DdsNetns.ActionRoundTripAcrossTwoNamespaces PROPERTIES
   LABELS dds SKIP_RETURN_CODE 77 TIMEOUT 90)
+
+# The patrol over DDS at 30% loss (bench/faults/loss_patrol.py --check): canopy sim's agents on
+# the lossy test transport in a network namespace of the test's own (domain 193) complete two
+# laps with no goal lost or run twice and no collision. Needs root (skipped where not permitted).
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME LossyPatrol.TwoLapsAt30PercentLoss
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/bench/faults/loss_patrol.py
+                   ${CMAKE_BINARY_DIR} --loss 30 --runs 1 --laps 2 --domain 193 --check)
+  set_tests_properties(LossyPatrol.TwoLapsAt30PercentLoss PROPERTIES
+    LABELS dds SKIP_RETURN_CODE 77 TIMEOUT 120)
+endif()
