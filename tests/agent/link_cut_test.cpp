@@ -241,18 +241,21 @@ TEST_F(LinkCut, ThePlannersLinkCutWhileEveryRobotIsBusy) {
   for (const auto& name : names) {
     ASSERT_TRUE(tpu->waitForError("robot " + name + " joined", kStart)) << tpu->errText();
   }
-  // Every robot busy: each one starts a goal after the planner watched all three, and the cut
-  // comes while all three still run theirs (1.5 s each; they start within a tick of each other).
-  std::vector<int> starts, dones;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    starts.push_back(robots[i]->count("work start " + names[i]) + 1);
-  }
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    ASSERT_TRUE(robots[i]->waitForCount("work start " + names[i], starts[i], kStart));
-  }
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    dones.push_back(robots[i]->count("work done " + names[i]));
-    ASSERT_LT(dones[i], starts[i]) << names[i] << " was not busy at the cut";
+  // Every robot busy: the cut comes at a moment when each one is running a goal (a robot is
+  // between goals for about a tick of its 1.5 s cycle).
+  std::vector<int> starts(names.size()), dones(names.size());
+  const auto busy = [&] {
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      starts[i] = robots[i]->count("work start " + names[i]);
+      dones[i] = robots[i]->count("work done " + names[i]);
+      if (starts[i] <= dones[i]) return false;
+    }
+    return true;
+  };
+  const auto give_up = std::chrono::steady_clock::now() + kStart;
+  while (!busy()) {
+    ASSERT_LT(std::chrono::steady_clock::now(), give_up) << "the robots were never all busy";
+    std::this_thread::sleep_for(10ms);
   }
   ASSERT_TRUE(net.cut(Side::kPlannerSide));
   const auto cut = std::chrono::steady_clock::now();

@@ -132,7 +132,6 @@ struct FleetRun::Impl {
   std::map<std::string, std::array<Hearing, 2>> hearing;
   std::vector<LinkedChannel> linked;
   std::mt19937_64 network_rng;  ///< Seeded by the run's seed: the same drops every run.
-  int network_expiries = 0;
 
   double nowSeconds() const { return seconds(clock.now()); }
   Host* find(std::string_view name) const {
@@ -343,7 +342,6 @@ void FleetRun::Impl::hear(Host& h, std::array<Hearing, 2>& ways, Duration t) {
   if (!was_lost && lost()) {
     // What the planner's DDS client does when the robot's writers stop asserting liveliness, or
     // its agent when the robot's presence is not heard for a lease: whichever comes first.
-    ++network_expiries;
     monitor->note(h.name, nowSeconds(), "lease expired: not heard for a lease (network)");
     for (const format::ChannelSpec& ch : h.spec.channels) fleet.channel(ch.name).loseServer();
     if (h.open) fleet.leave(h.robot_type, h.name);

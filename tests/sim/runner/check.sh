@@ -91,6 +91,16 @@ case $case in
     expect_text "$work/out" "bad-events.test.yaml:4:40: error[S0001]: unknown robot \`r9\`"
     expect_text "$work/out" "note: did you mean \`r1\`?"
     expect_text "$work/out" "bad-events.test.yaml:5:11: warning[S0006]: this battery at 150 s comes after the run's end (100 s)" ;;
+  bad-network)
+    # A loss burst names a robot the world has, and its loss in whole percents.
+    "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-network.test.yaml" \
+      > "$work/out" 2>&1
+    expect_status 2 $? "$work/out"
+    expect_text "$work/out" "bad-network.test.yaml:4:38: error[S0001]: unknown robot \`r7\`"
+    "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-network-loss.test.yaml" \
+      > "$work/out2" 2>&1
+    expect_status 2 $? "$work/out2"
+    expect_text "$work/out2" "events[0].loss: must be whole percents from 0% to 100% (e.g. 30%)" ;;
   bad-yaml)
     "$canopy" test --report "$work/r" "$src/tests/sim/runner/cases/bad-yaml.test.yaml" \
       > "$work/out" 2>&1
