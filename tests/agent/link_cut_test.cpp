@@ -55,7 +55,7 @@ std::string findIp() {
 /// Removed when destroyed.
 class LinkedNamespaces {
  public:
-  enum Side { kPlannerSide = 0, kRobotSide = 1 };
+  enum Side { PlannerSide = 0, RobotSide = 1 };
 
   LinkedNamespaces() {
     const std::string tag = std::to_string(getpid() % 100000);
@@ -157,14 +157,14 @@ class LinkCut : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(scratch); }
 
   void SetUp() override {
-    const std::string why = net.create();
+    const std::string why = net_.create();
     // Not permitted is a skip (ctest shows it as one); on a root machine with iproute2 it runs.
     if (!why.empty()) GTEST_SKIP() << why;
   }
 
   std::unique_ptr<ChildProcess> agent(LinkedNamespaces::Side side, const std::string& host,
                                       int domain) {
-    return net.run(side, {"agent", (scratch / "fleet").string(), "--host", host, "--domain",
+    return net_.run(side, {"agent", (scratch / "fleet").string(), "--host", host, "--domain",
                           std::to_string(domain), "--plugin", kPlugin, "--lease", "1s", "--log",
                           (scratch / (host + std::to_string(domain) + ".trace")).string()});
   }
@@ -188,20 +188,20 @@ class LinkCut : public ::testing::Test {
   }
 
   static inline fs::path scratch;
-  LinkedNamespaces net;
+  LinkedNamespaces net_;
 };
 
 TEST_F(LinkCut, ARobotWhoseLinkIsCutFinishesItsGoalAndRejoinsWithoutRepeatingIt) {
   using Side = LinkedNamespaces::Side;
   constexpr int kDomain = 190;
-  auto r1 = agent(Side::kRobotSide, "r1", kDomain);
-  auto r2 = agent(Side::kPlannerSide, "r2", kDomain);
-  auto tpu = agent(Side::kPlannerSide, "tpu", kDomain);
+  auto r1 = agent(Side::RobotSide, "r1", kDomain);
+  auto r2 = agent(Side::PlannerSide, "r2", kDomain);
+  auto tpu = agent(Side::PlannerSide, "tpu", kDomain);
   ASSERT_TRUE(tpu->waitForError("robot r1 joined", kStart)) << tpu->errText() << r1->errText();
   // Cut while a goal runs: at the start of a goal the planner sent after it watched r1.
   const int before = r1->count("work start r1");
   ASSERT_TRUE(r1->waitForCount("work start r1", before + 1, kStart)) << r1->errText();
-  ASSERT_TRUE(net.cut(Side::kRobotSide));
+  ASSERT_TRUE(net_.cut(Side::RobotSide));
   const auto cut = std::chrono::steady_clock::now();
   const int done_before = r1->count("work done r1");
 
@@ -219,7 +219,7 @@ TEST_F(LinkCut, ARobotWhoseLinkIsCutFinishesItsGoalAndRejoinsWithoutRepeatingIt)
   const int starts_while_cut = r1->count("work start r1");
   EXPECT_EQ(starts_while_cut, before + 1);
 
-  ASSERT_TRUE(net.restore(Side::kRobotSide));
+  ASSERT_TRUE(net_.restore(Side::RobotSide));
   // The robot rejoins and the mission continues: a new goal, finished.
   EXPECT_TRUE(tpu->waitForError("robot r1 left", 0s)) << tpu->errText();
   ASSERT_TRUE(r1->waitForCount("work start r1", starts_while_cut + 1, kStart)) << r1->errText();
@@ -236,8 +236,8 @@ TEST_F(LinkCut, ThePlannersLinkCutWhileEveryRobotIsBusy) {
   constexpr int kDomain = 191;
   const std::vector<std::string> names = {"r1", "r2", "r3"};
   std::vector<std::unique_ptr<ChildProcess>> robots;
-  for (const auto& name : names) robots.push_back(agent(Side::kRobotSide, name, kDomain));
-  auto tpu = agent(Side::kPlannerSide, "tpu", kDomain);
+  for (const auto& name : names) robots.push_back(agent(Side::RobotSide, name, kDomain));
+  auto tpu = agent(Side::PlannerSide, "tpu", kDomain);
   for (const auto& name : names) {
     ASSERT_TRUE(tpu->waitForError("robot " + name + " joined", kStart)) << tpu->errText();
   }
@@ -257,7 +257,7 @@ TEST_F(LinkCut, ThePlannersLinkCutWhileEveryRobotIsBusy) {
     ASSERT_LT(std::chrono::steady_clock::now(), give_up) << "the robots were never all busy";
     std::this_thread::sleep_for(10ms);
   }
-  ASSERT_TRUE(net.cut(Side::kPlannerSide));
+  ASSERT_TRUE(net_.cut(Side::PlannerSide));
   const auto cut = std::chrono::steady_clock::now();
 
   for (const auto& name : names) {
@@ -272,7 +272,7 @@ TEST_F(LinkCut, ThePlannersLinkCutWhileEveryRobotIsBusy) {
   for (std::size_t i = 0; i < names.size(); ++i) {
     EXPECT_EQ(robots[i]->count("work start " + names[i]), starts[i]) << "a goal during the cut";
   }
-  ASSERT_TRUE(net.restore(Side::kPlannerSide));
+  ASSERT_TRUE(net_.restore(Side::PlannerSide));
   for (std::size_t i = 0; i < names.size(); ++i) {
     EXPECT_TRUE(robots[i]->waitForCount("work start " + names[i], starts[i] + 1, kStart));
     EXPECT_TRUE(robots[i]->waitForCount("work done " + names[i], dones[i] + 2, kStart))
