@@ -11,6 +11,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <set>
@@ -208,6 +209,10 @@ TEST_F(LinkCut, ARobotWhoseLinkIsCutFinishesItsGoalAndRejoinsWithoutRepeatingIt)
   // The planner's client fails within the lease; the planner goes on (its fallback notes it).
   ASSERT_TRUE(tpu->waitForLine("note lost r1", kLease + kNoticeSlack)) << tpu->errText();
   EXPECT_LT(std::chrono::steady_clock::now() - cut, kLease + kNoticeSlack);
+  std::printf("the planner noticed the cut after %lld ms (lease 1 s)\n",
+              static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                         std::chrono::steady_clock::now() - cut)
+                                         .count()));
   // The robot finishes the goal it was running (1.5 s of work), alone; it is not halted.
   EXPECT_TRUE(r1->waitForCount("work done r1", done_before + 1, kCut - 1s)) << r1->errText();
   EXPECT_EQ(r1->count("work halted r1"), 0) << r1->errText();
@@ -264,6 +269,10 @@ TEST_F(LinkCut, ThePlannersLinkCutWhileEveryRobotIsBusy) {
     EXPECT_TRUE(tpu->waitForLine("note lost " + name, kLease + kNoticeSlack)) << tpu->errText();
   }
   EXPECT_LT(std::chrono::steady_clock::now() - cut, kLease + kNoticeSlack);
+  std::printf("the planner noticed all three after %lld ms (lease 1 s)\n",
+              static_cast<long long>(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                         std::chrono::steady_clock::now() - cut)
+                                         .count()));
   for (std::size_t i = 0; i < names.size(); ++i) {
     EXPECT_TRUE(robots[i]->waitForCount("work done " + names[i], dones[i] + 1, kCut - 1s))
         << robots[i]->errText();
