@@ -22,7 +22,12 @@
 ///   world, seen by the others only with their range sensors. The planner's clients of its
 ///   channels fail one channel lease (the bundle's liveliness lease, simulated time) later.
 ///   power_on starts a new life of the host (a new transition log, `<host>.<life>.trace`) on the
-///   same robot, at the pose and with the battery it had.
+///   same robot, at the pose and with the battery it had, and new server endpoints.
+/// - A scenario's `network` events (loss bursts) put the channels of the robots they name on a
+///   lossy link (transport::ChannelLink): a dropped message is repaired at the next 100 ms
+///   heartbeat, so loss is delay; the planner loses a robot whose presence beats and writers'
+///   liveliness got nothing through for a lease (docs/testing.md, "Loss bursts"). The drops come
+///   from a generator seeded by the run's seed.
 
 #include <cstdint>
 #include <functional>
