@@ -22,8 +22,9 @@ Per run, from the run report and the transition logs:
   simulator's telemetry, the channels), divided by its actions;
 - lease expiries: the planner's `robot rX left` (presence) and ServerLost replies: every one is
   false, nothing is powered off;
-- goals lost (a START the planner sent that no robot took in, the goal in flight at the stop
-  aside) and goals executed twice (a goal id a robot took in twice).
+- goals lost (a START the planner sent that no robot took in and whose end the planner never
+  heard; the goal in flight at the stop aside; a goal failed by a lease expiry before it was
+  delivered is counted apart) and goals executed twice (a goal id a robot took in twice).
 
 Prints one JSON line per run and a table of medians; results go in docs/performance.md ("Faults:
 lossy Wi-Fi") by hand, with the load.
@@ -46,6 +47,7 @@ PATROL = os.path.join(ROOT, "examples", "patrol", "patrol.task")
 SENT_COMMAND, RECEIVED_COMMAND, SENT_REPLY, RECEIVED_REPLY = range(4)
 START = 0
 SERVER_LOST = 7
+TERMINAL = {1, 3, 4, 5, 6, 7}  # ReplyKind: Rejected, Succeeded, Failed, Canceled, Skipped, ServerLost
 
 
 def read_trace(path):
@@ -119,7 +121,7 @@ def percentile(values, q):
 
 
 def analyse(report, speed):
-    planner_sent, first_reply, lost_replies = {}, {}, 0
+    planner_sent, first_reply, lost_replies, ended = {}, {}, 0, set()
     received = {}
     for path in glob.glob(os.path.join(report, "*.trace")):
         host, messages = read_trace(path)
@@ -128,6 +130,8 @@ def analyse(report, speed):
                 if event == SENT_COMMAND and kind == START:
                     planner_sent[(channel, goal)] = t
                 elif event == RECEIVED_REPLY:
+                    if kind in TERMINAL:
+                        ended.add((channel, goal))
                     if kind == SERVER_LOST:
                         lost_replies += 1
                     else:
@@ -146,11 +150,20 @@ def analyse(report, speed):
     latencies = [(first_reply[g] - t) / 1e6 / speed for g, t in planner_sent.items()
                  if g in first_reply and firsts[g[0]][0] != g[1]]
     twice = sum(len(ids) - len(set(ids)) for ids in received.values())
-    lost = 0
+    # Lost: a goal its robot never took in and the planner never heard the end of. A goal whose
+    # client failed (the server lost) before it was delivered is superseded by the planner's
+    # next one (KEEP_LAST 1): the planner knows, so it is counted apart. The last goal of each
+    # channel may be in flight at the stop.
+    lost = superseded = 0
     for channel in {c for c, _ in planner_sent}:
         sent = sorted(g for c, g in planner_sent if c == channel)
         taken = set(received.get(channel, []))
-        lost += sum(1 for g in sent[:-1] if g not in taken)  # the last may be in flight
+        for g in sent[:-1]:
+            if g not in taken:
+                if (channel, g) in ended:
+                    superseded += 1
+                else:
+                    lost += 1
     left = 0
     for path in glob.glob(os.path.join(report, "logs", "tpu*.stderr")):
         left += sum(1 for line in open(path) if " left" in line and "robot r" in line)
@@ -158,6 +171,7 @@ def analyse(report, speed):
             "latency_ms_median": statistics.median(latencies),
             "latency_ms_p90": percentile(latencies, 0.9), "latency_ms_max": max(latencies),
             "server_lost": lost_replies, "presence_left": left, "goals_lost": lost,
+            "failed_before_delivery": superseded,
             "goals_twice": twice}
 
 
