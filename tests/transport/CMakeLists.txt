@@ -50,3 +50,9 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(LossyPatrol.TwoLapsAt30PercentLoss PROPERTIES
     LABELS dds SKIP_RETURN_CODE 77 TIMEOUT 120)
 endif()
+
+# The in-process channel on a lossy link (canopy test's loss bursts) and a restarted server.
+add_executable(canopy_channel_link_tests channel_link_test.cpp)
+target_link_libraries(canopy_channel_link_tests PRIVATE canopy::transport GTest::gtest_main
+                                                        canopy::warnings)
+gtest_discover_tests(canopy_channel_link_tests PROPERTIES LABELS unit DISCOVERY_TIMEOUT 30)
