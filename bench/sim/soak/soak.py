@@ -13,8 +13,18 @@ reads (`canopy trace` exits 0 without a warning), and no robot took the same goa
 logs' START commands). Prints the numbers as one JSON object; exit status 0 when the outcome is
 0 crashes, 0 collisions, 0 unreadable logs, every goal reached, no goal twice.
 
-The same script with --minutes 4 is the ctest `soak/short` (label test): the same fault mix,
-scaled to the stretch.
+The same script with --minutes 4 is the ctest `canopy-test/soak-short` (label test): the same
+fault mix, scaled to the stretch.
+
+    bench/sim/soak/soak.py BUILD_DIR --dds [--loss 10] [--robots 30] [--minutes 5]
+
+runs the same fleet and the robots' power cycles over DDS instead: `canopy sim` at speed 1, every
+agent a process on Fast DDS's lossy test transport (`--network-profile loss=N%` for the whole run,
+through bench/faults/loss_patrol.py's agent wrapper) in a network namespace of its own. canopy
+sim applies neither loss bursts nor a planner restart (docs/simulator.md), so those are left out;
+the outcome is checked the same way (no crash: every agent's exit; no collision; every log reads;
+no goal id twice; each robot's goals reached after its last power cycle, from the events log).
+Needs root.
 """
 import argparse
 import glob
@@ -117,6 +127,69 @@ def check_logs(canopy, report):
     return unreadable, twice, goals
 
 
+def run_dds(a, folder, robots, events, last_power, corners_of):
+    """The soak over DDS (--dds); returns the result and whether the outcome holds."""
+    canopy_dir = loss_patrol.scratch_canopy(a.build, a.loss)
+    power = [e for e in events if e["type"] in ("power_off", "power_on") and e["robot"] != "tpu"]
+    with open(os.path.join(folder, "scenario.yaml"), "w") as f:
+        f.write("events:\n" + "".join("  - " + flow(e) + "\n" for e in power))
+    ns = "canopy_soak_%d" % os.getpid()
+    if subprocess.run(["ip", "netns", "add", ns]).returncode != 0:
+        raise SystemExit("cannot make a network namespace (needs root)")
+    report = os.path.join(folder, "report")
+    try:
+        subprocess.run(["ip", "-n", ns, "link", "set", "lo", "up"], check=True)
+        subprocess.run(["ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", "lo"], check=True)
+        load = os.getloadavg()[0]
+        began = time.monotonic()
+        out = subprocess.run(
+            ["ip", "netns", "exec", ns, os.path.join(canopy_dir, "canopy"), "sim",
+             os.path.join(folder, "fleet.task"), "--world", os.path.join(folder, "world.yaml"),
+             "--scenario", os.path.join(folder, "scenario.yaml"), "--speed", "1", "--duration",
+             "%ds" % int(a.minutes * 60), "--lease", "2s", "--domain", "194", "--report", report],
+            capture_output=True, text=True)
+        wall = time.monotonic() - began
+    finally:
+        subprocess.run(["ip", "netns", "del", ns])
+    summary = json.load(open(os.path.join(report, "summary.json")))
+    unreadable, twice, goals = check_logs(os.path.join(a.build, "cli", "canopy"), report)
+    reached = {}
+    for line in open(os.path.join(report, "events.log")):
+        parts = line.split()
+        if len(parts) >= 5 and parts[2] == "goal_reached":
+            x, y = float(parts[3].strip("(,")), float(parts[4].strip(")"))
+            reached.setdefault(parts[1], []).append((float(parts[0]), x, y))
+    missing = []
+    for r in robots:
+        for x, y in corners_of[r]:
+            if not any(t >= last_power[r] and abs(gx - x) < 0.3 and abs(gy - y) < 0.3
+                       for t, gx, gy in reached.get(r, [])):
+                missing.append("%s (%.2f, %.2f) after %.1f s" % (r, x, y, last_power[r]))
+    # SIGKILL is the launcher's (a power cut, or an agent that did not stop in time: counted
+    # apart); any other signal, or an exit status other than 0, is a crash.
+    crashed = [p["host"] + ": " + p["exit"] for p in summary["processes"]
+               if p["exit"] != "exit status 0" and p["exit"] != "killed by Killed"]
+    collisions = sum(1 for c in summary.get("closest_approach", [])
+                     if c["distance"] < c["min_allowed"])
+    result = {
+        "dds": True, "robots": a.robots, "loss": a.loss, "simulated_s": summary["sim_time_s"],
+        "exit": out.returncode, "power_cycles": sum(1 for e in power if e["type"] == "power_off"),
+        "exits": sorted({p["exit"] for p in summary["processes"]}), "crashed": crashed,
+        "killed_at_stop": sum(1 for p in summary["processes"] if p.get("killed_at_stop")),
+        "client_failures": len(summary.get("client_failures", [])),
+        "goals_reached": sum(len(v) for v in reached.values()), "goals_taken": goals,
+        "goals_twice": twice, "goals_missing": missing, "collisions": collisions,
+        "logs": len(glob.glob(os.path.join(report, "*.trace"))), "unreadable_logs": unreadable,
+        "wall_s": round(wall, 1), "load_before": round(load, 1),
+        "load_after": round(os.getloadavg()[0], 1), "report": report,
+    }
+    ok = (out.returncode == 0 and not crashed and not unreadable and twice == 0
+          and collisions == 0 and not missing)
+    if out.returncode != 0:
+        print(out.stdout[-3000:] + out.stderr[-2000:], file=sys.stderr)
+    return result, ok
+
+
 def main():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("build")
@@ -124,7 +197,10 @@ def main():
     p.add_argument("--minutes", type=float, default=60.0)
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--work", help="folder for the fleet, the test and the report (default: new)")
+    p.add_argument("--dds", action="store_true", help="over DDS with canopy sim (see above)")
+    p.add_argument("--loss", type=int, default=10, help="--dds: the agents' loss, percent")
     a = p.parse_args()
+    a.build = os.path.abspath(a.build)
     canopy = os.path.join(a.build, "cli", "canopy")
     folder = a.work or tempfile.mkdtemp(prefix="canopy-soak-")
     os.makedirs(folder, exist_ok=True)
@@ -135,6 +211,13 @@ def main():
     robots = ["r%d" % (i + 1) for i in range(a.robots)]
     events, last = schedule(random.Random(a.seed), robots, seconds)
     write_test(folder, robots, centres, events, last, seconds)
+    if a.dds:
+        last_power = {r: max([0.0] + [e["at"] for e in events if e.get("robot") == r
+                                      and e["type"] == "power_on"]) for r in robots}
+        corners_of = {r: fleet_bench.corners(cx, cy) for r, (cx, cy) in zip(robots, centres)}
+        result, ok = run_dds(a, folder, robots, events, last_power, corners_of)
+        print(json.dumps(result))
+        sys.exit(0 if ok else 1)
     report = os.path.join(folder, "report")
     load = os.getloadavg()[0]
     began = time.monotonic()
