@@ -31,6 +31,7 @@ import glob
 import json
 import os
 import random
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -137,6 +138,7 @@ def run_dds(a, folder, robots, events, last_power, corners_of):
     if subprocess.run(["ip", "netns", "add", ns]).returncode != 0:
         raise SystemExit("cannot make a network namespace (needs root)")
     report = os.path.join(folder, "report")
+    shutil.rmtree(report, ignore_errors=True)
     try:
         subprocess.run(["ip", "-n", ns, "link", "set", "lo", "up"], check=True)
         subprocess.run(["ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", "lo"], check=True)
@@ -219,6 +221,7 @@ def main():
         print(json.dumps(result))
         sys.exit(0 if ok else 1)
     report = os.path.join(folder, "report")
+    shutil.rmtree(report, ignore_errors=True)  # a rerun's logs only
     load = os.getloadavg()[0]
     began = time.monotonic()
     out = subprocess.run([canopy, "test", "--report", report,
