@@ -87,6 +87,12 @@ foreach(part 1 2)
             --domain ${domain} --first ${first} --count 10)
   set_tests_properties(differential.dds.${part} PROPERTIES LABELS "differential;dds" TIMEOUT 180)
 endforeach()
+# The robots of each case in one agent process (canopy agent --hosts): the same equivalence.
+add_test(NAME differential.dds.shared
+  COMMAND canopy_differential_dds --canopy $<TARGET_FILE:canopy>
+          --plugin $<TARGET_FILE:canopy_differential_scripted_nodes>
+          --domain 162 --first 201 --count 10 --robots-per-process shared)
+set_tests_properties(differential.dds.shared PROPERTIES LABELS "differential;dds" TIMEOUT 180)
 
 add_executable(differential_canonical_test canonical_test.cpp differential.cpp)
 target_link_libraries(differential_canonical_test PRIVATE

@@ -16,6 +16,7 @@
 //
 //   canopy_differential_dds --canopy BIN --plugin LIB.so --domain 160 --first 1 --count 10
 //   --keep DIR   keep each case's bundle, logs and agent output under DIR
+//   --robots-per-process shared   every robot in one process (`canopy agent --hosts`)
 
 #include <fcntl.h>
 #include <fmt/format.h>
@@ -131,6 +132,7 @@ std::string numbered(const std::vector<std::string>& lines, std::size_t mark) {
 struct Settings {
   std::string canopy, plugin, keep;
   int domain = 160;
+  bool shared = false;  ///< Every robot in one agent process.
 };
 
 /// Runs one case; empty when equivalent, "skip" when the unsplit run is not usable here,
@@ -153,31 +155,43 @@ std::string runCase(const GeneratedProgram& program, const Settings& settings,
   const std::string epoch = std::to_string(
       std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
           .count());
-  auto args = [&](const std::string& host) {
+  auto args = [&](const std::string& option, const std::string& hosts) {
     return std::vector<std::string>{"agent",    bundle,
-                                    "--host",   host,
+                                    option,     hosts,
                                     "--domain", std::to_string(settings.domain),
                                     "--plugin", settings.plugin,
-                                    "--log",    (dir / (host + ".log")).string(),
+                                    "--log",    (dir / "{host}.log").string(),
                                     "--epoch",  epoch};
   };
+  // The robots: one process each, or (--robots-per-process shared) all in one.
+  std::vector<std::string> groups;
+  for (std::size_t t = 1; t < trees.size(); ++t) {
+    if (settings.shared && !groups.empty()) {
+      groups.back() += "," + trees[t].host;
+    } else {
+      groups.push_back(trees[t].host);
+    }
+  }
   std::vector<std::unique_ptr<Agent>> robots;
   std::vector<std::string> logs{(dir / (trees[0].host + ".log")).string()};
+  for (std::size_t t = 1; t < trees.size(); ++t)
+    logs.push_back((dir / (trees[t].host + ".log")).string());
   std::string report;
-  for (std::size_t t = 1; t < trees.size(); ++t) {
-    const std::string& host = trees[t].host;
-    robots.push_back(std::make_unique<Agent>(settings.canopy, args(host), dir / (host + ".out"),
-                                             dir / (host + ".err")));
-    logs.push_back((dir / (host + ".log")).string());
+  for (const std::string& group : groups) {
+    const std::string stem = settings.shared ? "robots" : group;
+    robots.push_back(std::make_unique<Agent>(settings.canopy, args("--hosts", group),
+                                             dir / (stem + ".out"), dir / (stem + ".err")));
   }
   for (std::size_t r = 0; r < robots.size(); ++r) {
-    if (!robots[r]->waitForOutput("canopy-agent: ready host=" + trees[r + 1].host,
-                                  std::chrono::seconds(30))) {
-      return fmt::format("robot agent {} did not get ready:\n{}", trees[r + 1].host,
+    const std::string ready = groups[r].find(',') == std::string::npos
+                                  ? "canopy-agent: ready host=" + groups[r]
+                                  : "canopy-agent: ready hosts=" + groups[r];
+    if (!robots[r]->waitForOutput(ready, std::chrono::seconds(30))) {
+      return fmt::format("robot agent {} did not get ready:\n{}", groups[r],
                          robots[r]->diagnostics());
     }
   }
-  Agent planner(settings.canopy, args(trees[0].host), dir / (trees[0].host + ".out"),
+  Agent planner(settings.canopy, args("--host", trees[0].host), dir / (trees[0].host + ".out"),
                 dir / (trees[0].host + ".err"));
   const int exit = planner.wait(std::chrono::seconds(60));
   for (auto& r : robots) r->signal(SIGINT);
@@ -235,6 +249,8 @@ int main(int argc, char** argv) {
       count = std::stoull(value);
     } else if (arg == "--keep") {
       settings.keep = value;
+    } else if (arg == "--robots-per-process" && (value == "one" || value == "shared")) {
+      settings.shared = value == "shared";
     } else {
       std::cerr << "unknown option " << arg << "\n";
       return 2;
@@ -242,7 +258,7 @@ int main(int argc, char** argv) {
   }
   if (settings.canopy.empty() || settings.plugin.empty() || (argc % 2) == 0) {
     std::cerr << "usage: canopy_differential_dds --canopy BIN --plugin LIB.so [--domain N] "
-                 "[--first S] [--count C] [--keep DIR]\n";
+                 "[--first S] [--count C] [--keep DIR] [--robots-per-process one|shared]\n";
     return 2;
   }
   const fs::path root =
