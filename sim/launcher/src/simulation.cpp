@@ -259,6 +259,9 @@ int Run::prepare() {
   return 0;
 }
 
+/// Up to this many robots the launcher hears their telemetry reliably (see execute()).
+constexpr std::size_t kReliableTelemetry = 30;
+
 /// The settings that switch a robot on where its body stopped, with the battery it had.
 std::vector<std::string> restoreSettings(const sim::RobotState& body) {
   return {fmt::format("sim.pose={:.4f},{:.4f},{:.4f}", body.x, body.y, body.yaw),
@@ -654,6 +657,10 @@ int Run::execute() {
     options.partition = o_.partition;
     options.cell_size = world_.telemetry_cell;
     options.discovery_server = discovery_address_;
+    // A reliable reader of a hundred robots' telemetry took 60 % of a core (Fast DDS 2.9 makes a
+    // system call at every step of every sample through it): beyond kReliableTelemetry robots
+    // the launcher reads best effort, and a sample lost on loopback costs at most an event.
+    options.reliable = robots.size() <= kReliableTelemetry;
     if (!o_.secure.empty()) {
       // Only this certificate's permissions (read /sim_state) let it hear secured robots.
       const security::HostSecurityFiles files =

@@ -313,8 +313,11 @@ struct TelemetryListener::Impl final : fdds::DataReaderListener {
     // replaced a telemetry period later, and the writers then keep no acknowledgement state for
     // it. Fast DDS 2.9's reliable reader also makes a gettid system call at every step of a
     // sample's way through it (WriterProxy::get_thread_id), which was most of a shared robot
-    // process's CPU at 30 robots (docs/performance.md). The launcher hears everything reliably.
-    if (!everything) qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    // process's CPU at 30 robots (docs/performance.md). The launcher hears everything, reliably
+    // unless it asked not to (a large fleet: TelemetryOptions::reliable).
+    if (!everything || !options.reliable) {
+      qos.reliability().kind = fdds::BEST_EFFORT_RELIABILITY_QOS;
+    }
     reader =
         subscriber->create_datareader(bus->topic(), qos, this, fdds::StatusMask::data_available());
     if (!reader) {

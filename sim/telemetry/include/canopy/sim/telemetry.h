@@ -41,6 +41,10 @@ struct TelemetryOptions {
   /// DDS Security for a participant telemetry makes itself (`canopy sim --secure`: the
   /// launcher's observer certificate, docs/security.md); empty: none.
   dds::ParticipantSecurity security = {};
+  /// Whether a listener that hears every robot (the launcher's) reads reliably, so that no
+  /// sample and no event it carries is missed. A robot's neighbourhood listener always reads
+  /// best effort (docs/simulator.md, "Telemetry").
+  bool reliable = true;
 };
 
 /// The one telemetry topic: "/sim_state".
