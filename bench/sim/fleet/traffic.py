@@ -58,14 +58,17 @@ def main():
                         "lo"], check=True)
         report = tempfile.mkdtemp(prefix="canopy-traffic-")
         before = counters(ns)
+        out_path = os.path.join(report, "sim.out")
+        out = open(out_path, "w")
         sim = subprocess.Popen(["ip", "netns", "exec", ns, os.path.join(a.build, "cli", "canopy"),
                                 "sim", program, "--speed", str(a.speed), "--duration", "1h",
                                 "--report", report, "--domain", "7"],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                               stdout=out, stderr=subprocess.STDOUT)
         started = time.monotonic()
-        for line in sim.stdout:
-            if line.startswith("["):
-                break  # the progress view starts once every agent is ready
+        # The progress view starts once every agent is ready (a file, not a pipe: nobody would
+        # read a pipe afterwards, and a full one would stop canopy sim).
+        while sim.poll() is None and not any(l.startswith("[") for l in open(out_path)):
+            time.sleep(0.1)
         ready = counters(ns)
         ready_s = time.monotonic() - started
         time.sleep(2)
