@@ -126,7 +126,7 @@ Command addSim(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--robots-per-process", o->robots_per_process,
                   "Robots each agent process carries (one participant and one ticking thread; "
-                  "0: one each up to 8 robots, then at most 8 robot processes)")
+                  "0: one each up to 8 robots, then at most 8 robot processes; --secure: one)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   auto* secure = cmd->add_option("--secure", o->secure,

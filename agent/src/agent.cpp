@@ -290,12 +290,12 @@ dds::ParticipantOptions Process::participantOptions() const {
   p.name = "canopy-agent/" + label_;
   p.security = security_;
   p.network = o_.network;
+  p.network.bursts = o_.network_bursts;
   return p;
 }
 
 dds::ParticipantSecurity Process::checkedSecurity() const {
-  // One participant, one identity: a process that carries several robots is secured as its
-  // first host (docs/security.md).
+  // One participant, one identity: a secured process runs one host (validate()).
   const std::string& host = o_.hostNames().front();
   const security::HostSecurityFiles files =
       security::findHostSecurityFiles(o_.secure, o_.bundle_dir, host);
@@ -541,6 +541,17 @@ void Process::powerSwitch(const std::string& line) {
   std::string host;
   words >> verb >> host;
   if (verb.empty()) return;
+  if (verb == "network") {
+    // `network loss=N%`: a loss burst on this process's participant, or its end (0%).
+    try {
+      const dds::NetworkProfile burst = loadNetworkProfile("power control: network", host);
+      participant_->setBurstLoss(burst.loss);
+      if (!o_.quiet) error("network: {}% of the messages sent are lost", burst.loss);
+    } catch (const std::exception& e) {
+      error("power control: `{}`: {}", line, e.what());
+    }
+    return;
+  }
   std::string log;
   std::map<std::string, std::string, std::less<>> settings;
   for (std::string word; words >> word;) {
@@ -561,7 +572,7 @@ void Process::powerSwitch(const std::string& line) {
   const auto it =
       std::find_if(hosts_.begin(), hosts_.end(), [&](const auto& h) { return h->name() == host; });
   if (it == hosts_.end() || (*it)->isPlanner() || (verb != "off" && verb != "on")) {
-    error("power control: `{}`: not `off` or `on` and a robot of this process", line);
+    error("power control: `{}`: not `off`, `on` or `network`, and a robot of this process", line);
     return;
   }
   if (verb == "off") {

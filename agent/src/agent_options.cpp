@@ -138,10 +138,18 @@ void validate(const AgentOptions& o) {
         o.log));
   }
   if (names.size() > 1 && o.view) throw OptionError("--view shows one host's tree: give one host");
+  if (names.size() > 1 && !o.secure.empty()) {
+    throw OptionError(
+        "--secure runs one host per process: a participant has one certificate, and each "
+        "host's permissions grant its own topics only");
+  }
   if (o.transport != "udp" && o.transport != "shm") {
     throw OptionError(fmt::format("--transport `{}`: use udp or shm", o.transport));
   }
-  if (o.network.lossy() && o.transport != "udp") {
+  if (o.network_bursts && !o.power_control) {
+    throw OptionError("--network-bursts are set by `network loss=N%` lines: add --power-control");
+  }
+  if ((o.network.lossy() || o.network_bursts) && o.transport != "udp") {
     throw OptionError("--network-profile drops UDP messages: it needs --transport udp");
   }
   if (o.domain > 232) throw OptionError(fmt::format("--domain {} is above 232", o.domain));

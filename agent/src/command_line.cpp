@@ -128,7 +128,11 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
   cmd->add_flag("--quiet", a.quiet, "Only errors on stderr");
   cmd->add_flag("--power-control", a.power_control,
                 "Read power switches from stdin: `off HOST`, `on HOST [--set K=V]... [--log F]` "
-                "(canopy sim's power cuts for robots that share a process)");
+                "(canopy sim's power cuts for robots that share a process), and `network "
+                "loss=N%` with --network-bursts");
+  cmd->add_flag("--network-bursts", a.network_bursts,
+                "Let `network loss=N%` lines on stdin drop messages while the agent runs "
+                "(scripted loss bursts; UDPv4 through Fast DDS's test transport)");
   std::vector<CLI::Option*> configurable;
   for (CLI::Option* option : cmd->get_options()) {
     if (std::find(before.begin(), before.end(), option) == before.end() &&

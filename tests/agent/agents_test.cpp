@@ -152,6 +152,33 @@ TEST_F(Agents, OneRobotOfASharedProcessLosesPowerAloneAndComesBack) {
   EXPECT_EQ(tpu->wait(kStart), 0) << tpu->errText();
 }
 
+TEST_F(Agents, ALossBurstOnTheControlLineCutsItsRobotsOffUntilItEnds) {
+  const fs::path bundle = scratch / "fleet";
+  auto robots =
+      robotsInOneProcess(bundle, "r1,r2,r3", 153, {"--power-control", "--network-bursts"});
+  auto tpu = agent(bundle, "tpu", 153);
+  ASSERT_TRUE(robots->waitForLine("work start r1", kStart)) << robots->errText();
+  ASSERT_TRUE(tpu->waitForError("robot r3 joined", kStart)) << tpu->errText();
+  // Everything the process sends is lost: the planner loses all three within the lease.
+  ASSERT_TRUE(robots->send("network loss=100%\n"));
+  ASSERT_TRUE(robots->waitForError("network: 100% of the messages sent are lost", kStart));
+  for (const char* r : {"r1", "r2", "r3"}) {
+    EXPECT_TRUE(tpu->waitForError(std::string("robot ") + r + " left", 10s)) << tpu->errText();
+  }
+  // The burst ends: they are heard again and get work again.
+  const int started = robots->count("work start r2");
+  ASSERT_TRUE(robots->send("network loss=0%\n"));
+  EXPECT_TRUE(robots->waitForCount("work start r2", started + 1, kStart)) << robots->errText();
+  EXPECT_TRUE(tpu->waitForCount("note lost r2", 1, 1s)) << tpu->errText();
+  ASSERT_TRUE(robots->send("network loss=150%\n"));
+  EXPECT_TRUE(robots->waitForError("power control: `network loss=150%`", kStart))
+      << robots->errText();
+  robots->signal(SIGTERM);
+  EXPECT_EQ(robots->wait(kStart), 0) << robots->errText();
+  tpu->signal(SIGTERM);
+  EXPECT_EQ(tpu->wait(kStart), 0) << tpu->errText();
+}
+
 TEST_F(Agents, ASharedProcessRefusesAPlannerAmongItsHostsAndOneLogForAll) {
   const fs::path bundle = scratch / "fleet";
   auto with_planner = robotsInOneProcess(bundle, "r1,tpu", 152);
@@ -168,6 +195,14 @@ TEST_F(Agents, ASharedProcessRefusesAPlannerAmongItsHostsAndOneLogForAll) {
   auto unknown = robotsInOneProcess(bundle, "r1,r7", 152);
   EXPECT_EQ(unknown->wait(kStart), 2);
   EXPECT_TRUE(unknown->waitForError("has no host `r7`", 1s)) << unknown->errText();
+  // One participant has one certificate, and r1's permissions would not grant r2's topics.
+  auto bursts = robotsInOneProcess(bundle, "r1,r2", 152, {"--network-bursts"});
+  EXPECT_EQ(bursts->wait(kStart), 2);
+  EXPECT_TRUE(bursts->waitForError("add --power-control", 1s)) << bursts->errText();
+  auto secured = robotsInOneProcess(bundle, "r1,r2", 152, {"--secure", scratch.string()});
+  EXPECT_EQ(secured->wait(kStart), 2);
+  EXPECT_TRUE(secured->waitForError("--secure runs one host per process", 1s))
+      << secured->errText();
 }
 
 TEST_F(Agents, PlannerDrivesARobotAndExitsWithItsRootsStatus) {

@@ -41,7 +41,9 @@ constexpr auto kLease = 1s;
 /// same allowance as Agents.AKilledRobot...).
 constexpr auto kNoticeSlack = 2s;
 
-int shell(const std::string& command) { return std::system((command + " 2>&1").c_str()); }
+int shell(const std::string& command) {
+  return std::system((command + " 2>&1").c_str());
+}
 
 std::string findIp() {
   for (const char* dir : {"/usr/sbin", "/sbin", "/usr/bin", "/bin"}) {
@@ -150,9 +152,9 @@ class LinkCut : public ::testing::Test {
     fs::create_directories(scratch);
     ChildProcess nodes(kCanopy, {"nodes", kPlugin, "-o", (scratch / "nodes.json").string()});
     ASSERT_EQ(nodes.wait(60s), 0) << nodes.errText();
-    ChildProcess compile(kCanopy, {"compile", (kPrograms / "fleet.task").string(), "-o",
-                                   (scratch / "fleet").string(), "--nodes",
-                                   (scratch / "nodes.json").string()});
+    ChildProcess compile(
+        kCanopy, {"compile", (kPrograms / "fleet.task").string(), "-o",
+                  (scratch / "fleet").string(), "--nodes", (scratch / "nodes.json").string()});
     ASSERT_EQ(compile.wait(60s), 0) << compile.errText();
   }
   static void TearDownTestSuite() { fs::remove_all(scratch); }
@@ -166,8 +168,8 @@ class LinkCut : public ::testing::Test {
   std::unique_ptr<ChildProcess> agent(LinkedNamespaces::Side side, const std::string& host,
                                       int domain) {
     return net_.run(side, {"agent", (scratch / "fleet").string(), "--host", host, "--domain",
-                          std::to_string(domain), "--plugin", kPlugin, "--lease", "1s", "--log",
-                          (scratch / (host + std::to_string(domain) + ".trace")).string()});
+                           std::to_string(domain), "--plugin", kPlugin, "--lease", "1s", "--log",
+                           (scratch / (host + std::to_string(domain) + ".trace")).string()});
   }
   fs::path log(const std::string& host, int domain) {
     return scratch / (host + std::to_string(domain) + ".trace");

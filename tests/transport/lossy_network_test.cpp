@@ -1,8 +1,8 @@
 // The action protocol over a lossy network (label dds; domains 121-124): both participants on
-// Fast DDS's test UDPv4 transport dropping a share of every message they send
-// (ParticipantOptions::network, docs/protocol.md "Lossy networks"). Every goal must still
-// reach the server exactly once and succeed at the client; the goal latencies are printed, for
-// docs/performance.md.
+// Fast DDS's test UDPv4 transport dropping a share of every message they send once they have
+// met (ParticipantOptions::network, a loss burst; docs/protocol.md "Lossy networks"). Every goal
+// must still reach the server exactly once and succeed at the client; the goal latencies are
+// printed, for docs/performance.md.
 
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fmt/format.h>
@@ -52,13 +52,19 @@ ParticipantOptions lossy(std::uint32_t domain, std::uint8_t loss, const char* na
   return o;
 }
 
+/// A participant that loses nothing until it is given a loss burst (NetworkProfile::bursts).
+ParticipantOptions bursty(std::uint32_t domain, const char* name) {
+  ParticipantOptions o = lossy(domain, 0, name);
+  o.network.bursts = true;
+  return o;
+}
+
 /// A robot's server tree on its own thread: ServerRoot > Sequence(ScriptedAction "RS", store
 /// the command in the state), as canopy_dds_peer's.
 class Robot {
  public:
-  Robot(std::uint32_t domain, std::uint8_t loss)
-      : participant_(lossy(domain, loss, "lossy-robot")),
-        endpoint_(participant_.makeServer(kChannel)) {
+  explicit Robot(const ParticipantOptions& network)
+      : participant_(network), endpoint_(participant_.makeServer(kChannel)) {
     directory_.addServer(kChannel, *endpoint_);
     engine::testing::registerScriptedNodes(registry_);
     format::TreeBuilder b("robot");
@@ -88,6 +94,7 @@ class Robot {
   }
   /// How often the server started its subtree (after stop()).
   std::int64_t starts() const { return engine::testing::scriptCounters(*tree_, drive_)->starts; }
+  DdsParticipant& participant() { return participant_; }
 
  private:
   DdsParticipant participant_;
@@ -101,13 +108,19 @@ class Robot {
 };
 
 /// Sends kGoals goals one after the other, each once, and returns how long each took to
-/// SUCCEEDED; a goal that failed or timed out ends the list.
-std::vector<std::chrono::microseconds> roundTrips(std::uint32_t domain, std::uint8_t loss) {
-  DdsParticipant participant(lossy(domain, loss, "lossy-planner"));
+/// SUCCEEDED; a goal that failed or timed out ends the list. Both sides meet without loss, then
+/// lose `loss` of what they send: what is measured is the protocol on a lossy link, not Fast
+/// DDS 2.9's discovery (whose repair periods are not ours to set; a 30 s discovery deadline at
+/// 30 % loss failed on a busy machine).
+std::vector<std::chrono::microseconds> roundTrips(std::uint32_t domain, std::uint8_t loss,
+                                                  Robot& robot) {
+  DdsParticipant participant(bursty(domain, "lossy-planner"));
   auto client = participant.makeClient(kChannel);
   engine::WakeSignal wake;
   client->setWakeCallback([&] { wake.notify(); });
   EXPECT_TRUE(client->waitForServer(30s));
+  participant.setBurstLoss(loss);
+  robot.participant().setBurstLoss(loss);
   std::vector<std::chrono::microseconds> took;
   for (std::uint64_t goal = 1; goal <= kGoals; ++goal) {
     const auto sent = std::chrono::steady_clock::now();
@@ -136,8 +149,8 @@ std::vector<std::chrono::microseconds> roundTrips(std::uint32_t domain, std::uin
 }
 
 void everyGoalOnceAt(std::uint32_t domain, std::uint8_t loss) {
-  Robot robot(domain, loss);
-  std::vector<std::chrono::microseconds> took = roundTrips(domain, loss);
+  Robot robot(bursty(domain, "lossy-robot"));
+  std::vector<std::chrono::microseconds> took = roundTrips(domain, loss, robot);
   robot.stop();
   EXPECT_EQ(took.size(), static_cast<std::size_t>(kGoals));
   EXPECT_EQ(robot.starts(), kGoals) << "a goal reached the server more or less than once";
@@ -151,7 +164,7 @@ void everyGoalOnceAt(std::uint32_t domain, std::uint8_t loss) {
 // The profile reaches the transport: dropping everything, the two never even discover each
 // other (the same pair without it matches in well under a second, as the next test shows).
 TEST(LossyNetwork, AtFullLossNothingArrives) {
-  Robot robot(124, 100);
+  Robot robot(lossy(124, 100, "lossy-robot"));
   DdsParticipant participant(lossy(124, 100, "lossy-planner"));
   auto client = participant.makeClient(kChannel);
   EXPECT_FALSE(client->waitForServer(2s));

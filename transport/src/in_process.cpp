@@ -63,7 +63,8 @@ void InProcessActionChannel::loseServer() {
     const auto held = std::find_if(replies_.begin(), replies_.end(),
                                    [&](const QueuedReply& r) { return r.arrives > t; });
     replies_.insert(
-        held, QueuedReply{ReplyMessage{(session << 32) | *outstanding, ReplyKind::ServerLost, {}}, t});
+        held,
+        QueuedReply{ReplyMessage{(session << 32) | *outstanding, ReplyKind::ServerLost, {}}, t});
     wake = to_client_.wake;
   }
   if (wake) wake();

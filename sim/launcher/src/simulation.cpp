@@ -122,6 +122,7 @@ struct Unit {
   double cpu_seconds = 0;  ///< Over every run of the process.
   long max_rss_kb = 0;
   bool killed_at_stop = false;
+  int burst_loss = 0;  ///< The loss burst it was last told, percent.
 
   bool shared() const { return hosts.size() > 1; }
   bool planner() const { return hosts.front()->planner; }
@@ -159,6 +160,9 @@ class Run {
   /// The switches themselves: a killed or restarted process, or a line on a shared one's pipe.
   void powerOff(Host& host);
   void powerOn(Host& host);
+  /// The scenario's `network` events: each process is told the loss of the bursts on it now
+  /// (the fleet's and its robots', dropping independently).
+  void applyNetworkEvents(double now);
   double simNow() const {
     return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
   }
@@ -182,6 +186,7 @@ class Run {
   double startup_seconds_ = 0;
   std::vector<const sim::ScenarioEvent*> power_events_;
   std::size_t next_power_event_ = 0;
+  std::vector<const sim::ScenarioEvent*> network_events_;
   std::unique_ptr<FleetMonitor> monitor_;
   sim::TelemetryOptions telemetry_options_;
   /// Each robot's newest state, for its body when it is switched off.
@@ -251,6 +256,7 @@ int Run::prepare() {
         e.type == sim::ScenarioEvent::Type::PowerOn) {
       power_events_.push_back(&e);
     }
+    if (e.type == sim::ScenarioEvent::Type::Network) network_events_.push_back(&e);
   }
   monitor_ = std::make_unique<FleetMonitor>(robots, goals_);
   groupUnits();
@@ -269,6 +275,8 @@ std::vector<std::string> restoreSettings(const sim::RobotState& body) {
 }
 
 int robotsPerProcess(const SimulationOptions& o, std::size_t robots) {
+  // A secured participant has one certificate, and a host's permissions grant its own topics.
+  if (!o.secure.empty()) return 1;
   if (o.robots_per_process > 0) return o.robots_per_process;
   // Up to 8 robots, one process each, as on real robots; beyond, at most 8 robot processes:
   // every process costs a participant, its threads and discovery traffic (docs/performance.md).
@@ -301,8 +309,14 @@ AgentCommand Run::commandFor(Unit& unit) {
   c.executable = o_.agent_program;
   c.args = {o_.bundle};
   std::string log;
+  if (!network_events_.empty()) {
+    // Every process takes loss bursts on its control pipe (docs/simulator.md, "Network").
+    c.args.insert(c.args.end(), {"--power-control", "--network-bursts"});
+    c.control_pipe = true;
+  }
   if (unit.shared()) {
-    c.args.insert(c.args.end(), {"--hosts", unit.name(), "--power-control"});
+    if (network_events_.empty()) c.args.push_back("--power-control");
+    c.args.insert(c.args.end(), {"--hosts", unit.name()});
     for (Host* h : unit.hosts) h->nextLog(o_.report_dir);  // <host>.trace, by {host}
     log = (fs::path(o_.report_dir) / "{host}.trace").string();
     c.ready_text = "canopy-agent: ready hosts=" + unit.name();
@@ -354,6 +368,7 @@ bool Run::startUnit(Unit& unit) {
   } else {
     unit.process->setCommand(std::move(command));
   }
+  unit.burst_loss = 0;  // a process starts without loss
   try {
     unit.process->start();
   } catch (const std::exception& e) {
@@ -464,6 +479,26 @@ void Run::applyPowerEvents(double now) {
       powerOff(*host);
     } else if (e.type == sim::ScenarioEvent::Type::PowerOn && !host->powered) {
       powerOn(*host);
+    }
+  }
+}
+
+void Run::applyNetworkEvents(double now) {
+  for (Unit& unit : units_) {
+    double kept = 1;  // bursts that overlap drop independently, as in canopy test
+    for (const sim::ScenarioEvent* e : network_events_) {
+      const double from = std::chrono::duration<double>(e->at).count();
+      const double to = from + std::chrono::duration<double>(e->length).count();
+      const bool here =
+          e->robot.empty() || std::any_of(unit.hosts.begin(), unit.hosts.end(),
+                                          [&](const Host* h) { return h->name == e->robot; });
+      if (here && now >= from && now < to) kept *= 1 - e->loss;
+    }
+    const int loss = static_cast<int>(std::lround((1 - kept) * 100));
+    if (loss == unit.burst_loss || !unit.process || !unit.process->running()) continue;
+    if (unit.process->send(fmt::format("network loss={}%", loss))) {
+      unit.burst_loss = loss;
+      monitor_->note(unit.name(), now, fmt::format("network loss {}%", loss));
     }
   }
 }
@@ -702,6 +737,7 @@ int Run::execute() {
   while (reason.empty()) {
     const double now = simNow();
     applyPowerEvents(now);
+    if (!network_events_.empty()) applyNetworkEvents(now);
     publishBodies(now);
     reason = checkStop(now);
     if (Clock::now() - last_draw >= std::chrono::milliseconds(o_.terminal ? 200 : 100)) {

@@ -80,7 +80,8 @@ void readNetwork(const Reader& r, const YAML::Node& e, const std::string& key,
   event.loss = value / 100.0;
   if (!e["for"]) r.fail(key + ".for", "missing (how long the burst lasts, seconds)");
   const double length = r.number(e["for"], key + ".for");
-  if (!(length > 0.0) || !std::isfinite(length)) r.fail(key + ".for", "must be a time > 0 (seconds)");
+  if (!(length > 0.0) || !std::isfinite(length))
+    r.fail(key + ".for", "must be a time > 0 (seconds)");
   event.length = std::chrono::nanoseconds(std::llround(length * 1e9));
 }
 

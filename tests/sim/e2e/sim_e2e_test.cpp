@@ -9,6 +9,7 @@
 #include <spawn.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -333,6 +334,42 @@ void checkPowerCycle(const std::string& name, std::vector<std::string> extra) {
   expectNoCollision(s);
   // canopy test's power-cycle test: the same goals in the same order.
   expectSameGoals(s, runInProcess("power-cycle"));
+}
+
+// The scenario's network events reach the agents over DDS (their participants drop that share
+// of what they send): r2, cut off from 20 s to 40 s, is lost within the lease and comes back.
+TEST(SimPatrol, ScriptedLossBurstsCutARobotOffOverDdsAndItComesBack) {
+  const fs::path scenario =
+      fs::path(CANOPY_SOURCE_DIR) / "tests/sim/e2e/scenarios/loss-bursts.yaml";
+  const SimRun run =
+      runSim("bursts", {"--scenario", scenario.string(), "--duration", "75s", "--domain", "226"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  std::vector<std::string> told;
+  for (const json& e : s["events"]) {
+    if (e["event"].get<std::string>().rfind("network loss", 0) == 0) {
+      told.push_back(e["robot"].get<std::string>() + " " + e["event"].get<std::string>());
+    }
+  }
+  // The fleet at 10% from 5 s; r2 alone at 100% from 20 s, then back to the fleet's 10%.
+  for (const char* want : {"tpu network loss 10%", "r1 network loss 10%", "r2 network loss 100%"}) {
+    EXPECT_EQ(std::count(told.begin(), told.end(), want), 1) << want << "\n" << s["events"];
+  }
+  EXPECT_EQ(std::count(told.begin(), told.end(), "r2 network loss 10%"), 2) << s["events"];
+  double failed = -1;
+  for (const json& f : s["client_failures"]) {
+    if (f["robot"] == "r2" && f["t"].get<double>() >= 20.0) {
+      failed = f["t"];
+      break;
+    }
+  }
+  ASSERT_GE(failed, 20.0) << s["client_failures"].dump(1);
+  EXPECT_LE(failed - 20.0, (kLease + 1.5) * kSpeed);
+  bool back = false;
+  for (const json& v : s["robots"]["r2"]["visits"]) back |= v["t"].get<double>() > 40.0;
+  EXPECT_TRUE(back) << s["robots"]["r2"]["visits"].dump();
+  expectCleanStop(s);
 }
 
 TEST(SimPatrol, ARobotPoweredOffFailsItsClientWithinTheLeaseAndRejoinsWhenBack) {

@@ -4,6 +4,7 @@
 #include <fastrtps/utils/IPLocator.h>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <filesystem>
@@ -66,11 +67,21 @@ void useSecurity(fdds::DomainParticipantQos& qos, const ParticipantSecurity& s) 
 /// UDPv4, or Fast DDS's test UDPv4 transport when the profile drops messages: the same
 /// transport with a drop counter per message kind on its send path.
 std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> udpTransport(
-    const NetworkProfile& network) {
-  if (!network.lossy()) {
+    const NetworkProfile& network, const std::shared_ptr<DdsParticipant::Impl::Burst>& burst) {
+  if (!network.testTransport()) {
     return std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   }
   auto lossy = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
+  if (network.bursts) {
+    // Drops `percent` of every 100 messages, evenly: message n goes when the running count of
+    // drops owed, n * p / 100, moves on.
+    lossy->messages_filter_ = [burst](eprosima::fastrtps::rtps::CDRMessage_t&) {
+      const std::uint64_t p = burst->percent.load(std::memory_order_relaxed);
+      if (p == 0) return false;
+      const std::uint64_t n = burst->messages.fetch_add(1, std::memory_order_relaxed);
+      return (n + 1) * p / 100 != n * p / 100;
+    };
+  }
   lossy->percentageOfMessagesToDrop = network.loss;
   lossy->dropDataMessagesPercentage = network.data;
   lossy->dropDataFragMessagesPercentage = network.data_frag;
@@ -80,18 +91,19 @@ std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> udpTransp
   return lossy;
 }
 
-fdds::DomainParticipantQos participantQos(const ParticipantOptions& o) {
+fdds::DomainParticipantQos participantQos(
+    const ParticipantOptions& o, const std::shared_ptr<DdsParticipant::Impl::Burst>& burst) {
   fdds::DomainParticipantQos qos;
   qos.name(o.name);
   qos.transport().use_builtin_transports = false;
   if (o.transport == Transport::SharedMemory) {
-    if (o.network.lossy()) {
+    if (o.network.testTransport()) {
       throw std::runtime_error("a network profile needs the UDPv4 transport, not shared memory");
     }
     qos.transport().user_transports.push_back(
         std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   } else {
-    qos.transport().user_transports.push_back(udpTransport(o.network));
+    qos.transport().user_transports.push_back(udpTransport(o.network, burst));
   }
   // Each participant on a host takes the next free metatraffic port of its domain; Fast DDS gives
   // up after 100 taken ones, so the 101st agent on one machine silently discovered nobody.
@@ -136,7 +148,8 @@ DdsParticipant::DdsParticipant(ParticipantOptions options)
   impl_->lease = options_.liveliness_lease;
   impl_->coalescing = options_.status_coalescing;
   auto* factory = fdds::DomainParticipantFactory::get_instance();
-  impl_->participant = factory->create_participant(options_.domain_id, participantQos(options_));
+  impl_->participant =
+      factory->create_participant(options_.domain_id, participantQos(options_, impl_->burst));
   if (!impl_->participant) {
     throw std::runtime_error(options_.security.enabled()
                                  ? "Fast DDS refused to create a secured participant (its "
@@ -160,6 +173,14 @@ DdsParticipant::DdsParticipant(ParticipantOptions options)
   if (!impl_->publisher || !impl_->subscriber) {
     throw std::runtime_error("Fast DDS refused to create a publisher or subscriber");
   }
+}
+
+void DdsParticipant::setBurstLoss(std::uint8_t percent) {
+  if (!options_.network.bursts) {
+    throw std::runtime_error(
+        "loss bursts need a participant made for them (NetworkProfile::bursts)");
+  }
+  impl_->burst->percent.store(std::min<std::uint32_t>(percent, 100));
 }
 
 eprosima::fastdds::dds::DomainParticipant* DdsParticipant::native() const {

@@ -1,9 +1,11 @@
 #pragma once
 
+#include <atomic>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <memory>
 
 #include "canopy/dds/participant.h"
 
@@ -18,6 +20,13 @@ struct DdsParticipant::Impl {
   eprosima::fastdds::dds::TypeSupport state_type;
   std::chrono::milliseconds lease{1000};
   std::chrono::microseconds coalescing{2000};
+  /// The burst loss in percent and a count of the messages it has seen, shared with the
+  /// transport's filter (NetworkProfile::bursts).
+  struct Burst {
+    std::atomic<std::uint32_t> percent{0};
+    std::atomic<std::uint64_t> messages{0};
+  };
+  std::shared_ptr<Burst> burst = std::make_shared<Burst>();
 
   /// The topic `name`, created on first use (a process may hold both ends of one channel).
   eprosima::fastdds::dds::Topic* topic(const std::string& name, const std::string& type);

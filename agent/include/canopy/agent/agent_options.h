@@ -48,6 +48,9 @@ struct AgentOptions {
   /// (`off r3`, `on r3 [--set KEY=VALUE]... [--log FILE]`; docs/agents.md), as `canopy sim`
   /// does for robots that share a process.
   bool power_control = false;
+  /// `--network-bursts`: the participant can be given loss bursts while it runs, by
+  /// `network loss=N%` lines on the power control (the test UDPv4 transport carries everything).
+  bool network_bursts = false;
 
   /// The names of the hosts this process runs: `hosts`, or `names` for robots of an open type.
   const std::vector<std::string>& hostNames() const { return hosts.empty() ? names : hosts; }

@@ -112,7 +112,7 @@ class InProcessActionChannel {
   Queue to_server_, to_client_;
   ServerGoalFilter filter_;  // guarded by to_server_.mutex
   ServerResync resync_;      // the server's thread only
-  ChannelLink link_;  // set before use, read by both ends
+  ChannelLink link_;         // set before use, read by both ends
   std::deque<QueuedGoal> goals_;
   std::deque<QueuedReply> replies_;
   engine::Duration last_goal_arrival_{0};   // guarded by to_server_.mutex

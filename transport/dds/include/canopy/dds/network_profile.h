@@ -17,8 +17,14 @@ struct NetworkProfile {
   std::uint8_t heartbeat = 0;  ///< Of HEARTBEATs.
   std::uint8_t acknack = 0;    ///< Of ACKNACKs.
   std::uint8_t gap = 0;        ///< Of GAPs.
+  /// Loss bursts may be set while the participant runs (DdsParticipant::setBurstLoss; `canopy
+  /// sim` scenarios' `network` events): the test transport then carries every message, with a
+  /// filter that drops that share of all of them, spread as evenly as the counters above.
+  bool bursts = false;
 
   bool lossy() const { return (loss | data | data_frag | heartbeat | acknack | gap) != 0; }
+  /// Whether the participant needs the test transport.
+  bool testTransport() const { return lossy() || bursts; }
 };
 
 }  // namespace canopy::dds

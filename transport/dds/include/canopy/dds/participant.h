@@ -102,6 +102,9 @@ class DdsParticipant {
                                               ChannelContract contract = {});
 
   const ParticipantOptions& options() const { return options_; }
+  /// From now on the participant drops `percent` of the messages it sends (a loss burst; 0 ends
+  /// it). Only with NetworkProfile::bursts; throws std::runtime_error otherwise. Any thread.
+  void setBurstLoss(std::uint8_t percent);
   std::uint32_t domain() const { return options_.domain_id; }
   /// The Fast DDS participant, for code that adds entities of its own (their own publisher and
   /// subscriber, their own types); it must delete them before this object goes.
