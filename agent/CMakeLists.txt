@@ -8,7 +8,8 @@ add_library(canopy_agent STATIC
   src/json_config.cpp
   src/bundle_identity.cpp
   src/shutdown_signal.cpp
-  src/supervised_client.cpp)
+  src/supervised_client.cpp
+  src/tree_publisher.cpp)
 add_library(canopy::agent ALIAS canopy_agent)
 target_include_directories(canopy_agent PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                         PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -27,6 +27,7 @@
 #include "canopy/security/startup_check.h"
 #include "shutdown_signal.h"
 #include "supervised_client.h"
+#include "tree_publisher.h"
 
 namespace canopy::agent {
 
@@ -455,6 +456,15 @@ int Agent::run() {
     if (tree && o_.view) {
       view = std::make_unique<engine::TreeView>(*tree, stdout, isatty(STDOUT_FILENO) != 0);
       tree->setObserver(view.get());
+    }
+    std::unique_ptr<TreePublisher> tree_publisher;  // --publish-tree (tree_publisher.h)
+    if (tree && o_.publish_tree) {
+      try {
+        tree_publisher = std::make_unique<TreePublisher>(*participant, *tree, clock, view.get());
+        tree->setObserver(tree_publisher.get());
+      } catch (const std::exception& e) {
+        note("no tree telemetry: {}", e.what());
+      }
     }
     {
       std::lock_guard lock(mutex_);

@@ -120,6 +120,7 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
                   "Drop messages as a lossy network would: loss=10% (also data, data_frag, "
                   "heartbeat, acknack, gap), or a file of such KEY=N% lines");
   cmd->add_flag("--view", a.view, "A compact live view of the tree on the console");
+  cmd->add_flag("--publish-tree", a.publish_tree, "Publish node statuses for canopy monitor");
   cmd->add_flag("--quiet", a.quiet, "Only errors on stderr");
   std::vector<CLI::Option*> configurable;
   for (CLI::Option* option : cmd->get_options()) {

@@ -2,7 +2,7 @@
 # are generated from idl/ by fastddsgen at build time into the build tree.
 
 include(CanopyFastDdsGen)
-canopy_idl_library(canopy_dds_wire idl/canopy_action.idl idl/canopy_presence.idl)
+canopy_idl_library(canopy_dds_wire idl/canopy_action.idl idl/canopy_presence.idl idl/canopy_tree.idl)
 
 # Shared, not static: the agent and the node plugins it loads must see one copy of it (one
 # process participant, canopy/dds/process_participant.h).
@@ -11,7 +11,9 @@ add_library(canopy_dds SHARED
   src/presence.cpp
   src/action_endpoints.cpp
   src/qos.cpp
-  src/wire_values.cpp)
+  src/wire_values.cpp
+  src/tree_telemetry.cpp
+  src/channel_observer.cpp)
 add_library(canopy::dds ALIAS canopy_dds)
 target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

@@ -38,6 +38,7 @@ struct AgentOptions {
   /// bundle's signed permissions (docs/security.md); empty: unsecured.
   std::string secure;
   bool view = false;
+  bool publish_tree = false;  ///< Node statuses for `canopy monitor` (tree_publisher.h).
   bool quiet = false;
   /// Messages the agent's participant drops (`--network-profile`): a lossy network for tests.
   dds::NetworkProfile network;

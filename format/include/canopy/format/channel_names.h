@@ -19,6 +19,9 @@
 
 namespace canopy::format {
 
+/// The tree telemetry topic (docs/monitor.md): each agent's node statuses, keyed by host.
+inline constexpr const char* kTreeTelemetryTopic = "canopy/tree_status";
+
 /// The longest topic name canopy emits: DDS allows 256 bytes, ROS 2 prefixes `rt/`.
 inline constexpr std::size_t kMaxTopicLength = 252;
 
