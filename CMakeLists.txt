@@ -37,6 +37,7 @@ add_subdirectory(engine)      # ticks one host's tree
 add_subdirectory(transport)   # the engine's channels between processes (Fast DDS)
 add_subdirectory(agent)       # one host as a process: canopy-agent
 add_subdirectory(sim)         # the simulated fleet: world, telemetry, nav plugin, launcher
+add_subdirectory(monitor)     # the web page of a running fleet or a finished run
 add_subdirectory(cli)         # the canopy program
 add_subdirectory(examples/user-nodes)
 

@@ -28,5 +28,6 @@ Command addAgent(CLI::App& app);
 Command addSim(CLI::App& app);
 Command addTest(CLI::App& app);
 Command addKeys(CLI::App& app);
+Command addMonitor(CLI::App& app);
 
 }  // namespace canopy::cli

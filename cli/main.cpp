@@ -43,6 +43,7 @@ int run(int argc, char** argv) {
   commands["sim"] = canopy::cli::addSim(app);
   commands["test"] = canopy::cli::addTest(app);
   commands["keys"] = canopy::cli::addKeys(app);
+  commands["monitor"] = canopy::cli::addMonitor(app);
 
   auto* help = app.add_subcommand("help", "Explain a subcommand: canopy help compile");
   std::string topic;

@@ -1,0 +1,91 @@
+#include "canopy/monitor/live_monitor.h"
+
+#include "canopy/dds/channel_observer.h"
+#include "canopy/dds/process_participant.h"
+#include "canopy/dds/tree_telemetry.h"
+#include "canopy/monitor/page_files.h"
+#include "canopy/sim/telemetry.h"
+
+namespace canopy::monitor {
+
+namespace {
+
+dds::ParticipantOptions participantOptions(const LiveOptions& o) {
+  dds::ParticipantOptions p;
+  p.domain_id = o.domain_id;
+  p.partition = o.partition;
+  p.discovery_server = o.discovery_server;
+  p.name = "canopy-monitor";
+  p.security = o.security;
+  return p;
+}
+
+}  // namespace
+
+LiveMonitor::LiveMonitor(FleetDescription fleet, LiveOptions options)
+    : fleet_(std::move(fleet)), options_(std::move(options)), state_(fleet_) {
+  nlohmann::json frame = fleetJson(fleet_);
+  frame["type"] = "fleet";
+  frame["mode"] = "live";
+  frame["version"] = 1;
+  fleet_frame_ = frame.dump();
+
+  participant_ = std::make_shared<dds::DdsParticipant>(participantOptions(options_));
+  // The simulator's telemetry puts its reader on this participant (one per process).
+  dds::setProcessParticipant(participant_);
+  trees_ = std::make_unique<dds::TreeTelemetryReader>(
+      *participant_, [this](const dds::TreeStatusSample& s) { state_.addTree(s); });
+  std::vector<std::string> channels;
+  for (const format::BundleChannel& c : fleet_.manifest.channels) {
+    // A `for each` robot's channel is named only once the robot joins.
+    if (!c.name.starts_with("~")) channels.push_back(c.name);
+  }
+  channels_ = std::make_unique<dds::ChannelObserver>(
+      *participant_, channels, [this](const dds::ChannelSample& s) { state_.addChannel(s); });
+  sim::TelemetryOptions telemetry;
+  telemetry.domain_id = options_.domain_id;
+  telemetry.partition = options_.partition;
+  telemetry.discovery_server = options_.discovery_server;
+  telemetry.security = options_.security;
+  robots_ = std::make_unique<sim::TelemetryListener>(
+      telemetry, [this](const sim::RobotState& s) { state_.addRobot(s); });
+
+  auto api = [this](std::string_view path, std::string_view) -> std::optional<HttpReply> {
+    if (path == "/api/mode") return HttpReply{200, "application/json", R"({"mode":"live"})"};
+    if (path == "/api/fleet") return HttpReply{200, "application/json", fleet_frame_};
+    return std::nullopt;
+  };
+  server_ = std::make_unique<WebServer>(options_.server, pageFiles(), api,
+                                        [this] { return fleet_frame_; });
+  publisher_ = std::thread([this] { publishLoop(); });
+}
+
+LiveMonitor::~LiveMonitor() {
+  {
+    std::lock_guard lock(mutex_);
+    stop_ = true;
+  }
+  wake_.notify_all();
+  publisher_.join();
+  server_.reset();
+  robots_.reset();
+  channels_.reset();
+  trees_.reset();
+  dds::setProcessParticipant(nullptr);
+  participant_.reset();
+}
+
+void LiveMonitor::publishLoop() {
+  auto last = std::chrono::steady_clock::now();
+  std::unique_lock lock(mutex_);
+  while (!wake_.wait_for(lock, options_.period, [this] { return stop_; })) {
+    const auto now = std::chrono::steady_clock::now();
+    state_.expire(now);
+    if (!state_.changed() && now - last < std::chrono::seconds(1)) continue;
+    last = now;
+    server_->broadcast(state_.state().dump());
+    ++frames_;
+  }
+}
+
+}  // namespace canopy::monitor

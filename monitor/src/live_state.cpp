@@ -1,0 +1,182 @@
+#include "canopy/monitor/live_state.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+
+#include "canopy/format/status.h"
+#include "canopy/sim_launcher/trace_analysis.h"
+
+namespace canopy::monitor {
+
+namespace {
+
+constexpr std::size_t kEventTail = 60;
+constexpr std::size_t kEventsKept = 500;
+
+}  // namespace
+
+LiveState::LiveState(const FleetDescription& fleet, std::chrono::milliseconds host_timeout)
+    : host_timeout_(host_timeout) {
+  for (std::size_t i = 0; i < fleet.manifest.hosts.size(); ++i) {
+    const format::TreeSpec& tree = fleet.trees[i];
+    HostState& h = hosts_[fleet.manifest.hosts[i].name];
+    h.nodes = tree.nodes.size();
+    if (tree.nodes.empty()) continue;
+    for (const sim_launcher::RecoveryNode& r : sim_launcher::recoveryNodes(tree)) {
+      h.recovery_nodes.push_back(r.node);
+      h.recovery_kinds.push_back(r.kind);
+    }
+  }
+  for (const format::BundleChannel& c : fleet.manifest.channels) {
+    ChannelState& s = channels_[c.name];
+    for (const format::BundleField& f : c.command) s.command_fields.push_back(f.name);
+    for (const format::BundleField& f : c.state) s.state_fields.push_back(f.name);
+  }
+}
+
+double LiveState::now() const {
+  return static_cast<double>(time_ns_) / 1e9;
+}
+
+void LiveState::event(double t, const std::string& robot, std::string text) {
+  events_.push_back(
+      {{"seq", ++event_seq_}, {"t", t}, {"robot", robot}, {"event", std::move(text)}});
+  if (events_.size() > kEventsKept) events_.pop_front();
+}
+
+void LiveState::addTree(const dds::TreeStatusSample& sample, Clock::time_point now) {
+  std::lock_guard lock(mutex_);
+  auto it = hosts_.find(sample.host);
+  // A host the bundle does not have (another fleet in the partition) is not this page's.
+  if (it == hosts_.end()) return;
+  HostState& h = it->second;
+  if (sample.status.size() != h.nodes) return;
+  time_ns_ = std::max(time_ns_, sample.time_ns);
+  const double t = static_cast<double>(sample.time_ns) / 1e9;
+  if (!h.alive) event(t, sample.host, h.status.empty() ? "joined" : "joined again");
+  for (std::size_t k = 0; k < h.recovery_nodes.size(); ++k) {
+    const std::uint32_t n = h.recovery_nodes[k];
+    const char before = h.status.empty() ? 'I' : h.status[n];
+    if ((before == 'I' || before == 'K') && sample.status[n] == 'R') {
+      event(t, sample.host, fmt::format("{} started", h.recovery_kinds[k]));
+    }
+  }
+  h.alive = true;
+  h.heard = now;
+  h.seq = sample.seq;
+  h.time_ns = sample.time_ns;
+  if (h.status != sample.status) changed_ = true;
+  h.status = sample.status;
+}
+
+void LiveState::addRobot(const sim::RobotState& state) {
+  std::lock_guard lock(mutex_);
+  time_ns_ = std::max(time_ns_, state.sim_time_ns);
+  std::uint32_t& seen = robot_events_[state.robot];
+  if (state.event_seq != seen && !state.last_event.empty()) {
+    event(static_cast<double>(state.sim_time_ns) / 1e9, state.robot, state.last_event);
+  }
+  seen = state.event_seq;
+  robots_[state.robot] = state;
+  changed_ = true;
+}
+
+nlohmann::json LiveState::namedValues(const std::vector<std::string>& fields,
+                                      const std::vector<format::Value>& values) {
+  nlohmann::json out = nlohmann::json::object();
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    out[i < fields.size() ? fields[i] : fmt::format("#{}", i)] = valueJson(values[i]);
+  }
+  return out;
+}
+
+void LiveState::addChannel(const dds::ChannelSample& sample) {
+  std::lock_guard lock(mutex_);
+  auto it = channels_.find(sample.channel);
+  if (it == channels_.end()) return;
+  ChannelState& c = it->second;
+  const std::string kind = dds::channelSampleKind(sample);
+  // The lower 32 bits name the goal; the upper ones are the client's session.
+  const std::uint64_t goal = sample.goal_id & 0xFFFFFFFFu;
+  switch (sample.topic) {
+    case dds::ChannelSample::Topic::Command:
+      c.command = {
+          {"kind", kind}, {"goal", goal}, {"values", namedValues(c.command_fields, sample.values)}};
+      c.goal_id = sample.goal_id;
+      break;
+    case dds::ChannelSample::Topic::State:
+      c.state = namedValues(c.state_fields, sample.values);
+      break;
+    case dds::ChannelSample::Topic::Status:
+      c.status = fmt::format("{} (goal {})", kind, goal);
+      if (!sample.values.empty()) c.state = namedValues(c.state_fields, sample.values);
+      if (kind == "FAILED" || kind == "REJECTED") {
+        event(now(), sim_launcher::channelRobot(sample.channel),
+              fmt::format("{}: goal {} {}", sample.channel, goal, kind));
+      }
+      break;
+  }
+  changed_ = true;
+}
+
+void LiveState::expire(Clock::time_point now) {
+  std::lock_guard lock(mutex_);
+  for (auto& [name, h] : hosts_) {
+    if (h.alive && now - h.heard > host_timeout_) {
+      h.alive = false;
+      event(this->now(), name, "left (its tree telemetry went silent)");
+      changed_ = true;
+    }
+  }
+}
+
+bool LiveState::changed() const {
+  std::lock_guard lock(mutex_);
+  return changed_;
+}
+
+std::uint64_t LiveState::eventCount() const {
+  std::lock_guard lock(mutex_);
+  return event_seq_;
+}
+
+nlohmann::json LiveState::state() {
+  std::lock_guard lock(mutex_);
+  changed_ = false;
+  nlohmann::json trees = nlohmann::json::object();
+  for (const auto& [name, h] : hosts_) {
+    if (h.status.empty()) continue;
+    trees[name] = {{"status", h.alive ? h.status : std::string(h.status.size(), 'I')},
+                   {"alive", h.alive},
+                   {"instances", nlohmann::json::array()}};
+  }
+  nlohmann::json robots = nlohmann::json::object();
+  for (const auto& [name, r] : robots_) {
+    robots[name] = {{"x", r.x},
+                    {"y", r.y},
+                    {"yaw", r.yaw},
+                    {"battery", r.battery},
+                    {"charging", r.charging},
+                    {"nav", sim::toString(r.nav_state)},
+                    {"goals_reached", r.goals_reached},
+                    {"goal", r.has_goal ? nlohmann::json::array({r.goal_x, r.goal_y})
+                                        : nlohmann::json(nullptr)}};
+  }
+  nlohmann::json channels = nlohmann::json::object();
+  for (const auto& [name, c] : channels_) {
+    channels[name] = {
+        {"command", c.command},
+        {"state", c.state},
+        {"status", c.status.empty() ? nlohmann::json(nullptr) : nlohmann::json(c.status)}};
+  }
+  nlohmann::json events = nlohmann::json::array();
+  for (std::size_t i = events_.size() > kEventTail ? events_.size() - kEventTail : 0;
+       i < events_.size(); ++i) {
+    events.push_back(events_[i]);
+  }
+  return {{"type", "state"},  {"version", 1},         {"t", now()},      {"trees", trees},
+          {"robots", robots}, {"channels", channels}, {"events", events}};
+}
+
+}  // namespace canopy::monitor
