@@ -170,4 +170,19 @@ Command addMonitor(CLI::App& app) {
   };
 }
 
+std::vector<std::string> monitorCommand(const std::string& canopy, const std::string& address,
+                                        const std::string& bundle, const std::string& world) {
+  const std::size_t colon = address.rfind(':');
+  const std::string bind = colon == std::string::npos ? "127.0.0.1" : address.substr(0, colon);
+  const std::string port = colon == std::string::npos ? address : address.substr(colon + 1);
+  const bool digits = !port.empty() && port.size() <= 5 &&
+                      port.find_first_not_of("0123456789") == std::string::npos;
+  if (!digits || std::stoul(port) > 65535 || bind.empty()) {
+    std::cerr << "canopy: error: --monitor: `" << address << "` is not [ADDR:]PORT\n";
+    return {};
+  }
+  std::cout << "canopy sim: monitor on http://" << bind << ":" << port << "/" << std::endl;
+  return {canopy, "monitor", bundle, "--world", world, "--bind", bind, "--port", port};
+}
+
 }  // namespace canopy::cli

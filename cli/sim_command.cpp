@@ -93,6 +93,7 @@ Command addSim(CLI::App& app) {
     int laps = 0;
     double speed = 1;
     std::uint32_t domain = 0;
+    std::string monitor;
     FrontEndOptions front_end;
   };
   auto o = std::make_shared<Options>();
@@ -133,6 +134,7 @@ Command addSim(CLI::App& app) {
       ->allow_extra_args(false)
       ->multi_option_policy(CLI::MultiOptionPolicy::TakeAll)
       ->check(CLI::ExistingFile);
+  cmd->add_option("--monitor", o->monitor, "Serve the live monitor page on [ADDR:]PORT");
   addFrontEndOptions(*cmd, o->front_end);
   return [o, secure] {
     sim_launcher::SimulationOptions s;
@@ -205,6 +207,10 @@ Command addSim(CLI::App& app) {
     s.fast_discovery_server = findInPath("fast-discovery-server");
     s.start_window = o->start_window;
     s.terminal = ::isatty(1) != 0;
+    if (!o->monitor.empty()) {
+      s.monitor_command = monitorCommand(exe.string(), o->monitor, s.bundle, s.world);
+      if (s.monitor_command.empty()) return 2;
+    }
     return sim_launcher::runSimulation(s);
   };
 }

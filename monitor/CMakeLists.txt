@@ -24,5 +24,5 @@ add_library(canopy::monitor ALIAS canopy_monitor)
 target_include_directories(canopy_monitor PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(canopy_monitor
   PUBLIC canopy::engine canopy::format canopy::sim canopy::dds nlohmann_json::nlohmann_json
-  PRIVATE canopy::sim_launcher canopy::sim_telemetry Boost::headers Threads::Threads fmt::fmt canopy::warnings)
+  PRIVATE canopy::agent canopy::sim_launcher canopy::sim_telemetry Boost::headers Threads::Threads fmt::fmt canopy::warnings)
 target_compile_features(canopy_monitor PUBLIC cxx_std_20)

@@ -7,6 +7,6 @@ foreach(dir
     format compiler/unit compiler/parse compiler/golden compiler/diagnostics compiler/formatter
     compiler/hostile compiler/split compiler/emit
     engine engine/conformance transport agent sim/unit sim/runner
-    bundle differential fuzz examples style sim/e2e install security)
+    bundle differential fuzz examples style sim/e2e install security monitor)
   add_subdirectory(${dir})
 endforeach()

@@ -127,6 +127,7 @@ nlohmann::json mapJson(const sim::OccupancyGrid& grid) {
 FleetDescription loadFleetDescription(const std::string& bundle_dir, const std::string& world_path,
                                       std::vector<std::string>& warnings) {
   FleetDescription fleet;
+  fleet.bundle_dir = bundle_dir;
   fleet.manifest = format::loadManifest(bundle_dir);
   for (const format::BundleHost& h : fleet.manifest.hosts) {
     fleet.trees.push_back(h.tree.empty() ? format::TreeSpec{}

@@ -1,5 +1,6 @@
 #include "canopy/monitor/live_monitor.h"
 
+#include "canopy/agent/bundle_identity.h"
 #include "canopy/dds/channel_observer.h"
 #include "canopy/dds/process_participant.h"
 #include "canopy/dds/tree_telemetry.h"
@@ -10,10 +11,12 @@ namespace canopy::monitor {
 
 namespace {
 
-dds::ParticipantOptions participantOptions(const LiveOptions& o) {
+/// The agents' channel partition: their channels and tree telemetry are in a partition of
+/// their bundle's digest (agent/bundle_identity.h), so the monitor of a bundle meets only them.
+dds::ParticipantOptions participantOptions(const LiveOptions& o, const std::string& bundle_dir) {
   dds::ParticipantOptions p;
   p.domain_id = o.domain_id;
-  p.partition = o.partition;
+  p.partition = agent::channelPartition(o.partition, agent::bundleDigest(bundle_dir));
   p.discovery_server = o.discovery_server;
   p.name = "canopy-monitor";
   p.security = o.security;
@@ -30,7 +33,7 @@ LiveMonitor::LiveMonitor(FleetDescription fleet, LiveOptions options)
   frame["version"] = 1;
   fleet_frame_ = frame.dump();
 
-  participant_ = std::make_shared<dds::DdsParticipant>(participantOptions(options_));
+  participant_ = std::make_shared<dds::DdsParticipant>(participantOptions(options_, fleet_.bundle_dir));
   // The simulator's telemetry puts its reader on this participant (one per process).
   dds::setProcessParticipant(participant_);
   trees_ = std::make_unique<dds::TreeTelemetryReader>(

@@ -194,6 +194,8 @@ class WebServer::Impl::WsSession : public std::enable_shared_from_this<WsSession
     ws_.set_option(timeout);
     ws_.read_message_max(4096);
     ws_.text(true);
+    // A frame is one message: a page takes it in one piece, and no fragment header per 4 KiB.
+    ws_.auto_fragment(false);
     ws_.async_accept(request, [self = shared_from_this()](beast::error_code ec) {
       if (ec) return;
       self->server_.addClient(self);

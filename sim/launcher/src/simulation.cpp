@@ -148,6 +148,8 @@ class Run {
   std::vector<format::Pose2D> goals_;
   std::vector<Host> hosts_;                  ///< Robots first, the planner last.
   std::unique_ptr<AgentProcess> discovery_;  ///< The discovery server, when one runs.
+  std::unique_ptr<AgentProcess> web_monitor_;  ///< `canopy monitor` (--monitor), when asked.
+  bool startWebMonitor();
   std::string discovery_address_;            ///< Its "ip:port"; empty: multicast.
   double startup_seconds_ = 0;
   std::vector<const sim::ScenarioEvent*> power_events_;
@@ -246,7 +248,8 @@ AgentCommand Run::commandFor(Host& host) {
       std::to_string(
           std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
       "--log",
-      log};
+      log,
+      "--publish-tree"};
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
   if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
   if (!o_.secure.empty()) c.args.insert(c.args.end(), {"--secure", o_.secure});
@@ -339,6 +342,34 @@ bool Run::startDiscoveryServer(std::size_t robots) {
     return false;
   }
   out_ << fmt::format("canopy sim: discovery server on {}\n", discovery_address_);
+  return true;
+}
+
+bool Run::startWebMonitor() {
+  if (o_.monitor_command.empty()) return true;
+  AgentCommand c;
+  c.executable = o_.monitor_command.front();
+  c.args.assign(o_.monitor_command.begin() + 1, o_.monitor_command.end());
+  c.args.insert(c.args.end(), {"--domain", std::to_string(o_.domain)});
+  if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
+  if (!discovery_address_.empty()) {
+    c.args.insert(c.args.end(), {"--discovery-server", discovery_address_});
+  }
+  c.stdout_path = (fs::path(o_.report_dir) / "logs" / "monitor.stdout").string();
+  c.stderr_path = (fs::path(o_.report_dir) / "logs" / "monitor.stderr").string();
+  c.ready_text = "canopy monitor: serving";
+  web_monitor_ = std::make_unique<AgentProcess>("monitor", std::move(c));
+  try {
+    web_monitor_->start();
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return false;
+  }
+  if (!web_monitor_->waitReady(std::chrono::seconds(20))) {
+    out_ << fmt::format("canopy: error: the monitor did not start; its stderr:\n{}",
+                        web_monitor_->stderrTail());
+    return false;
+  }
   return true;
 }
 
@@ -546,6 +577,7 @@ int Run::execute() {
     if (!h.planner) robots.push_back(h.name);
   }
   if (!startDiscoveryServer(robots.size())) return 1;
+  if (!startWebMonitor()) return 1;
   std::unique_ptr<sim::TelemetryListener> telemetry;
   try {
     sim::TelemetryOptions options;

@@ -17,6 +17,7 @@
 namespace canopy::monitor {
 
 struct FleetDescription {
+  std::string bundle_dir;
   format::BundleManifest manifest;
   /// By host, in the manifest's order; a host that serves nothing has an empty tree.
   std::vector<format::TreeSpec> trees;

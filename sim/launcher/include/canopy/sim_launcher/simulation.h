@@ -53,6 +53,10 @@ struct SimulationOptions {
   int start_window = 8;
   /// How long agents have after SIGINT before they are SIGKILLed (the report says which were).
   std::chrono::milliseconds stop_timeout{5'000};
+  /// `--monitor`: the `canopy monitor` command (program first) started once discovery is up,
+  /// with --domain, --partition and --discovery-server added, and stopped after the agents;
+  /// empty: none. The agents publish their trees for it (`--publish-tree`) either way.
+  std::vector<std::string> monitor_command;
   bool terminal = false;        ///< Draw the progress view in place with ANSI escapes.
   std::ostream* out = nullptr;  ///< Progress and messages; std::cout when null.
 };

@@ -1,0 +1,165 @@
+// Tree telemetry and the channel observer over real DDS (domains 231 and 232), and the agent's
+// TreePublisher batching a tree's transitions.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "canopy/dds/channel_observer.h"
+#include "canopy/dds/participant.h"
+#include "canopy/dds/tree_telemetry.h"
+#include "canopy/engine/clock.h"
+#include "canopy/engine/tree.h"
+#include "tree_publisher.h"
+
+namespace canopy {
+namespace {
+
+using namespace std::chrono_literals;
+
+dds::ParticipantOptions options(std::uint32_t domain, const char* name) {
+  dds::ParticipantOptions o;
+  o.domain_id = domain;
+  o.name = name;
+  o.partition = "monitor_test";
+  return o;
+}
+
+template <class F>
+bool waitFor(F condition, std::chrono::milliseconds timeout = 20s) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (condition()) return true;
+    std::this_thread::sleep_for(10ms);
+  }
+  return condition();
+}
+
+struct Received {
+  std::mutex mutex;
+  std::vector<dds::TreeStatusSample> samples;
+  std::size_t size() {
+    std::lock_guard lock(mutex);
+    return samples.size();
+  }
+};
+
+TEST(TreeTelemetry, SampleReachesReaderInThePartition) {
+  dds::DdsParticipant a(options(231, "writer")), b(options(231, "reader"));
+  Received got;
+  dds::TreeTelemetryReader reader(b, [&](const dds::TreeStatusSample& s) {
+    std::lock_guard lock(got.mutex);
+    got.samples.push_back(s);
+  });
+  dds::TreeTelemetryWriter writer(a);
+  ASSERT_TRUE(waitFor([&] { return writer.matchedReaders() == 1; }));
+  // Best-effort: write until one arrives.
+  dds::TreeStatusSample s{"r1", 1, 42, 3, "RRSIF"};
+  ASSERT_TRUE(waitFor([&] {
+    writer.write(s);
+    return got.size() > 0;
+  }));
+  std::lock_guard lock(got.mutex);
+  EXPECT_EQ(got.samples[0].host, "r1");
+  EXPECT_EQ(got.samples[0].status, "RRSIF");
+  EXPECT_EQ(got.samples[0].time_ns, 42);
+  EXPECT_EQ(got.samples[0].transitions, 3u);
+  EXPECT_GT(writer.sent().bytes, 5u);
+}
+
+TEST(ChannelObserver, SeesCommandAndStatusWithoutTakingPart) {
+  dds::DdsParticipant client_side(options(232, "client")), server_side(options(232, "server")),
+      watcher(options(232, "watcher"));
+  std::mutex mutex;
+  std::vector<dds::ChannelSample> seen;
+  dds::ChannelObserver observer(watcher, {"/r1/navigate"}, [&](const dds::ChannelSample& s) {
+    std::lock_guard lock(mutex);
+    seen.push_back(s);
+  });
+  auto server = server_side.makeServer("/r1/navigate");
+  auto client = client_side.makeClient("/r1/navigate");
+  ASSERT_TRUE(client->waitForServer(20s));
+  // The observer's readers match the client's command writer and the server's two writers.
+  ASSERT_TRUE(waitFor([&] { return observer.matchedWriters() >= 3; }));
+  engine::GoalMessage goal;
+  goal.kind = engine::GoalMessageKind::Goal;
+  goal.goal_id = 7;
+  goal.command = {format::Value(format::Pose2D{1.0, 2.0, 0.5})};
+  client->send(goal);
+  engine::GoalMessage taken;
+  ASSERT_TRUE(waitFor([&] { return server->poll(taken); }));
+  engine::ReplyMessage reply;
+  reply.goal_id = taken.goal_id;
+  reply.kind = engine::ReplyKind::Running;
+  server->send(reply);
+  ASSERT_TRUE(waitFor([&] {
+    std::lock_guard lock(mutex);
+    bool command = false, status = false;
+    for (const auto& s : seen) {
+      command |= s.topic == dds::ChannelSample::Topic::Command && s.values.size() == 1;
+      status |= s.topic == dds::ChannelSample::Topic::Status &&
+                dds::channelSampleKind(s) == "RUNNING";
+    }
+    return command && status;
+  }));
+  std::lock_guard lock(mutex);
+  for (const auto& s : seen) {
+    if (s.topic != dds::ChannelSample::Topic::Command) continue;
+    EXPECT_EQ(dds::channelSampleKind(s), "START");
+    ASSERT_NE(s.values[0].get<format::Pose2D>(), nullptr);
+    EXPECT_DOUBLE_EQ(s.values[0].get<format::Pose2D>()->y, 2.0);
+  }
+}
+
+/// A tree that changes status every tick: a Repeat over a Delay-free toggle.
+format::TreeSpec flippingTree() {
+  format::TreeBuilder b("r1");
+  b.slot("n", std::int64_t{0});
+  b.node(format::NodeKind::Sequence, "root");
+  b.script("count", "load n; push.i 1; add.i; store n");
+  b.alwaysFailure("fail");
+  b.end();
+  return b.build();
+}
+
+TEST(TreePublisher, BatchesAtMostTenTimesASecondHoweverFastTheTreeTicks) {
+  dds::DdsParticipant a(options(231, "agent")), b(options(231, "monitor"));
+  Received got;
+  dds::TreeTelemetryReader reader(b, [&](const dds::TreeStatusSample& s) {
+    std::lock_guard lock(got.mutex);
+    got.samples.push_back(s);
+  });
+  engine::SteadyClock clock;
+  engine::TreeOptions to;
+  to.clock = &clock;
+  engine::Tree tree(flippingTree(), to);
+  agent::TreePublisher publisher(a, tree, clock, nullptr);
+  tree.setObserver(&publisher);
+  ASSERT_TRUE(waitFor([&] { return got.size() > 0; }));  // the first sample, at start
+  const std::size_t before = got.size();
+  const auto start = std::chrono::steady_clock::now();
+  std::uint64_t ticks = 0;
+  while (std::chrono::steady_clock::now() - start < 1500ms) {
+    tree.tickOnce();  // every tick: root, count and fail each change status
+    ++ticks;
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  tree.setObserver(nullptr);
+  ASSERT_TRUE(waitFor([&] { return got.size() > before; }));
+  const std::size_t samples = got.size() - before;
+  EXPECT_GT(ticks, 1000u);
+  // 10 per second at most (one more for the period the loop ends in), whatever the tick rate.
+  EXPECT_LE(static_cast<double>(samples), seconds * 10 + 2) << ticks << " ticks";
+  std::lock_guard lock(got.mutex);
+  const dds::TreeStatusSample& last = got.samples.back();
+  EXPECT_EQ(last.host, "r1");
+  EXPECT_EQ(last.status.size(), tree.size());
+  EXPECT_GT(last.transitions, 0u);
+}
+
+}  // namespace
+}  // namespace canopy
