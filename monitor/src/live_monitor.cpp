@@ -33,7 +33,8 @@ LiveMonitor::LiveMonitor(FleetDescription fleet, LiveOptions options)
   frame["version"] = 1;
   fleet_frame_ = frame.dump();
 
-  participant_ = std::make_shared<dds::DdsParticipant>(participantOptions(options_, fleet_.bundle_dir));
+  participant_ =
+      std::make_shared<dds::DdsParticipant>(participantOptions(options_, fleet_.bundle_dir));
   // The simulator's telemetry puts its reader on this participant (one per process).
   dds::setProcessParticipant(participant_);
   trees_ = std::make_unique<dds::TreeTelemetryReader>(

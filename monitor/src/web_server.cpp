@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <array>
 #include <atomic>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/post.hpp>
@@ -342,9 +343,28 @@ class WebServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSes
     stream_.expires_after(std::chrono::milliseconds(server_.options().request_timeout_ms));
     http::async_write(stream_, *response,
                       [self = shared_from_this(), response](beast::error_code ec, std::size_t) {
-                        if (ec || !response->keep_alive()) return self->close();
+                        if (ec) return self->close();
+                        if (!response->keep_alive()) return self->linger();
                         self->read();
                       });
+  }
+
+  /// After the last response: stop sending, then read and drop what the client is still
+  /// sending (a huge header) for a while, so that closing does not reset the connection and
+  /// discard the response before the client read it. Bounded in bytes and time.
+  void linger() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(Tcp::socket::shutdown_send, ignored);
+    stream_.expires_after(std::chrono::seconds(2));
+    drain();
+  }
+  void drain() {
+    stream_.async_read_some(net::buffer(scratch_),
+                            [self = shared_from_this()](beast::error_code ec, std::size_t n) {
+                              self->drained_ += n;
+                              if (ec || self->drained_ > kMaxDrained) return self->close();
+                              self->drain();
+                            });
   }
 
   void close() {
@@ -352,6 +372,10 @@ class WebServer::Impl::HttpSession : public std::enable_shared_from_this<HttpSes
     stream_.socket().shutdown(Tcp::socket::shutdown_send, ignored);
     stream_.close();
   }
+
+  static constexpr std::size_t kMaxDrained = 4 << 20;
+  std::array<char, 4096> scratch_{};
+  std::size_t drained_ = 0;
 
   Impl& server_;
   beast::tcp_stream stream_;

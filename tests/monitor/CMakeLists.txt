@@ -7,3 +7,12 @@ target_link_libraries(monitor_telemetry_test PRIVATE canopy::agent canopy::dds c
                                                      GTest::gtest_main canopy::warnings)
 gtest_discover_tests(monitor_telemetry_test PROPERTIES LABELS monitor TIMEOUT 60
                      DISCOVERY_TIMEOUT 30)
+
+# Hostile clients against the server (raw sockets in Python; no DDS).
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_executable(monitor_test_server test_server.cpp)
+target_link_libraries(monitor_test_server PRIVATE canopy::monitor canopy::warnings)
+add_test(NAME monitor/hostile_clients
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile_test.py
+                 $<TARGET_FILE:monitor_test_server>)
+set_tests_properties(monitor/hostile_clients PROPERTIES LABELS monitor TIMEOUT 120)

@@ -101,8 +101,8 @@ TEST(ChannelObserver, SeesCommandAndStatusWithoutTakingPart) {
     bool command = false, status = false;
     for (const auto& s : seen) {
       command |= s.topic == dds::ChannelSample::Topic::Command && s.values.size() == 1;
-      status |= s.topic == dds::ChannelSample::Topic::Status &&
-                dds::channelSampleKind(s) == "RUNNING";
+      status |=
+          s.topic == dds::ChannelSample::Topic::Status && dds::channelSampleKind(s) == "RUNNING";
     }
     return command && status;
   }));
@@ -147,7 +147,8 @@ TEST(TreePublisher, BatchesAtMostTenTimesASecondHoweverFastTheTreeTicks) {
     tree.tickOnce();  // every tick: root, count and fail each change status
     ++ticks;
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   tree.setObserver(nullptr);
   ASSERT_TRUE(waitFor([&] { return got.size() > before; }));
   const std::size_t samples = got.size() - before;
