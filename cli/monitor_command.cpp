@@ -1,12 +1,12 @@
 // `canopy monitor`: the web page of a finished run's report folder, or of a running fleet
 // (canopy::monitor, docs/monitor.md).
 
-#include <unistd.h>
-
+#include <chrono>
 #include <csignal>
 #include <iostream>
 #include <memory>
 #include <string>
+#include <thread>
 
 #include "canopy/format/duration.h"
 #include "canopy/monitor/live_monitor.h"
@@ -51,10 +51,12 @@ format::Duration queryTime(std::string_view query) {
   return format::Duration(0);
 }
 
+/// Until SIGINT or SIGTERM. Polls: the signal may be delivered to any of the process's
+/// threads (DDS's, the server's), so pause() on this one might never return.
 int waitForSignal() {
   std::signal(SIGINT, requestStop);
   std::signal(SIGTERM, requestStop);
-  while (!stop_requested) pause();
+  while (!stop_requested) std::this_thread::sleep_for(std::chrono::milliseconds(50));
   return 0;
 }
 

@@ -31,6 +31,9 @@ LiveMonitor::LiveMonitor(FleetDescription fleet, LiveOptions options)
   frame["type"] = "fleet";
   frame["mode"] = "live";
   frame["version"] = 1;
+  for (const format::BundleSource& source : fleet_.manifest.sources) {
+    if (!source.path.starts_with("std/")) frame["program"] = source.path;
+  }
   fleet_frame_ = frame.dump();
 
   participant_ =

@@ -66,6 +66,8 @@ void LiveState::addTree(const dds::TreeStatusSample& sample, Clock::time_point n
   h.heard = now;
   h.seq = sample.seq;
   h.time_ns = sample.time_ns;
+  h.transitions += sample.transitions;
+  changed_ |= sample.transitions > 0;
   if (h.status != sample.status) changed_ = true;
   h.status = sample.status;
 }
@@ -149,6 +151,7 @@ nlohmann::json LiveState::state() {
     if (h.status.empty()) continue;
     trees[name] = {{"status", h.alive ? h.status : std::string(h.status.size(), 'I')},
                    {"alive", h.alive},
+                   {"transitions", h.transitions},
                    {"instances", nlohmann::json::array()}};
   }
   nlohmann::json robots = nlohmann::json::object();

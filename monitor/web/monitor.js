@@ -5,8 +5,13 @@
 
 const STATUS_NAMES = { I: "IDLE", R: "RUNNING", S: "SUCCESS", F: "FAILURE", K: "SKIPPED" };
 const TRAIL_POINTS = 400;
-const monitor = { fleet: null, state: null, frames: 0, selected: null, trails: {}, labels: {} };
+const monitor = { fleet: null, state: null, frames: 0, selected: null, trails: {}, labels: {}, errors: [] };
 window.canopyMonitor = monitor;
+// A script error is shown on the page (and read by the browser tests), not only in a console.
+window.addEventListener("error", (e) => {
+  monitor.errors.push(String(e.message));
+  document.getElementById("warnings")?.append(Object.assign(document.createElement("li"), { textContent: "page error: " + e.message }));
+});
 
 const $ = (id) => document.getElementById(id);
 const svgNs = "http://www.w3.org/2000/svg";
@@ -63,7 +68,9 @@ function buildTrees() {
     if (!host.nodes.length) continue;
     const details = el("details", { class: "host", "data-host": host.name, open: "" });
     const title = host.role === "planner" ? `${host.name} — planner` : `${host.name} — ${host.robot_type}`;
-    details.append(el("summary", {}, `${title} (tick ${host.tick_ms} ms)`));
+    const summary = el("summary", {}, `${title} (tick ${host.tick_ms} ms) `);
+    summary.append(el("span", { class: "transitions" }));
+    details.append(summary);
     const kids = childrenOf(host.nodes);
     const labels = [];
     const ul = el("ul");
@@ -116,6 +123,11 @@ function paintTrees(trees) {
     const entry = monitor.labels[host];
     if (!entry || !tree) continue;
     paint(entry.labels, tree.status || "");
+    if (tree.transitions !== undefined) {
+      const t = document.querySelector(`.host[data-host="${host}"] .transitions`);
+      t.dataset.count = tree.transitions;
+      t.textContent = `${tree.alive === false ? "gone · " : ""}${tree.transitions} transitions`;
+    }
     paintInstances(host, entry, tree.instances);
   }
 }
@@ -154,7 +166,7 @@ function showNode() {
   if (n.channel) {
     row("channel", n.channel);
     const c = monitor.state?.channels?.[n.channel.replace("~", "/" + (sel.key.match(/\[(.*)\]/)?.[1] || ""))];
-    if (c) { row("command", show(c.command)); row("state", show(c.state)); row("status", show(c.status)); }
+    if (c) { row("command", commandText(c.command)); row("state", stateText(c.state)); row("status", show(c.status)); }
   }
   box.replaceChildren(el("h2", {}, "Node"), dl);
 }
@@ -254,6 +266,21 @@ function paintRobots(robots) {
 
 // ---- channels, events -----------------------------------------------------------------------
 
+/// A channel's command as the paper's action variable reads: "START #8 goal=(9, 5, 3.14)".
+function commandText(c) {
+  if (!c || typeof c !== "object" || !c.kind) return show(c);
+  const values = Object.entries(c.values || {}).map(([k, v]) => `${k}=${valueText(v)}`).join(" ");
+  return `${c.kind} #${c.goal}${values ? " " + values : ""}`;
+}
+function valueText(v) {
+  if (Array.isArray(v)) return `(${v.map((x) => (typeof x === "number" ? +x.toFixed(3) : valueText(x))).join(", ")})`;
+  return show(v);
+}
+function stateText(s) {
+  if (!s || typeof s !== "object") return show(s);
+  return Object.entries(s).map(([k, v]) => `${k}=${valueText(v)}`).join(" ") || "–";
+}
+
 function paintChannels(channels) {
   const tbody = $("channels").tBodies[0];
   for (const [name, c] of Object.entries(channels || {})) {
@@ -263,8 +290,8 @@ function paintChannels(channels) {
       tr.append(el("td", {}, name), el("td", { class: "val command" }), el("td", { class: "val state" }), el("td", { class: "status" }));
       tbody.append(tr);
     }
-    tr.querySelector(".command").textContent = show(c.command);
-    tr.querySelector(".state").textContent = show(c.state);
+    tr.querySelector(".command").textContent = commandText(c.command);
+    tr.querySelector(".state").textContent = stateText(c.state);
     tr.querySelector(".status").textContent = show(c.status);
   }
 }

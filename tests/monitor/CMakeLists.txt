@@ -16,3 +16,13 @@ add_test(NAME monitor/hostile_clients
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/hostile_test.py
                  $<TARGET_FILE:monitor_test_server>)
 set_tests_properties(monitor/hostile_clients PROPERTIES LABELS monitor TIMEOUT 120)
+
+# The page in headless Chromium (Debian's chromium, setup.sh): live during a simulated patrol
+# (domain 230), then over its report against `canopy trace --at`. Screenshots are artefacts in
+# the build tree (monitor-artifacts/).
+add_test(NAME monitor/browser
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py
+                 $<TARGET_FILE:canopy> ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR}/monitor-artifacts 230)
+set_tests_properties(monitor/browser PROPERTIES LABELS monitor TIMEOUT 300 RUN_SERIAL TRUE
+                                                SKIP_RETURN_CODE 77)

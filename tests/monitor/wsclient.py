@@ -11,7 +11,10 @@ import time
 
 def http(port, raw, timeout=10.0):
     """Sends raw request bytes; returns (status, headers text, body bytes)."""
-    s = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+    try:
+        s = socket.create_connection(("127.0.0.1", port), timeout=timeout)
+    except ConnectionRefusedError:
+        return None, "", b""
     try:
         s.sendall(raw)
         data = b""
