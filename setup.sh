@@ -25,6 +25,8 @@ packages=(
   ccache                                         # cheap rebuilds, CI's clean clone included
   iproute2                                       # network namespaces for the cut-link tests
   libssl-dev libsimdjson-dev                     # bundles: SHA-256 (libcrypto), the manifest
+  libboost-dev                                   # canopy monitor's HTTP/WebSocket server (Beast)
+  chromium                                       # the monitor's page tested in headless Chromium
 )
 
 usage() {

@@ -1,5 +1,8 @@
 #include "tree_publisher.h"
 
+#include <fmt/format.h>
+
+#include <cstdio>
 #include <string>
 
 namespace canopy::agent {
@@ -13,7 +16,8 @@ TreePublisher::TreePublisher(dds::DdsParticipant& participant, const engine::Tre
       next_(next),
       period_(period),
       repeat_(repeat),
-      status_(tree.size()) {
+      status_(tree.size()),
+      started_(std::chrono::steady_clock::now()) {
   for (std::uint32_t i = 0; i < tree.size(); ++i) {
     status_[i].store(format::statusLetter(tree.status(i)), std::memory_order_relaxed);
   }
@@ -27,6 +31,12 @@ TreePublisher::~TreePublisher() {
   }
   wake_.notify_all();
   thread_.join();
+  // What monitoring cost on the wire (the bench and docs/performance.md read this line).
+  const dds::TrafficCounters sent = writer_.sent();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  fmt::print(stderr, "canopy-agent[{}]: tree telemetry: {} samples, {} payload bytes in {:.1f} s\n",
+             host_, sent.messages, sent.bytes, seconds);
 }
 
 void TreePublisher::onTicked(std::uint32_t node, engine::NodeStatus result) {

@@ -32,6 +32,7 @@ class TreePublisher final : public engine::ExecutionObserver {
                 engine::ExecutionObserver* next,
                 std::chrono::milliseconds period = std::chrono::milliseconds(100),
                 std::chrono::milliseconds repeat = std::chrono::milliseconds(1000));
+  /// Publishes the final statuses and logs what it sent to stderr.
   ~TreePublisher() override;
   TreePublisher(const TreePublisher&) = delete;
   TreePublisher& operator=(const TreePublisher&) = delete;
@@ -54,6 +55,7 @@ class TreePublisher final : public engine::ExecutionObserver {
   std::chrono::milliseconds period_;
   std::chrono::milliseconds repeat_;
   std::vector<std::atomic<char>> status_;
+  std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> transitions_{0};
   std::uint64_t published_transitions_ = 0;
   std::uint64_t seq_ = 0;

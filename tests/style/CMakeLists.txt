@@ -12,7 +12,7 @@ endif()
 # translation unit of the product, its tests, benchmarks and examples, and their headers.
 find_program(RUN_CLANG_TIDY NAMES run-clang-tidy run-clang-tidy-14 REQUIRED)
 set(canopy_named_parts
-    "${PROJECT_SOURCE_DIR}/(format|security|engine|transport|agent|compiler|sim|cli|tests|bench|examples)/")
+    "${PROJECT_SOURCE_DIR}/(format|security|engine|transport|agent|compiler|sim|monitor|cli|tests|bench|examples)/")
 add_test(NAME style/naming
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/naming.sh ${RUN_CLANG_TIDY} ${PROJECT_BINARY_DIR}
                  "${canopy_named_parts}")
