@@ -56,36 +56,47 @@ void TreePublisher::onTransition(std::uint32_t node, engine::NodeStatus from,
   if (next_) next_->onTransition(node, from, to);
 }
 
-void TreePublisher::publish(std::uint32_t transitions) {
+std::string TreePublisher::snapshot() const {
+  std::string status(status_.size(), 'I');
+  for (std::size_t i = 0; i < status_.size(); ++i) {
+    status[i] = status_[i].load(std::memory_order_relaxed);
+  }
+  return status;
+}
+
+void TreePublisher::publish(std::string status, std::uint64_t seen) {
   dds::TreeStatusSample sample;
   sample.host = host_;
   sample.seq = ++seq_;
   sample.time_ns = clock_.now().count();
-  sample.transitions = transitions;
-  sample.status.resize(status_.size());
-  for (std::size_t i = 0; i < status_.size(); ++i) {
-    sample.status[i] = status_[i].load(std::memory_order_relaxed);
-  }
+  sample.transitions = static_cast<std::uint32_t>(seen - published_transitions_);
+  sample.status = std::move(status);
   writer_.write(sample);
+  published_transitions_ = seen;
+  published_ = sample.status;
 }
 
 void TreePublisher::run() {
   auto last = std::chrono::steady_clock::now();
-  publish(0);
+  publish(snapshot(), transitions_.load(std::memory_order_acquire));
   std::unique_lock lock(mutex_);
   while (!wake_.wait_for(lock, period_, [this] { return stop_; })) {
     const std::uint64_t seen = transitions_.load(std::memory_order_acquire);
     const auto now = std::chrono::steady_clock::now();
-    if (seen == published_transitions_ && now - last < repeat_) continue;
+    const bool due = now - last >= repeat_;
+    if (seen == published_transitions_ && !due) continue;
+    std::string status = snapshot();
+    // Transitions that undid each other within the period (a condition re-checked every tick
+    // goes IDLE -> SUCCESS -> IDLE) leave nothing new to say until the repeat is due.
+    if (status == published_ && !due) continue;
     lock.unlock();
-    publish(static_cast<std::uint32_t>(seen - published_transitions_));
-    published_transitions_ = seen;
+    publish(std::move(status), seen);
     last = now;
     lock.lock();
   }
   // The statuses the tree was left in (a halted tree is IDLE).
   lock.unlock();
-  publish(static_cast<std::uint32_t>(transitions_.load() - published_transitions_));
+  publish(snapshot(), transitions_.load(std::memory_order_acquire));
 }
 
 }  // namespace canopy::agent

@@ -4,8 +4,8 @@
 /// telemetry topic (dds/tree_telemetry.h) for `canopy monitor`. It watches the tree as its
 /// ExecutionObserver: a transition is one relaxed store into the node's status byte, on the
 /// ticking thread, with no lock and no allocation. Its own thread publishes every node's status
-/// when a transition happened since the last sample, at most once per `period` (10 times a
-/// second by default), however fast the tree ticks; when nothing changed it repeats the last
+/// when it differs from the last sample's, at most once per `period` (10 times a second by
+/// default), however fast the tree ticks; when nothing changed it repeats the last
 /// sample every `repeat`, so a monitor that joins late or lost a sample catches up, and one that
 /// hears nothing for a few repeats knows the host has gone. ForEach instances are not
 /// published (the engine reports transitions of the host's own tree only). Observers of the
@@ -17,6 +17,7 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -46,7 +47,10 @@ class TreePublisher final : public engine::ExecutionObserver {
 
  private:
   void run();
-  void publish(std::uint32_t transitions);
+  /// Every node's status letter now.
+  std::string snapshot() const;
+  /// Writes `status`; `seen` is the transition count it includes.
+  void publish(std::string status, std::uint64_t seen);
 
   dds::TreeTelemetryWriter writer_;
   std::string host_;
@@ -58,6 +62,7 @@ class TreePublisher final : public engine::ExecutionObserver {
   std::chrono::steady_clock::time_point started_;
   std::atomic<std::uint64_t> transitions_{0};
   std::uint64_t published_transitions_ = 0;
+  std::string published_;  ///< The last status written.
   std::uint64_t seq_ = 0;
   std::mutex mutex_;
   std::condition_variable wake_;

@@ -1,5 +1,7 @@
 #include "canopy/monitor/live_monitor.h"
 
+#include <algorithm>
+
 #include "canopy/agent/bundle_identity.h"
 #include "canopy/dds/channel_observer.h"
 #include "canopy/dds/process_participant.h"
@@ -84,9 +86,13 @@ LiveMonitor::~LiveMonitor() {
 
 void LiveMonitor::publishLoop() {
   auto last = std::chrono::steady_clock::now();
+  // On a fixed schedule, not a period after each frame: on a loaded machine the thread wakes
+  // late, and waiting a whole period after that would lose the rate.
+  auto next = last + options_.period;
   std::unique_lock lock(mutex_);
-  while (!wake_.wait_for(lock, options_.period, [this] { return stop_; })) {
+  while (!wake_.wait_until(lock, next, [this] { return stop_; })) {
     const auto now = std::chrono::steady_clock::now();
+    next = std::max(next + options_.period, now);
     state_.expire(now);
     if (!state_.changed() && now - last < std::chrono::seconds(1)) continue;
     last = now;

@@ -115,6 +115,7 @@ TestResult runTest(TestFile file, const std::string& bundle, const std::string& 
       "  at that moment: canopy trace --at {:.3f}s {}/*.trace\n",
       file.path, e.pos.line, e.pos.column, out.t, e.text, out.seen, file.seed, report_dir,
       report_dir, out.t, report_dir);
+  result.message += fmt::format("  canopy monitor --report {} --at {:.3f}\n", report_dir, out.t);
   return result;
 }
 
