@@ -59,7 +59,7 @@ def live(canopy, source, artifacts, domain, report):
         shown = browser.wait_page(page, lambda s: s["ready"] and s["robots"] == 3 and s["hosts"] == 4, 60,
                                   "3 robots and 4 hosts' trees")
         print(f"ok    the live page shows {shown['robots']} robots and {shown['hosts']} hosts' trees")
-        seen, counts, started = set(), {}, [False]
+        seen, counts, started, shot = set(), {}, [False], [False]
 
         def moving(s):
             assert not s["errors"], f"page errors: {s['errors']}"
@@ -68,14 +68,17 @@ def live(canopy, source, artifacts, domain, report):
                 for host, n in s["transitions"].items():
                     counts.setdefault(host, set()).add(n)
             started[0] |= s["channels_with_command"] == 3
+            if not shot[0] and started[0] and len(s["trees"]) == 4 and all(set(v) - {"I"} for v in s["trees"].values()):
+                page.screenshot(os.path.join(artifacts, "monitor-live.png"))  # the fleet at work
+                shot[0] = True
             # Every host's tree moved on at least three times, in at least two distinct shapes.
             return (len(seen) >= 2 and len(counts) == 4 and all(len(c) >= 3 for c in counts.values())
                     and started[0] and s["frames"] >= 10)
         last = browser.wait_page(page, moving, 120, "every host's node states to change, with robots and commands")
         print(f"ok    node states changed: {len(seen)} distinct tree states; transition counts "
               f"{ {h: sorted(c)[-1] for h, c in counts.items()} } after {last['frames']} frames; "
-              f"3 robots on the map; each channel showed its START command; {last['events']} events")
-        page.screenshot(os.path.join(artifacts, "monitor-live.png"))
+              f"3 robots on the map; each channel showed its START command; {last['events']} events; "
+              f"at {last['t']} s simulated")
     except BaseException:
         sim.send_signal(signal.SIGINT)  # the launcher stops its agents and the monitor
         sim.communicate(timeout=60)

@@ -138,6 +138,9 @@ class Run {
   std::string checkStop(double now);
   void stopAll();
   void writeReport(const std::string& reason, double sim_seconds);
+  /// `canopy monitor` (--monitor), when asked for: false when it cannot start.
+  bool startWebMonitor();
+  std::unique_ptr<AgentProcess> web_monitor_;
 
   const SimulationOptions& o_;
   std::ostream& out_;
@@ -148,8 +151,6 @@ class Run {
   std::vector<format::Pose2D> goals_;
   std::vector<Host> hosts_;                  ///< Robots first, the planner last.
   std::unique_ptr<AgentProcess> discovery_;  ///< The discovery server, when one runs.
-  std::unique_ptr<AgentProcess> web_monitor_;  ///< `canopy monitor` (--monitor), when asked.
-  bool startWebMonitor();
   std::string discovery_address_;            ///< Its "ip:port"; empty: multicast.
   double startup_seconds_ = 0;
   std::vector<const sim::ScenarioEvent*> power_events_;

@@ -51,7 +51,7 @@ class LiveState {
     Clock::time_point heard;
     std::uint64_t seq = 0;
     std::int64_t time_ns = 0;
-    std::uint64_t transitions = 0;  ///< Heard of in samples (a lost sample's are not).
+    std::uint64_t transitions = 0;              ///< Heard of in samples (a lost sample's are not).
     std::vector<std::uint32_t> recovery_nodes;  ///< Nodes whose start is a recovery.
     std::vector<std::string> recovery_kinds;
     std::size_t nodes = 0;  ///< The bundle tree's size.
