@@ -249,8 +249,9 @@ AgentCommand Run::commandFor(Host& host) {
       std::to_string(
           std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
       "--log",
-      log,
-      "--publish-tree"};
+      log};
+  // For `canopy monitor`; a secured fleet's permissions do not grant the tree telemetry topic.
+  if (o_.secure.empty()) c.args.push_back("--publish-tree");
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
   if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
   if (!o_.secure.empty()) c.args.insert(c.args.end(), {"--secure", o_.secure});
