@@ -8,6 +8,12 @@ target_link_libraries(monitor_telemetry_test PRIVATE canopy::agent canopy::dds c
 gtest_discover_tests(monitor_telemetry_test PROPERTIES LABELS monitor TIMEOUT 60
                      DISCOVERY_TIMEOUT 30)
 
+add_executable(monitor_live_state_test live_state_test.cpp)
+target_link_libraries(monitor_live_state_test PRIVATE canopy::monitor GTest::gtest_main
+                                                      canopy::warnings)
+gtest_discover_tests(monitor_live_state_test PROPERTIES LABELS monitor TIMEOUT 30
+                     DISCOVERY_TIMEOUT 30)
+
 # Hostile clients against the server (raw sockets in Python; no DDS).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_executable(monitor_test_server test_server.cpp)
