@@ -30,8 +30,10 @@ Command addTest(CLI::App& app);
 Command addKeys(CLI::App& app);
 Command addMonitor(CLI::App& app);
 /// `canopy sim --monitor [ADDR:]PORT`: the `canopy monitor` command line for the run's bundle
-/// and world (the launcher adds the domain); empty, with the reason printed, for a bad address.
+/// and world (the launcher adds the domain), with `secure` the keys directory of a secured run;
+/// empty, with the reason printed, for a bad address.
 std::vector<std::string> monitorCommand(const std::string& canopy, const std::string& address,
-                                        const std::string& bundle, const std::string& world);
+                                        const std::string& bundle, const std::string& world,
+                                        const std::string& secure);
 
 }  // namespace canopy::cli

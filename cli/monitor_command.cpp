@@ -13,6 +13,8 @@
 #include "canopy/monitor/page_files.h"
 #include "canopy/monitor/report_view.h"
 #include "canopy/monitor/web_server.h"
+#include "canopy/security/startup_check.h"
+#include "canopy/sim_launcher/simulation.h"
 #include "commands.h"
 
 namespace canopy::cli {
@@ -30,6 +32,8 @@ struct MonitorOptions {
   std::uint32_t domain = 0;
   std::string partition;
   std::string discovery_server;
+  std::string secure;
+  std::string observer = sim_launcher::kSimObserver;
   std::string bind = "127.0.0.1";
   std::uint16_t port = 8080;
   std::string at;
@@ -121,6 +125,18 @@ int runLive(const MonitorOptions& o) {
   options.discovery_server = o.discovery_server;
   options.server = serverOptions(o);
   try {
+    if (!o.secure.empty()) {
+      // An observer's certificate: its permissions let it read /sim_state only.
+      const security::HostSecurityFiles files =
+          security::findHostSecurityFiles(o.secure, o.bundle, o.observer);
+      security::checkObserverSecurity(files, o.observer);
+      options.security.identity_ca = files.ca_certificate.string();
+      options.security.identity_certificate = files.certificate.string();
+      options.security.private_key = files.private_key.string();
+      options.security.identity_crl = files.crl.string();
+      options.security.governance = files.governance.string();
+      options.security.permissions = files.permissions.string();
+    }
     monitor::LiveMonitor live(std::move(fleet), options);
     std::cout << "canopy monitor: serving domain " << o.domain << " on " << url(o, live.port())
               << " (Ctrl-C stops)" << std::endl;
@@ -159,6 +175,10 @@ Command addMonitor(CLI::App& app) {
   cmd->add_option("--partition", o->partition, "The fleet's DDS partition");
   cmd->add_option("--discovery-server", o->discovery_server,
                   "IP:PORT of the fleet's Fast DDS discovery server");
+  cmd->add_option("--secure", o->secure,
+                  "A secured fleet's keys directory: join it with an observer's certificate");
+  cmd->add_option("--observer", o->observer,
+                  "The observer certificate's name (default sim_monitor)");
   cmd->add_option("--report", o->report, "A run report folder")->check(CLI::ExistingDirectory);
   cmd->add_option("--bind", o->bind, "The address to serve on (default 127.0.0.1)");
   cmd->add_option("--port", o->port, "The port to serve on (default 8080; 0: any free one)");
@@ -173,7 +193,8 @@ Command addMonitor(CLI::App& app) {
 }
 
 std::vector<std::string> monitorCommand(const std::string& canopy, const std::string& address,
-                                        const std::string& bundle, const std::string& world) {
+                                        const std::string& bundle, const std::string& world,
+                                        const std::string& secure) {
   const std::size_t colon = address.rfind(':');
   const std::string bind = colon == std::string::npos ? "127.0.0.1" : address.substr(0, colon);
   const std::string port = colon == std::string::npos ? address : address.substr(colon + 1);
@@ -184,7 +205,10 @@ std::vector<std::string> monitorCommand(const std::string& canopy, const std::st
     return {};
   }
   std::cout << "canopy sim: monitor on http://" << bind << ":" << port << "/" << std::endl;
-  return {canopy, "monitor", bundle, "--world", world, "--bind", bind, "--port", port};
+  std::vector<std::string> command = {canopy,   "monitor", bundle,   "--world", world,
+                                      "--bind", bind,      "--port", port};
+  if (!secure.empty()) command.insert(command.end(), {"--secure", secure});
+  return command;
 }
 
 }  // namespace canopy::cli

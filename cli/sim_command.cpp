@@ -208,7 +208,7 @@ Command addSim(CLI::App& app) {
     s.start_window = o->start_window;
     s.terminal = ::isatty(1) != 0;
     if (!o->monitor.empty()) {
-      s.monitor_command = monitorCommand(exe.string(), o->monitor, s.bundle, s.world);
+      s.monitor_command = monitorCommand(exe.string(), o->monitor, s.bundle, s.world, s.secure);
       if (s.monitor_command.empty()) return 2;
     }
     return sim_launcher::runSimulation(s);

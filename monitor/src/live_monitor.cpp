@@ -33,6 +33,11 @@ LiveMonitor::LiveMonitor(FleetDescription fleet, LiveOptions options)
   frame["type"] = "fleet";
   frame["mode"] = "live";
   frame["version"] = 1;
+  if (options_.security.enabled()) {
+    frame["warnings"] = {
+        "a secured fleet: its trees and channels are not shown, an observer's permissions grant "
+        "/sim_state only (docs/security.md)"};
+  }
   for (const format::BundleSource& source : fleet_.manifest.sources) {
     if (!source.path.starts_with("std/")) frame["program"] = source.path;
   }
@@ -42,15 +47,18 @@ LiveMonitor::LiveMonitor(FleetDescription fleet, LiveOptions options)
       std::make_shared<dds::DdsParticipant>(participantOptions(options_, fleet_.bundle_dir));
   // The simulator's telemetry puts its reader on this participant (one per process).
   dds::setProcessParticipant(participant_);
-  trees_ = std::make_unique<dds::TreeTelemetryReader>(
-      *participant_, [this](const dds::TreeStatusSample& s) { state_.addTree(s); });
-  std::vector<std::string> channels;
-  for (const format::BundleChannel& c : fleet_.manifest.channels) {
-    // A `for each` robot's channel is named only once the robot joins.
-    if (!c.name.starts_with("~")) channels.push_back(c.name);
+  // A secured fleet's permissions let an observer read /sim_state only (docs/security.md).
+  if (!options_.security.enabled()) {
+    trees_ = std::make_unique<dds::TreeTelemetryReader>(
+        *participant_, [this](const dds::TreeStatusSample& s) { state_.addTree(s); });
+    std::vector<std::string> channels;
+    for (const format::BundleChannel& c : fleet_.manifest.channels) {
+      // A `for each` robot's channel is named only once the robot joins.
+      if (!c.name.starts_with("~")) channels.push_back(c.name);
+    }
+    channels_ = std::make_unique<dds::ChannelObserver>(
+        *participant_, channels, [this](const dds::ChannelSample& s) { state_.addChannel(s); });
   }
-  channels_ = std::make_unique<dds::ChannelObserver>(
-      *participant_, channels, [this](const dds::ChannelSample& s) { state_.addChannel(s); });
   sim::TelemetryOptions telemetry;
   telemetry.domain_id = options_.domain_id;
   telemetry.partition = options_.partition;
