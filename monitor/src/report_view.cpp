@@ -106,6 +106,29 @@ nlohmann::json poseAt(const nlohmann::json& trajectory, double t) {
   return {{"x", ax + (bx - ax) * f}, {"y", ay + (by - ay) * f}, {"yaw", yaw}};
 }
 
+/// A channel's command and status at `time` from the transition logs' message records: the
+/// last command its client sent and the last reply its server sent (the logs keep the kinds and
+/// goal ids, not the values).
+nlohmann::json channelsAt(const engine::TraceSet& traces, format::Duration time) {
+  static constexpr const char* kReplies[] = {"ACCEPTED", "REJECTED", "RUNNING", "SUCCEEDED",
+                                             "FAILED",   "CANCELED", "SKIPPED", "SERVER LOST"};
+  nlohmann::json channels = nlohmann::json::object();
+  for (const engine::TraceMessage& m : traces.messages()) {
+    if (m.time > time) continue;
+    const engine::TraceHost& host = traces.hosts()[m.host];
+    if (m.channel >= host.channels.size()) continue;
+    nlohmann::json& c = channels[host.channels[m.channel]];
+    if (!c.is_object()) c = {{"command", nullptr}, {"state", nullptr}, {"status", nullptr}};
+    const std::uint64_t goal = m.goal_id & 0xFFFFFFFFu;
+    if (m.event == engine::MessageEvent::SentCommand) {
+      c["command"] = {{"kind", m.kind == 0 ? "START" : "CANCEL"}, {"goal", goal}};
+    } else if (m.event == engine::MessageEvent::SentReply && m.kind < std::size(kReplies)) {
+      c["status"] = fmt::format("{} (goal {})", kReplies[m.kind], goal);
+    }
+  }
+  return channels;
+}
+
 }  // namespace
 
 ReportView::ReportView(const std::string& dir_text) {
@@ -217,7 +240,8 @@ nlohmann::json ReportView::stateAt(format::Duration time) const {
     events.push_back(std::move(e));
   }
   return {{"type", "state"}, {"version", 1},     {"t", t},
-          {"trees", trees},  {"robots", robots}, {"events", events}};
+          {"trees", trees},  {"robots", robots}, {"channels", channelsAt(traces_, time)},
+          {"events", events}};
 }
 
 }  // namespace canopy::monitor

@@ -283,6 +283,7 @@ function stateText(s) {
 
 function paintChannels(channels) {
   const tbody = $("channels").tBodies[0];
+  if (monitor.fleet.mode === "report") tbody.replaceChildren();  // the channels as of t only
   for (const [name, c] of Object.entries(channels || {})) {
     let tr = tbody.querySelector(`tr[data-channel="${name}"]`);
     if (!tr) {

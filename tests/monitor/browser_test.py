@@ -110,6 +110,8 @@ def report_mode(canopy, report, artifacts):
                 got = shown["trees"][host]
                 assert got == expected, f"{host} at {t} s: the page shows {got}, canopy trace --at {expected}"
             print(f"ok    at {t} s the slider shows the node states canopy trace --at prints, for {', '.join(hosts)}")
+            if t == 33.3:  # by then the planner has sent each robot a goal, whatever its start-up took
+                assert shown["channels_with_command"] == 3, f"at {t} s {shown['channels_with_command']} channels show START"
             if t == 20:
                 page.screenshot(os.path.join(artifacts, "monitor-report-20s.png"))
     finally:

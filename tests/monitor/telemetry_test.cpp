@@ -85,18 +85,26 @@ TEST(ChannelObserver, SeesCommandAndStatusWithoutTakingPart) {
   ASSERT_TRUE(client->waitForServer(20s));
   // The observer's readers match the client's command writer and the server's two writers.
   ASSERT_TRUE(waitFor([&] { return observer.matchedWriters() >= 3; }));
-  engine::GoalMessage goal;
-  goal.kind = engine::GoalMessageKind::Goal;
-  goal.goal_id = 7;
-  goal.command = {format::Value(format::Pose2D{1.0, 2.0, 0.5})};
-  client->send(goal);
-  engine::GoalMessage taken;
-  ASSERT_TRUE(waitFor([&] { return server->poll(taken); }));
-  engine::ReplyMessage reply;
-  reply.goal_id = taken.goal_id;
-  reply.kind = engine::ReplyKind::Running;
-  server->send(reply);
+  // Best-effort readers: a sample written just as they match may miss them, so the client
+  // sends goals (and the server answers RUNNING) until the observer has seen one of each.
+  std::uint64_t next_goal = 7;
+  auto last_send = std::chrono::steady_clock::now() - 1s;
   ASSERT_TRUE(waitFor([&] {
+    if (std::chrono::steady_clock::now() - last_send > 200ms) {
+      last_send = std::chrono::steady_clock::now();
+      engine::GoalMessage goal;
+      goal.kind = engine::GoalMessageKind::Goal;
+      goal.goal_id = next_goal++;
+      goal.command = {format::Value(format::Pose2D{1.0, 2.0, 0.5})};
+      client->send(goal);
+    }
+    engine::GoalMessage taken;
+    while (server->poll(taken)) {
+      engine::ReplyMessage reply;
+      reply.goal_id = taken.goal_id;
+      reply.kind = engine::ReplyKind::Running;
+      server->send(reply);
+    }
     std::lock_guard lock(mutex);
     bool command = false, status = false;
     for (const auto& s : seen) {
