@@ -32,6 +32,7 @@
 #include "canopy/security/startup_check.h"
 #include "shutdown_signal.h"
 #include "supervised_client.h"
+#include "tree_publisher.h"
 
 namespace canopy::agent {
 
@@ -119,6 +120,7 @@ class HostAgent {
   std::unique_ptr<engine::Tree> tree_;
   std::unique_ptr<engine::TransitionLog> log_;
   std::unique_ptr<engine::TreeView> view_;
+  std::unique_ptr<TreePublisher> tree_publisher_;  ///< --publish-tree; forwards to view_.
   /// This host's announcement; set before presence starts, read by its handler.
   dds::PresenceInfo self_;
   std::unique_ptr<dds::Presence> presence_;
@@ -490,6 +492,15 @@ void HostAgent::start(const std::string& log,
       view_ = std::make_unique<engine::TreeView>(*tree_, stdout, isatty(STDOUT_FILENO) != 0);
       tree_->setObserver(view_.get());
     }
+    if (o_.publish_tree) {  // tree_publisher.h, for canopy monitor
+      try {
+        tree_publisher_ = std::make_unique<TreePublisher>(process_.participant(), *tree_,
+                                                          process_.clock(), view_.get());
+        tree_->setObserver(tree_publisher_.get());
+      } catch (const std::exception& e) {
+        note("no tree telemetry: {}", e.what());
+      }
+    }
     std::lock_guard lock(mutex_);
     for (auto& client : endpoints_.supervised) supervised_.push_back(client.get());
   }
@@ -513,6 +524,11 @@ void HostAgent::powerOff() {
   if (id) process_.group().remove(*id);  // after this, no tick of it runs
   if (presence_) presence_->silence();
   if (log_) log_->flush();
+  // Its tree telemetry stops too (after one last sample), or a monitor would see it alive.
+  if (tree_publisher_) {
+    tree_->setObserver(view_.get());
+    tree_publisher_.reset();
+  }
   fmt::print("canopy-agent: off host={}\n", host_);
   std::fflush(stdout);
 }

@@ -171,6 +171,9 @@ class Run {
   std::string checkStop(double now);
   void stopAll();
   void writeReport(const std::string& reason, double sim_seconds);
+  /// `canopy monitor` (--monitor), when asked for: false when it cannot start.
+  bool startWebMonitor();
+  std::unique_ptr<AgentProcess> web_monitor_;
 
   const SimulationOptions& o_;
   std::ostream& out_;
@@ -331,6 +334,8 @@ AgentCommand Run::commandFor(Unit& unit) {
        std::to_string(
            std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
        "--log", log});
+  // For `canopy monitor`; a secured fleet's permissions do not grant the tree telemetry topic.
+  if (o_.secure.empty()) c.args.push_back("--publish-tree");
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
   if (!o_.lease.empty()) c.args.insert(c.args.end(), {"--lease", o_.lease});
   if (!o_.secure.empty()) c.args.insert(c.args.end(), {"--secure", o_.secure});
@@ -428,6 +433,34 @@ bool Run::startDiscoveryServer(std::size_t robots) {
     return false;
   }
   out_ << fmt::format("canopy sim: discovery server on {}\n", discovery_address_);
+  return true;
+}
+
+bool Run::startWebMonitor() {
+  if (o_.monitor_command.empty()) return true;
+  AgentCommand c;
+  c.executable = o_.monitor_command.front();
+  c.args.assign(o_.monitor_command.begin() + 1, o_.monitor_command.end());
+  c.args.insert(c.args.end(), {"--domain", std::to_string(o_.domain)});
+  if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
+  if (!discovery_address_.empty()) {
+    c.args.insert(c.args.end(), {"--discovery-server", discovery_address_});
+  }
+  c.stdout_path = (fs::path(o_.report_dir) / "logs" / "monitor.stdout").string();
+  c.stderr_path = (fs::path(o_.report_dir) / "logs" / "monitor.stderr").string();
+  c.ready_text = "canopy monitor: serving";
+  web_monitor_ = std::make_unique<AgentProcess>("monitor", std::move(c));
+  try {
+    web_monitor_->start();
+  } catch (const std::exception& e) {
+    out_ << "canopy: error: " << e.what() << '\n';
+    return false;
+  }
+  if (!web_monitor_->waitReady(std::chrono::seconds(20))) {
+    out_ << fmt::format("canopy: error: the monitor did not start; its stderr:\n{}",
+                        web_monitor_->stderrTail());
+    return false;
+  }
   return true;
 }
 
@@ -685,6 +718,7 @@ int Run::execute() {
     if (!h.planner) robots.push_back(h.name);
   }
   if (!startDiscoveryServer(robots.size())) return 1;
+  if (!startWebMonitor()) return 1;
   std::unique_ptr<sim::TelemetryListener> telemetry;
   try {
     sim::TelemetryOptions options;
