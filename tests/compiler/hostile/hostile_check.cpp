@@ -38,8 +38,11 @@ constexpr std::size_t kDeep = 100'000;
 /// share two cores with parallel builds: at a load of 6 the same run took 3x
 /// longer by the clock.
 constexpr double kCpuLimitSeconds = 2.0;
-/// Wall time allowed before the run counts as hung and is killed.
-constexpr double kWallLimitSeconds = 10.0;
+/// Wall time allowed before the run counts as hung and is killed: only a guard against a run
+/// that blocks (one that spins hits the CPU limit). Generous, because wall time is not the
+/// compiler's: in a fresh-machine check at nice 19 beside other work, runs that used 0.36 s of
+/// CPU were still running after 10 s and were killed.
+constexpr double kWallLimitSeconds = 45.0;
 /// Long lines are cut around the caret and syntax errors are capped, so the
 /// whole stderr stays small whatever the input.
 constexpr std::size_t kMaxStderrBytes = 64 * 1024;
