@@ -58,6 +58,19 @@ void FleetMonitor::add(const TelemetrySample& s, double received) {
   if (it == robots_.end()) return;
   RobotRecord& r = it->second;
   const double t = seconds(s.sim_time_ns);
+  if (!std::isnan(received) && r.seen) {
+    const double lag = std::max(0.0, received - t);
+    ++r.samples;
+    r.lag_sum += lag;
+    r.lag_max = std::max(r.lag_max, lag);
+  }
+  // Samples of one robot can arrive out of order (docs/simulator.md, "Telemetry"): one older
+  // than the newest seen says nothing new, and taken as news it repeated an event (a goal
+  // reached twice) or, with its shorter odometer, made a new life.
+  const bool late = r.seen && !r.restarted &&
+                    (s.sim_time_ns < r.last.sim_time_ns ||
+                     (s.sim_time_ns == r.last.sim_time_ns && s.event_seq < r.last.event_seq));
+  if (late) return;
   // A restarted agent begins again at distance 0 and event 0: a new life.
   const bool new_life = !r.seen || r.restarted || s.distance + 1e-9 < r.last.distance ||
                         (s.event_seq < r.last.event_seq && s.sim_time_ns > r.last.sim_time_ns);
@@ -81,7 +94,7 @@ void FleetMonitor::add(const TelemetrySample& s, double received) {
   if (keep) r.trajectory.push_back({t, s.x, s.y, r.lives});
   r.distance = r.distance_before + s.distance;
   r.current_goal = s.has_goal ? goalAt(s.goal_x, s.goal_y) : -1;
-  if (!std::isnan(received)) {
+  if (!std::isnan(received) && !r.seen) {
     const double lag = std::max(0.0, received - t);
     ++r.samples;
     r.lag_sum += lag;

@@ -126,6 +126,22 @@ TEST(FleetMonitor, ALapIsReachingEveryGoalOnceAndTheOrderIsKept) {
   EXPECT_EQ(m.events().size(), 6u);
 }
 
+TEST(FleetMonitor, ASampleThatArrivesLateIsNeitherASecondVisitNorANewLife) {
+  FleetMonitor m({"r1"}, kSquare);
+  m.add(sample("r1", 0.5, 0, 0, 0, {}, 0.5));
+  m.add(sample("r1", 1.0, 0, 0, 1, "goal_reached (0.00, 0.00)", 1.0));
+  m.add(sample("r1", 1.0, 0, 0, 2, "planned (4.00, 0.00)", 1.0));
+  // The first of those two again, and one from before them with a shorter odometer.
+  m.add(sample("r1", 1.0, 0, 0, 1, "goal_reached (0.00, 0.00)", 1.0));
+  m.add(sample("r1", 0.9, 0, 0, 0, {}, 0.8));
+  m.add(sample("r1", 2.0, 1, 0, 2, "planned (4.00, 0.00)", 2.0));
+  const RobotRecord r = m.snapshot()[0];
+  EXPECT_EQ(r.visits.size(), 1u);
+  EXPECT_EQ(r.lives, 1);
+  EXPECT_EQ(m.events().size(), 2u);
+  EXPECT_DOUBLE_EQ(r.distance, 2.0);
+}
+
 TEST(FleetMonitor, ARestartedAgentIsANewLifeAndItsDistanceAddsUp) {
   FleetMonitor m({"r2"}, kSquare);
   m.add(sample("r2", 1.0, 0, 0, 0, {}, 0.0));
