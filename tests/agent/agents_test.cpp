@@ -98,7 +98,9 @@ TEST_F(Agents, RobotsSharingAProcessEachGetWorkAndAreSeenApart) {
   for (const char* r : {"r1", "r2", "r3"}) {
     EXPECT_TRUE(robots->waitForLine(std::string("work start ") + r, kStart)) << robots->errText();
     // Each robot has a presence of its own: the planner hears three robots of one pid.
-    EXPECT_TRUE(tpu->waitForError(fmt::format("robot {} joined (pid {})", r, robots->pid()), 1s))
+    // (work reaches a robot through its channel, and its presence is discovered on its own.)
+    EXPECT_TRUE(
+        tpu->waitForError(fmt::format("robot {} joined (pid {})", r, robots->pid()), kStart))
         << tpu->errText();
   }
   EXPECT_EQ(robots->count("canopy-agent: ready host=r2"), 1);
@@ -158,7 +160,11 @@ TEST_F(Agents, ALossBurstOnTheControlLineCutsItsRobotsOffUntilItEnds) {
       robotsInOneProcess(bundle, "r1,r2,r3", 153, {"--power-control", "--network-bursts"});
   auto tpu = agent(bundle, "tpu", 153);
   ASSERT_TRUE(robots->waitForLine("work start r1", kStart)) << robots->errText();
-  ASSERT_TRUE(tpu->waitForError("robot r3 joined", kStart)) << tpu->errText();
+  // Each robot's presence is a writer of its own, discovered in no particular order: the
+  // planner must have heard all three before a burst can make it lose them.
+  for (const char* r : {"r1", "r2", "r3"}) {
+    ASSERT_TRUE(tpu->waitForError(std::string("robot ") + r + " joined", kStart)) << tpu->errText();
+  }
   // Everything the process sends is lost: the planner loses all three within the lease.
   ASSERT_TRUE(robots->send("network loss=100%\n"));
   ASSERT_TRUE(robots->waitForError("network: 100% of the messages sent are lost", kStart));
