@@ -4,10 +4,12 @@
 #include <openssl/evp.h>
 #include <simdjson.h>
 
+#include <algorithm>
 #include <array>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -395,6 +397,18 @@ TreeSpec loadTree(const std::filesystem::path& dir, const std::string& file,
   }
 }
 
+/// A tree's node origins name files of the manifest's sources.
+void checkSources(const std::string& file, const TreeSpec& tree, const BundleManifest& m) {
+  for (const std::string& source : tree.sources) {
+    const bool listed = std::any_of(m.sources.begin(), m.sources.end(),
+                                    [&](const BundleSource& s) { return s.path == source; });
+    if (!listed) {
+      throw BundleError(file,
+                        fmt::format("names source `{}`, which the manifest does not list", source));
+    }
+  }
+}
+
 void checkHost(const std::string& file, const TreeSpec& tree, std::string_view host,
                Duration period) {
   if (tree.host != host) {
@@ -426,6 +440,7 @@ LoadedBundle loadBundle(const std::filesystem::path& dir, std::string_view host)
   out.tree = loadTree(dir, h->tree, h->tree_sha256);
   checkHost(h->tree, out.tree, host, h->tick_period);
   checkChannels(h->tree, out.tree, out.manifest, host);
+  checkSources(h->tree, out.tree, out.manifest);
   return out;
 }
 
@@ -445,9 +460,39 @@ LoadedBundle loadBundleForRobot(const std::filesystem::path& dir, std::string_vi
   const std::string each = "each_" + std::string(robot_type);
   checkHost(t->tree, out.tree, each, t->tick_period);
   checkChannels(t->tree, out.tree, out.manifest, each);
+  checkSources(t->tree, out.tree, out.manifest);
   out.tree.host = std::string(robot_name);
   for (ChannelSpec& ch : out.tree.channels) ch.name = robotChannelName(ch.name, robot_name);
   return out;
+}
+
+std::string bundleSourceFile(std::size_t index, std::string_view path) {
+  const std::size_t slash = path.rfind('/');
+  const std::string_view name = slash == std::string_view::npos ? path : path.substr(slash + 1);
+  return fmt::format("sources/{}-{}", index + 1, name);
+}
+
+std::optional<std::string> loadBundleSource(const std::filesystem::path& dir,
+                                            const BundleManifest& manifest, std::size_t index,
+                                            std::string& why_not) {
+  if (index >= manifest.sources.size()) {
+    why_not = fmt::format("the manifest lists {} sources", manifest.sources.size());
+    return std::nullopt;
+  }
+  const BundleSource& s = manifest.sources[index];
+  const std::string file = bundleSourceFile(index, s.path);
+  std::ifstream in(dir / file, std::ios::binary);
+  if (!in) {
+    why_not = fmt::format("{} is not in the bundle", file);
+    return std::nullopt;
+  }
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  if (sha256Hex(text) != s.sha256) {
+    why_not = fmt::format("{} is not the text `{}` was compiled from (its SHA-256 differs)", file,
+                          s.path);
+    return std::nullopt;
+  }
+  return text;
 }
 
 }  // namespace canopy::format

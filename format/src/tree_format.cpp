@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <charconv>
+#include <iterator>
 #include <unordered_map>
 #include <utility>
 
@@ -22,7 +24,9 @@ TreeFormatError::TreeFormatError(int line, const std::string& problem)
 
 namespace {
 
-constexpr std::string_view kHeader = "canopy-tree 1";
+constexpr std::string_view kHeader = "canopy-tree 2";
+/// Version 1 is version 2 without `source` declarations and `at=`.
+constexpr std::string_view kHeaderVersion1 = "canopy-tree 1";
 
 std::int64_t paramValue(const NodeSpec& n, const KindParam& p) {
   switch (p.field) {
@@ -47,7 +51,8 @@ void writeSlotList(std::string& out, const TreeSpec& spec, const std::vector<std
   out += ']';
 }
 
-void writeNode(std::string& out, const TreeSpec& spec, const NodeSpec& n, int depth) {
+void writeNode(std::string& out, const TreeSpec& spec, std::uint32_t index, int depth) {
+  const NodeSpec& n = spec.nodes[index];
   out.append(static_cast<std::size_t>(depth) * 2, ' ');
   const KindInfo& k = kindInfo(n.kind);
   out += k.name;
@@ -85,6 +90,10 @@ void writeNode(std::string& out, const TreeSpec& spec, const NodeSpec& n, int de
     out += " doc=";
     detail::appendQuoted(out, n.doc());
   }
+  if (!spec.origins.empty() && spec.origins[index].line != 0) {
+    const NodeOrigin& o = spec.origins[index];
+    fmt::format_to(std::back_inserter(out), " at={}:{}:{}", o.file + 1, o.line, o.column);
+  }
   out += '\n';
 }
 
@@ -95,6 +104,11 @@ std::string writeTree(const TreeSpec& spec) {
   out.reserve(spec.nodes.size() * 48 + 256);
   out += kHeader;
   out += "\nhost " + spec.host + "\nperiod " + formatDuration(spec.tick_period) + "\n";
+  for (std::size_t i = 0; i < spec.sources.size(); ++i) {
+    out += fmt::format("source {} ", i + 1);
+    detail::appendQuoted(out, spec.sources[i]);
+    out += '\n';
+  }
   for (const SlotSpec& s : spec.blackboard.slots) {
     out += s.is_parameter ? "param " : "slot ";
     out += s.name + " " + typeName(s.type);
@@ -114,7 +128,7 @@ std::string writeTree(const TreeSpec& spec) {
   std::vector<std::uint32_t> open;
   for (std::uint32_t i = 0; i < spec.nodes.size(); ++i) {
     while (!open.empty() && spec.nodes[open.back()].end <= i) open.pop_back();
-    writeNode(out, spec, spec.nodes[i], static_cast<int>(open.size()));
+    writeNode(out, spec, i, static_cast<int>(open.size()));
     open.push_back(i);
   }
   return out;
@@ -158,7 +172,11 @@ class TreeReader {
     bool in_tree = false;
     while (nextLine()) {
       if (!header) {
-        if (line_ != kHeader) fail("the first line must be \"canopy-tree 1\"");
+        if (line_ == kHeaderVersion1) {
+          version1_ = true;
+        } else if (line_ != kHeader) {
+          fail(fmt::format("the first line must be \"{}\" (or \"{}\")", kHeader, kHeaderVersion1));
+        }
         header = true;
         continue;
       }
@@ -170,10 +188,12 @@ class TreeReader {
         declaration();
       }
     }
-    if (!header) fail("empty file: the first line must be \"canopy-tree 1\"");
+    if (!header) fail(fmt::format("empty file: the first line must be \"{}\"", kHeader));
     if (!in_tree) fail("no \"tree\" section");
     closeDeeperThan(0);
     if (spec_.nodes.empty()) fail("the tree section has no nodes");
+    // Nodes without at= (made by hand) have no position; a file without sources, no origins.
+    if (!spec_.sources.empty()) spec_.origins.resize(spec_.nodes.size());
     try {
       detail::SealAccess::validateAndSeal(spec_);
     } catch (const SpecError& e) {
@@ -258,6 +278,14 @@ class TreeReader {
         slotDeclaration(sc, keyword == "param");
       } else if (keyword == "channel") {
         channelDeclaration(sc);
+      } else if (keyword == "source" && !version1_) {
+        std::int64_t number = 0;
+        if (!sc.plainInteger(number) ||
+            number != static_cast<std::int64_t>(spec_.sources.size()) + 1) {
+          fail(fmt::format("expected source {} \"FILE\": sources are numbered from 1 in order",
+                           spec_.sources.size() + 1));
+        }
+        spec_.sources.push_back(sc.quoted());
       } else {
         fail(fmt::format("unknown declaration '{}'", keyword));
       }
@@ -387,6 +415,8 @@ class TreeReader {
         const auto it = channel_index_.find(name);
         if (it == channel_index_.end()) fail(fmt::format("no channel named '{}'", name));
         n.channel = it->second;
+      } else if (detail::sameWord(key, "at") && !version1_) {
+        origin(sc);
       } else if (detail::sameWord(key, "source")) {
         if (n.expression < 0) fail("source= must follow the expression");
         spec_.expressions[static_cast<std::size_t>(n.expression)].source = sc.quoted();
@@ -401,6 +431,30 @@ class TreeReader {
         paramFromText(sc, n, k.params[index]);
       }
     }
+  }
+
+  /// `at=FILE:LINE:COLUMN`, FILE a `source` number.
+  void origin(detail::Scanner& sc) {
+    const std::string_view text = sc.word();
+    NodeOrigin o;
+    const char* p = text.data();
+    const char* const end = p + text.size();
+    std::uint32_t* const fields[] = {&o.file, &o.line, &o.column};
+    for (std::size_t f = 0; f < 3; ++f) {
+      if (f > 0 && (p == end || *p++ != ':')) p = nullptr;
+      const auto [next, ec] = p ? std::from_chars(p, end, *fields[f]) : std::from_chars_result{};
+      if (!p || ec != std::errc() || *fields[f] == 0) {
+        fail(fmt::format("at= expects FILE:LINE:COLUMN, each from 1, not '{}'", text));
+      }
+      p = next;
+    }
+    if (p != end) fail(fmt::format("at= expects FILE:LINE:COLUMN, each from 1, not '{}'", text));
+    if (o.file > spec_.sources.size()) {
+      fail(fmt::format("at= names source {}, and {} are declared", o.file, spec_.sources.size()));
+    }
+    --o.file;
+    spec_.origins.resize(spec_.nodes.size());
+    spec_.origins.back() = o;
   }
 
   static void setParam(NodeSpec& n, const KindParam& p, std::int64_t v) {
@@ -493,6 +547,7 @@ class TreeReader {
   std::unordered_map<std::string_view, std::int32_t> channel_index_;
   std::vector<std::uint32_t> open_;
   std::vector<int> node_lines_;
+  bool version1_ = false;  ///< `canopy-tree 1`: no sources, no origins.
 };
 
 }  // namespace

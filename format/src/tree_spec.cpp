@@ -405,6 +405,28 @@ class Fingerprint {
   std::uint64_t a_ = 1, b_ = 2, c_ = 3, d_ = 4;
 };
 
+void checkOrigins(const TreeSpec& spec) {
+  if (spec.sources.empty() != spec.origins.empty() ||
+      (!spec.origins.empty() && spec.origins.size() != spec.nodes.size())) {
+    throw SpecError(fmt::format(
+        "the tree has {} nodes, {} node origins and {} source files: origins come with their "
+        "files, one per node",
+        spec.nodes.size(), spec.origins.size(), spec.sources.size()));
+  }
+  for (const std::string& file : spec.sources) {
+    if (file.empty() || file.find_first_of("\n\r") != std::string::npos) {
+      throw SpecError("a source file's name is empty or spans lines");
+    }
+  }
+  for (std::size_t i = 0; i < spec.origins.size(); ++i) {
+    const NodeOrigin& o = spec.origins[i];
+    if (o.line != 0 && o.file >= spec.sources.size()) {
+      throw SpecError(fmt::format("node {} '{}': its origin names source {}, and there are {}", i,
+                                  spec.nodes[i].name, o.file + 1, spec.sources.size()));
+    }
+  }
+}
+
 /// Every check, in one pre-order pass over the nodes (each pass streams through them all, and
 /// that is most of what checking costs): nesting, names, each node's own rules, sibling names
 /// when asked, expressions and the seal's fingerprint when given.
@@ -426,6 +448,7 @@ void checkNodes(const TreeSpec& spec, bool check_sibling_names, ExpressionCheck*
   }
   const std::uint32_t n = static_cast<std::uint32_t>(spec.nodes.size());
   if (spec.nodes[0].end != n) throw SpecError("the root's subtree must span every node");
+  checkOrigins(spec);
   if (fingerprint) fingerprint->addHead(spec);
   struct Open {
     std::uint32_t node;

@@ -1,5 +1,8 @@
 #include "canopy/monitor/fleet_description.h"
 
+#include <fmt/format.h>
+
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <filesystem>
@@ -31,14 +34,38 @@ nlohmann::json scalarJson(const T& v) {
   }
 }
 
+/// A source line for the page: without its line end, and cut at 240 bytes (on a UTF-8
+/// character boundary).
+std::string pageLine(std::string_view line) {
+  if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+  constexpr std::size_t kMax = 240;
+  if (line.size() <= kMax) return std::string(line);
+  std::size_t cut = kMax;
+  while (cut > 0 && (static_cast<unsigned char>(line[cut]) & 0xC0) == 0x80) --cut;
+  return std::string(line.substr(0, cut)) + "...";
+}
+
+nlohmann::json originJson(const format::TreeSpec& tree, std::uint32_t i,
+                          const SourceLines& sources) {
+  if (i >= tree.origins.size() || tree.origins[i].line == 0) return nullptr;
+  const format::NodeOrigin& o = tree.origins[i];
+  const std::string& file = tree.sources.at(o.file);
+  nlohmann::json at = {{"file", file}, {"line", o.line}, {"column", o.column}};
+  if (const auto it = sources.find(file); it != sources.end() && o.line <= it->second.size()) {
+    at["text"] = it->second[o.line - 1];
+  }
+  return at;
+}
+
 nlohmann::json nodeJson(const format::TreeSpec& tree, std::uint32_t i,
-                        const std::vector<std::int32_t>& parents) {
+                        const std::vector<std::int32_t>& parents, const SourceLines& sources) {
   const format::NodeSpec& n = tree.nodes[i];
   nlohmann::json node = {{"name", n.name},
                          {"kind", format::kindInfo(n.kind).name},
                          {"parent", parents[i]},
                          {"label", sim_launcher::leafText(n)}};
   if (!n.doc().empty()) node["doc"] = n.doc();
+  if (nlohmann::json at = originJson(tree, i, sources); !at.is_null()) node["at"] = std::move(at);
   if (!n.userType().empty()) node["type"] = n.userType();
   if (n.expression >= 0 && static_cast<std::size_t>(n.expression) < tree.expressions.size()) {
     const std::string& source = tree.expressions[n.expression].source;
@@ -84,13 +111,15 @@ nlohmann::json valueJson(const format::Value& value) {
       value.storage());
 }
 
-nlohmann::json hostJson(const format::BundleHost& host, const format::TreeSpec& tree) {
+nlohmann::json hostJson(const format::BundleHost& host, const format::TreeSpec& tree,
+                        const SourceLines& sources) {
   std::vector<std::int32_t> parents(tree.nodes.size(), -1);
   for (std::uint32_t i = 0; i < tree.nodes.size(); ++i) {
     for (std::uint32_t c = i + 1; c < tree.nodes[i].end; c = tree.nodes[c].end) parents[c] = i;
   }
   nlohmann::json nodes = nlohmann::json::array();
-  for (std::uint32_t i = 0; i < tree.nodes.size(); ++i) nodes.push_back(nodeJson(tree, i, parents));
+  for (std::uint32_t i = 0; i < tree.nodes.size(); ++i)
+    nodes.push_back(nodeJson(tree, i, parents, sources));
   return {{"name", host.name},
           {"role", host.kind},
           {"robot_type", host.robot_type},
@@ -136,6 +165,28 @@ FleetDescription loadFleetDescription(const std::string& bundle_dir, const std::
       fleet.goals = sim_launcher::patrolGoals(fleet.trees.back());
     }
   }
+  std::vector<std::string> missing;
+  for (std::size_t i = 0; i < fleet.manifest.sources.size(); ++i) {
+    std::string why_not;
+    const std::optional<std::string> text =
+        format::loadBundleSource(bundle_dir, fleet.manifest, i, why_not);
+    if (!text) {
+      missing.push_back(why_not);
+      continue;
+    }
+    std::vector<std::string>& lines = fleet.sources[fleet.manifest.sources[i].path];
+    for (std::size_t at = 0; at <= text->size();) {
+      const std::size_t end = std::min(text->find('\n', at), text->size());
+      lines.push_back(pageLine(std::string_view(*text).substr(at, end - at)));
+      at = end + 1;
+    }
+  }
+  if (!missing.empty()) {
+    warnings.push_back(
+        fmt::format("the node panel shows positions without their source lines "
+                    "for {} of {} sources: {}",
+                    missing.size(), fleet.manifest.sources.size(), missing.front()));
+  }
   if (!world_path.empty()) {
     try {
       fleet.world = sim::loadWorld(world_path);
@@ -149,7 +200,7 @@ FleetDescription loadFleetDescription(const std::string& bundle_dir, const std::
 nlohmann::json fleetJson(const FleetDescription& fleet) {
   nlohmann::json hosts = nlohmann::json::array();
   for (std::size_t i = 0; i < fleet.manifest.hosts.size(); ++i) {
-    hosts.push_back(hostJson(fleet.manifest.hosts[i], fleet.trees[i]));
+    hosts.push_back(hostJson(fleet.manifest.hosts[i], fleet.trees[i], fleet.sources));
   }
   nlohmann::json channels = nlohmann::json::array();
   for (const format::BundleChannel& c : fleet.manifest.channels) {

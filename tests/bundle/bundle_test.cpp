@@ -245,9 +245,37 @@ TEST(Bundle, PatrolHasTheExpectedLayout) {
   Compiled c = compile(fs::path(CANOPY_SOURCE_DIR) / "examples/patrol/patrol.task");
   std::vector<std::string> files;
   for (const auto& [f, text] : c.bundle.files) files.push_back(f);
-  EXPECT_EQ(files, (std::vector<std::string>{"hosts/r1.tree", "hosts/r2.tree", "hosts/r3.tree",
-                                             "hosts/tpu.tree", "manifest.json"}));
+  EXPECT_EQ(files,
+            (std::vector<std::string>{"hosts/r1.tree", "hosts/r2.tree", "hosts/r3.tree",
+                                      "hosts/tpu.tree", "manifest.json", "sources/1-core.task",
+                                      "sources/2-patrol.task", "sources/3-nav.task"}));
   const BundleManifest m = readManifest(c.bundle.files.at("manifest.json"));
+  // The copies of the sources are the texts the manifest's hashes name.
+  for (std::size_t i = 0; i < m.sources.size(); ++i) {
+    EXPECT_EQ(sha256Hex(c.bundle.files.at(bundleSourceFile(i, m.sources[i].path))),
+              m.sources[i].sha256)
+        << m.sources[i].path;
+  }
+  // Every node of the planner's tree points at the statement it was lowered from.
+  const TreeSpec tpu = readTree(c.bundle.files.at("hosts/tpu.tree"));
+  ASSERT_EQ(tpu.sources, std::vector<std::string>{"patrol.task"});
+  ASSERT_EQ(tpu.origins.size(), tpu.nodes.size());
+  const std::string& text = c.bundle.files.at("sources/2-patrol.task");
+  const auto lineOf = [&](std::uint32_t node) {
+    std::size_t at = 0;
+    for (std::uint32_t l = 1; l < tpu.origins[node].line; ++l) at = text.find('\n', at) + 1;
+    return text.substr(at + tpu.origins[node].column - 1,
+                       text.find('\n', at) - at - (tpu.origins[node].column - 1));
+  };
+  for (std::uint32_t i = 0; i < tpu.nodes.size(); ++i) {
+    EXPECT_GT(tpu.origins[i].line, 0u) << tpu.nodes[i].name;
+    if (tpu.nodes[i].kind == NodeKind::ActionClient) {
+      EXPECT_TRUE(lineOf(i).starts_with("r.Navigate(")) << lineOf(i);
+    }
+    if (tpu.nodes[i].kind == NodeKind::Repeat) {
+      EXPECT_TRUE(lineOf(i).starts_with("repeat")) << lineOf(i);
+    }
+  }
   ASSERT_EQ(m.channels.size(), 3u);
   EXPECT_EQ(m.channels[0].command_topic, "/r1/navigate/command");
   EXPECT_EQ(m.channels[0].client, "tpu");
@@ -342,8 +370,9 @@ TEST(Bundle, FleetJoinMatchesItsGoldenFiles) {
     files.push_back(file);
     EXPECT_EQ(text, readAll(golden / file)) << file;
   }
-  EXPECT_EQ(files,
-            (std::vector<std::string>{"hosts/tpu.tree", "manifest.json", "types/Turtle.tree"}));
+  EXPECT_EQ(files, (std::vector<std::string>{"hosts/tpu.tree", "manifest.json",
+                                             "sources/1-core.task", "sources/2-fleet-join.task",
+                                             "sources/3-nav.task", "types/Turtle.tree"}));
   const BundleManifest m = readManifest(c.bundle.files.at("manifest.json"));
   ASSERT_EQ(m.channels.size(), 1u);
   EXPECT_EQ(m.channels[0].name, "~/go_to");

@@ -67,7 +67,7 @@ TEST(TreeFormat, RoundTripsByteForByte) {
 TEST(TreeFormat, WritesTheDocumentedLayout) {
   const std::string text = writeTree(sampleSpec());
   EXPECT_TRUE(
-      text.starts_with("canopy-tree 1\nhost robot1\nperiod 50ms\nslot battery float = 0.5\n"))
+      text.starts_with("canopy-tree 2\nhost robot1\nperiod 50ms\nslot battery float = 0.5\n"))
       << text;
   EXPECT_NE(
       text.find("\n  Condition low {load battery; push.f 0.2; lt.f; and.jump +3; load docked; "
@@ -94,8 +94,55 @@ void expectError(std::string_view text, int line, std::string_view fragment) {
   }
 }
 
+TEST(TreeFormat, NodeOriginsNameASourceLineAndColumn) {
+  TreeSpec spec = sampleSpec();
+  spec.sources = {"std/nav.task", "patrol.task"};
+  spec.origins.resize(spec.nodes.size());
+  spec.origins[0] = {1, 12, 3};
+  spec.origins[1] = {0, 7, 1};
+  const std::string text = writeTree(spec);
+  EXPECT_NE(text.find("period 50ms\nsource 1 \"std/nav.task\"\nsource 2 \"patrol.task\"\n"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find(" at=2:12:3\n"), std::string::npos) << text;
+  EXPECT_NE(text.find(" at=1:7:1\n"), std::string::npos) << text;
+  // A node without a position has no at=, and reads back without one.
+  const TreeSpec back = readTree(text);
+  EXPECT_EQ(back.sources, spec.sources);
+  EXPECT_EQ(back.origins, spec.origins);
+  EXPECT_EQ(writeTree(back), text);
+  // A file without sources has no origins; a version 1 file has neither.
+  EXPECT_TRUE(readTree(writeTree(sampleSpec())).origins.empty());
+  std::string v1 = writeTree(sampleSpec());
+  v1.replace(0, 13, "canopy-tree 1");
+  EXPECT_EQ(readTree(v1), sampleSpec());
+}
+
+TEST(TreeFormat, BadOriginsAreErrorsOnTheirLine) {
+  const std::string head = "canopy-tree 2\nsource 1 \"a.task\"\ntree\nSequence root\n";
+  expectError(head + "  AlwaysSuccess a at=1:0:3\n", 5, "FILE:LINE:COLUMN, each from 1");
+  expectError(head + "  AlwaysSuccess a at=1:2\n", 5, "FILE:LINE:COLUMN");
+  expectError(head + "  AlwaysSuccess a at=1:2:3x\n", 5, "FILE:LINE:COLUMN");
+  expectError(head + "  AlwaysSuccess a at=2:2:3\n", 5, "names source 2, and 1 are declared");
+  expectError("canopy-tree 2\nsource 2 \"a.task\"\ntree\nAlwaysSuccess a\n", 2,
+              "numbered from 1 in order");
+  expectError("canopy-tree 1\nsource 1 \"a.task\"\ntree\nAlwaysSuccess a\n", 2,
+              "unknown declaration 'source'");
+  expectError("canopy-tree 1\ntree\nAlwaysSuccess a at=1:1:1\n", 3, "no parameter 'at'");
+  // Origins come with their files, one per node.
+  TreeSpec spec = sampleSpec();
+  spec.origins.resize(2);
+  EXPECT_THROW(validateTree(spec), SpecError);
+  spec.sources = {"a.task"};
+  spec.origins.resize(spec.nodes.size());
+  spec.origins[3] = {1, 4, 1};
+  EXPECT_THROW(validateTree(spec), SpecError);
+  spec.origins[3] = {0, 4, 1};
+  EXPECT_NO_THROW(validateTree(spec));
+}
+
 TEST(TreeFormat, ErrorsNameTheLineAndTheProblem) {
-  expectError("canopy-tree 2\n", 1, "first line");
+  expectError("canopy-tree 3\n", 1, "first line");
   expectError("canopy-tree 1\nhost h\ntree\nSequense root\n", 4, "unknown node kind 'Sequense'");
   expectError("canopy-tree 1\ntree\nSequence root\n    AlwaysSuccess a\n", 4, "indented deeper");
   expectError("canopy-tree 1\nslot x float = true\ntree\nAlwaysSuccess a\n", 2, "");

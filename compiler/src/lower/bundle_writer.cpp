@@ -65,6 +65,8 @@ Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program)
   for (const ast::Module* mod : compilation.modules()) {
     const SourceFile& f = compilation.sources().file(mod->file);
     m.sources.push_back({manifestPath(f, root_dir), format::sha256Hex(f.text())});
+    // A copy for the tools that point at a node's line; the manifest's SHA-256 covers it.
+    bundle.files[format::bundleSourceFile(m.sources.size() - 1, m.sources.back().path)] = f.text();
   }
   const Program& checked = *compilation.program();
   std::map<std::string, std::pair<std::string, std::string>> type_trees;  // type -> file, hash
@@ -73,7 +75,11 @@ Bundle buildBundle(Compilation& compilation, const split::SplitProgram& program)
     std::string file, hash;
     if (t.root) {
       try {
-        const std::string text = format::writeTree(TreeLowering(program, t.host).run());
+        const auto source_name = [&](FileId f) {
+          return manifestPath(compilation.sources().file(f), root_dir);
+        };
+        const std::string text =
+            format::writeTree(TreeLowering(program, t.host, source_name).run());
         file =
             (h.kind == split::HostKind::EachRobot ? "types/" + h.robot_type : "hosts/" + h.name) +
             ".tree";

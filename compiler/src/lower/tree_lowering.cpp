@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <optional>
 
 #include "canopy/compiler/sema/sema.h"
@@ -35,8 +36,12 @@ const split::PortBinding* findArg(const Node& n, const char* port) {
 
 }  // namespace
 
-TreeLowering::TreeLowering(const split::SplitProgram& program, split::HostId host)
-    : program_(program), host_(host), expressions_(spec_.blackboard, *this) {}
+TreeLowering::TreeLowering(const split::SplitProgram& program, split::HostId host,
+                           SourceName source_name)
+    : program_(program),
+      host_(host),
+      expressions_(spec_.blackboard, *this),
+      source_name_(std::move(source_name)) {}
 
 format::TreeSpec TreeLowering::run() {
   const split::Host& h = program_.hosts.at(host_);
@@ -46,6 +51,13 @@ format::TreeSpec TreeLowering::run() {
   if (!root) internal({}, fmt::format("host `{}` has no tree to lower", h.name));
   std::set<std::string> siblings;
   lower(*root, siblings);
+  // A tree with no positions at all (every statement synthesised) carries none.
+  const bool positioned = std::any_of(spec_.origins.begin(), spec_.origins.end(),
+                                      [](const format::NodeOrigin& o) { return o.line != 0; });
+  if (!positioned) {
+    spec_.origins.clear();
+    spec_.sources.clear();
+  }
   try {
     format::validateTree(spec_);
   } catch (const format::SpecError& e) {
@@ -217,6 +229,13 @@ std::uint32_t TreeLowering::open(NodeKind kind, std::string base, std::set<std::
   if (!doc.empty()) n.mutableDetails().doc = doc;
   const auto index = static_cast<std::uint32_t>(spec_.nodes.size());
   spec_.nodes.push_back(std::move(n));
+  format::NodeOrigin& origin = spec_.origins.emplace_back();
+  if (at_.valid()) {
+    const auto [it, added] =
+        source_index_.try_emplace(at_.file, static_cast<std::uint32_t>(spec_.sources.size()));
+    if (added) spec_.sources.push_back(source_name_(at_.file));
+    origin = {it->second, at_.begin.line, at_.begin.column};
+  }
   return index;
 }
 
@@ -248,6 +267,13 @@ std::uint32_t TreeLowering::openBinding(std::string base, const char* script,
 }
 
 void TreeLowering::lower(const Node& n, std::set<std::string>& siblings) {
+  // The nodes opened for `n` come from it; what it encloses sets its own position.
+  struct Restore {
+    SourceRange& at;
+    SourceRange outer;
+    ~Restore() { at = outer; }
+  } restore{at_, at_};
+  if (n.range.valid()) at_ = n.range;
   switch (n.kind) {
     case split::IrNodeKind::Composite:
       return lowerComposite(n, siblings);

@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -124,5 +125,16 @@ LoadedBundle loadBundle(const std::filesystem::path& dir, std::string_view host)
 /// tree's host becomes the robot's name and `~` in channel names becomes `/<robot_name>`.
 LoadedBundle loadBundleForRobot(const std::filesystem::path& dir, std::string_view robot_type,
                                 std::string_view robot_name);
+
+/// Where the bundle keeps a copy of manifest source `index` (`path` as the manifest names it):
+/// `sources/<index + 1>-<file name>`, e.g. `sources/2-patrol.task`. The copies are for tools
+/// that point at the program (`canopy monitor`'s node panel); an agent never reads them.
+std::string bundleSourceFile(std::size_t index, std::string_view path);
+/// The text of manifest source `index`, from the bundle's copy, if it is there and is the text
+/// the bundle was compiled from (its SHA-256 is the manifest's); otherwise nullopt and the
+/// reason in `why_not`.
+std::optional<std::string> loadBundleSource(const std::filesystem::path& dir,
+                                            const BundleManifest& manifest, std::size_t index,
+                                            std::string& why_not);
 
 }  // namespace canopy::format

@@ -10,7 +10,9 @@
 ///   - a node's stable path for traces is the names of its ancestors and itself joined by '/';
 ///     sibling names are unique, names contain no '/', blanks or control characters (nor do
 ///     slot and channel names and types);
-///   - slot, expression and channel references are indices into the vectors of the same TreeSpec.
+///   - slot, expression and channel references are indices into the vectors of the same TreeSpec;
+///   - sources and origins are both empty, or origins has one entry per node and each names a
+///     file of `sources`.
 
 #include <cstdint>
 #include <memory>
@@ -25,7 +27,8 @@
 
 namespace canopy::format {
 
-inline constexpr std::uint32_t kTreeSpecVersion = 1;
+/// 2: node origins (TreeSpec::sources, TreeSpec::origins).
+inline constexpr std::uint32_t kTreeSpecVersion = 2;
 
 /// One typed blackboard entry.
 struct SlotSpec {
@@ -100,6 +103,17 @@ struct NodeSpec {
 
 enum class ChannelRole : std::uint8_t { Client, Server };
 
+/// Where a node comes from: a line and column (from 1) of TreeSpec::sources[file]. Line 0: no
+/// position (a tree built by hand). A node the compiler made for a statement (the argument
+/// script of a call, a server's wrapper) has the position of that statement. Kept beside the
+/// nodes (TreeSpec::origins), not in them: only tools read them, never the engine.
+struct NodeOrigin {
+  std::uint32_t file = 0;
+  std::uint32_t line = 0;
+  std::uint32_t column = 0;
+  friend bool operator==(const NodeOrigin&, const NodeOrigin&) = default;
+};
+
 struct TreeSpec;
 namespace detail {
 struct SealAccess;
@@ -110,7 +124,8 @@ struct SealAccess;
 /// fingerprint of every field the engine's memory safety rests on (kinds, subtree ends, every
 /// index, slot and value types, the bytecode), so a spec changed after it was read, or a seal
 /// copied onto another spec, is checked again in full; a spec assembled by hand has no seal
-/// and is always checked. Names, docs and sources are not covered (they are never indices).
+/// and is always checked. Names, docs, expression sources and node origins are not covered (the
+/// engine never indexes with them).
 /// Only the runtime's own reader and builder mint seals. A seal is not part of a spec's value:
 /// specs compare equal whatever their seals.
 class SpecSeal {
@@ -149,6 +164,10 @@ struct TreeSpec {
   std::vector<NodeSpec> nodes;  ///< Pre-order; nodes[0] is the root.
   std::vector<Expression> expressions;
   std::vector<ChannelSpec> channels;
+  /// The source files `origins` point into, named as the bundle manifest's `sources` name them
+  /// (`patrol.task`, `std/nav.task`).
+  std::vector<std::string> sources;
+  std::vector<NodeOrigin> origins;  ///< Empty, or origins[i] is nodes[i]'s.
   SpecSeal seal;  ///< Set by readTree and TreeBuilder::build; see SpecSeal.
   friend bool operator==(const TreeSpec&, const TreeSpec&) = default;
 };

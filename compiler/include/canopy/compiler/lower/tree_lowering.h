@@ -13,9 +13,13 @@
 ///         `a<i>.<field>` unless the value is already a slot of the right type.
 ///         `for each` becomes a ForEach node (type = the robot type) whose body uses only its
 ///         own instances' variables: each robot's instance has a blackboard of its own.
+///         Every node records where it comes from (TreeSpec::origins): the position of the
+///         statement it was lowered from, a synthesised node (an argument script, a server's
+///         wrapper) that of the statement it serves; files are named by `source_name`.
 /// Throws LoweringError for what the runtime cannot run (arrays of arrays, a `for each` body
 /// sharing variables with the enclosing tree...).
 
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -28,7 +32,9 @@ namespace canopy::lower {
 
 class TreeLowering final : NameResolver {
  public:
-  TreeLowering(const split::SplitProgram& program, split::HostId host);
+  /// How a source file is named in the tree (as the bundle manifest names it).
+  using SourceName = std::function<std::string(FileId)>;
+  TreeLowering(const split::SplitProgram& program, split::HostId host, SourceName source_name);
   format::TreeSpec run();
 
   NameBinding resolve(const ast::NameExpr& name, std::uint32_t instance) override;
@@ -88,6 +94,9 @@ class TreeLowering final : NameResolver {
   std::map<std::uint32_t, std::string> instance_names_;
   std::map<std::string, int> instance_counts_;
   int for_each_depth_ = 0;
+  SourceName source_name_;
+  SourceRange at_;  ///< The statement being lowered: the origin of the nodes opened now.
+  std::map<FileId, std::uint32_t> source_index_;  ///< Into spec_.sources.
   std::set<std::uint32_t> body_instances_;  ///< tree instances entered inside a `for each` body
 };
 
