@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 #include <fmt/ranges.h>
 #include <poll.h>
+#include <pthread.h>
+#include <sys/eventfd.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -105,6 +107,8 @@ class HostAgent {
   void onPeerLeft(const dds::PresenceInfo& peer);
   /// Puts the tree in the process's TickGroup (once: when the gate opens).
   void startTicking();
+  /// A planner: prints the `matched` line once every client's server is matched.
+  void watchClientsMatched();
 
   Process& process_;
   const AgentOptions& o_;
@@ -116,6 +120,10 @@ class HostAgent {
   /// Before the tree, which holds wake-up callbacks in it.
   engine::RobotDirectory robots_;
   Endpoints endpoints_;
+  /// A planner's watch for its clients' servers: once each one's server is matched it prints
+  /// `canopy-agent: matched host=tpu channels=N` (canopy sim starts the clocks then). Joined
+  /// before the endpoints go.
+  std::jthread matched_watch_;
   std::unique_ptr<engine::ChannelFactory> factory_;
   std::unique_ptr<engine::Tree> tree_;
   std::unique_ptr<engine::TransitionLog> log_;
@@ -141,11 +149,20 @@ class Process {
   explicit Process(const AgentOptions& options)
       : o_(options),
         label_(fmt::format("{}", fmt::join(options.hostNames(), ","))),
-        clock_(options.epoch
-                   ? std::chrono::steady_clock::time_point(std::chrono::nanoseconds(*options.epoch))
-                   : std::chrono::steady_clock::now(),
-               options.speed),
-        group_(clock_) {}
+        clock_(options.speed),
+        group_(clock_) {
+    // With --start-on-stdin the clock stands at 0 until an `epoch` line starts it.
+    if (!options.start_on_stdin) {
+      clock_.start(options.epoch ? std::chrono::steady_clock::time_point(
+                                       std::chrono::nanoseconds(*options.epoch))
+                                 : std::chrono::steady_clock::now());
+    }
+  }
+  ~Process() {
+    if (stop_event_ >= 0) ::close(stop_event_);
+  }
+  Process(const Process&) = delete;
+  Process& operator=(const Process&) = delete;
   int run();
 
   const AgentOptions& options() const { return o_; }
@@ -169,9 +186,13 @@ class Process {
   /// `--secure DIR`: the host's security files, checked (security/startup_check.h). Throws
   /// with the refusal's reason.
   dds::ParticipantSecurity checkedSecurity() const;
-  /// Reads power switches from stdin until stopped (--power-control).
-  void powerControl();
+  /// Reads control lines from stdin until stopped or the pipe closes (--power-control,
+  /// --start-on-stdin).
+  void readControlLines();
+  void controlLine(const std::string& line);
   void powerSwitch(const std::string& line);
+  /// Ends readControlLines.
+  void wakeControl();
 
   const AgentOptions& o_;
   std::string label_;
@@ -185,6 +206,8 @@ class Process {
   std::mutex hosts_mutex_;                         ///< Held while a power switch replaces a host.
   std::vector<std::unique_ptr<HostAgent>> hosts_;  // guarded by hosts_mutex_
   std::atomic<bool> stopping_{false};
+  /// Written by requestStop: the control line reader blocks on it and stdin, not on a timer.
+  int stop_event_ = ::eventfd(0, EFD_CLOEXEC | EFD_NONBLOCK);
 };
 
 template <class... Args>
@@ -257,6 +280,10 @@ HostAgent::HostAgent(Process& process, std::string host, HostPlan plan)
       powered_(std::make_shared<std::atomic<bool>>(true)) {}
 
 HostAgent::~HostAgent() {
+  if (matched_watch_.joinable()) {
+    matched_watch_.request_stop();
+    matched_watch_.join();
+  }
   // Presence first: its handler uses everything below (and may put the tree in the group).
   presence_.reset();
   if (in_group_) process_.group().remove(*in_group_);
@@ -511,7 +538,24 @@ void HostAgent::start(const std::string& log,
   fmt::print("canopy-agent: ready host={}\n", host_);
   std::fflush(stdout);
   // A planner ticks at once; a robot once it has seen a planner of its bundle.
-  if (isPlanner()) startTicking();
+  if (isPlanner()) {
+    startTicking();
+    watchClientsMatched();
+  }
+}
+
+void HostAgent::watchClientsMatched() {
+  std::vector<dds::DdsActionClient*> clients;
+  for (const auto& c : endpoints_.clients) clients.push_back(c.get());
+  matched_watch_ = std::jthread([this, clients](const std::stop_token& stop) {
+    for (dds::DdsActionClient* client : clients) {
+      while (!client->waitForServer(std::chrono::milliseconds(100))) {
+        if (stop.stop_requested()) return;
+      }
+    }
+    fmt::print("canopy-agent: matched host={} channels={}\n", host_, clients.size());
+    std::fflush(stdout);
+  });
 }
 
 void HostAgent::powerOff() {
@@ -549,6 +593,37 @@ void Process::requestStop(int code) {
   }
   stopping_ = true;
   group_.stop();
+  wakeControl();
+}
+
+void Process::wakeControl() {
+  const std::uint64_t one = 1;
+  if (stop_event_ >= 0) (void)!::write(stop_event_, &one, sizeof one);
+}
+
+void Process::controlLine(const std::string& line) {
+  std::istringstream words(line);
+  std::string verb;
+  words >> verb;
+  if (verb.empty()) return;
+  if (verb == "epoch") {
+    // `epoch NS`: the clock's origin, CLOCK_MONOTONIC nanoseconds (--start-on-stdin).
+    std::int64_t origin = 0;
+    std::string rest;
+    if (!o_.start_on_stdin || !(words >> origin) || (words >> rest)) {
+      error("control: `{}`: `epoch NS` starts the clock of an agent run with --start-on-stdin",
+            line);
+    } else if (!clock_.start(
+                   std::chrono::steady_clock::time_point(std::chrono::nanoseconds(origin)))) {
+      error("control: `{}`: the clock has started already", line);
+    }
+    return;
+  }
+  if (!o_.power_control) {
+    error("control: `{}`: power switches and network bursts need --power-control", line);
+    return;
+  }
+  powerSwitch(line);
 }
 
 void Process::powerSwitch(const std::string& line) {
@@ -612,17 +687,19 @@ void Process::powerSwitch(const std::string& line) {
   }
 }
 
-void Process::powerControl() {
+void Process::readControlLines() {
   std::string pending;
   char buffer[4096];
   while (!stopping_) {
-    pollfd in{STDIN_FILENO, POLLIN, 0};
-    if (::poll(&in, 1, 100) <= 0) continue;
+    pollfd fds[] = {{STDIN_FILENO, POLLIN, 0}, {stop_event_, POLLIN, 0}};
+    if (::poll(fds, stop_event_ >= 0 ? 2 : 1, stop_event_ >= 0 ? -1 : 100) <= 0) continue;
+    if (fds[1].revents != 0) return;
+    if (fds[0].revents == 0) continue;
     const ssize_t n = ::read(STDIN_FILENO, buffer, sizeof buffer);
     if (n <= 0) return;  // the launcher closed the pipe
     pending.append(buffer, static_cast<std::size_t>(n));
     for (auto eol = pending.find('\n'); eol != std::string::npos; eol = pending.find('\n')) {
-      powerSwitch(pending.substr(0, eol));
+      controlLine(pending.substr(0, eol));
       pending.erase(0, eol + 1);
     }
   }
@@ -701,9 +778,15 @@ int Process::run() {
       hosts_ = std::move(hosts);
     }
     std::thread control;
-    if (o_.power_control) control = std::thread([this] { powerControl(); });
+    if (o_.power_control || o_.start_on_stdin) {
+      control = std::thread([this] {
+        pthread_setname_np(pthread_self(), "canopy-control");
+        readControlLines();
+      });
+    }
     group_.run();
     stopping_ = true;
+    wakeControl();
     if (control.joinable()) control.join();
     int code = 0;
     {

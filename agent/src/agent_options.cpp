@@ -149,6 +149,9 @@ void validate(const AgentOptions& o) {
   if (o.network_bursts && !o.power_control) {
     throw OptionError("--network-bursts are set by `network loss=N%` lines: add --power-control");
   }
+  if (o.start_on_stdin && o.epoch) {
+    throw OptionError("--epoch gives the clock's origin, --start-on-stdin waits for it: give one");
+  }
   if ((o.network.lossy() || o.network_bursts) && o.transport != "udp") {
     throw OptionError("--network-profile drops UDP messages: it needs --transport udp");
   }

@@ -117,6 +117,9 @@ std::function<int()> addCommandLine(CLI::App* cmd) {
   cmd->add_option("--speed", a.speed, "Clock speed (engine::ScaledClock), default 1");
   cmd->add_option("--epoch", o->epoch,
                   "Clock origin as CLOCK_MONOTONIC nanoseconds (default: the agent's start)");
+  cmd->add_flag("--start-on-stdin", a.start_on_stdin,
+                "The clock stands at 0 until a line `epoch NS` (CLOCK_MONOTONIC ns) on stdin "
+                "starts it: canopy sim starts every agent's clock when the whole fleet is ready");
   cmd->add_option("--log", a.log, "Write the transition log to this file");
   cmd->add_option("--secure", a.secure,
                   "DDS Security: a keys directory with this host's certificate and key (the "

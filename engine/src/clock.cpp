@@ -43,18 +43,41 @@ bool SteadyClock::sleepUntil(Duration deadline, WakeSignal& wake) {
 }
 
 ScaledClock::ScaledClock(std::chrono::steady_clock::time_point origin, double speed)
-    : origin_(origin), speed_(speed > 0 ? speed : 1.0) {}
+    : origin_ns_(std::chrono::nanoseconds(origin.time_since_epoch()).count()),
+      speed_(speed > 0 ? speed : 1.0) {}
+
+ScaledClock::ScaledClock(double speed) : origin_ns_(kNotStarted), speed_(speed > 0 ? speed : 1.0) {}
+
+bool ScaledClock::start(std::chrono::steady_clock::time_point origin) {
+  std::int64_t expected = kNotStarted;
+  return origin_ns_.compare_exchange_strong(
+      expected, std::chrono::nanoseconds(origin.time_since_epoch()).count(),
+      std::memory_order_acq_rel);
+}
 
 Duration ScaledClock::now() const {
-  const auto real = std::chrono::steady_clock::now() - origin_;
-  return Duration{static_cast<Duration::rep>(static_cast<double>(Duration(real).count()) * speed_)};
+  const std::int64_t origin = origin_ns_.load(std::memory_order_acquire);
+  if (origin == kNotStarted) return Duration{0};
+  const std::int64_t real =
+      std::chrono::nanoseconds(std::chrono::steady_clock::now().time_since_epoch()).count() -
+      origin;
+  // Before its origin (a clock started at an instant to come) the clock stands at 0 too.
+  if (real <= 0) return Duration{0};
+  return Duration{static_cast<Duration::rep>(static_cast<double>(real) * speed_)};
 }
 
 bool ScaledClock::sleepUntil(Duration deadline, WakeSignal& wake) {
+  while (!started()) {
+    if (wake.waitUntil(std::chrono::steady_clock::now() + std::chrono::milliseconds(20))) {
+      return true;
+    }
+  }
   if (deadline == Duration::max()) deadline = now() + std::chrono::hours(24);
   const auto real = std::chrono::nanoseconds(
       static_cast<std::chrono::nanoseconds::rep>(static_cast<double>(deadline.count()) / speed_));
-  return wake.waitUntil(origin_ + real);
+  const std::chrono::steady_clock::time_point origin{
+      std::chrono::nanoseconds(origin_ns_.load(std::memory_order_acquire))};
+  return wake.waitUntil(origin + real);
 }
 
 void MockClock::set(Duration t) {

@@ -1,5 +1,6 @@
 # r3 loses power at 10 s and gets it back at 30 s: the planner's client on r3 fails within the
-# lease, r1 and r2 carry on, and the restarted r3 (at its start pose) receives its goal again.
+# lease, r1 carries on, r2 (behind r3 on the way to (1, 5)) finds r3's body in its way and runs
+# its recoveries, and r3, switched on where it stopped, receives its goal again.
 events:
   - at: 10.0
     type: power_off

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "agent_process.h"
@@ -183,6 +184,42 @@ TEST_F(Agents, ALossBurstOnTheControlLineCutsItsRobotsOffUntilItEnds) {
   EXPECT_EQ(robots->wait(kStart), 0) << robots->errText();
   tpu->signal(SIGTERM);
   EXPECT_EQ(tpu->wait(kStart), 0) << tpu->errText();
+}
+
+TEST_F(Agents, AClockStartedOnStdinStandsAtZeroUntilItsEpochLine) {
+  const fs::path bundle = scratch / "fleet";
+  auto robots = robotsInOneProcess(bundle, "r1,r2,r3", 154, {"--start-on-stdin"});
+  auto tpu = agent(bundle, "tpu", 154, {"--start-on-stdin"});
+  ASSERT_TRUE(ready(*tpu, "tpu")) << tpu->errText();
+  // Goals go out at time 0, and a 1.5 s job does not end while time stands still.
+  ASSERT_TRUE(robots->waitForLine("work start r1", kStart)) << robots->errText();
+  std::this_thread::sleep_for(2500ms);
+  EXPECT_EQ(robots->count("work done r1"), 0) << robots->errText();
+  // One origin for both processes, as canopy sim gives it: the jobs end 1.5 s later.
+  const auto origin = std::chrono::duration_cast<std::chrono::nanoseconds>(
+                          std::chrono::steady_clock::now().time_since_epoch())
+                          .count();
+  const std::string line = fmt::format("epoch {}\n", origin);
+  const auto sent = std::chrono::steady_clock::now();
+  ASSERT_TRUE(robots->send(line));
+  ASSERT_TRUE(tpu->send(line));
+  EXPECT_TRUE(robots->waitForLine("work done r1", kStart)) << robots->errText();
+  EXPECT_GE(std::chrono::steady_clock::now() - sent, 1400ms);
+  // Its origin is given once; nonsense and power switches (no --power-control) are refused.
+  ASSERT_TRUE(robots->send(line + "epoch soon\noff r1\n"));
+  EXPECT_TRUE(robots->waitForError("the clock has started already", kStart)) << robots->errText();
+  EXPECT_TRUE(robots->waitForError("control: `epoch soon`", kStart)) << robots->errText();
+  EXPECT_TRUE(
+      robots->waitForError("power switches and network bursts need --power-control", kStart))
+      << robots->errText();
+  robots->signal(SIGTERM);
+  EXPECT_EQ(robots->wait(kStart), 0) << robots->errText();
+  tpu->signal(SIGTERM);
+  EXPECT_EQ(tpu->wait(kStart), 0) << tpu->errText();
+  // An origin given twice over is refused.
+  auto both = agent(bundle, "r1", 154, {"--start-on-stdin", "--epoch", "5"});
+  EXPECT_EQ(both->wait(kStart), 2);
+  EXPECT_TRUE(both->waitForError("give one", 1s)) << both->errText();
 }
 
 TEST_F(Agents, ASharedProcessRefusesAPlannerAmongItsHostsAndOneLogForAll) {

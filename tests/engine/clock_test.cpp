@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <thread>
 
 #include "canopy/engine/host_context.h"
 
@@ -38,6 +39,44 @@ TEST(ScaledClock, WakesEarlyWhenNotified) {
   WakeSignal wake;
   wake.notify();
   EXPECT_TRUE(clock.sleepUntil(clock.now() + 10s, wake));
+}
+
+TEST(ScaledClock, WithoutAnOriginItStandsAtZeroUntilStarted) {
+  ScaledClock clock(10.0);
+  EXPECT_FALSE(clock.started());
+  EXPECT_EQ(clock.now(), Duration{0});
+  // A sleep lasts until the clock starts, then until its deadline: 500 ms simulated at 10x.
+  WakeSignal wake;
+  const auto real_start = std::chrono::steady_clock::now();
+  std::thread starter([&] {
+    std::this_thread::sleep_for(100ms);
+    EXPECT_TRUE(clock.start(std::chrono::steady_clock::now()));
+  });
+  EXPECT_FALSE(clock.sleepUntil(500ms, wake));
+  const auto real = std::chrono::steady_clock::now() - real_start;
+  starter.join();
+  EXPECT_GE(real, 100ms + 45ms);
+  EXPECT_GE(clock.now(), 500ms);
+  // The origin is given once.
+  EXPECT_FALSE(clock.start(std::chrono::steady_clock::now() - 1h));
+  EXPECT_LT(clock.now(), 1h);
+}
+
+TEST(ScaledClock, BeforeItsOriginItStandsAtZero) {
+  ScaledClock clock(std::chrono::steady_clock::now() + 1h, 10.0);
+  EXPECT_EQ(clock.now(), Duration{0});
+}
+
+TEST(ScaledClock, AWakeUpEndsASleepBeforeTheClockStarts) {
+  ScaledClock clock(2.0);
+  WakeSignal wake;
+  std::thread waker([&] {
+    std::this_thread::sleep_for(50ms);
+    wake.notify();
+  });
+  EXPECT_TRUE(clock.sleepUntil(10s, wake));
+  waker.join();
+  EXPECT_FALSE(clock.started());
 }
 
 TEST(HostContext, IsSetOnceAndReadBySetting) {

@@ -1,5 +1,6 @@
 # r3 loses power at 10 s and gets it back at 30 s: the planner's client on r3 fails within the
-# lease, r1 and r2 carry on, and r3, switched on where it stopped, takes its goal again.
+# lease, r1 carries on, r2 finds r3's body in its way and runs its recoveries, and r3, switched
+# on where it stopped, takes its goal again.
 test: a powered-off robot fails its client within the lease and carries on when back
 scenario: ../power-cycle.yaml
 duration: 300s

@@ -163,9 +163,13 @@ class Run {
   /// The scenario's `network` events: each process is told the loss of the bursts on it now
   /// (the fleet's and its robots', dropping independently).
   void applyNetworkEvents(double now);
+  /// Simulated seconds: 0 until the fleet is ready and the clocks start (startClocks).
   double simNow() const {
+    if (!clocks_started_) return 0;
     return std::chrono::duration<double>(Clock::now() - epoch_).count() * o_.speed;
   }
+  /// Starts every agent's clock, and the launcher's, at one origin: now.
+  bool startClocks();
   void applyPowerEvents(double now);
   void publishBodies(double now);
   std::string checkStop(double now);
@@ -196,6 +200,10 @@ class Run {
   std::map<std::string, sim::RobotState> last_states_;
   std::mutex last_states_mutex_;
   Clock::time_point epoch_;
+  /// The agents' clocks stand at 0 until the whole fleet is ready, then start together
+  /// (`--start-on-stdin`, an `epoch` line on each control pipe): a scenario's times and
+  /// --duration count from there, not from a start-up that a busy machine makes long.
+  std::atomic<bool> clocks_started_{false};
   Clock::time_point wall_start_;
   bool failed_ = false;
 };
@@ -328,12 +336,21 @@ AgentCommand Run::commandFor(Unit& unit) {
     c.args.insert(c.args.end(), {"--host", unit.hosts.front()->name});
     log = unit.hosts.front()->nextLog(o_.report_dir);
   }
-  c.args.insert(
-      c.args.end(),
-      {"--domain", std::to_string(o_.domain), "--speed", fmt::format("{}", o_.speed), "--epoch",
-       std::to_string(
-           std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count()),
-       "--log", log});
+  // The fleet is ready, and the clocks start, once the planner's clients have met their
+  // servers: its first goals then leave together, not as discovery happens to match them.
+  if (unit.planner()) c.ready_text = "canopy-agent: matched host=" + unit.name();
+  c.args.insert(c.args.end(), {"--domain", std::to_string(o_.domain), "--speed",
+                               fmt::format("{}", o_.speed), "--log", log});
+  if (clocks_started_) {
+    // A robot switched on again joins a running fleet: its clock starts at the fleet's origin.
+    c.args.insert(c.args.end(),
+                  {"--epoch", std::to_string(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                                 epoch_.time_since_epoch())
+                                                 .count())});
+  } else {
+    c.args.push_back("--start-on-stdin");
+    c.control_pipe = true;
+  }
   // For `canopy monitor`; a secured fleet's permissions do not grant the tree telemetry topic.
   if (o_.secure.empty()) c.args.push_back("--publish-tree");
   if (!o_.partition.empty()) c.args.insert(c.args.end(), {"--partition", o_.partition});
@@ -479,6 +496,23 @@ bool Run::readyOrFailed(Unit& unit, Clock::time_point started, bool& ok) {
                       unit.process->stderrTail());
   ok = false;
   return false;
+}
+
+bool Run::startClocks() {
+  epoch_ = Clock::now();
+  const std::string line = fmt::format(
+      "epoch {}",
+      std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count());
+  bool ok = true;
+  for (Unit& unit : units_) {
+    if (unit.process && !unit.process->send(line)) {
+      out_ << fmt::format("canopy: error: cannot start the clock of `{}`: its process is gone\n",
+                          unit.name());
+      ok = false;
+    }
+  }
+  clocks_started_ = true;
+  return ok;
 }
 
 bool Run::startAndWait(const std::vector<Unit*>& units) {
@@ -712,7 +746,6 @@ int Run::execute() {
     ~RestoreTerminate() { std::set_terminate(handler); }
   } restore{previous};
   wall_start_ = Clock::now();
-  epoch_ = wall_start_;
   std::vector<std::string> robots;
   for (const Host& h : hosts_) {
     if (!h.planner) robots.push_back(h.name);
@@ -763,7 +796,7 @@ int Run::execute() {
     if (!u.planner()) robot_units.push_back(&u);
   }
   const auto first_start = Clock::now();
-  const bool started = startAndWait(robot_units) && startAndWait({&units_.back()});
+  const bool started = startAndWait(robot_units) && startAndWait({&units_.back()}) && startClocks();
   startup_seconds_ = std::chrono::duration<double>(Clock::now() - first_start).count();
   std::string reason = !started ? (g_stop_signal.load() != 0 ? "interrupted" : "error") : "";
   ProgressView view(out_, o_.terminal, o_.laps);

@@ -304,14 +304,19 @@ void checkPowerCycle(const std::string& name, std::vector<std::string> extra) {
   }
   ASSERT_GE(failed, off) << s["client_failures"].dump(1);
   EXPECT_LE(failed - off, (kLease + 1.5) * kSpeed);
-  // The mission went on: r1 and r2 reached goals while r3 was off.
-  for (const char* robot : {"r1", "r2"}) {
-    bool during = false;
-    for (const json& v : s["robots"][robot]["visits"]) {
-      during |= v["t"].get<double>() > off && v["t"].get<double>() < on;
-    }
-    EXPECT_TRUE(during) << robot;
+  // The mission went on: r1 reached goals while r3 was off. r2, behind r3 on the way to
+  // (1, 5), found r3's body in its way and ran its recoveries, as in canopy test's run (the
+  // clocks start when the fleet is ready, so the robots set off together, as there).
+  const auto within = [&](double t) { return t > off && t < on; };
+  bool r1_reached = false;
+  for (const json& v : s["robots"]["r1"]["visits"]) r1_reached |= within(v["t"].get<double>());
+  EXPECT_TRUE(r1_reached) << s["robots"]["r1"]["visits"].dump();
+  bool r2_blocked = false;
+  for (const json& e : s["events"]) {
+    r2_blocked |=
+        e["robot"] == "r2" && e["event"] == "follow_failed blocked" && within(e["t"].get<double>());
   }
+  EXPECT_TRUE(r2_blocked) << s["events"].dump(1);
   // r3 came back as a second agent and reached goals again, still in its order.
   EXPECT_EQ(s["robots"]["r3"]["lives"], 2);
   bool rejoined = false;

@@ -34,6 +34,9 @@ struct AgentOptions {
   std::map<std::string, std::string, std::less<>> settings;  ///< `--set key=value`.
   double speed = 1.0;
   std::optional<std::int64_t> epoch;  ///< CLOCK_MONOTONIC ns; none: the agent's start.
+  /// `--start-on-stdin`: the clock stands at 0 until a line `epoch NS` on standard input gives
+  /// its origin (`canopy sim` starts every agent's clock at once when the fleet is ready).
+  bool start_on_stdin = false;
   /// Transition log file; empty: none. With several hosts it names each host's file through
   /// `{host}` (`logs/{host}.trace`).
   std::string log;

@@ -1,6 +1,9 @@
 #pragma once
 
+#include <atomic>
+#include <climits>
 #include <condition_variable>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <mutex>
@@ -54,15 +57,27 @@ class SteadyClock final : public Clock {
 /// std::chrono::steady_clock run `speed` times faster, origin at a given steady_clock instant.
 /// Every agent of one simulation gets the same origin and speed (CLOCK_MONOTONIC is shared by
 /// the processes of a machine), so their clocks agree and a 2 s Wait lasts 2 s of simulated time.
+///
+/// A clock made without an origin stands at 0 until start() gives it one: `canopy sim` starts
+/// its agents so, and starts every clock at one origin once the whole fleet is ready, so that
+/// simulated time (a scenario's events, --duration) does not count a start-up that a busy
+/// machine makes long. Until then a sleep lasts until the clock starts and then its deadline
+/// (it checks every 20 ms, which costs only while starting); a wake-up ends it as always.
 class ScaledClock final : public Clock {
  public:
   ScaledClock(std::chrono::steady_clock::time_point origin, double speed);
+  explicit ScaledClock(double speed);
+  /// Gives a clock made without an origin its origin; false (and no change) if it has one.
+  /// Thread-safe.
+  bool start(std::chrono::steady_clock::time_point origin);
+  bool started() const { return origin_ns_.load(std::memory_order_acquire) != kNotStarted; }
   Duration now() const override;
   bool sleepUntil(Duration deadline, WakeSignal& wake) override;
   double speed() const { return speed_; }
 
  private:
-  std::chrono::steady_clock::time_point origin_;
+  static constexpr std::int64_t kNotStarted = INT64_MIN;
+  std::atomic<std::int64_t> origin_ns_;  ///< steady_clock's nanoseconds, or kNotStarted.
   double speed_;
 };
 
