@@ -286,6 +286,8 @@ class TreeReader {
                            spec_.sources.size() + 1));
         }
         spec_.sources.push_back(sc.quoted());
+        // A file with sources has an origin per node: one allocation, not one per doubling.
+        spec_.origins.reserve(spec_.nodes.capacity());
       } else {
         fail(fmt::format("unknown declaration '{}'", keyword));
       }
