@@ -100,6 +100,23 @@ Tree::Tree(const TreeSpec& spec, const TreeOptions& options, Tree& parent,
 
 Tree::~Tree() = default;
 
+void Tree::setObserver(ExecutionObserver* observer) {
+  if (observer == observer_) return;
+  for (const auto& fs : foreach_) {
+    for (const auto& inst : fs->instances) {
+      if (observer_) {
+        inst->tree->setObserver(nullptr);
+        observer_->onInstanceStopped(fs->log_node, inst->robot);
+      }
+      if (observer) {
+        inst->tree->setObserver(
+            observer->onInstanceStarted(fs->log_node, inst->robot, *inst->tree));
+      }
+    }
+  }
+  observer_ = observer;
+}
+
 void Tree::setTransitionLog(TransitionLog* log) {
   log_ = log;
   for (const auto& fs : foreach_) {
@@ -325,6 +342,8 @@ std::unique_ptr<Tree::Instance> Tree::startInstance(std::uint32_t i, ForEachStat
   for (const auto& cs : inst->tree->clients_) cs->name = format::robotChannelName(cs->name, robot);
   // Its transitions carry the instance, so the log says which robot they are about.
   if (log_) inst->tree->log_instance_ = log_->declareInstance(now(), fs.log_node, robot);
+  if (observer_) [[unlikely]]
+    inst->tree->observer_ = observer_->onInstanceStarted(fs.log_node, robot, *inst->tree);
   return inst;
 }
 
@@ -333,7 +352,13 @@ void Tree::syncInstances(std::uint32_t i, ForEachState& fs) {
   std::vector<std::unique_ptr<Instance>> next;
   next.reserve(fs.names.size());
   std::size_t k = 0;
-  auto stop = [&](Instance& inst) { inst.tree->halt(); };
+  auto stop = [&](Instance& inst) {
+    inst.tree->halt();
+    if (observer_) [[unlikely]] {
+      inst.tree->setObserver(nullptr);
+      observer_->onInstanceStopped(fs.log_node, inst.robot);
+    }
+  };
   for (const std::string& robot : fs.names) {
     while (k < fs.instances.size() && fs.instances[k]->robot < robot) stop(*fs.instances[k++]);
     if (k < fs.instances.size() && fs.instances[k]->robot == robot) {
@@ -586,7 +611,7 @@ void Tree::setStatus(std::uint32_t i, NodeStatus s) {
   if (log_) [[unlikely]]
     log_->append(now(), i + log_offset_, n.status, s, log_instance_);
   if (observer_) [[unlikely]]
-    observer_->onTransition(i, n.status, s);
+    observer_->onTransition(i + log_offset_, n.status, s);
   n.status = s;
 }
 
@@ -646,7 +671,7 @@ void Tree::haltRunning(std::uint32_t i) {
   n.cursor = 0;
   n.counter = 0;
   n.flags &= static_cast<std::uint8_t>(~kClearedByHalt);
-  if (observer_) observer_->onHalted(i);
+  if (observer_) observer_->onHalted(i + log_offset_);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -758,7 +783,7 @@ NodeStatus Tree::tickNode(std::uint32_t i) {
       break;
   }
   if (observer_) [[unlikely]]
-    observer_->onTicked(i, s);
+    observer_->onTicked(i + log_offset_, s);
   setStatus(i, s);
   return s;
 }

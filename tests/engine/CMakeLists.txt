@@ -9,6 +9,7 @@ add_executable(canopy_engine_tests
   transition_log_test.cpp
   transition_log_crash_test.cpp
   clock_test.cpp
+  instance_observer_test.cpp
 )
 target_link_libraries(canopy_engine_tests PRIVATE
   canopy::engine canopy::engine_testing canopy::transport GTest::gtest_main canopy::warnings)

@@ -39,8 +39,15 @@ struct RuntimeDiagnostic {
   std::string message;
 };
 
-/// Sees every node tick and halt; for tests and tools (the conformance runner), not for
-/// production logging (use TransitionLog).
+class Tree;
+
+/// Sees every node tick and halt; for tests and tools (the conformance runner, the monitor's
+/// tree telemetry), not for production logging (use TransitionLog). Called on the ticking
+/// thread.
+///
+/// Node ids are the host tree's, as in the transition log: an observer of a ForEach instance
+/// (onInstanceStarted) sees the instance's nodes under the ids of the body's nodes in the host
+/// tree, so robot r's instance of ForEach node f reports its body's root as node f + 1.
 class ExecutionObserver {
  public:
   virtual ~ExecutionObserver() = default;
@@ -49,9 +56,28 @@ class ExecutionObserver {
   /// `node` was RUNNING and was halted (its halt hook ran); it is IDLE now.
   virtual void onHalted(std::uint32_t node) = 0;
   /// `node`'s status changed: the record a transition log writes (transition_log.h), at the
-  /// same moment. Host trees only, not the instances of a ForEach.
+  /// same moment.
   virtual void onTransition(std::uint32_t node, NodeStatus from, NodeStatus to) {
     (void)node, (void)from, (void)to;
+  }
+  /// ForEach node `foreach` started robot `robot`'s instance of its body (before its first
+  /// tick), or this observer was set on a tree that already had the instance: `instance` is its
+  /// tree, whose node j is the host tree's node foreach + 1 + j (its statuses now). The
+  /// observer returned sees that instance's ticks, halts and transitions until
+  /// onInstanceStopped; nullptr (the default): the instance is not observed, and costs what an
+  /// unobserved tree costs. Instances of a ForEach inside the body are announced to that
+  /// returned observer. Called when the robot set changes, never per tick.
+  virtual ExecutionObserver* onInstanceStarted(std::uint32_t foreach, std::string_view robot,
+                                               const Tree& instance) {
+    (void)foreach, (void)robot, (void)instance;
+    return nullptr;
+  }
+  /// Robot `robot`'s instance of ForEach node `foreach` was halted (its transitions reported)
+  /// and dropped, because the robot left; or another observer replaced this one. The observer
+  /// onInstanceStarted returned for it is not called again. Not called when the tree is
+  /// destroyed.
+  virtual void onInstanceStopped(std::uint32_t foreach, std::string_view robot) {
+    (void)foreach, (void)robot;
   }
 };
 
@@ -112,6 +138,7 @@ class Tree {
   const std::string& host() const { return host_; }
   Duration tickPeriod() const { return tick_period_; }
   Blackboard& blackboard() { return *blackboard_; }
+  const Blackboard& blackboard() const { return *blackboard_; }
   /// ForEach node `node`'s instances: the robots (sorted) and, per robot, its instance tree
   /// (node 0 is the body's root). Tools and tests.
   std::vector<std::string> instanceRobots(std::uint32_t node) const;
@@ -125,7 +152,9 @@ class Tree {
   std::uint64_t tickCount() const { return tick_count_; }
   const std::vector<RuntimeDiagnostic>& diagnostics() const { return diagnostics_; }
 
-  void setObserver(ExecutionObserver* observer) { observer_ = observer; }
+  /// Also tells the observer about the ForEach instances the tree has now, and the one it
+  /// replaces that they stopped (ExecutionObserver::onInstanceStarted); nullptr: none.
+  void setObserver(ExecutionObserver* observer);
   /// Also used by the instances of ForEach nodes: under the body's node ids, each record
   /// marked with the robot's instance (transition_log.h).
   void setTransitionLog(TransitionLog* log);
