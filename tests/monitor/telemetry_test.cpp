@@ -1,5 +1,5 @@
-// Tree telemetry and the channel observer over real DDS (domains 231 and 232), and the agent's
-// TreePublisher batching a tree's transitions.
+// Tree telemetry and the channel observer over real DDS (domains 231, 232 and 221), and the
+// agent's TreePublisher batching a tree's transitions, its ForEach instances and its values.
 
 #include <gtest/gtest.h>
 
@@ -13,6 +13,7 @@
 #include "canopy/dds/participant.h"
 #include "canopy/dds/tree_telemetry.h"
 #include "canopy/engine/clock.h"
+#include "canopy/engine/robot_directory.h"
 #include "canopy/engine/tree.h"
 #include "tree_publisher.h"
 
@@ -58,7 +59,12 @@ TEST(TreeTelemetry, SampleReachesReaderInThePartition) {
   dds::TreeTelemetryWriter writer(a);
   ASSERT_TRUE(waitFor([&] { return writer.matchedReaders() == 1; }));
   // Best-effort: write until one arrives.
-  dds::TreeStatusSample s{"r1", 1, 42, 3, "RRSIF"};
+  dds::TreeStatusSample s;
+  s.host = "r1";
+  s.seq = 1;
+  s.time_ns = 42;
+  s.transitions = 3;
+  s.status = "RRSIF";
   ASSERT_TRUE(waitFor([&] {
     writer.write(s);
     return got.size() > 0;
@@ -168,6 +174,88 @@ TEST(TreePublisher, BatchesAtMostTenTimesASecondHoweverFastTheTreeTicks) {
   EXPECT_EQ(last.host, "r1");
   EXPECT_EQ(last.status.size(), tree.size());
   EXPECT_GT(last.transitions, 0u);
+}
+
+/// main: Sequence(count, label, ForEach Turtle (Sequence trip(check))), a Pose2D, a string and
+/// an opaque slot. Every tick `count` adds one to n, each robot's instance succeeds and, all
+/// having finished, is reset: at a sample's time its nodes are IDLE, having finished SUCCESS.
+format::TreeSpec forEachTree() {
+  format::TreeBuilder b("tpu");
+  b.slot("n", std::int64_t{0});
+  b.slot("goal", format::Pose2D{1.0, 2.0, 0.5});
+  b.slot("label", std::string("start"));
+  b.opaqueSlot("path", "Path");
+  b.node(format::NodeKind::Sequence, "main");
+  b.script("count", "load n; push.i 1; add.i; store n");
+  b.forEach("each", "Turtle");
+  b.node(format::NodeKind::Sequence, "trip");
+  b.alwaysSuccess("check");
+  b.end();
+  b.end();
+  b.end();
+  return b.build();
+}
+
+TEST(TreePublisher, SamplesCarryEachRobotsInstanceTheFinishedNodesAndTheSlotValues) {
+  // Domain 221, a partition of its own: 240-249 are above what a participant accepts (232).
+  auto opts = [](const char* name) {
+    dds::ParticipantOptions o = options(221, name);
+    o.partition = "monitor_test_instances";
+    return o;
+  };
+  dds::DdsParticipant a(opts("agent")), b(opts("monitor"));
+  Received got;
+  dds::TreeTelemetryReader reader(b, [&](const dds::TreeStatusSample& s) {
+    std::lock_guard lock(got.mutex);
+    got.samples.push_back(s);
+  });
+  engine::SteadyClock clock;
+  engine::RobotDirectory robots;
+  robots.robots("Turtle").assign({"t1", "t2"});
+  engine::TreeOptions to;
+  to.clock = &clock;
+  to.robots = &robots;
+  engine::Tree tree(forEachTree(), to);
+  agent::TreePublisher publisher(a, tree, clock, nullptr, 20ms, 200ms);
+  tree.setObserver(&publisher);
+  // The tree ticks on this thread, which is the only one to touch its blackboard.
+  auto tickUntil = [&](auto condition) {
+    return waitFor([&] {
+      tree.tickOnce();
+      std::lock_guard lock(got.mutex);
+      for (const auto& s : got.samples) {
+        if (condition(s)) return true;
+      }
+      return false;
+    });
+  };
+  const std::string ids = std::to_string(tree.find("main/each"));
+  ASSERT_EQ(ids, "2");
+  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+    return s.instances.size() == 2 && s.instances[0].robot == "t1" &&
+           s.instances[1].robot == "t2" && s.instances[0].foreach_node == 2 &&
+           s.instances[0].status == "II" && s.instances[0].finished == "SS" &&
+           s.instances[1].finished == "SS";
+  })) << "both robots' instances, reset (IDLE) after finishing SUCCESS";
+  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+    return s.values.size() == 4 && s.values[1] == "(1.0, 2.0, 0.5)" && s.values[2] == "\"start\"" &&
+           s.values[3].empty() && !s.values[0].empty() && s.values[0] != "0";
+  })) << "n counted, the pose and the string in the tree format's syntax, the opaque slot empty";
+
+  tree.blackboard().set("label", std::string("moved on"));
+  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+    return s.values.size() == 4 && s.values[2] == "\"moved on\"";
+  })) << "a changed value is published";
+
+  robots.robots("Turtle").remove("t2");
+  {
+    std::lock_guard lock(got.mutex);
+    got.samples.clear();
+  }
+  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+    return s.instances.size() == 1 && s.instances[0].robot == "t1";
+  })) << "t2 left: its instance is gone from the samples";
+  tree.setObserver(nullptr);
 }
 
 }  // namespace

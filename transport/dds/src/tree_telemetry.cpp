@@ -105,6 +105,17 @@ void TreeTelemetryWriter::write(const TreeStatusSample& sample) {
   wire.time_ns(sample.time_ns);
   wire.transitions(sample.transitions);
   wire.status(sample.status);
+  wire.finished(sample.finished);
+  wire.instances().reserve(sample.instances.size());
+  for (const TreeInstanceSample& i : sample.instances) {
+    canopy_tree::ForEachInstance w;
+    w.foreach_node(i.foreach_node);
+    w.robot(i.robot);
+    w.status(i.status);
+    w.finished(i.finished);
+    wire.instances().push_back(std::move(w));
+  }
+  wire.values(sample.values);
   std::lock_guard lock(impl_->mutex);
   ++impl_->sent.messages;
   impl_->sent.bytes += impl_->topic.type().get_serialized_size_provider(&wire)();
@@ -167,6 +178,12 @@ struct TreeTelemetryReader::Impl final : fdds::DataReaderListener {
       s.time_ns = wire.time_ns();
       s.transitions = wire.transitions();
       s.status = wire.status();
+      s.finished = wire.finished();
+      s.instances.reserve(wire.instances().size());
+      for (const canopy_tree::ForEachInstance& w : wire.instances()) {
+        s.instances.push_back({w.foreach_node(), w.robot(), w.status(), w.finished()});
+      }
+      s.values = wire.values();
       std::lock_guard lock(mutex);
       if (callback) callback(s);
     }
