@@ -22,6 +22,8 @@ LiveState::LiveState(const FleetDescription& fleet, std::chrono::milliseconds ho
     const format::TreeSpec& tree = fleet.trees[i];
     HostState& h = hosts_[fleet.manifest.hosts[i].name];
     h.nodes = tree.nodes.size();
+    for (const format::NodeSpec& n : tree.nodes) h.ends.push_back(n.end);
+    for (const format::SlotSpec& slot : tree.blackboard.slots) h.slot_names.push_back(slot.name);
     if (tree.nodes.empty()) continue;
     for (const sim_launcher::RecoveryNode& r : sim_launcher::recoveryNodes(tree)) {
       h.recovery_nodes.push_back(r.node);
@@ -70,6 +72,75 @@ void LiveState::addTree(const dds::TreeStatusSample& sample, Clock::time_point n
   changed_ |= sample.transitions > 0;
   if (h.status != sample.status) changed_ = true;
   h.status = sample.status;
+  if (sample.finished.size() == h.nodes) {
+    mergeFinished(h.finished, sample.finished);
+    changed_ = true;
+  }
+  std::map<std::pair<std::uint32_t, std::string>, InstanceState> instances;
+  for (const dds::TreeInstanceSample& i : sample.instances) {
+    // An instance of a node that is no ForEach of this tree, or of another size, is not its.
+    if (i.foreach_node >= h.nodes || h.ends[i.foreach_node] - i.foreach_node - 1 != i.status.size())
+      continue;
+    InstanceState& inst = instances[{i.foreach_node, i.robot}];
+    inst.status = wholeTree(h.nodes, i.foreach_node + 1, i.status, 'I');
+    if (auto old = h.instances.find({i.foreach_node, i.robot}); old != h.instances.end()) {
+      inst.finished = std::move(old->second.finished);
+    }
+    if (i.finished.size() == i.status.size()) {
+      mergeFinished(inst.finished,
+                    wholeTree(h.nodes, i.foreach_node + 1, i.finished, dds::kNotFinished));
+    }
+  }
+  if (instances.size() != h.instances.size()) changed_ = true;
+  for (const auto& [key, inst] : instances) {
+    auto old = h.instances.find(key);
+    if (old == h.instances.end() || old->second.status != inst.status) changed_ = true;
+  }
+  h.instances = std::move(instances);
+  if (sample.values.size() == h.slot_names.size() && h.values != sample.values) {
+    h.values = sample.values;
+    changed_ = true;
+  }
+}
+
+void LiveState::mergeFinished(std::string& into, const std::string& next) {
+  if (next.empty()) return;
+  if (into.size() != next.size()) into.assign(next.size(), dds::kNotFinished);
+  for (std::size_t k = 0; k < next.size(); ++k) {
+    if (next[k] != dds::kNotFinished) into[k] = next[k];
+  }
+}
+
+std::string LiveState::wholeTree(std::size_t nodes, std::uint32_t first, const std::string& body,
+                                 char filler) {
+  std::string out(nodes, filler);
+  out.replace(first, body.size(), body);
+  return out;
+}
+
+nlohmann::json LiveState::treeJson(const HostState& h) {
+  nlohmann::json tree = {{"status", h.alive ? h.status : std::string(h.status.size(), 'I')},
+                         {"alive", h.alive},
+                         {"transitions", h.transitions}};
+  // The report's representation (report_view.cpp), so the page paints both one way.
+  nlohmann::json instances = nlohmann::json::array();
+  if (h.alive) {
+    for (const auto& [key, inst] : h.instances) {
+      nlohmann::json i = {{"foreach", key.first}, {"robot", key.second}, {"status", inst.status}};
+      if (!inst.finished.empty()) i["finished"] = inst.finished;
+      instances.push_back(std::move(i));
+    }
+    if (!h.finished.empty()) tree["finished"] = h.finished;
+    if (!h.values.empty()) {
+      nlohmann::json values = nlohmann::json::object();
+      for (std::size_t k = 0; k < h.values.size(); ++k) {
+        if (!h.values[k].empty()) values[h.slot_names[k]] = h.values[k];
+      }
+      tree["values"] = std::move(values);
+    }
+  }
+  tree["instances"] = std::move(instances);
+  return tree;
 }
 
 void LiveState::addRobot(const sim::RobotState& state) {
@@ -147,12 +218,12 @@ nlohmann::json LiveState::state() {
   std::lock_guard lock(mutex_);
   changed_ = false;
   nlohmann::json trees = nlohmann::json::object();
-  for (const auto& [name, h] : hosts_) {
+  for (auto& [name, h] : hosts_) {
     if (h.status.empty()) continue;
-    trees[name] = {{"status", h.alive ? h.status : std::string(h.status.size(), 'I')},
-                   {"alive", h.alive},
-                   {"transitions", h.transitions},
-                   {"instances", nlohmann::json::array()}};
+    trees[name] = treeJson(h);
+    // A flash is shown once: the next state says what finished since this one.
+    h.finished.clear();
+    for (auto& [key, inst] : h.instances) inst.finished.clear();
   }
   nlohmann::json robots = nlohmann::json::object();
   for (const auto& [name, r] : robots_) {

@@ -5,7 +5,7 @@
 
 const STATUS_NAMES = { I: "IDLE", R: "RUNNING", S: "SUCCESS", F: "FAILURE", K: "SKIPPED" };
 const TRAIL_POINTS = 400;
-const monitor = { fleet: null, state: null, frames: 0, selected: null, trails: {}, labels: {}, errors: [] };
+const monitor = { fleet: null, state: null, frames: 0, flashes: 0, selected: null, trails: {}, labels: {}, errors: [] };
 window.canopyMonitor = monitor;
 // A script error is shown on the page (and read by the browser tests), not only in a console.
 window.addEventListener("error", (e) => {
@@ -81,14 +81,26 @@ function buildTrees() {
   }
 }
 
-function paint(labels, letters) {
+/// Paints a tree's (or an instance's) labels: `letters` one status letter per node; `finished`
+/// (live mode, may be absent) S or F for a node that finished since the last state while its
+/// letter shows something else: it flashes, as Groot flashes a ticked node.
+function paint(labels, letters, finished) {
   for (let i = 0; i < labels.length && i < letters.length; ++i) {
     const l = labels[i];
     if (l && l.dataset.status !== letters[i]) {
       l.dataset.status = letters[i];
       l.className = "label st-" + letters[i];
     }
+    if (l && finished && (finished[i] === "S" || finished[i] === "F")) flash(l, finished[i]);
   }
+}
+
+const FLASH_COLOURS = { S: "#2c2", F: "#e22" };
+function flash(label, letter) {
+  label.animate([{ boxShadow: `0 0 0 3px ${FLASH_COLOURS[letter]}` }, { boxShadow: "0 0 0 3px transparent" }],
+    { duration: 900, easing: "ease-out" });
+  label.dataset.flashed = letter;
+  monitor.flashes += 1;
 }
 
 /// A ForEach instance's body, shown per robot under the ForEach node.
@@ -111,7 +123,7 @@ function paintInstances(hostName, entry, instances) {
       box.append(li);
       shown = entry.instances[key] = { li, labels };
     }
-    paint(shown.labels, inst.status);
+    paint(shown.labels, inst.status, inst.finished);
   }
   for (const key of Object.keys(entry.instances)) {
     if (!seen.has(key)) { entry.instances[key].li.remove(); delete entry.instances[key]; }
@@ -122,7 +134,7 @@ function paintTrees(trees) {
   for (const [host, tree] of Object.entries(trees || {})) {
     const entry = monitor.labels[host];
     if (!entry || !tree) continue;
-    paint(entry.labels, tree.status || "");
+    paint(entry.labels, tree.status || "", tree.finished);
     if (tree.transitions !== undefined) {
       const t = document.querySelector(`.host[data-host="${host}"] .transitions`);
       t.dataset.count = tree.transitions;
@@ -153,22 +165,37 @@ function showNode() {
   const inst = sel.key !== sel.host && entry ? Object.entries(entry.instances).find(([k]) => k.startsWith(sel.key + "@")) : null;
   if (inst) status = inst[1].labels[sel.node]?.dataset.status || "I";
   else if (entry && entry.labels[sel.node]) status = entry.labels[sel.node].dataset.status;
+  // The host's own tree has live values (a ForEach instance's are not published).
+  const values = sel.key === sel.host ? monitor.state?.trees?.[sel.host]?.values : undefined;
   const dl = el("dl");
-  const row = (k, v) => { dl.append(el("dt", {}, k), el("dd", {}, v)); };
-  row("host", sel.key);
-  row("path", path.join("/"));
-  row("kind", n.kind);
-  row("status", STATUS_NAMES[status] || status);
-  if (n.type) row("type", n.type);
-  if (n.source) row("source", n.source);
-  if (n.doc) row("doc", n.doc);
-  for (const p of n.ports || []) row(`port ${p.port}`, p.slot !== undefined ? `{${p.slot}}` : show(p.value));
-  if (n.channel) {
-    row("channel", n.channel);
-    const c = monitor.state?.channels?.[n.channel.replace("~", "/" + (sel.key.match(/\[(.*)\]/)?.[1] || ""))];
-    if (c) { row("command", commandText(c.command)); row("state", stateText(c.state)); row("status", show(c.status)); }
+  for (const [k, v] of nodeRows(sel, n, path, status, values)) {
+    dl.append(el("dt", {}, k), el("dd", { "data-row": k }, v));
   }
   box.replaceChildren(el("h2", {}, "Node"), dl);
+}
+
+/// The node panel's rows, [name, text] in order: one place to add a row.
+function nodeRows(sel, n, path, status, values) {
+  const rows = [["host", sel.key], ["path", path.join("/")], ["kind", n.kind], ["status", STATUS_NAMES[status] || status]];
+  if (n.type) rows.push(["type", n.type]);
+  if (n.source) rows.push(["source", n.source]);
+  if (n.doc) rows.push(["doc", n.doc]);
+  for (const p of n.ports || []) rows.push(["port", portText(p, values)]);
+  if (n.channel) {
+    rows.push(["channel", n.channel]);
+    const c = monitor.state?.channels?.[n.channel.replace("~", "/" + (sel.key.match(/\[(.*)\]/)?.[1] || ""))];
+    if (c) rows.push(["command", commandText(c.command)], ["state", stateText(c.state)], ["status", show(c.status)]);
+  }
+  return rows;
+}
+
+/// `goal = (9.0, 5.0, 3.14) (goal)`: a port bound to a slot, with the slot's value when the
+/// live tree telemetry has it (the tree format's literal syntax, as the agent formatted it);
+/// `goal = {goal}` without one; `map = "global"` for a constant.
+function portText(p, values) {
+  if (p.slot === undefined) return `${p.port} = ${show(p.value)}`;
+  const v = values?.[p.slot];
+  return v !== undefined ? `${p.port} = ${v} (${p.slot})` : `${p.port} = {${p.slot}}`;
 }
 
 // ---- map ------------------------------------------------------------------------------------

@@ -4,8 +4,10 @@
 /// statuses from tree telemetry, every robot's pose, goal and battery from the simulator's
 /// telemetry, each channel's latest command, state and status, and the event log (hosts joining
 /// and leaving, goals reached and the simulator's other events, recoveries starting, goals
-/// failing or being rejected). Fed from DDS threads (LiveFleet), read by the publishing thread;
-/// every member is thread-safe. Plain data in, JSON out: tests feed it directly.
+/// failing or being rejected), each ForEach instance's statuses per robot, the blackboard's
+/// values, and the nodes that finished between two samples. Fed from DDS threads (LiveFleet), read
+/// by the publishing thread; every member is thread-safe. Plain data in, JSON out: tests feed it
+/// directly.
 
 #include <chrono>
 #include <cstdint>
@@ -14,6 +16,7 @@
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "canopy/dds/channel_observer.h"
@@ -45,8 +48,21 @@ class LiveState {
   std::uint64_t eventCount() const;
 
  private:
+  /// One robot's instance of a ForEach body, as the report's state has it: letters for every
+  /// node of the host's tree, the body's at their own indices, IDLE elsewhere.
+  struct InstanceState {
+    std::string status;
+    std::string finished;  ///< Since the last state(); empty when none.
+  };
   struct HostState {
     std::string status;  ///< One letter per node; empty until the first sample.
+    /// Nodes that finished unseen (dds::TreeStatusSample::finished) in the samples since the
+    /// last state(), the newest letter kept; empty when none.
+    std::string finished;
+    std::map<std::pair<std::uint32_t, std::string>, InstanceState> instances;
+    std::vector<std::string> values;      ///< One per slot; empty until a sample has them.
+    std::vector<std::string> slot_names;  ///< The bundle tree's blackboard.
+    std::vector<std::uint32_t> ends;      ///< Each node's end (one past its last descendant).
     bool alive = false;
     Clock::time_point heard;
     std::uint64_t seq = 0;
@@ -65,6 +81,12 @@ class LiveState {
   };
   void event(double t, const std::string& robot, std::string text);
   double now() const;  ///< Simulated seconds: the newest time any sample carried.
+  /// Folds `next` (empty, or one character per node) into `into`; the newer letter wins.
+  static void mergeFinished(std::string& into, const std::string& next);
+  /// A body's letters (from a ForEach instance's sample) in a whole tree's letters.
+  static std::string wholeTree(std::size_t nodes, std::uint32_t first, const std::string& body,
+                               char filler);
+  static nlohmann::json treeJson(const HostState& h);
   static nlohmann::json namedValues(const std::vector<std::string>& fields,
                                     const std::vector<format::Value>& values);
 
