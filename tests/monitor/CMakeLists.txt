@@ -1,6 +1,7 @@
 # `canopy monitor` (ctest label `monitor`, docs/monitor.md): tree telemetry and the channel
-# observer over real DDS (domains 230-232), the server against hostile clients, and the page in
-# headless Chromium during a simulated patrol and over its report.
+# observer over real DDS (domains 221, 222 and 230-232; DdsParticipant refuses ids above 232),
+# the server against hostile clients, and the page in headless Chromium during a simulated
+# patrol, over its report, and with joining robots' `for each` instances.
 add_executable(monitor_telemetry_test telemetry_test.cpp)
 target_include_directories(monitor_telemetry_test PRIVATE ${PROJECT_SOURCE_DIR}/agent/src)
 target_link_libraries(monitor_telemetry_test PRIVATE canopy::agent canopy::dds canopy::engine
@@ -24,11 +25,12 @@ add_test(NAME monitor/hostile_clients
 set_tests_properties(monitor/hostile_clients PROPERTIES LABELS monitor TIMEOUT 120)
 
 # The page in headless Chromium (Debian's chromium, setup.sh): live during a simulated patrol
-# (domain 230), then over its report against `canopy trace --at`. Screenshots are artefacts in
-# the build tree (monitor-artifacts/).
+# (domain 230), then over its report against `canopy trace --at`, then live `for each` instances
+# of programs/shuttle.task's joining robots (domain 222). Screenshots are artefacts in the build
+# tree (monitor-artifacts/).
 add_test(NAME monitor/browser
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py
                  $<TARGET_FILE:canopy> ${PROJECT_SOURCE_DIR}
-                 ${PROJECT_BINARY_DIR}/monitor-artifacts 230)
+                 ${PROJECT_BINARY_DIR}/monitor-artifacts 230 222)
 set_tests_properties(monitor/browser PROPERTIES LABELS monitor TIMEOUT 300 RUN_SERIAL TRUE
                                                 SKIP_RETURN_CODE 77)

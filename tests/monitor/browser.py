@@ -98,7 +98,7 @@ PAGE_STATE = """(() => {
         .filter(l => !l.closest('.instance')).map(l => l.dataset.status).join('');
   }
   return {
-    ready: !!(m && m.fleet), frames: m ? m.frames : 0, errors: m ? m.errors : [], t: document.body ? document.body.dataset.t : undefined,
+    ready: !!(m && m.fleet), frames: m ? m.frames : 0, flashes: m ? m.flashes : 0, errors: m ? m.errors : [], t: document.body ? document.body.dataset.t : undefined,
     robots: document.querySelectorAll('#robots tr.robot').length,
     visible_robots: document.querySelectorAll('#map .robot-glyph[visibility=visible]').length,
     hosts: document.querySelectorAll('#trees .host').length,

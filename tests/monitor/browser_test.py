@@ -1,10 +1,14 @@
 """The monitor's page in headless Chromium (docs/monitor.md): during a simulated patrol
 (`canopy sim examples/patrol/patrol.task --laps 1 --speed 5 --monitor ...`, real agents over
-DDS) the page shows 3 robots and 4 hosts' trees whose node states change; then, over the run's
-report, the slider at time t shows exactly the node states `canopy trace --at t` prints.
-Screenshots (live, and the report at 20 s) are written to ARTIFACTS.
+DDS) the page shows 3 robots and 4 hosts' trees whose node states change, nodes that finished
+between two samples flash, and a robot's node panel shows a port's current value; then, over the
+run's report, the slider at time t shows exactly the node states `canopy trace --at t` prints.
+Last, live `for each` instances: tests/monitor/programs/shuttle.task's planner and two Workers
+that join (`canopy agent` processes, `canopy monitor BUNDLE` on INSTANCES_DOMAIN): the page shows
+each robot's instance under the ForEach node, moving. Screenshots (live, the report at 20 s,
+the instances) are written to ARTIFACTS.
 
-  browser_test.py CANOPY SOURCE_DIR ARTIFACTS DOMAIN
+  browser_test.py CANOPY SOURCE_DIR ARTIFACTS DOMAIN INSTANCES_DOMAIN
 """
 
 import os
@@ -79,6 +83,9 @@ def live(canopy, source, artifacts, domain, report):
               f"{ {h: sorted(c)[-1] for h, c in counts.items()} } after {last['frames']} frames; "
               f"3 robots on the map; each channel showed its START command; {last['events']} events; "
               f"at {last['t']} s simulated")
+        port_value(page)
+        flashed = browser.wait_page(page, lambda s: s["flashes"] > 0, 60, "a node that finished between samples to flash")
+        print(f"ok    {flashed['flashes']} flashes of nodes that finished between two samples")
     except BaseException:
         sim.send_signal(signal.SIGINT)  # the launcher stops its agents and the monitor
         sim.communicate(timeout=60)
@@ -89,6 +96,99 @@ def live(canopy, source, artifacts, domain, report):
     out, _ = sim.communicate(timeout=240)
     assert sim.returncode == 0, f"canopy sim failed:\n{out[-3000:]}"
     print("ok    canopy sim --monitor finished its lap")
+
+
+# Clicks the robot r1's first node that reads the goal its planner sent (its port `goal` is bound
+# to a slot) and reads the node panel's port rows.
+PORT_PANEL = """(() => {
+  const m = window.canopyMonitor;
+  const host = m.fleet.hosts.find(h => h.name === 'r1');
+  const i = host.nodes.findIndex(n => (n.ports || []).some(p => p.port === 'goal' && p.slot !== undefined));
+  if (i < 0) return {error: 'no node of r1 has a port goal bound to a slot'};
+  const slot = host.nodes[i].ports.find(p => p.port === 'goal').slot;
+  document.querySelector('.host[data-host="r1"] li.node[data-node="' + i + '"] > .label').click();
+  return {slot, ports: [...document.querySelectorAll('#node-info dd[data-row="port"]')].map(d => d.textContent),
+          value: m.state.trees.r1?.values?.[slot] ?? null};
+})()"""
+
+
+def port_value(page):
+    """Clicking a robot's node that reads `goal` shows `goal = (x, y, yaw) (SLOT)`: the value the
+    robot's tree telemetry carries, in the tree format's syntax, then the slot's name."""
+    def shown():
+        p = page.eval(PORT_PANEL)
+        assert "error" not in p, p
+        pattern = re.compile(r"^goal = \(-?[\d.]+, -?[\d.]+, -?[\d.]+\) \(" + re.escape(p["slot"]) + r"\)$")
+        return p if p["value"] and any(pattern.match(t) for t in p["ports"]) else None
+    p = wsclient.wait_until(shown, 60, "the node panel to show the goal port's current value")
+    expected = f"goal = {p['value']} ({p['slot']})"
+    assert expected in p["ports"], (expected, p)
+    print(f"ok    r1's node panel shows the port's current value: {expected}")
+
+
+INSTANCES = """(() => {
+  const m = window.canopyMonitor;
+  if (!m || !m.fleet) return null;
+  const out = {};
+  for (const li of document.querySelectorAll('.host[data-host="tpu"] ul.instances li.instance')) {
+    out[li.dataset.robot] = [...li.querySelectorAll('.label')].map(l => l.dataset.status).join('');
+  }
+  return {instances: out, flashes: m.flashes, errors: m.errors,
+          foreach: [...document.querySelectorAll('.host[data-host="tpu"] ul.instances')].map(u => u.dataset.foreach)};
+})()"""
+
+
+def live_instances(canopy, source, artifacts, domain):
+    """Two Workers join a running planner; the page shows each one's `for each` instance, per robot
+    under the ForEach node, in more than one state, and their finished trips flash."""
+    scratch = tempfile.mkdtemp(prefix="canopy-monitor-instances-")
+    procs = []
+    page = None
+    try:
+        bundle = os.path.join(scratch, "shuttle")
+        subprocess.run([canopy, "compile", os.path.join(source, "tests/monitor/programs/shuttle.task"), "-o", bundle],
+                       check=True)
+        port = free_port()
+        common = ["--domain", domain, "--partition", "monitor_browser_instances"]
+
+        def start(args):
+            procs.append(subprocess.Popen([canopy] + args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True))
+        start(["monitor", bundle, "--port", str(port)] + common)
+        start(["agent", bundle, "--host", "tpu", "--publish-tree", "--quiet"] + common)
+        start(["agent", bundle, "--robot-type", "Worker", "--names", "w1,w2", "--publish-tree", "--quiet"] + common)
+        wsclient.wait_until(lambda: wsclient.get(port, "/api/mode")[0] == 200, 60, "the instances' monitor to serve")
+        page = browser.Browser(f"http://127.0.0.1:{port}/")
+        shapes = {}
+
+        def both(_):
+            try:
+                s = page.eval(INSTANCES)
+            except RuntimeError:  # between two documents
+                return None
+            if s is None:
+                return None
+            assert not s["errors"], f"page errors: {s['errors']}"
+            for robot, letters in s["instances"].items():
+                shapes.setdefault(robot, set()).add(letters)
+            ok = (sorted(s["instances"]) == ["w1", "w2"] and all(len(shapes[r]) >= 2 for r in ("w1", "w2"))
+                  and s["flashes"] > 0)
+            return s if ok else None
+        s = wsclient.wait_until(lambda: both(None), 90, "w1's and w2's instances under tpu's ForEach, moving and flashing")
+        page.screenshot(os.path.join(artifacts, "monitor-instances.png"))
+        print(f"ok    live for-each instances per robot under ForEach node {s['foreach']}: "
+              f"{ {r: sorted(v) for r, v in shapes.items()} }; {s['flashes']} flashes")
+    finally:
+        if page:
+            page.close()
+        for p in reversed(procs):
+            p.send_signal(signal.SIGINT)
+        for p in reversed(procs):
+            try:
+                p.communicate(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.communicate()
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 def report_mode(canopy, report, artifacts):
@@ -122,7 +222,7 @@ def report_mode(canopy, report, artifacts):
 
 
 def main():
-    canopy, source, artifacts, domain = sys.argv[1:5]
+    canopy, source, artifacts, domain, instances_domain = sys.argv[1:6]
     if not browser.chromium_program():
         print("chromium is not installed (setup.sh installs it)")
         sys.exit(77)
@@ -131,6 +231,7 @@ def main():
     try:
         live(canopy, source, artifacts, domain, report)
         report_mode(canopy, report, artifacts)
+        live_instances(canopy, source, artifacts, instances_domain)
     finally:
         shutil.rmtree(report, ignore_errors=True)
     print(f"all passed; screenshots in {artifacts}")
