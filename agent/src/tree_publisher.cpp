@@ -251,12 +251,17 @@ void TreePublisher::takeValues() {
 }
 
 bool TreePublisher::refreshValues() {
-  std::lock_guard lock(values_mutex_);
-  if (handed_version_ == formatted_version_) return false;
-  formatted_version_ = handed_version_;
+  std::vector<format::Value> values;
+  {
+    // Copied out, so the ticking thread never waits for the formatting.
+    std::lock_guard lock(values_mutex_);
+    if (handed_version_ == formatted_version_) return false;
+    formatted_version_ = handed_version_;
+    values = handed_;
+  }
   bool changed = false;
   for (std::size_t k = 0; k < slots_.size(); ++k) {
-    std::string text = format::detail::formatValue(handed_[k]);
+    std::string text = format::detail::formatValue(values[k]);
     std::string& shown = values_[static_cast<std::size_t>(slots_[k].slot)];
     if (text != shown) {
       shown = std::move(text);

@@ -219,7 +219,7 @@ TEST(TreePublisher, SamplesCarryEachRobotsInstanceTheFinishedNodesAndTheSlotValu
   agent::TreePublisher publisher(a, tree, clock, nullptr, 20ms, 200ms);
   tree.setObserver(&publisher);
   // The tree ticks on this thread, which is the only one to touch its blackboard.
-  auto tickUntil = [&](auto condition) {
+  auto tick_until = [&](auto condition) {
     return waitFor([&] {
       tree.tickOnce();
       std::lock_guard lock(got.mutex);
@@ -229,21 +229,20 @@ TEST(TreePublisher, SamplesCarryEachRobotsInstanceTheFinishedNodesAndTheSlotValu
       return false;
     });
   };
-  const std::string ids = std::to_string(tree.find("main/each"));
-  ASSERT_EQ(ids, "2");
-  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+  ASSERT_EQ(tree.find("main/each"), 2) << "the samples below name the ForEach by this index";
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
     return s.instances.size() == 2 && s.instances[0].robot == "t1" &&
            s.instances[1].robot == "t2" && s.instances[0].foreach_node == 2 &&
            s.instances[0].status == "II" && s.instances[0].finished == "SS" &&
            s.instances[1].finished == "SS";
   })) << "both robots' instances, reset (IDLE) after finishing SUCCESS";
-  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
     return s.values.size() == 4 && s.values[1] == "(1.0, 2.0, 0.5)" && s.values[2] == "\"start\"" &&
            s.values[3].empty() && !s.values[0].empty() && s.values[0] != "0";
   })) << "n counted, the pose and the string in the tree format's syntax, the opaque slot empty";
 
   tree.blackboard().set("label", std::string("moved on"));
-  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
     return s.values.size() == 4 && s.values[2] == "\"moved on\"";
   })) << "a changed value is published";
 
@@ -252,7 +251,7 @@ TEST(TreePublisher, SamplesCarryEachRobotsInstanceTheFinishedNodesAndTheSlotValu
     std::lock_guard lock(got.mutex);
     got.samples.clear();
   }
-  EXPECT_TRUE(tickUntil([](const dds::TreeStatusSample& s) {
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
     return s.instances.size() == 1 && s.instances[0].robot == "t1";
   })) << "t2 left: its instance is gone from the samples";
   tree.setObserver(nullptr);
