@@ -12,7 +12,7 @@ patrol: `canopy sim examples/patrol/patrol.task --laps 1 --speed 1`: tree teleme
 second of each robot of the paper's patrol.
 
     bench/monitor/monitor_bench.py BUILD_DIR [--robots 30] [--clients 10] [--seconds 15]
-        [--runs 3] [--domain 229] [--patrol]
+        [--runs 3] [--domain 229] [--patrol]      (--runs 0 --patrol: the patrol only)
 
 Medians of --runs runs. Results go to docs/performance.md ("Monitor") by hand.
 """
@@ -194,6 +194,8 @@ def main():
     for _ in range(a.runs):
         runs.append(fleet_run(canopy, a.robots, a.clients, a.seconds, a.domain))
         print(json.dumps(runs[-1]), flush=True)
+    if not runs:  # --runs 0: the patrol's telemetry only
+        return
     medians = {k: statistics.median(r[k] for r in runs) for k in runs[0] if isinstance(runs[0][k], (int, float))}
     print(json.dumps({"median_of": len(runs), **medians}))
 
