@@ -5,8 +5,8 @@ between two samples flash, and a robot's node panel shows a port's current value
 run's report, the slider at time t shows exactly the node states `canopy trace --at t` prints.
 Last, live `for each` instances: tests/monitor/programs/shuttle.task's planner and two Workers
 that join (`canopy agent` processes, `canopy monitor BUNDLE` on INSTANCES_DOMAIN): the page shows
-each robot's instance under the ForEach node, moving. Screenshots (live, the report at 20 s,
-the instances) are written to ARTIFACTS.
+each robot's instance under the ForEach node, moving. Screenshots (live, a port's value, the report
+at 20 s, the instances) are written to ARTIFACTS.
 
   browser_test.py CANOPY SOURCE_DIR ARTIFACTS DOMAIN INSTANCES_DOMAIN
 """
@@ -83,7 +83,7 @@ def live(canopy, source, artifacts, domain, report):
               f"{ {h: sorted(c)[-1] for h, c in counts.items()} } after {last['frames']} frames; "
               f"3 robots on the map; each channel showed its START command; {last['events']} events; "
               f"at {last['t']} s simulated")
-        port_value(page)
+        port_value(page, artifacts)
         flashed = browser.wait_page(page, lambda s: s["flashes"] > 0, 60, "a node that finished between samples to flash")
         print(f"ok    {flashed['flashes']} flashes of nodes that finished between two samples")
     except BaseException:
@@ -112,7 +112,7 @@ PORT_PANEL = """(() => {
 })()"""
 
 
-def port_value(page):
+def port_value(page, artifacts):
     """Clicking a robot's node that reads `goal` shows `goal = (x, y, yaw) (SLOT)`: the value the
     robot's tree telemetry carries, in the tree format's syntax, then the slot's name."""
     def shown():
@@ -123,6 +123,7 @@ def port_value(page):
     p = wsclient.wait_until(shown, 60, "the node panel to show the goal port's current value")
     expected = f"goal = {p['value']} ({p['slot']})"
     assert expected in p["ports"], (expected, p)
+    page.screenshot(os.path.join(artifacts, "monitor-port-value.png"))
     print(f"ok    r1's node panel shows the port's current value: {expected}")
 
 
