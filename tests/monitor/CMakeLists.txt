@@ -1,5 +1,5 @@
 # `canopy monitor` (ctest label `monitor`, docs/monitor.md): tree telemetry and the channel
-# observer over real DDS (domains 221, 222 and 230-232; DdsParticipant refuses ids above 232),
+# observer over real DDS (domains 221-223 and 230-232; DdsParticipant refuses ids above 232),
 # the server against hostile clients, and the page in headless Chromium during a simulated
 # patrol, over its report, and with joining robots' `for each` instances.
 add_executable(monitor_telemetry_test telemetry_test.cpp)

@@ -1,11 +1,13 @@
-// Tree telemetry and the channel observer over real DDS (domains 231, 232 and 221), and the
+// Tree telemetry and the channel observer over real DDS (domains 231, 232, 221 and 223), and the
 // agent's TreePublisher batching a tree's transitions, its ForEach instances and its values.
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <mutex>
+#include <new>
 #include <thread>
 #include <vector>
 
@@ -16,6 +18,27 @@
 #include "canopy/engine/robot_directory.h"
 #include "canopy/engine/tree.h"
 #include "tree_publisher.h"
+
+namespace {
+/// Heap allocations made by this thread (operator new below counts them).
+thread_local std::uint64_t t_allocations = 0;
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++t_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+// g++ cannot see that this free() matches the malloc() in operator new above.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+#pragma GCC diagnostic pop
 
 namespace canopy {
 namespace {
@@ -254,6 +277,43 @@ TEST(TreePublisher, SamplesCarryEachRobotsInstanceTheFinishedNodesAndTheSlotValu
   EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
     return s.instances.size() == 1 && s.instances[0].robot == "t1";
   })) << "t2 left: its instance is gone from the samples";
+  tree.setObserver(nullptr);
+}
+
+TEST(TreePublisher, TakingValuesThatDidNotChangeAllocatesNothingOnTheTickingThread) {
+  dds::ParticipantOptions o = options(223, "agent");
+  o.partition = "monitor_test_allocations";
+  dds::DdsParticipant a(o);
+  format::TreeBuilder b("r1");
+  b.slot("n", std::int64_t{0});
+  b.slot("label", std::string("longer than any small-string buffer, so a copy allocates"));
+  b.slot("poses", std::vector<format::Pose2D>{{1, 2, 3}, {4, 5, 6}, {7, 8, 9}});
+  b.slot("names", std::vector<std::string>{"first of the names, long enough to allocate", "b"});
+  b.node(format::NodeKind::Sequence, "root");
+  b.script("count", "load n; push.i 1; add.i; store n");
+  b.alwaysSuccess("done");
+  b.end();
+  engine::SteadyClock clock;
+  engine::TreeOptions to;
+  to.clock = &clock;
+  engine::Tree tree(b.build(), to);
+  agent::TreePublisher publisher(a, tree, clock, nullptr, 20ms);
+  tree.setObserver(&publisher);
+  auto tick_for = [&](std::chrono::milliseconds span) {
+    const auto end = std::chrono::steady_clock::now() + span;
+    while (std::chrono::steady_clock::now() < end) {
+      tree.tickOnce();
+      std::this_thread::sleep_for(2ms);
+    }
+  };
+  tick_for(200ms);  // the first copies of the strings and arrays are taken (and allocate)
+  const std::uint64_t before = publisher.sent().messages;
+  t_allocations = 0;
+  tick_for(500ms);
+  const std::uint64_t allocations = t_allocations;
+  // n changed every tick, so every period's request was answered with a new sample.
+  EXPECT_GE(publisher.sent().messages - before, 5u);
+  EXPECT_EQ(allocations, 0u) << "the ticking thread compares the unchanged slots in place";
   tree.setObserver(nullptr);
 }
 
