@@ -1,11 +1,13 @@
-// Tree telemetry and the channel observer over real DDS (domains 231 and 232), and the agent's
-// TreePublisher batching a tree's transitions.
+// Tree telemetry and the channel observer over real DDS (domains 231, 232, 221 and 223), and the
+// agent's TreePublisher batching a tree's transitions, its ForEach instances and its values.
 
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
+#include <cstdlib>
 #include <mutex>
+#include <new>
 #include <thread>
 #include <vector>
 
@@ -13,8 +15,30 @@
 #include "canopy/dds/participant.h"
 #include "canopy/dds/tree_telemetry.h"
 #include "canopy/engine/clock.h"
+#include "canopy/engine/robot_directory.h"
 #include "canopy/engine/tree.h"
 #include "tree_publisher.h"
+
+namespace {
+/// Heap allocations made by this thread (operator new below counts them).
+thread_local std::uint64_t t_allocations = 0;
+}  // namespace
+
+void* operator new(std::size_t size) {
+  ++t_allocations;
+  if (void* p = std::malloc(size ? size : 1)) return p;
+  throw std::bad_alloc();
+}
+// g++ cannot see that this free() matches the malloc() in operator new above.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+#pragma GCC diagnostic pop
 
 namespace canopy {
 namespace {
@@ -58,7 +82,12 @@ TEST(TreeTelemetry, SampleReachesReaderInThePartition) {
   dds::TreeTelemetryWriter writer(a);
   ASSERT_TRUE(waitFor([&] { return writer.matchedReaders() == 1; }));
   // Best-effort: write until one arrives.
-  dds::TreeStatusSample s{"r1", 1, 42, 3, "RRSIF"};
+  dds::TreeStatusSample s;
+  s.host = "r1";
+  s.seq = 1;
+  s.time_ns = 42;
+  s.transitions = 3;
+  s.status = "RRSIF";
   ASSERT_TRUE(waitFor([&] {
     writer.write(s);
     return got.size() > 0;
@@ -168,6 +197,124 @@ TEST(TreePublisher, BatchesAtMostTenTimesASecondHoweverFastTheTreeTicks) {
   EXPECT_EQ(last.host, "r1");
   EXPECT_EQ(last.status.size(), tree.size());
   EXPECT_GT(last.transitions, 0u);
+}
+
+/// main: Sequence(count, label, ForEach Turtle (Sequence trip(check))), a Pose2D, a string and
+/// an opaque slot. Every tick `count` adds one to n, each robot's instance succeeds and, all
+/// having finished, is reset: at a sample's time its nodes are IDLE, having finished SUCCESS.
+format::TreeSpec forEachTree() {
+  format::TreeBuilder b("tpu");
+  b.slot("n", std::int64_t{0});
+  b.slot("goal", format::Pose2D{1.0, 2.0, 0.5});
+  b.slot("label", std::string("start"));
+  b.opaqueSlot("path", "Path");
+  b.node(format::NodeKind::Sequence, "main");
+  b.script("count", "load n; push.i 1; add.i; store n");
+  b.forEach("each", "Turtle");
+  b.node(format::NodeKind::Sequence, "trip");
+  b.alwaysSuccess("check");
+  b.end();
+  b.end();
+  b.end();
+  return b.build();
+}
+
+TEST(TreePublisher, SamplesCarryEachRobotsInstanceTheFinishedNodesAndTheSlotValues) {
+  // Domain 221, a partition of its own: 240-249 are above what a participant accepts (232).
+  auto opts = [](const char* name) {
+    dds::ParticipantOptions o = options(221, name);
+    o.partition = "monitor_test_instances";
+    return o;
+  };
+  dds::DdsParticipant a(opts("agent")), b(opts("monitor"));
+  Received got;
+  dds::TreeTelemetryReader reader(b, [&](const dds::TreeStatusSample& s) {
+    std::lock_guard lock(got.mutex);
+    got.samples.push_back(s);
+  });
+  engine::SteadyClock clock;
+  engine::RobotDirectory robots;
+  robots.robots("Turtle").assign({"t1", "t2"});
+  engine::TreeOptions to;
+  to.clock = &clock;
+  to.robots = &robots;
+  engine::Tree tree(forEachTree(), to);
+  agent::TreePublisher publisher(a, tree, clock, nullptr, 20ms, 200ms);
+  tree.setObserver(&publisher);
+  // The tree ticks on this thread, which is the only one to touch its blackboard.
+  auto tick_until = [&](auto condition) {
+    return waitFor([&] {
+      tree.tickOnce();
+      std::lock_guard lock(got.mutex);
+      for (const auto& s : got.samples) {
+        if (condition(s)) return true;
+      }
+      return false;
+    });
+  };
+  ASSERT_EQ(tree.find("main/each"), 2) << "the samples below name the ForEach by this index";
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
+    return s.instances.size() == 2 && s.instances[0].robot == "t1" &&
+           s.instances[1].robot == "t2" && s.instances[0].foreach_node == 2 &&
+           s.instances[0].status == "II" && s.instances[0].finished == "SS" &&
+           s.instances[1].finished == "SS";
+  })) << "both robots' instances, reset (IDLE) after finishing SUCCESS";
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
+    return s.values.size() == 4 && s.values[1] == "(1.0, 2.0, 0.5)" && s.values[2] == "\"start\"" &&
+           s.values[3].empty() && !s.values[0].empty() && s.values[0] != "0";
+  })) << "n counted, the pose and the string in the tree format's syntax, the opaque slot empty";
+
+  tree.blackboard().set("label", std::string("moved on"));
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
+    return s.values.size() == 4 && s.values[2] == "\"moved on\"";
+  })) << "a changed value is published";
+
+  robots.robots("Turtle").remove("t2");
+  {
+    std::lock_guard lock(got.mutex);
+    got.samples.clear();
+  }
+  EXPECT_TRUE(tick_until([](const dds::TreeStatusSample& s) {
+    return s.instances.size() == 1 && s.instances[0].robot == "t1";
+  })) << "t2 left: its instance is gone from the samples";
+  tree.setObserver(nullptr);
+}
+
+TEST(TreePublisher, TakingValuesThatDidNotChangeAllocatesNothingOnTheTickingThread) {
+  dds::ParticipantOptions o = options(223, "agent");
+  o.partition = "monitor_test_allocations";
+  dds::DdsParticipant a(o);
+  format::TreeBuilder b("r1");
+  b.slot("n", std::int64_t{0});
+  b.slot("label", std::string("longer than any small-string buffer, so a copy allocates"));
+  b.slot("poses", std::vector<format::Pose2D>{{1, 2, 3}, {4, 5, 6}, {7, 8, 9}});
+  b.slot("names", std::vector<std::string>{"first of the names, long enough to allocate", "b"});
+  b.node(format::NodeKind::Sequence, "root");
+  b.script("count", "load n; push.i 1; add.i; store n");
+  b.alwaysSuccess("done");
+  b.end();
+  engine::SteadyClock clock;
+  engine::TreeOptions to;
+  to.clock = &clock;
+  engine::Tree tree(b.build(), to);
+  agent::TreePublisher publisher(a, tree, clock, nullptr, 20ms);
+  tree.setObserver(&publisher);
+  auto tick_for = [&](std::chrono::milliseconds span) {
+    const auto end = std::chrono::steady_clock::now() + span;
+    while (std::chrono::steady_clock::now() < end) {
+      tree.tickOnce();
+      std::this_thread::sleep_for(2ms);
+    }
+  };
+  tick_for(200ms);  // the first copies of the strings and arrays are taken (and allocate)
+  const std::uint64_t before = publisher.sent().messages;
+  t_allocations = 0;
+  tick_for(500ms);
+  const std::uint64_t allocations = t_allocations;
+  // n changed every tick, so every period's request was answered with a new sample.
+  EXPECT_GE(publisher.sent().messages - before, 5u);
+  EXPECT_EQ(allocations, 0u) << "the ticking thread compares the unchanged slots in place";
+  tree.setObserver(nullptr);
 }
 
 }  // namespace
