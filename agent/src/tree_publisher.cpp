@@ -11,12 +11,6 @@
 #include "canopy/format/detail/type_dispatch.h"
 #include "canopy/format/status.h"
 
-namespace canopy::format::detail {
-// The format's one value formatter (format/src/text_util.h, the tree format's literal syntax),
-// exported by canopy::format but not declared in its public headers yet: see docs/monitor.md.
-std::string formatValue(const Value& value);
-}  // namespace canopy::format::detail
-
 namespace canopy::agent {
 
 namespace {
@@ -261,7 +255,7 @@ bool TreePublisher::refreshValues() {
   }
   bool changed = false;
   for (std::size_t k = 0; k < slots_.size(); ++k) {
-    std::string text = format::detail::formatValue(values[k]);
+    std::string text = format::formatValue(values[k]);
     std::string& shown = values_[static_cast<std::size_t>(slots_[k].slot)];
     if (text != shown) {
       shown = std::move(text);

@@ -296,3 +296,11 @@ Value Scanner::literal(std::optional<ValueType> expected) {
 }
 
 }  // namespace canopy::format::detail
+
+namespace canopy::format {
+
+std::string formatValue(const Value& value) {
+  return detail::formatValue(value);
+}
+
+}  // namespace canopy::format

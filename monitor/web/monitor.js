@@ -178,6 +178,9 @@ function showNode() {
 function nodeRows(sel, n, path, status, values) {
   const rows = [["host", sel.key], ["path", path.join("/")], ["kind", n.kind], ["status", STATUS_NAMES[status] || status]];
   if (n.type) rows.push(["type", n.type]);
+  // Where the node comes from in the program, and that line (from the bundle's copy).
+  if (n.at) rows.push(["at", `${n.at.file}:${n.at.line}:${n.at.column}`]);
+  if (n.at?.text !== undefined) rows.push(["line", n.at.text.trim()]);
   if (n.source) rows.push(["source", n.source]);
   if (n.doc) rows.push(["doc", n.doc]);
   for (const p of n.ports || []) rows.push(["port", portText(p, values)]);

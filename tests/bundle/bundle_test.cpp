@@ -261,7 +261,7 @@ TEST(Bundle, PatrolHasTheExpectedLayout) {
   ASSERT_EQ(tpu.sources, std::vector<std::string>{"patrol.task"});
   ASSERT_EQ(tpu.origins.size(), tpu.nodes.size());
   const std::string& text = c.bundle.files.at("sources/2-patrol.task");
-  const auto lineOf = [&](std::uint32_t node) {
+  const auto line_of = [&](std::uint32_t node) {
     std::size_t at = 0;
     for (std::uint32_t l = 1; l < tpu.origins[node].line; ++l) at = text.find('\n', at) + 1;
     return text.substr(at + tpu.origins[node].column - 1,
@@ -270,10 +270,10 @@ TEST(Bundle, PatrolHasTheExpectedLayout) {
   for (std::uint32_t i = 0; i < tpu.nodes.size(); ++i) {
     EXPECT_GT(tpu.origins[i].line, 0u) << tpu.nodes[i].name;
     if (tpu.nodes[i].kind == NodeKind::ActionClient) {
-      EXPECT_TRUE(lineOf(i).starts_with("r.Navigate(")) << lineOf(i);
+      EXPECT_TRUE(line_of(i).starts_with("r.Navigate(")) << line_of(i);
     }
     if (tpu.nodes[i].kind == NodeKind::Repeat) {
-      EXPECT_TRUE(lineOf(i).starts_with("repeat")) << lineOf(i);
+      EXPECT_TRUE(line_of(i).starts_with("repeat")) << line_of(i);
     }
   }
   ASSERT_EQ(m.channels.size(), 3u);

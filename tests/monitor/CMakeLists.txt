@@ -15,6 +15,15 @@ target_link_libraries(monitor_live_state_test PRIVATE canopy::monitor GTest::gte
 gtest_discover_tests(monitor_live_state_test PROPERTIES LABELS monitor TIMEOUT 30
                      DISCOVERY_TIMEOUT 30)
 
+# Each node's source line, from the bundle's copy of the program (no DDS).
+add_executable(monitor_fleet_description_test fleet_description_test.cpp)
+target_link_libraries(monitor_fleet_description_test PRIVATE canopy::monitor canopy::lower
+                                                             GTest::gtest_main canopy::warnings)
+target_compile_definitions(monitor_fleet_description_test
+                           PRIVATE CANOPY_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(monitor_fleet_description_test PROPERTIES LABELS monitor TIMEOUT 30
+                     DISCOVERY_TIMEOUT 30)
+
 # Hostile clients against the server (raw sockets in Python; no DDS).
 find_package(Python3 REQUIRED COMPONENTS Interpreter)
 add_executable(monitor_test_server test_server.cpp)

@@ -83,7 +83,7 @@ def live(canopy, source, artifacts, domain, report):
               f"{ {h: sorted(c)[-1] for h, c in counts.items()} } after {last['frames']} frames; "
               f"3 robots on the map; each channel showed its START command; {last['events']} events; "
               f"at {last['t']} s simulated")
-        port_value(page, artifacts)
+        port_value(page, artifacts, source)
         flashed = browser.wait_page(page, lambda s: s["flashes"] > 0, 60, "a node that finished between samples to flash")
         print(f"ok    {flashed['flashes']} flashes of nodes that finished between two samples")
     except BaseException:
@@ -107,14 +107,16 @@ PORT_PANEL = """(() => {
   if (i < 0) return {error: 'no node of r1 has a port goal bound to a slot'};
   const slot = host.nodes[i].ports.find(p => p.port === 'goal').slot;
   document.querySelector('.host[data-host="r1"] li.node[data-node="' + i + '"] > .label').click();
+  const row = k => document.querySelector('#node-info dd[data-row="' + k + '"]')?.textContent ?? null;
   return {slot, ports: [...document.querySelectorAll('#node-info dd[data-row="port"]')].map(d => d.textContent),
-          value: m.state.trees.r1?.values?.[slot] ?? null};
+          value: m.state.trees.r1?.values?.[slot] ?? null, at: row('at'), line: row('line')};
 })()"""
 
 
-def port_value(page, artifacts):
+def port_value(page, artifacts, source):
     """Clicking a robot's node that reads `goal` shows `goal = (x, y, yaw) (SLOT)`: the value the
-    robot's tree telemetry carries, in the tree format's syntax, then the slot's name."""
+    robot's tree telemetry carries, in the tree format's syntax, then the slot's name; and where
+    the node comes from, `patrol.task:LINE:COLUMN`, with that line of the program."""
     def shown():
         p = page.eval(PORT_PANEL)
         assert "error" not in p, p
@@ -125,6 +127,14 @@ def port_value(page, artifacts):
     assert expected in p["ports"], (expected, p)
     page.screenshot(os.path.join(artifacts, "monitor-port-value.png"))
     print(f"ok    r1's node panel shows the port's current value: {expected}")
+    match = re.fullmatch(r"patrol\.task:(\d+):(\d+)", p["at"] or "")
+    assert match, f"the node panel's `at` row: {p['at']!r}"
+    with open(os.path.join(source, "examples/patrol/patrol.task"), encoding="utf-8") as f:
+        line = f.read().split("\n")[int(match.group(1)) - 1]
+    assert p["line"] == line.strip(), (p["line"], line)
+    column = int(match.group(2))
+    assert 1 <= column <= len(line) and not line[column - 1].isspace(), (column, line)
+    print(f"ok    r1's node panel shows where the node comes from: {p['at']}  {p['line']}")
 
 
 INSTANCES = """(() => {

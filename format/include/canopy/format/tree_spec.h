@@ -168,7 +168,7 @@ struct TreeSpec {
   /// (`patrol.task`, `std/nav.task`).
   std::vector<std::string> sources;
   std::vector<NodeOrigin> origins;  ///< Empty, or origins[i] is nodes[i]'s.
-  SpecSeal seal;  ///< Set by readTree and TreeBuilder::build; see SpecSeal.
+  SpecSeal seal;                    ///< Set by readTree and TreeBuilder::build; see SpecSeal.
   friend bool operator==(const TreeSpec&, const TreeSpec&) = default;
 };
 

@@ -83,6 +83,10 @@ class Value {
   Storage storage_;
 };
 
+/// The value as the tree format writes a literal (tree_format.h): true 42 0.5 "text" 100ms
+/// (1.0, 2.0, 0.5) [1, 2] [:int]; an empty value is "". What tools show a value as.
+std::string formatValue(const Value& value);
+
 /// Maps a C++ type to its ValueType, for typed ports. Specialise with CANOPY_OPAQUE_TYPE for a
 /// user type that should travel through the blackboard as an opaque value.
 template <class T>
