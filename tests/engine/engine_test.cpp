@@ -525,16 +525,6 @@ TreeSpec forEachPlanner() {
   return b.build();
 }
 
-/// A robot serving `/<name>/go` with an action that runs `script`.
-TreeSpec forEachRobot(const std::string& name, const std::string& script) {
-  TreeBuilder b(name);
-  b.slot("a1.n", std::int64_t{0});
-  b.channel("/" + name + "/go", ChannelRole::Server, {"a1.n"}, {});
-  b.serverRoot("serve", "/" + name + "/go")
-      .user("work", "ScriptedAction", {{"script", "\"" + script + "\""}});
-  return b.build();
-}
-
 struct FleetFixture : EngineFixture {
   transport::InProcessFleet fleet;
   std::unique_ptr<Tree> planner;

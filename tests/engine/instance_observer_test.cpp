@@ -38,15 +38,6 @@ TreeSpec planner() {
   return b.build();
 }
 
-TreeSpec robot(const std::string& name, const std::string& script) {
-  TreeBuilder b(name);
-  b.slot("a1.n", std::int64_t{0});
-  b.channel("/" + name + "/go", ChannelRole::Server, {"a1.n"}, {});
-  b.serverRoot("serve", "/" + name + "/go")
-      .user("work", "ScriptedAction", {{"script", "\"" + script + "\""}});
-  return b.build();
-}
-
 /// Writes what it sees as lines: "+t1" (started), "-t1" (stopped), "t1 3 IDLE>RUNNING" (an
 /// instance's transition), "tpu 1 IDLE>RUNNING" (the host's).
 class Recorder final : public ExecutionObserver {
@@ -101,7 +92,7 @@ struct Fleet : EngineFixture {
     o.registry = &registry;
     o.clock = &clock;
     o.channels = &channels[name];
-    robots[name] = std::make_unique<Tree>(robot(name, script), std::move(o));
+    robots[name] = std::make_unique<Tree>(forEachRobot(name, script), std::move(o));
   }
   /// One round (the planner ticks, then every robot); what the observers saw in it.
   std::vector<std::string> round() {

@@ -2,6 +2,7 @@
 
 #include <memory>
 #include <ostream>
+#include <string>
 
 #include "canopy/engine/registry.h"
 #include "canopy/engine/testing/scripted_nodes.h"
@@ -46,6 +47,17 @@ inline const testing::ScriptCounters& countersOf(const Tree& tree, std::string_v
   const auto* c = testing::scriptCounters(tree, static_cast<std::uint32_t>(node));
   if (!c) throw std::invalid_argument("not a scripted node " + std::string(path));
   return *c;
+}
+
+/// A robot serving `/<name>/go` (one command slot, `a1.n`) with an action that runs `script`:
+/// the other end of a `for each` body's `~/go` client.
+inline TreeSpec forEachRobot(const std::string& name, const std::string& script) {
+  TreeBuilder b(name);
+  b.slot("a1.n", std::int64_t{0});
+  b.channel("/" + name + "/go", ChannelRole::Server, {"a1.n"}, {});
+  b.serverRoot("serve", "/" + name + "/go")
+      .user("work", "ScriptedAction", {{"script", "\"" + script + "\""}});
+  return b.build();
 }
 
 }  // namespace canopy::engine
