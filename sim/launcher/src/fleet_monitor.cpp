@@ -105,7 +105,8 @@ void FleetMonitor::add(const TelemetrySample& s, double received) {
   r.restarted = false;
 }
 
-void FleetMonitor::setPowered(const std::string& robot, bool powered, double t) {
+void FleetMonitor::setPowered(const std::string& robot, bool powered, double t,
+                              const std::string& where) {
   {
     std::lock_guard lock(mutex_);
     const auto it = robots_.find(robot);
@@ -113,7 +114,9 @@ void FleetMonitor::setPowered(const std::string& robot, bool powered, double t) 
     it->second.powered = powered;
     if (powered) it->second.restarted = true;
   }
-  note(robot, t, powered ? "power_on" : "power_off");
+  std::string text = powered ? "power_on" : "power_off";
+  if (!where.empty()) text += " at " + where;
+  note(robot, t, std::move(text));
 }
 
 void FleetMonitor::note(const std::string& robot, double t, std::string text) {

@@ -280,6 +280,11 @@ int Run::prepare() {
 constexpr std::size_t kReliableTelemetry = 30;
 
 /// The settings that switch a robot on where its body stopped, with the battery it had.
+/// Where a body is, for the event log: `(4.18, 5.00)`.
+std::string bodyPose(const sim::RobotState& body) {
+  return fmt::format("({:.2f}, {:.2f})", body.x, body.y);
+}
+
 std::vector<std::string> restoreSettings(const sim::RobotState& body) {
   return {fmt::format("sim.pose={:.4f},{:.4f},{:.4f}", body.x, body.y, body.yaw),
           fmt::format("sim.battery={:.4f}", body.battery)};
@@ -582,13 +587,13 @@ void Run::powerOff(Host& host) {
     unit.account();
   }
   host.powered = false;
-  monitor_->setPowered(host.name, false, simNow());
   // Its body stays where its last sample put it, for the others' sensors.
   {
     std::lock_guard lock(last_states_mutex_);
     const auto last = last_states_.find(host.name);
     if (last != last_states_.end()) host.body = last->second;
   }
+  monitor_->setPowered(host.name, false, simNow(), host.body ? bodyPose(*host.body) : "");
   if (!host.body) return;
   host.body->nav_state = sim::NavState::Off;
   host.body->v = host.body->w = 0;
@@ -604,7 +609,7 @@ void Run::powerOn(Host& host) {
   Unit& unit = *host.unit;
   ++host.life;
   host.powered = true;
-  monitor_->setPowered(host.name, true, simNow());
+  monitor_->setPowered(host.name, true, simNow(), host.body ? bodyPose(*host.body) : "");
   host.body_publisher.reset();
   if (unit.shared()) {
     std::string line = fmt::format("on {} --log {}", host.name, host.nextLog(o_.report_dir));

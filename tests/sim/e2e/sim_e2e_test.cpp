@@ -12,6 +12,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -325,17 +326,36 @@ void checkPowerCycle(const std::string& name, std::vector<std::string> extra) {
   expectInOrderFrom(goalsOf(s, "r3"), 2, "r3");
   EXPECT_TRUE(fs::exists(run.report / "r3.2.trace"));
   expectCleanStop(s);
-  // Power as physics: r3 came back where it stopped (its first sample of the new life is near
-  // its last one of the old), not at its start pose; nobody drove into its body.
+  // Power as physics: r3's body stayed where it stopped (the launcher's `power_off at (x, y)`
+  // is where its last sample put it), it came back there (`power_on at` the same pose), not at
+  // its start pose, and its first sample of the new life is no farther from there than it can
+  // drive since: the launcher meets the new agent's telemetry a discovery later, and by then
+  // the planner's goal may have set it moving. Nobody drove into its body.
+  std::string stopped_at, started_at;
+  for (const json& e : s["events"]) {
+    const std::string text = e["event"];
+    if (e["robot"] == "r3" && text.rfind("power_off at ", 0) == 0) stopped_at = text.substr(13);
+    if (e["robot"] == "r3" && text.rfind("power_on at ", 0) == 0) started_at = text.substr(12);
+  }
+  ASSERT_FALSE(stopped_at.empty()) << s["events"].dump(1);
+  EXPECT_EQ(started_at, stopped_at);
+  double x = 0, y = 0;
+  ASSERT_EQ(std::sscanf(stopped_at.c_str(), "(%lf, %lf)", &x, &y), 2) << stopped_at;
   const json& trajectory = s["robots"]["r3"]["trajectory"];
   std::vector<double> last_before, first_after;
   for (const json& p : trajectory) {
     if (p[3] == 1) last_before = {p[1].get<double>(), p[2].get<double>()};
-    if (p[3] == 2 && first_after.empty()) first_after = {p[1].get<double>(), p[2].get<double>()};
+    if (p[3] == 2 && first_after.empty()) {
+      first_after = {p[1].get<double>(), p[2].get<double>(), p[0].get<double>()};
+    }
   }
   ASSERT_EQ(last_before.size(), 2u);
-  ASSERT_EQ(first_after.size(), 2u) << trajectory.dump();
-  EXPECT_LT(std::hypot(last_before[0] - first_after[0], last_before[1] - first_after[1]), 0.3);
+  ASSERT_EQ(first_after.size(), 3u) << trajectory.dump();
+  EXPECT_LT(std::hypot(last_before[0] - x, last_before[1] - y), 0.3) << stopped_at;
+  constexpr double kMaxSpeed = 0.5;  // examples/patrol/world.yaml
+  EXPECT_LT(std::hypot(first_after[0] - x, first_after[1] - y),
+            kMaxSpeed * (first_after[2] - on) + 0.1)
+      << stopped_at << " " << trajectory.dump();
   expectNoCollision(s);
   // canopy test's power-cycle test: the same goals in the same order.
   expectSameGoals(s, runInProcess("power-cycle"));
