@@ -94,11 +94,10 @@ def run(build, n, speed, seconds, domain, discovery, robot_tick, per_process):
     write_program(folder, n, centres, robot_tick)
     report = os.path.join(folder, "report")
     canopy = os.path.join(build, "cli", "canopy")
-    # Simulated time starts when canopy sim does; the agents start one after the other first
-    # (about 0.3 s each here), so the duration leaves them that long on top.
-    startup = 2.0 + (0.4 if n <= 30 else 2.2) * n
+    # Simulated time starts when the whole fleet is ready (docs/simulator.md), so the duration
+    # is the patrol's alone; the start-up is reported on its own.
     cmd = [canopy, "sim", os.path.join(folder, "fleet.task"), "--speed", str(speed),
-           "--duration", "%gs" % ((startup + seconds) * speed), "--report", report,
+           "--duration", "%gs" % (seconds * speed), "--report", report,
            "--domain", str(domain), "--discovery", discovery,
            "--robots-per-process", str(per_process)]
     load_before = os.getloadavg()[0]
