@@ -517,58 +517,6 @@ TEST(Engine, NodeStateIsFortyBytesAndTheTreeIsSmall) {
 // ForEach: one instance of the body per live robot (robot_directory.h).
 
 /// The planner of `for each r: Turtle { r.Go(); }`: the body is a client of each robot's `~/go`.
-TreeSpec forEachPlanner() {
-  TreeBuilder b("tpu");
-  b.slot("a1.n", std::int64_t{7});
-  b.channel("~/go", ChannelRole::Client, {"a1.n"}, {});
-  b.forEach("each", "Turtle").actionClient("go", "~/go").end();
-  return b.build();
-}
-
-struct FleetFixture : EngineFixture {
-  transport::InProcessFleet fleet;
-  std::unique_ptr<Tree> planner;
-  std::map<std::string, ChannelDirectory> robot_channels;
-  std::map<std::string, std::unique_ptr<Tree>> robots;
-
-  void makePlanner(const TreeSpec& spec = forEachPlanner()) {
-    TreeOptions o;
-    o.registry = &registry;
-    o.clock = &clock;
-    o.robots = &fleet.directory();
-    o.channel_factory = &fleet;
-    o.on_diagnostic = [this](const RuntimeDiagnostic& d) { diagnostics.push_back(d); };
-    planner = std::make_unique<Tree>(spec, std::move(o));
-  }
-  Tree& startRobot(const std::string& name, const std::string& script) {
-    robot_channels[name] = fleet.serverDirectory({"/" + name + "/go"});
-    TreeOptions o;
-    o.registry = &registry;
-    o.clock = &clock;
-    o.channels = &robot_channels[name];
-    robots[name] = std::make_unique<Tree>(forEachRobot(name, script), std::move(o));
-    return *robots[name];
-  }
-  /// One round: the planner ticks, then every robot.
-  NodeStatus round() {
-    const NodeStatus s = planner->tickOnce();
-    for (auto& [name, tree] : robots) tree->tickOnce();
-    clock.advance(10ms);
-    return s;
-  }
-  std::vector<std::string> live() const { return planner->instanceRobots(0); }
-  /// The planner and robots t1 and t2 (not joined yet), running `t1_script` and `t2_script`.
-  void twoRobots(const std::string& t1_script, const std::string& t2_script) {
-    makePlanner();
-    startRobot("t1", t1_script);
-    startRobot("t2", t2_script);
-  }
-  void joinBoth() {
-    fleet.join("Turtle", "t1");
-    fleet.join("Turtle", "t2");
-  }
-};
-
 TEST(ForEach, WithoutRobotsItIsRunningAndBuildsNothing) {
   FleetFixture f;
   f.makePlanner();

@@ -23,7 +23,7 @@ using S = NodeStatus;
 
 /// `main/each` (node 1) is `for each r: Turtle { sequence { r.go(); check } }`: the body is
 /// nodes 2-4 of the host tree, so an instance's root is node 2.
-TreeSpec planner() {
+TreeSpec observedPlanner() {
   TreeBuilder b("tpu");
   b.slot("a1.n", std::int64_t{7});
   b.channel("~/go", ChannelRole::Client, {"a1.n"}, {});
@@ -71,35 +71,15 @@ class Recorder final : public ExecutionObserver {
   std::vector<std::string>& out_;
 };
 
-struct Fleet : EngineFixture {
-  transport::InProcessFleet fleet;
-  std::unique_ptr<Tree> tpu;
-  std::map<std::string, ChannelDirectory> channels;
-  std::map<std::string, std::unique_ptr<Tree>> robots;
+/// The engine tests' fleet with this file's planner, and what the observers saw each round.
+struct Fleet : FleetFixture {
   std::vector<std::string> seen;
 
-  Fleet() {
-    TreeOptions o;
-    o.registry = &registry;
-    o.clock = &clock;
-    o.robots = &fleet.directory();
-    o.channel_factory = &fleet;
-    tpu = std::make_unique<Tree>(planner(), std::move(o));
-  }
-  void startRobot(const std::string& name, const std::string& script) {
-    channels[name] = fleet.serverDirectory({"/" + name + "/go"});
-    TreeOptions o;
-    o.registry = &registry;
-    o.clock = &clock;
-    o.channels = &channels[name];
-    robots[name] = std::make_unique<Tree>(forEachRobot(name, script), std::move(o));
-  }
+  Fleet() { makePlanner(observedPlanner()); }
   /// One round (the planner ticks, then every robot); what the observers saw in it.
   std::vector<std::string> round() {
     seen.clear();
-    tpu->tickOnce();
-    for (auto& [name, tree] : robots) tree->tickOnce();
-    clock.advance(10ms);
+    FleetFixture::round();
     return seen;
   }
 };
@@ -109,7 +89,7 @@ using Lines = std::vector<std::string>;
 TEST(InstanceObserver, SeesInstancesStartTransitionAndStopWithTheirRobot) {
   Fleet f;
   Recorder host("tpu", f.seen);
-  f.tpu->setObserver(&host);
+  f.planner->setObserver(&host);
   f.startRobot("t1", "RRS");
   f.startRobot("t2", "R");
 
@@ -145,7 +125,7 @@ TEST(InstanceObserver, SeesInstancesStartTransitionAndStopWithTheirRobot) {
             finished)
       << "the instance's finish and its reset when every instance finished";
   EXPECT_EQ(host.instances.count("t1"), 1u) << "t1 is still live: its instance stays";
-  f.tpu->setObserver(nullptr);
+  f.planner->setObserver(nullptr);
 }
 
 TEST(InstanceObserver, OneSetLaterHearsOfTheInstancesThereAndTheOneReplacedThatTheyStopped) {
@@ -158,13 +138,13 @@ TEST(InstanceObserver, OneSetLaterHearsOfTheInstancesThereAndTheOneReplacedThatT
   f.round();
   Lines first_lines, second_lines;
   Recorder first("tpu", first_lines), second("tpu", second_lines);
-  f.tpu->setObserver(&first);
+  f.planner->setObserver(&first);
   EXPECT_EQ(first_lines, (Lines{"+t1 of 1 RRI", "+t2 of 1 RRI"})) << "with their statuses now";
-  f.tpu->setObserver(&second);
+  f.planner->setObserver(&second);
   EXPECT_EQ(first_lines, (Lines{"+t1 of 1 RRI", "+t2 of 1 RRI", "-t1 of 1", "-t2 of 1"}));
   EXPECT_TRUE(first.instances.empty());
   EXPECT_EQ(second_lines, (Lines{"+t1 of 1 RRI", "+t2 of 1 RRI"}));
-  f.tpu->setObserver(nullptr);
+  f.planner->setObserver(nullptr);
   EXPECT_TRUE(second.instances.empty());
   // Unobserved again: ticking reaches neither.
   f.fleet.leave("Turtle", "t1");
@@ -185,15 +165,15 @@ TEST(InstanceObserver, AnInstanceItDeclinesCostsNothingAndReportsNothing) {
       nodes.push_back(node);
     }
   } host;
-  f.tpu->setObserver(&host);
+  f.planner->setObserver(&host);
   f.startRobot("t1", "R");
   f.fleet.join("Turtle", "t1");
   f.round();
   f.round();
   EXPECT_EQ(host.nodes, (std::vector<std::uint32_t>{1, 0})) << "the host's own nodes only";
-  ASSERT_NE(f.tpu->instance(1, "t1"), nullptr);
-  EXPECT_EQ(f.tpu->instance(1, "t1")->status(0), S::Running);
-  f.tpu->setObserver(nullptr);
+  ASSERT_NE(f.planner->instance(1, "t1"), nullptr);
+  EXPECT_EQ(f.planner->instance(1, "t1")->status(0), S::Running);
+  f.planner->setObserver(nullptr);
 }
 
 }  // namespace
