@@ -170,6 +170,11 @@ class Run {
   }
   /// Starts every agent's clock, and the launcher's, at one origin: now.
   bool startClocks();
+  /// The clocks' origin as an agent reads it (`--epoch NS`, `epoch NS`): CLOCK_MONOTONIC ns.
+  std::string epochNanoseconds() const {
+    return std::to_string(
+        std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count());
+  }
   void applyPowerEvents(double now);
   void publishBodies(double now);
   std::string checkStop(double now);
@@ -279,12 +284,12 @@ int Run::prepare() {
 /// Up to this many robots the launcher hears their telemetry reliably (see execute()).
 constexpr std::size_t kReliableTelemetry = 30;
 
-/// The settings that switch a robot on where its body stopped, with the battery it had.
 /// Where a body is, for the event log: `(4.18, 5.00)`.
 std::string bodyPose(const sim::RobotState& body) {
   return fmt::format("({:.2f}, {:.2f})", body.x, body.y);
 }
 
+/// The settings that switch a robot on where its body stopped, with the battery it had.
 std::vector<std::string> restoreSettings(const sim::RobotState& body) {
   return {fmt::format("sim.pose={:.4f},{:.4f},{:.4f}", body.x, body.y, body.yaw),
           fmt::format("sim.battery={:.4f}", body.battery)};
@@ -348,10 +353,7 @@ AgentCommand Run::commandFor(Unit& unit) {
                                fmt::format("{}", o_.speed), "--log", log});
   if (clocks_started_) {
     // A robot switched on again joins a running fleet: its clock starts at the fleet's origin.
-    c.args.insert(c.args.end(),
-                  {"--epoch", std::to_string(std::chrono::duration_cast<std::chrono::nanoseconds>(
-                                                 epoch_.time_since_epoch())
-                                                 .count())});
+    c.args.insert(c.args.end(), {"--epoch", epochNanoseconds()});
   } else {
     c.args.push_back("--start-on-stdin");
     c.control_pipe = true;
@@ -505,9 +507,7 @@ bool Run::readyOrFailed(Unit& unit, Clock::time_point started, bool& ok) {
 
 bool Run::startClocks() {
   epoch_ = Clock::now();
-  const std::string line = fmt::format(
-      "epoch {}",
-      std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count());
+  const std::string line = "epoch " + epochNanoseconds();
   bool ok = true;
   for (Unit& unit : units_) {
     if (unit.process && !unit.process->send(line)) {
