@@ -18,12 +18,12 @@ fault mix, scaled to the stretch.
 
     bench/sim/soak/soak.py BUILD_DIR --dds [--loss 10] [--robots 30] [--minutes 5]
 
-runs the same fleet and the robots' power cycles over DDS instead: `canopy sim` at speed 1, every
+runs the same fleet and the same fault schedule over DDS instead: `canopy sim` at speed 1, every
 agent a process on Fast DDS's lossy test transport (`--network-profile loss=N%` for the whole run,
-through bench/faults/loss_patrol.py's agent wrapper) in a network namespace of its own. canopy
-sim applies neither loss bursts nor a planner restart (docs/simulator.md), so those are left out;
-the outcome is checked the same way (no crash: every agent's exit; no collision; every log reads;
-no goal id twice; each robot's goals reached after its last power cycle, from the events log).
+through bench/faults/loss_patrol.py's agent wrapper) in a network namespace of its own; canopy
+sim applies the power cycles (the planner's too) and the loss bursts on top (docs/simulator.md).
+The outcome is checked the same way (no crash: every agent's exit; no collision; every log
+reads; no goal id twice; each robot's goals reached after its last fault, from the events log).
 Needs root.
 """
 import argparse
@@ -128,12 +128,11 @@ def check_logs(canopy, report):
     return unreadable, twice, goals
 
 
-def run_dds(a, folder, robots, events, last_power, corners_of):
+def run_dds(a, folder, robots, events, last_fault, corners_of):
     """The soak over DDS (--dds); returns the result and whether the outcome holds."""
     canopy_dir = loss_patrol.scratch_canopy(a.build, a.loss)
-    power = [e for e in events if e["type"] in ("power_off", "power_on") and e["robot"] != "tpu"]
     with open(os.path.join(folder, "scenario.yaml"), "w") as f:
-        f.write("events:\n" + "".join("  - " + flow(e) + "\n" for e in power))
+        f.write("events:\n" + "".join("  - " + flow(e) + "\n" for e in events))
     ns = "canopy_soak_%d" % os.getpid()
     if subprocess.run(["ip", "netns", "add", ns]).returncode != 0:
         raise SystemExit("cannot make a network namespace (needs root)")
@@ -164,9 +163,9 @@ def run_dds(a, folder, robots, events, last_power, corners_of):
     missing = []
     for r in robots:
         for x, y in corners_of[r]:
-            if not any(t >= last_power[r] and abs(gx - x) < 0.3 and abs(gy - y) < 0.3
+            if not any(t >= last_fault[r] and abs(gx - x) < 0.3 and abs(gy - y) < 0.3
                        for t, gx, gy in reached.get(r, [])):
-                missing.append("%s (%.2f, %.2f) after %.1f s" % (r, x, y, last_power[r]))
+                missing.append("%s (%.2f, %.2f) after %.1f s" % (r, x, y, last_fault[r]))
     # SIGKILL is the launcher's (a power cut, or an agent that did not stop in time: counted
     # apart); any other signal, or an exit status other than 0, is a crash.
     crashed = [p["host"] + ": " + p["exit"] for p in summary["processes"]
@@ -175,7 +174,11 @@ def run_dds(a, folder, robots, events, last_power, corners_of):
                      if c["distance"] < c["min_allowed"])
     result = {
         "dds": True, "robots": a.robots, "loss": a.loss, "simulated_s": summary["sim_time_s"],
-        "exit": out.returncode, "power_cycles": sum(1 for e in power if e["type"] == "power_off"),
+        "exit": out.returncode,
+        "power_cycles": sum(1 for e in events if e["type"] == "power_off" and e["robot"] != "tpu"),
+        "planner_restarts": sum(1 for e in events if e["type"] == "power_off"
+                                and e["robot"] == "tpu"),
+        "loss_bursts": sum(1 for e in events if e["type"] == "network"),
         "exits": sorted({p["exit"] for p in summary["processes"]}), "crashed": crashed,
         "killed_at_stop": sum(1 for p in summary["processes"] if p.get("killed_at_stop")),
         "client_failures": len(summary.get("client_failures", [])),
@@ -214,10 +217,8 @@ def main():
     events, last = schedule(random.Random(a.seed), robots, seconds)
     write_test(folder, robots, centres, events, last, seconds)
     if a.dds:
-        last_power = {r: max([0.0] + [e["at"] for e in events if e.get("robot") == r
-                                      and e["type"] == "power_on"]) for r in robots}
         corners_of = {r: fleet_bench.corners(cx, cy) for r, (cx, cy) in zip(robots, centres)}
-        result, ok = run_dds(a, folder, robots, events, last_power, corners_of)
+        result, ok = run_dds(a, folder, robots, events, last, corners_of)
         print(json.dumps(result))
         sys.exit(0 if ok else 1)
     report = os.path.join(folder, "report")

@@ -1,14 +1,9 @@
-# The planner loses power at 20 s and is back at 25 s while every robot drives. The robots finish
-# the goals they have (nothing halts); the new planner's first goal to a robot still running the
-# same command is adopted, and the others' clients carry on. A restarted planner has lost its
-# blackboard, so each Patrol starts again from its first goal: the patrol goes on, two laps
-# each, just later.
+# The planner loses power at 20 s and is back at 25 s while every robot drives (the scenario
+# says how it goes on): two laps each, just later.
 test: a planner restarted while every robot is busy, and the patrol goes on
+scenario: ../planner-restart.yaml
 duration: 300s
 laps: 2
-events:
-  - { at: 20.0, type: power_off, robot: tpu }
-  - { at: 25.0, type: power_on, robot: tpu }
 expect:
   - laps: { count: 2, within: 250s }
   - reaches: { robot: r2, goal: 1, after: 25s, within: 80s }

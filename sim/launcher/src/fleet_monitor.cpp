@@ -109,10 +109,12 @@ void FleetMonitor::setPowered(const std::string& robot, bool powered, double t,
                               const std::string& where) {
   {
     std::lock_guard lock(mutex_);
+    // The planner, too, may be switched off and on; it has no record of a robot's.
     const auto it = robots_.find(robot);
-    if (it == robots_.end()) return;
-    it->second.powered = powered;
-    if (powered) it->second.restarted = true;
+    if (it != robots_.end()) {
+      it->second.powered = powered;
+      if (powered) it->second.restarted = true;
+    }
   }
   std::string text = powered ? "power_on" : "power_off";
   if (!where.empty()) text += " at " + where;

@@ -176,6 +176,13 @@ class Run {
         std::chrono::duration_cast<std::chrono::nanoseconds>(epoch_.time_since_epoch()).count());
   }
   void applyPowerEvents(double now);
+  /// The bundle's planner host (`tpu`), which a scenario may power-cycle as well; empty if none.
+  std::string plannerName() const {
+    for (const format::BundleHost& h : manifest_.hosts) {
+      if (h.kind == "planner") return h.name;
+    }
+    return {};
+  }
   void publishBodies(double now);
   std::string checkStop(double now);
   void stopAll();
@@ -215,8 +222,8 @@ class Run {
 
 int Run::prepare() {
   try {
-    world_ = sim::loadWorld(o_.world, o_.scenario);
     manifest_ = format::loadManifest(o_.bundle);
+    world_ = sim::loadWorld(o_.world, o_.scenario, plannerName());
   } catch (const sim::DiagnosticError& e) {
     out_ << e.what();  // every problem of the scenario, rendered as the compiler's are
     return 2;
@@ -227,7 +234,8 @@ int Run::prepare() {
   if (o_.duration > 0) {
     const auto end = std::chrono::duration_cast<std::chrono::nanoseconds>(
         std::chrono::duration<double>(o_.duration));
-    const std::vector<sim::Diagnostic> late = sim::checkScenario(world_, world_.scenario, end);
+    const std::vector<sim::Diagnostic> late =
+        sim::checkScenario(world_, world_.scenario, end, plannerName());
     if (!late.empty()) out_ << sim::renderDiagnostics(late);  // warnings: the run goes on
   }
   std::vector<std::string> robots;
@@ -376,7 +384,10 @@ AgentCommand Run::commandFor(Unit& unit) {
       }
     }
     c.args.insert(c.args.end(), {"--set", "sim.world=" + o_.world});
-    if (!o_.scenario.empty()) c.args.insert(c.args.end(), {"--set", "sim.scenario=" + o_.scenario});
+    if (!o_.scenario.empty()) {
+      c.args.insert(c.args.end(), {"--set", "sim.scenario=" + o_.scenario, "--set",
+                                   "sim.planner=" + hosts_.back().name});
+    }
     if (!discovery_address_.empty()) {
       c.args.insert(c.args.end(), {"--set", "sim.discovery_server=" + discovery_address_});
     }
@@ -545,7 +556,7 @@ void Run::applyPowerEvents(double now) {
     if (at > now) return;
     ++next_power_event_;
     auto host = std::find_if(hosts_.begin(), hosts_.end(),
-                             [&](const Host& h) { return h.name == e.robot && !h.planner; });
+                             [&](const Host& h) { return h.name == e.robot; });
     if (host == hosts_.end()) continue;
     if (e.type == sim::ScenarioEvent::Type::PowerOff && host->powered) {
       powerOff(*host);

@@ -45,7 +45,9 @@ NavHost::NavHost(const engine::Clock& tree_clock, const engine::HostContext& hos
   }
   const std::string world_path = requiredSetting(host, "sim.world");
   const std::string scenario(host.setting("sim.scenario").value_or(""));
-  sim::WorldConfig world = sim::loadWorld(world_path, scenario);
+  // The scenario may switch the planner off and on too (`canopy sim` names it).
+  sim::WorldConfig world =
+      sim::loadWorld(world_path, scenario, std::string(host.setting("sim.planner").value_or("")));
   if (const auto seed = host.setting("sim.seed")) {
     world.seed = static_cast<std::uint32_t>(std::stoul(std::string(*seed)));
   }

@@ -94,7 +94,8 @@ const RobotConfig& WorldConfig::robot(std::string_view name) const {
   return it->second;
 }
 
-WorldConfig loadWorld(const std::string& path, const std::string& scenario_override) {
+WorldConfig loadWorld(const std::string& path, const std::string& scenario_override,
+                      const std::string& planner) {
   const Reader r(path);
   const YAML::Node root = r.loadFile();
   if (!root.IsMap()) r.fail("", "not a world file (expected a mapping)");
@@ -167,7 +168,7 @@ WorldConfig loadWorld(const std::string& path, const std::string& scenario_overr
       r.fail("scenario", e.what());
     }
     // The run's end is not known here: its warnings are the caller's (checkScenario).
-    std::vector<Diagnostic> problems = checkScenario(w, w.scenario);
+    std::vector<Diagnostic> problems = checkScenario(w, w.scenario, kNoRunEnd, planner);
     if (errorCount(problems) > 0) throw DiagnosticError(std::move(problems));
   }
   return w;

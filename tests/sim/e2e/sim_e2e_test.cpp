@@ -165,6 +165,39 @@ void expectSameGoals(const json& dds, const json& in_process) {
   }
 }
 
+/// One meaning across a planner restart (docs/testing.md): the same goals before the planner
+/// went off; after it came back, the same patrol from the robot's first goal. In between a robot
+/// may finish the goal it had once more than in canopy test, whose new planner reaches it the
+/// instant it is on; over DDS that takes a discovery.
+void expectSamePatrolAcrossARestart(const json& dds, const json& in_process,
+                                    const std::string& robot, double off, double on) {
+  const auto split = [&](const json& summary, double t_off, double t_on) {
+    std::vector<int> before, after;
+    for (const json& v : summary["robots"][robot]["visits"]) {
+      const double t = v["t"];
+      if (t < t_off) before.push_back(v["goal"]);
+      if (t > t_on) after.push_back(v["goal"]);
+    }
+    return std::pair(before, after);
+  };
+  auto [dds_before, dds_after] = split(dds, off, on);
+  auto [test_before, test_after] = split(in_process, 20.0, 25.0);  // planner-restart.yaml
+  EXPECT_EQ(dds_before, test_before) << robot;
+  ASSERT_FALSE(test_after.empty()) << robot;
+  const int first = in_process["robots"][robot]["goals_reached"][0];
+  ASSERT_EQ(test_after.front(), first) << robot << ": canopy test's new planner started elsewhere";
+  if (!dds_after.empty() && dds_after.front() != first && !dds_before.empty()) {
+    // The goal the robot had when its planner died, the next one around the rectangle.
+    EXPECT_EQ(dds_after.front(), (dds_before.back() + 1) % 4) << robot;
+    dds_after.erase(dds_after.begin());
+  }
+  const std::size_t common = std::min(dds_after.size(), test_after.size());
+  EXPECT_GE(common, 4u) << robot;
+  EXPECT_EQ(std::vector<int>(dds_after.begin(), dds_after.begin() + static_cast<long>(common)),
+            std::vector<int>(test_after.begin(), test_after.begin() + static_cast<long>(common)))
+      << robot << ": after the restart canopy sim and canopy test patrolled differently";
+}
+
 TEST(SimPatrol, TwoLapsEveryRobotReachesAllFourGoalsInItsOrder) {
   const SimRun run = runSim("laps", {"--laps", "2", "--domain", "180"});
   ASSERT_EQ(run.status, 0) << run.output;
@@ -394,6 +427,70 @@ TEST(SimPatrol, ScriptedLossBurstsCutARobotOffOverDdsAndItComesBack) {
   bool back = false;
   for (const json& v : s["robots"]["r2"]["visits"]) back |= v["t"].get<double>() > 40.0;
   EXPECT_TRUE(back) << s["robots"]["r2"]["visits"].dump();
+  expectCleanStop(s);
+}
+
+// The planner power-cycled while every robot drives (examples/patrol/planner-restart.yaml): its
+// process is killed at 20 s and a new one starts at 25 s with a second transition log. No robot's
+// task server is halted; the new planner picks each patrol up from its first goal; the same goals
+// in the same order as canopy test's run of the same scenario.
+TEST(SimPatrol, APlannerRestartedWhileEveryRobotDrivesPicksThePatrolUpAgain) {
+  const SimRun run =
+      runSim("planner-restart", {"--scenario", (kPatrol / "planner-restart.yaml").string(),
+                                 "--laps", "2", "--domain", "188"});
+  ASSERT_EQ(run.status, 0) << run.output;
+  const json& s = run.summary;
+  ASSERT_TRUE(s.is_object()) << run.output;
+  EXPECT_EQ(s["stop_reason"], "laps");
+  double off = -1, on = -1;
+  for (const json& e : s["events"]) {
+    if (e["robot"] == "tpu" && e["event"] == "power_off") off = e["t"];
+    if (e["robot"] == "tpu" && e["event"] == "power_on") on = e["t"];
+  }
+  ASSERT_GE(off, 20.0) << s["events"].dump(1);
+  ASSERT_GE(on, 25.0) << s["events"].dump(1);
+  // Both of the planner's lives left a log that reads, and the second one has work after the
+  // power_on: its clients sent goals again.
+  ASSERT_TRUE(fs::exists(run.report / "tpu.2.trace"));
+  const auto planner = canopy::engine::TraceSet::load(
+      {(run.report / "tpu.trace").string(), (run.report / "tpu.2.trace").string()});
+  EXPECT_TRUE(planner.warnings().empty());
+  double last = 0;
+  for (const auto& r : planner.records()) {
+    last = std::max(last, std::chrono::duration<double>(r.time).count());
+  }
+  EXPECT_GT(last, on);
+  double stop = -1;
+  for (const json& e : s["events"]) {
+    if (e["event"].get<std::string>().rfind("stop:", 0) == 0) stop = e["t"];
+  }
+  ASSERT_GT(stop, on);
+  const json in_process = runInProcess("planner-restart");
+  ASSERT_TRUE(in_process.is_object()) << "canopy test wrote no summary";
+  for (const char* robot : {"r1", "r2", "r3"}) {
+    EXPECT_GE(s["robots"][robot]["laps"].get<int>(), 2) << robot;
+    EXPECT_EQ(s["robots"][robot]["lives"], 1) << robot;
+    // A robot runs on without its planner: its task server was never halted (until the stop,
+    // when the planner cancels its goals).
+    const auto set =
+        canopy::engine::TraceSet::load({(run.report / (std::string(robot) + ".trace")).string()});
+    for (const auto& r : set.records()) {
+      EXPECT_FALSE(std::chrono::duration<double>(r.time).count() < stop &&
+                   set.path(r) == "Fallback/navigate" &&
+                   r.from == canopy::format::NodeStatus::Running &&
+                   r.to == canopy::format::NodeStatus::Idle)
+          << robot << " halted at " << std::chrono::duration<double>(r.time).count() << " s";
+    }
+    expectSamePatrolAcrossARestart(s, in_process, robot, off, on);
+  }
+  // The patrol went on after the restart: r2 reached goal 1 again (as canopy test expects).
+  bool r2_back = false;
+  for (const json& v : s["robots"]["r2"]["visits"]) {
+    r2_back |= v["goal"] == 1 && v["t"].get<double>() > on;
+  }
+  EXPECT_TRUE(r2_back) << s["robots"]["r2"]["visits"].dump();
+  EXPECT_EQ(s["client_failures"].size(), 0u) << s["client_failures"].dump(1);
+  expectNoCollision(s);
   expectCleanStop(s);
 }
 

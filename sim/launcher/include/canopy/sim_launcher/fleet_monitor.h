@@ -82,9 +82,9 @@ class FleetMonitor {
   /// clock (NaN: unknown). Samples of robots not in the list are ignored.
   void add(const TelemetrySample& sample,
            double received = std::numeric_limits<double>::quiet_NaN());
-  /// The launcher switched a robot off or on; `t` in simulated seconds; `where`, when known, the
-  /// pose its body stopped at or starts from (`(4.18, 5.00)`): the event reads
-  /// `power_off at (4.18, 5.00)`.
+  /// The launcher switched a robot (or the planner) off or on; `t` in simulated seconds;
+  /// `where`, when known, the pose its body stopped at or starts from (`(4.18, 5.00)`): the
+  /// event reads `power_off at (4.18, 5.00)`.
   void setPowered(const std::string& robot, bool powered, double t, const std::string& where = {});
   /// An event of the launcher's own (a power switch, the stop) for the event log.
   void note(const std::string& robot, double t, std::string text);

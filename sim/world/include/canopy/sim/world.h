@@ -81,7 +81,9 @@ struct WorldConfig {
 /// Reads the world file, its map and its scenario (`scenario_override`, when not empty,
 /// replaces the file's own `scenario`). Throws WorldError for the first problem of the files'
 /// form, and DiagnosticError (diagnostics.h) with every error of the scenario against the
-/// world's robots (checkScenario, scenario_check.h).
-WorldConfig loadWorld(const std::string& path, const std::string& scenario_override = {});
+/// world's robots (checkScenario, scenario_check.h). `planner`, when given, is the fleet's
+/// planner, which the scenario may switch off and on as well.
+WorldConfig loadWorld(const std::string& path, const std::string& scenario_override = {},
+                      const std::string& planner = {});
 
 }  // namespace canopy::sim
