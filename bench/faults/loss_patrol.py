@@ -235,8 +235,7 @@ def main():
     p.add_argument("--domain", type=int, default=192)
     p.add_argument("--check", action="store_true",
                    help="exit 1 unless every run completed its laps with no goal lost or run "
-                        "twice (the ctest LossyPatrol.*); collisions are reported, not checked: "
-                        "docs/performance.md, \"Faults\", says why")
+                        "twice and no collision (the ctest LossyPatrol.*)")
     a = p.parse_args()
     a.build = os.path.abspath(a.build)
     table = []
@@ -266,7 +265,7 @@ def main():
                   max(r["load_after"] for r in rows)))
     if a.check:
         bad = [r for rows in table for r in rows
-               if r["laps"] < a.laps or r["goals_lost"] or r["goals_twice"]]
+               if r["laps"] < a.laps or r["goals_lost"] or r["goals_twice"] or r["collisions"]]
         for r in table_rows(table):
             if r not in bad:
                 shutil.rmtree(r["report"], ignore_errors=True)

@@ -40,7 +40,8 @@ set_tests_properties(DdsNetns.ActionRoundTripAcrossTwoNamespaces PROPERTIES
 
 # The patrol over DDS at 30% loss (bench/faults/loss_patrol.py --check): canopy sim's agents on
 # the lossy test transport in a network namespace of the test's own (domain 193) complete two
-# laps with no goal lost or run twice (collisions are reported: docs/performance.md, "Faults").
+# laps with no goal lost or run twice, and no collision (the simulator's telemetry, the world's
+# physics, is not on the lossy link: docs/simulator.md, "Network").
 # Needs root (skipped where not permitted).
 find_package(Python3 COMPONENTS Interpreter)
 if(Python3_Interpreter_FOUND)

@@ -45,7 +45,10 @@ std::shared_ptr<dds::DdsParticipant> ownParticipant(const TelemetryOptions& opti
 }
 
 /// The process's telemetry participant and topic, shared by its publisher and listeners: the
-/// agent's participant when it set one for this domain, else one of telemetry's own.
+/// agent's participant when it set one for this domain, else one of telemetry's own. Also one of
+/// its own when the agent's drops messages (a lossy network profile or loss bursts): telemetry
+/// is the world's physics, what the robots' range sensors see, not the fleet's Wi-Fi, so a robot
+/// whose link is lossy or cut is still a body the others sense (docs/simulator.md, "Network").
 class Bus {
  public:
   static std::shared_ptr<Bus> acquire(const TelemetryOptions& options) {
@@ -61,7 +64,11 @@ class Bus {
 
   explicit Bus(const TelemetryOptions& options) {
     holder_ = dds::processParticipant();
-    if (!holder_ || holder_->domain() != options.domain_id) holder_ = ownParticipant(options);
+    const bool lossy = holder_ && holder_->options().network.testTransport() &&
+                       options.security.identity_certificate.empty();
+    if (!holder_ || holder_->domain() != options.domain_id || lossy) {
+      holder_ = ownParticipant(options);
+    }
     participant_ = holder_->native();
     if (type_.register_type(participant_, kTypeName) != ReturnCode_t::RETCODE_OK) {
       close();

@@ -64,25 +64,36 @@ void useSecurity(fdds::DomainParticipantQos& qos, const ParticipantSecurity& s) 
   p.emplace_back("dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC");
 }
 
+/// One draw of the loss: splitmix64 of the participant's seed and the message's number, so the
+/// drops are independent of one another (not Fast DDS's evenly spread counter, which locks step
+/// with a periodic exchange: docs/protocol.md, "Lossy networks") and a participant's sequence
+/// of draws repeats.
+std::uint64_t lossDraw(std::uint64_t seed, std::uint64_t n) {
+  std::uint64_t z = seed + (n + 1) * 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
 /// UDPv4, or Fast DDS's test UDPv4 transport when the profile drops messages: the same
-/// transport with a drop counter per message kind on its send path.
+/// transport with a filter on its send path that drops each message with the profile's `loss`
+/// and the burst's, independently, and Fast DDS's counters per submessage kind.
 std::shared_ptr<eprosima::fastdds::rtps::TransportDescriptorInterface> udpTransport(
-    const NetworkProfile& network, const std::shared_ptr<DdsParticipant::Impl::Burst>& burst) {
+    const ParticipantOptions& o, const std::shared_ptr<DdsParticipant::Impl::Burst>& burst) {
+  const NetworkProfile& network = o.network;
   if (!network.testTransport()) {
     return std::make_shared<eprosima::fastdds::rtps::UDPv4TransportDescriptor>();
   }
   auto lossy = std::make_shared<eprosima::fastdds::rtps::test_UDPv4TransportDescriptor>();
-  if (network.bursts) {
-    // Drops `percent` of every 100 messages, evenly: message n goes when the running count of
-    // drops owed, n * p / 100, moves on.
-    lossy->messages_filter_ = [burst](eprosima::fastrtps::rtps::CDRMessage_t&) {
-      const std::uint64_t p = burst->percent.load(std::memory_order_relaxed);
-      if (p == 0) return false;
-      const std::uint64_t n = burst->messages.fetch_add(1, std::memory_order_relaxed);
-      return (n + 1) * p / 100 != n * p / 100;
-    };
-  }
-  lossy->percentageOfMessagesToDrop = network.loss;
+  const double base_kept = 1.0 - network.loss / 100.0;
+  const std::uint64_t seed = std::hash<std::string>{}(o.name) ^ o.domain_id;
+  lossy->messages_filter_ = [burst, base_kept, seed](eprosima::fastrtps::rtps::CDRMessage_t&) {
+    const double kept = base_kept * (1.0 - burst->percent.load(std::memory_order_relaxed) / 100.0);
+    if (kept >= 1.0) return false;
+    const std::uint64_t n = burst->messages.fetch_add(1, std::memory_order_relaxed);
+    constexpr std::uint64_t kScale = 1'000'000;
+    return lossDraw(seed, n) % kScale >= static_cast<std::uint64_t>(kept * kScale);
+  };
   lossy->dropDataMessagesPercentage = network.data;
   lossy->dropDataFragMessagesPercentage = network.data_frag;
   lossy->dropHeartbeatMessagesPercentage = network.heartbeat;
@@ -103,7 +114,7 @@ fdds::DomainParticipantQos participantQos(
     qos.transport().user_transports.push_back(
         std::make_shared<eprosima::fastdds::rtps::SharedMemTransportDescriptor>());
   } else {
-    qos.transport().user_transports.push_back(udpTransport(o.network, burst));
+    qos.transport().user_transports.push_back(udpTransport(o, burst));
   }
   // Each participant on a host takes the next free metatraffic port of its domain; Fast DDS gives
   // up after 100 taken ones, so the 101st agent on one machine silently discovered nobody.

@@ -20,8 +20,8 @@ struct DdsParticipant::Impl {
   eprosima::fastdds::dds::TypeSupport state_type;
   std::chrono::milliseconds lease{1000};
   std::chrono::microseconds coalescing{2000};
-  /// The burst loss in percent and a count of the messages it has seen, shared with the
-  /// transport's filter (NetworkProfile::bursts).
+  /// The burst loss in percent and a count of the messages the transport's filter has seen
+  /// (the number of its next loss draw), shared with that filter.
   struct Burst {
     std::atomic<std::uint32_t> percent{0};
     std::atomic<std::uint64_t> messages{0};
