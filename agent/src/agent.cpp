@@ -47,13 +47,18 @@ using format::NodeStatus;
 constexpr int kExitRefused = 2;
 
 /// What the agent runs, read from the bundle before anything touches the network.
+/// The bundle as the process read it once: every host of the process, and every new life of
+/// one, runs from the same manifest, and the participant's partition is its digest.
+struct ProcessBundle {
+  format::BundleManifest manifest;
+  std::string digest;
+};
+
 struct HostPlan {
   std::string kind;
   std::string robot_type;
-  std::string planner;                   ///< The bundle's planner host.
   std::optional<format::TreeSpec> tree;  ///< None for a robot that serves no channel.
-  format::BundleManifest manifest;
-  std::string digest;
+  std::shared_ptr<const ProcessBundle> bundle;
 };
 
 /// The endpoints of the tree's channels, owned here and lent to the tree.
@@ -196,6 +201,7 @@ class Process {
 
   const AgentOptions& o_;
   std::string label_;
+  std::shared_ptr<const ProcessBundle> bundle_;  ///< Read once, in run().
   engine::ScaledClock clock_;
   engine::TickGroup group_;
   dds::ParticipantSecurity security_;
@@ -222,17 +228,22 @@ void HostAgent::note(fmt::format_string<Args...> format, Args&&... args) {
   if (!o_.quiet) error(format, std::forward<Args>(args)...);
 }
 
-HostPlan loadPlan(const AgentOptions& o, const std::string& name) {
+std::shared_ptr<const ProcessBundle> loadProcessBundle(const AgentOptions& o) {
+  auto bundle = std::make_shared<ProcessBundle>();
+  bundle->manifest = format::loadManifest(o.bundle_dir);
+  bundle->digest = bundleDigest(o.bundle_dir);
+  return bundle;
+}
+
+HostPlan loadPlan(const AgentOptions& o, std::shared_ptr<const ProcessBundle> bundle,
+                  const std::string& name) {
   HostPlan plan;
-  plan.manifest = format::loadManifest(o.bundle_dir);
-  plan.digest = bundleDigest(o.bundle_dir);
-  for (const auto& h : plan.manifest.hosts) {
-    if (h.kind == "planner") plan.planner = h.name;
-  }
+  plan.bundle = std::move(bundle);
+  const format::BundleManifest& manifest = plan.bundle->manifest;
   if (!o.hosts.empty()) {
     const format::BundleHost* host = nullptr;
     std::string names;
-    for (const auto& h : plan.manifest.hosts) {
+    for (const auto& h : manifest.hosts) {
       if (h.name == name) host = &h;
       names += (names.empty() ? "" : ", ") + h.name;
     }
@@ -246,7 +257,7 @@ HostPlan loadPlan(const AgentOptions& o, const std::string& name) {
     return plan;
   }
   const format::BundleRobotType* type = nullptr;
-  for (const auto& t : plan.manifest.robot_types) {
+  for (const auto& t : manifest.robot_types) {
     if (t.name == o.robot_type) type = &t;
   }
   if (!type) {
@@ -258,7 +269,7 @@ HostPlan loadPlan(const AgentOptions& o, const std::string& name) {
         "robot type `{}` is not open: only its named robots run (`robot *: {}` lets others join)",
         o.robot_type, o.robot_type));
   }
-  for (const auto& h : plan.manifest.hosts) {
+  for (const auto& h : manifest.hosts) {
     if (h.name == name) {
       throw OptionError(
           fmt::format("`{}` is a named host of the bundle: run it with --host {}", name, name));
@@ -299,8 +310,8 @@ dds::PresenceInfo HostAgent::announcement() const {
   self.host = host_;
   self.kind = plan_.kind;
   self.robot_type = plan_.robot_type;
-  self.digest = plan_.digest;
-  for (const auto& s : plan_.manifest.sources) self.sources.push_back({s.path, s.sha256});
+  self.digest = plan_.bundle->digest;
+  for (const auto& s : plan_.bundle->manifest.sources) self.sources.push_back({s.path, s.sha256});
   self.instance = dds::newInstanceId();
   self.start_time = std::chrono::duration_cast<std::chrono::nanoseconds>(
                         std::chrono::system_clock::now().time_since_epoch())
@@ -312,7 +323,7 @@ dds::PresenceInfo HostAgent::announcement() const {
 dds::ParticipantOptions Process::participantOptions() const {
   dds::ParticipantOptions p;
   p.domain_id = o_.domain;
-  p.partition = channelPartition(o_.partition, bundleDigest(o_.bundle_dir));
+  p.partition = channelPartition(o_.partition, bundle_->digest);
   p.transport = o_.transport == "shm" ? dds::Transport::SharedMemory : dds::Transport::UdpV4;
   p.liveliness_lease = o_.lease;
   p.discovery_server = o_.discovery_server;
@@ -354,11 +365,11 @@ class DdsChannelFactory final : public engine::ChannelFactory {
   DdsChannelFactory(dds::DdsParticipant& participant, const HostPlan& plan)
       : participant_(participant), plan_(plan) {}
   std::unique_ptr<engine::ActionClientEndpoint> makeClient(const std::string& name) override {
-    for (const auto& c : plan_.manifest.channels) {
+    for (const auto& c : plan_.bundle->manifest.channels) {
       if (!c.name.starts_with('~') || !name.ends_with(c.name.substr(1))) continue;
       const std::string robot = name.substr(1, name.size() - c.name.size());
       if (format::robotChannelName(c.name, robot) != name) continue;
-      return participant_.makeClient(name, {}, contractOf(c, plan_.digest));
+      return participant_.makeClient(name, {}, contractOf(c, plan_.bundle->digest));
     }
     throw std::runtime_error(fmt::format("channel {} is not in the manifest", name));
   }
@@ -376,11 +387,11 @@ Endpoints HostAgent::makeEndpoints(const format::TreeSpec& spec) {
     if (channel.name.starts_with('~')) continue;
     // The manifest names an open type's channels `~/...`; this robot's are `/<name>/...`.
     const format::BundleChannel* entry = nullptr;
-    for (const auto& c : plan_.manifest.channels) {
+    for (const auto& c : plan_.bundle->manifest.channels) {
       if (format::robotChannelName(c.name, host_) == channel.name) entry = &c;
     }
     if (!entry) throw OptionError(fmt::format("channel {} is not in the manifest", channel.name));
-    const auto contract = contractOf(*entry, plan_.digest);
+    const auto contract = contractOf(*entry, plan_.bundle->digest);
     if (channel.role == format::ChannelRole::Client) {
       e.clients.push_back(participant.makeClient(channel.name, {}, contract));
       e.supervised.push_back(std::make_unique<SupervisedClient>(*e.clients.back(), entry->server));
@@ -439,7 +450,7 @@ void HostAgent::onPeerJoined(const dds::PresenceInfo& peer) {
     }
     return;
   }
-  const bool compatible = peer.digest == plan_.digest;
+  const bool compatible = peer.digest == plan_.bundle->digest;
   if (!isPlanner() && peer.kind == "planner") {
     if (!compatible) {
       error("refused: this robot's bundle differs from planner {}'s: {}", peer.host,
@@ -678,7 +689,7 @@ void Process::powerSwitch(const std::string& line) {
   // presence would hear the old one's last announcement and take it for a second agent.
   it->reset();
   try {
-    auto fresh = std::make_unique<HostAgent>(*this, host, loadPlan(o_, host));
+    auto fresh = std::make_unique<HostAgent>(*this, host, loadPlan(o_, bundle_, host));
     fresh->start(log.empty() ? o_.logFor(host) : log, settings);
     *it = std::move(fresh);
   } catch (const std::exception& e) {
@@ -714,8 +725,9 @@ int Process::run() {
   }
   std::vector<std::unique_ptr<HostAgent>> hosts;
   try {
+    bundle_ = loadProcessBundle(o_);
     for (const std::string& name : o_.hostNames()) {
-      hosts.push_back(std::make_unique<HostAgent>(*this, name, loadPlan(o_, name)));
+      hosts.push_back(std::make_unique<HostAgent>(*this, name, loadPlan(o_, bundle_, name)));
     }
     if (hosts.size() > 1 &&
         std::any_of(hosts.begin(), hosts.end(), [](const auto& h) { return h->isPlanner(); })) {
