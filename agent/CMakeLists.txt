@@ -16,7 +16,7 @@ target_include_directories(canopy_agent PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 find_package(Threads REQUIRED)
 target_link_libraries(canopy_agent
   PUBLIC canopy::engine canopy::dds
-  PRIVATE canopy::security nlohmann_json::nlohmann_json Threads::Threads canopy::warnings)
+  PRIVATE nlohmann_json::nlohmann_json Threads::Threads canopy::warnings)
 target_compile_features(canopy_agent PUBLIC cxx_std_20)
 target_link_libraries(canopy_agent PUBLIC CLI11::CLI11)
 

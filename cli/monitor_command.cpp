@@ -8,12 +8,12 @@
 #include <string>
 #include <thread>
 
+#include "canopy/dds/fleet_security.h"
 #include "canopy/format/duration.h"
 #include "canopy/monitor/live_monitor.h"
 #include "canopy/monitor/page_files.h"
 #include "canopy/monitor/report_view.h"
 #include "canopy/monitor/web_server.h"
-#include "canopy/security/startup_check.h"
 #include "canopy/sim_launcher/simulation.h"
 #include "commands.h"
 
@@ -127,15 +127,7 @@ int runLive(const MonitorOptions& o) {
   try {
     if (!o.secure.empty()) {
       // An observer's certificate: its permissions let it read /sim_state only.
-      const security::HostSecurityFiles files =
-          security::findHostSecurityFiles(o.secure, o.bundle, o.observer);
-      security::checkObserverSecurity(files, o.observer);
-      options.security.identity_ca = files.ca_certificate.string();
-      options.security.identity_certificate = files.certificate.string();
-      options.security.private_key = files.private_key.string();
-      options.security.identity_crl = files.crl.string();
-      options.security.governance = files.governance.string();
-      options.security.permissions = files.permissions.string();
+      options.security = dds::observerSecurity(o.secure, o.bundle, o.observer);
     }
     monitor::LiveMonitor live(std::move(fleet), options);
     std::cout << "canopy monitor: serving domain " << o.domain << " on " << url(o, live.port())

@@ -18,6 +18,7 @@
 #include <thread>
 
 #include "canopy/agent/bundle_identity.h"
+#include "canopy/dds/fleet_security.h"
 #include "canopy/dds/participant.h"
 #include "canopy/dds/presence.h"
 #include "canopy/dds/process_participant.h"
@@ -31,7 +32,6 @@
 #include "canopy/engine/tree_view.h"
 #include "canopy/format/bundle.h"
 #include "canopy/format/channel_names.h"
-#include "canopy/security/startup_check.h"
 #include "shutdown_signal.h"
 #include "supervised_client.h"
 #include "tree_publisher.h"
@@ -337,17 +337,7 @@ dds::ParticipantOptions Process::participantOptions() const {
 dds::ParticipantSecurity Process::checkedSecurity() const {
   // One participant, one identity: a secured process runs one host (validate()).
   const std::string& host = o_.hostNames().front();
-  const security::HostSecurityFiles files =
-      security::findHostSecurityFiles(o_.secure, o_.bundle_dir, host);
-  security::checkHostSecurity(files, host, o_.robot_type);
-  dds::ParticipantSecurity s;
-  s.identity_ca = files.ca_certificate.string();
-  s.identity_certificate = files.certificate.string();
-  s.private_key = files.private_key.string();
-  s.identity_crl = files.crl.string();
-  s.governance = files.governance.string();
-  s.permissions = files.permissions.string();
-  return s;
+  return dds::hostSecurity(o_.secure, o_.bundle_dir, host, o_.robot_type);
 }
 /// What both ends of `channel` agree on: the bundle's digest and the manifest's field types.
 dds::ChannelContract contractOf(const format::BundleChannel& channel, std::string_view digest) {

@@ -15,5 +15,5 @@ add_library(canopy::sim_launcher ALIAS canopy_sim_launcher)
 target_include_directories(canopy_sim_launcher PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(canopy_sim_launcher
   PUBLIC canopy::engine canopy::sim
-  PRIVATE canopy::sim_telemetry canopy::security nlohmann_json::nlohmann_json fmt::fmt canopy::warnings)
+  PRIVATE canopy::sim_telemetry nlohmann_json::nlohmann_json fmt::fmt canopy::warnings)
 target_compile_features(canopy_sim_launcher PUBLIC cxx_std_20)

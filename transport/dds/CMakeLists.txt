@@ -13,10 +13,12 @@ add_library(canopy_dds SHARED
   src/qos.cpp
   src/wire_values.cpp
   src/tree_telemetry.cpp
-  src/channel_observer.cpp)
+  src/channel_observer.cpp
+  src/fleet_security.cpp)
 add_library(canopy::dds ALIAS canopy_dds)
 target_include_directories(canopy_dds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                       PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(canopy_dds PUBLIC canopy::engine canopy::transport PRIVATE canopy_dds_wire canopy::warnings)
+target_link_libraries(canopy_dds PUBLIC canopy::engine canopy::transport
+                                  PRIVATE canopy_dds_wire canopy::security canopy::warnings)
 target_compile_features(canopy_dds PUBLIC cxx_std_20)
 set_target_properties(canopy_dds PROPERTIES POSITION_INDEPENDENT_CODE ON)

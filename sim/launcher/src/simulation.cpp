@@ -20,8 +20,8 @@
 #include <optional>
 #include <thread>
 
+#include "canopy/dds/fleet_security.h"
 #include "canopy/format/bundle.h"
-#include "canopy/security/startup_check.h"
 #include "canopy/sim/diagnostics.h"
 #include "canopy/sim/scenario.h"
 #include "canopy/sim/scenario_check.h"
@@ -781,15 +781,7 @@ int Run::execute() {
     options.reliable = robots.size() <= kReliableTelemetry;
     if (!o_.secure.empty()) {
       // Only this certificate's permissions (read /sim_state) let it hear secured robots.
-      const security::HostSecurityFiles files =
-          security::findHostSecurityFiles(o_.secure, o_.bundle, kSimObserver);
-      security::checkObserverSecurity(files, kSimObserver);
-      options.security.identity_ca = files.ca_certificate.string();
-      options.security.identity_certificate = files.certificate.string();
-      options.security.private_key = files.private_key.string();
-      options.security.identity_crl = files.crl.string();
-      options.security.governance = files.governance.string();
-      options.security.permissions = files.permissions.string();
+      options.security = dds::observerSecurity(o_.secure, o_.bundle, kSimObserver);
     }
     telemetry_options_ = options;
     telemetry = std::make_unique<sim::TelemetryListener>(options, [this](const sim::RobotState& s) {
