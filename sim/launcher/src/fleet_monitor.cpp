@@ -1,5 +1,7 @@
 #include "canopy/sim_launcher/fleet_monitor.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -106,7 +108,7 @@ void FleetMonitor::add(const TelemetrySample& s, double received) {
 }
 
 void FleetMonitor::setPowered(const std::string& robot, bool powered, double t,
-                              const std::string& where) {
+                              std::optional<format::Pose2D> where) {
   {
     std::lock_guard lock(mutex_);
     // The planner, too, may be switched off and on; it has no record of a robot's.
@@ -117,7 +119,7 @@ void FleetMonitor::setPowered(const std::string& robot, bool powered, double t,
     }
   }
   std::string text = powered ? "power_on" : "power_off";
-  if (!where.empty()) text += " at " + where;
+  if (where) text += fmt::format(" at ({:.2f}, {:.2f})", where->x, where->y);
   note(robot, t, std::move(text));
 }
 

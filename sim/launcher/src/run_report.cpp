@@ -197,19 +197,18 @@ std::string trajectorySvg(const RunReportInput& in) {
   double y = f.height_m * kPixelsPerMetre + 2 * kMargin + 10;
   const std::string pace = in.virtual_time ? fmt::format("on virtual time, seed {}", in.seed)
                                            : fmt::format("at {}×", in.speed);
-  s += fmt::format(
-      "<text x=\"{:.0f}\" y=\"{:.0f}\">{} — {:.1f} s simulated {} ({}), goals G0–G{}</text>\n",
-      kMargin, y + 4, in.program, in.sim_seconds, pace, in.stop_reason,
-      in.goals.empty() ? 0 : in.goals.size() - 1);
+  s += fmt::format("<text x=\"{:.0f}\" y=\"{:.0f}\">{} — {:.1f} s simulated {} ({}){}</text>\n",
+                   kMargin, y + 4, in.program, in.sim_seconds, pace, in.stop_reason,
+                   in.goals.empty() ? "" : fmt::format(", goals G0–G{}", in.goals.size() - 1));
   for (std::size_t i = 0; i < in.records.size(); ++i) {
     y += 24;
     const RobotRecord& r = in.records[i];
     s += fmt::format(
         "<line x1=\"{:.0f}\" y1=\"{:.0f}\" x2=\"{:.0f}\" y2=\"{:.0f}\" stroke=\"{}\" "
-        "stroke-width=\"4\"/>\n<text x=\"{:.0f}\" y=\"{:.0f}\">{}: {} laps, {:.1f} m, goals "
+        "stroke-width=\"4\"/>\n<text x=\"{:.0f}\" y=\"{:.0f}\">{}: {}{:.1f} m, goals "
         "{}</text>\n",
-        kMargin, y, kMargin + 30, y, colour(i), kMargin + 40, y + 4, r.name, r.laps, r.distance,
-        visitList(r));
+        kMargin, y, kMargin + 30, y, colour(i), kMargin + 40, y + 4, r.name,
+        in.goals.empty() ? "" : fmt::format("{} laps, ", r.laps), r.distance, visitList(r));
   }
   s += "</svg>\n";
   return s;
@@ -335,9 +334,12 @@ std::string summaryText(const RunReportInput& in) {
   s += "Goals reached, in order:\n";
   for (std::size_t i = 0; i < in.records.size(); ++i) {
     const RobotRecord& r = in.records[i];
-    s += fmt::format("  {:<6} {} laps  {:6.1f} m  battery {:3.0f}%  goals: {}{}{}\n", r.name,
-                     r.laps, r.distance, r.last.battery * 100, visitList(r),
-                     visitsInOrder(r.visits, in.goals.size()) ? "" : "  (NOT in order)",
+    // Laps and their order mean something only for a patrol (`const goals: Pose2D[]`).
+    const bool patrol = !in.goals.empty();
+    s += fmt::format("  {:<6} {}{:6.1f} m  battery {:3.0f}%  goals: {}{}{}\n", r.name,
+                     patrol ? fmt::format("{} laps  ", r.laps) : "", r.distance,
+                     r.last.battery * 100, visitList(r),
+                     !patrol || visitsInOrder(r.visits, in.goals.size()) ? "" : "  (NOT in order)",
                      r.lives > 1 ? fmt::format("  ({} agent starts)", r.lives) : "");
   }
   s += "\nRecoveries:\n";

@@ -292,9 +292,10 @@ int Run::prepare() {
 /// Up to this many robots the launcher hears their telemetry reliably (see execute()).
 constexpr std::size_t kReliableTelemetry = 30;
 
-/// Where a body is, for the event log: `(4.18, 5.00)`.
-std::string bodyPose(const sim::RobotState& body) {
-  return fmt::format("({:.2f}, {:.2f})", body.x, body.y);
+/// Where a body is, for the event log (FleetMonitor::setPowered).
+std::optional<format::Pose2D> bodyPose(const std::optional<sim::RobotState>& body) {
+  if (!body) return std::nullopt;
+  return format::Pose2D{body->x, body->y, body->yaw};
 }
 
 /// The settings that switch a robot on where its body stopped, with the battery it had.
@@ -604,7 +605,7 @@ void Run::powerOff(Host& host) {
     const auto last = last_states_.find(host.name);
     if (last != last_states_.end()) host.body = last->second;
   }
-  monitor_->setPowered(host.name, false, simNow(), host.body ? bodyPose(*host.body) : "");
+  monitor_->setPowered(host.name, false, simNow(), bodyPose(host.body));
   if (!host.body) return;
   host.body->nav_state = sim::NavState::Off;
   host.body->v = host.body->w = 0;
@@ -620,7 +621,7 @@ void Run::powerOn(Host& host) {
   Unit& unit = *host.unit;
   ++host.life;
   host.powered = true;
-  monitor_->setPowered(host.name, true, simNow(), host.body ? bodyPose(*host.body) : "");
+  monitor_->setPowered(host.name, true, simNow(), bodyPose(host.body));
   host.body_publisher.reset();
   if (unit.shared()) {
     std::string line = fmt::format("on {} --log {}", host.name, host.nextLog(o_.report_dir));

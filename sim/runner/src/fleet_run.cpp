@@ -455,7 +455,7 @@ void FleetRun::Impl::powerOff(Host& h) {
   leases.insert(std::upper_bound(leases.begin(), leases.end(), expiry,
                                  [](const auto& a, const auto& b) { return a.at < b.at; }),
                 expiry);
-  monitor->setPowered(h.name, false, t);
+  monitor->setPowered(h.name, false, t, format::Pose2D{body.x, body.y, body.yaw});
   if (listener) listener->onPower(t, h.name, false);
 }
 
@@ -475,7 +475,8 @@ void FleetRun::Impl::powerOn(Host& h) {
   // never runs).
   for (const format::ChannelSpec& ch : h.spec.channels) fleet.channel(ch.name).restartServer();
   // Its next state, from this instant on, takes the body out of the others' worlds.
-  monitor->setPowered(h.name, true, t);
+  const sim::RobotState where = h.simulator->state();  // it starts where its body stopped
+  monitor->setPowered(h.name, true, t, format::Pose2D{where.x, where.y, where.yaw});
   h.back_on = true;
   h.simulator->setPowered(true);
   startHost(h);

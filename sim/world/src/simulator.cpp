@@ -449,7 +449,7 @@ void Simulator::setPowered(bool on) {
     return;
   }
   powered_ = true;
-  eventLocked("power_on");
+  // The runner's event log says `power_on at (x, y)`; the simulator adds no second one.
   flush(lock);
 }
 

@@ -30,7 +30,7 @@ case $case in
     status=$?
     kill $y1 $y2
     expect_status 0 $status "$work/out2"
-    for t in two-laps blocked-goal low-battery power-cycle lossy-wifi crossed-restarts; do
+    for t in two-laps blocked-goal low-battery power-cycle lossy-wifi crossed-restarts planner-restart; do
       d=examples_patrol_tests_$t
       # ${src} may be absolute: the folder name is the test's path made safe.
       a=$(ls -d "$work"/a/*"$d") && b=$(ls -d "$work"/b/*"$d") || fail "no report for $t"

@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -83,9 +84,10 @@ class FleetMonitor {
   void add(const TelemetrySample& sample,
            double received = std::numeric_limits<double>::quiet_NaN());
   /// The launcher switched a robot (or the planner) off or on; `t` in simulated seconds;
-  /// `where`, when known, the pose its body stopped at or starts from (`(4.18, 5.00)`): the
-  /// event reads `power_off at (4.18, 5.00)`.
-  void setPowered(const std::string& robot, bool powered, double t, const std::string& where = {});
+  /// `where`, when known, the pose its body stopped at or starts from: the event reads
+  /// `power_off at (4.18, 5.00)`. Both runners say it so (canopy sim, canopy test).
+  void setPowered(const std::string& robot, bool powered, double t,
+                  std::optional<format::Pose2D> where = std::nullopt);
   /// An event of the launcher's own (a power switch, the stop) for the event log.
   void note(const std::string& robot, double t, std::string text);
 
