@@ -9,6 +9,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "canopy/dds/qos.h"
 #include "canopy/format/channel_names.h"
 #include "canopy_actionPubSubTypes.h"
 #include "wire_values.h"
@@ -98,9 +99,9 @@ struct ChannelObserver::Impl {
 
   fdds::DomainParticipant* participant = nullptr;
   fdds::Subscriber* subscriber = nullptr;
-  fdds::TypeSupport command_type{new canopy_wire::CommandSamplePubSubType()};
-  fdds::TypeSupport status_type{new canopy_wire::StatusSamplePubSubType()};
-  fdds::TypeSupport state_type{new canopy_wire::StateSamplePubSubType()};
+  fdds::TypeSupport command_type = sizedToSamples(new canopy_wire::CommandSamplePubSubType());
+  fdds::TypeSupport status_type = sizedToSamples(new canopy_wire::StatusSamplePubSubType());
+  fdds::TypeSupport state_type = sizedToSamples(new canopy_wire::StateSamplePubSubType());
   std::vector<std::unique_ptr<Reader>> readers;
   std::mutex mutex;
   Callback callback;

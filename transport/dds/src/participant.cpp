@@ -12,6 +12,7 @@
 #include <stdexcept>
 
 #include "canopy/dds/process_participant.h"
+#include "canopy/dds/qos.h"
 #include "canopy_actionPubSubTypes.h"
 #include "participant_impl.h"
 
@@ -156,9 +157,9 @@ DdsParticipant::DdsParticipant(ParticipantOptions options)
                                    "security plugins rejected the certificate or permissions)"
                                  : "Fast DDS refused to create a participant");
   }
-  impl_->command_type = fdds::TypeSupport(new canopy_wire::CommandSamplePubSubType());
-  impl_->status_type = fdds::TypeSupport(new canopy_wire::StatusSamplePubSubType());
-  impl_->state_type = fdds::TypeSupport(new canopy_wire::StateSamplePubSubType());
+  impl_->command_type = sizedToSamples(new canopy_wire::CommandSamplePubSubType());
+  impl_->status_type = sizedToSamples(new canopy_wire::StatusSamplePubSubType());
+  impl_->state_type = sizedToSamples(new canopy_wire::StateSamplePubSubType());
   impl_->command_type.register_type(impl_->participant);
   impl_->status_type.register_type(impl_->participant);
   impl_->state_type.register_type(impl_->participant);

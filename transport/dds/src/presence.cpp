@@ -98,7 +98,7 @@ struct Presence::Impl final : fdds::DataReaderListener {
   std::uint64_t self_instance = 0;
   Handler handler;
   fdds::DomainParticipant* participant = nullptr;
-  fdds::TypeSupport type{new canopy_wire::PresenceSamplePubSubType()};
+  fdds::TypeSupport type = sizedToSamples(new canopy_wire::PresenceSamplePubSubType());
   fdds::Publisher* publisher = nullptr;
   fdds::Subscriber* subscriber = nullptr;
   std::vector<fdds::DataWriter*> writers;  ///< Role topic, host topic.

@@ -1,5 +1,7 @@
 #include "canopy/dds/qos.h"
 
+#include <algorithm>
+
 namespace canopy::dds {
 
 namespace fdds = eprosima::fastdds::dds;
@@ -17,16 +19,19 @@ Qos channelQos(Qos q, std::chrono::milliseconds lease) {
   // of 10 instances stalled a channel at its 11th goal. 0 means unlimited.
   q.resource_limits().max_instances = 0;
   q.resource_limits().max_samples = 0;
+  // Fast DDS reserves 100 samples (and as many payloads and sample objects) per reader up
+  // front; a channel holds a few goals at a time (the server keeps the newest 8).
+  q.resource_limits().allocated_samples = 8;
   q.reliability().kind = fdds::RELIABLE_RELIABILITY_QOS;
   q.durability().kind = fdds::TRANSIENT_LOCAL_DURABILITY_QOS;
   q.history().kind = fdds::KEEP_LAST_HISTORY_QOS;
   q.history().depth = 1;
   q.liveliness().kind = fdds::AUTOMATIC_LIVELINESS_QOS;
   q.liveliness().lease_duration = toDds(lease);
-  // history_memory_policy stays PREALLOCATED_WITH_REALLOC although it gives each sample a buffer
-  // of the type's maximum serialized size (a large calloc per write for our unbounded sequences;
-  // see docs/performance.md): with Fast DDS 2.9's DYNAMIC_RESERVE or DYNAMIC_REUSABLE modes a
-  // keyed writer stopped delivering right after its first unregister_instance.
+  // history_memory_policy stays PREALLOCATED_WITH_REALLOC, whose payloads start at the type's
+  // size and grow (sizedToSamples makes that size small): with Fast DDS 2.9's DYNAMIC_RESERVE or
+  // DYNAMIC_REUSABLE modes a keyed writer stopped delivering right after its first
+  // unregister_instance (docs/performance.md).
   return q;
 }
 
@@ -45,6 +50,11 @@ fdds::DataWriterQos actionWriterQos(std::chrono::milliseconds lease) {
 
 fdds::DataReaderQos actionReaderQos(std::chrono::milliseconds lease) {
   return channelQos(fdds::DATAREADER_QOS_DEFAULT, lease);
+}
+
+fdds::TypeSupport sizedToSamples(fdds::TopicDataType* type) {
+  type->m_typeSize = std::min(type->m_typeSize, kInitialPayloadBytes);
+  return fdds::TypeSupport(type);
 }
 
 }  // namespace canopy::dds

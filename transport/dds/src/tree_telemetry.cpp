@@ -11,6 +11,7 @@
 #include <mutex>
 #include <stdexcept>
 
+#include "canopy/dds/qos.h"
 #include "canopy/format/channel_names.h"
 #include "canopy_treePubSubTypes.h"
 
@@ -51,7 +52,7 @@ class TreeTopic {
 
  private:
   fdds::DomainParticipant* participant_;
-  fdds::TypeSupport type_{new canopy_tree::TreeStatusPubSubType()};
+  fdds::TypeSupport type_ = sizedToSamples(new canopy_tree::TreeStatusPubSubType());
   fdds::Topic* topic_ = nullptr;
   bool owned_ = false;
 };

@@ -6,13 +6,30 @@
 /// raw ping-pong under the very same QoS).
 
 #include <chrono>
+#include <cstdint>
 #include <fastdds/dds/publisher/qos/DataWriterQos.hpp>
 #include <fastdds/dds/subscriber/qos/DataReaderQos.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
 
 namespace canopy::dds {
 
 eprosima::fastdds::dds::DataWriterQos actionWriterQos(std::chrono::milliseconds lease);
 /// A reader's requested lease must be at least the writers' offered one for them to match.
 eprosima::fastdds::dds::DataReaderQos actionReaderQos(std::chrono::milliseconds lease);
+
+/// The bytes a payload of canopy's own types starts with; a larger sample grows its buffer.
+inline constexpr std::uint32_t kInitialPayloadBytes = 512;
+
+/// `type`, whose payloads start at kInitialPayloadBytes instead of the type's maximum serialized
+/// size. fastddsgen bounds our unbounded sequences and strings at 100 elements and 255
+/// characters, so that maximum is 2.7 MB for a command, status or state sample, 53 kB for
+/// presence and 105 kB for tree telemetry; Fast DDS's PREALLOCATED_WITH_REALLOC history gave
+/// every payload (a reader's 100 reserved ones, each write, each unregister_instance) a buffer of
+/// that size, and glibc's calloc cleared it once malloc's mmap threshold had risen past it: most of
+/// a robot's resident memory and a large memset per write. In that mode the size is only the
+/// first allocation (nothing is refused above it; PREALLOCATED_MEMORY_MODE alone checks it), and
+/// every participant that registers the type must give it the same size, so every endpoint of
+/// canopy's types takes it from here.
+eprosima::fastdds::dds::TypeSupport sizedToSamples(eprosima::fastdds::dds::TopicDataType* type);
 
 }  // namespace canopy::dds
