@@ -244,7 +244,7 @@ Presence::Presence(DdsParticipant& participant, const std::string& partition, Pr
   }
   d.sample = toWire(self_);
   for (auto* t : {write_role, host}) {
-    auto* w = d.publisher->create_datawriter(t, actionWriterQos(lease));
+    auto* w = d.publisher->create_datawriter(t, presenceWriterQos(lease));
     if (!w) throw std::runtime_error("presence: Fast DDS refused a writer");
     d.writers.push_back(w);
     if (!w->write(&d.sample)) {

@@ -52,6 +52,15 @@ fdds::DataReaderQos actionReaderQos(std::chrono::milliseconds lease) {
   return channelQos(fdds::DATAREADER_QOS_DEFAULT, lease);
 }
 
+fdds::DataWriterQos presenceWriterQos(std::chrono::milliseconds lease) {
+  fdds::DataWriterQos q = actionWriterQos(lease);
+  q.resource_limits().max_instances = 1;
+  q.resource_limits().max_samples = 1;
+  q.resource_limits().max_samples_per_instance = 1;
+  q.resource_limits().allocated_samples = 1;
+  return q;
+}
+
 fdds::TypeSupport sizedToSamples(fdds::TopicDataType* type) {
   type->m_typeSize = std::min(type->m_typeSize, kInitialPayloadBytes);
   return fdds::TypeSupport(type);

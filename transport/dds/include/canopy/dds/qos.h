@@ -17,6 +17,13 @@ eprosima::fastdds::dds::DataWriterQos actionWriterQos(std::chrono::milliseconds 
 /// A reader's requested lease must be at least the writers' offered one for them to match.
 eprosima::fastdds::dds::DataReaderQos actionReaderQos(std::chrono::milliseconds lease);
 
+/// The writers of presence (one instance each: the agent's host): as the action channels', with
+/// a history of one sample, so that it is full after the first beat and Fast DDS sends every beat
+/// with a heartbeat, which the reader acknowledges at once. With room for more samples a beat
+/// waited for the periodic heartbeat (100 ms) to be acknowledged: a second datagram and more
+/// wake-ups per beat on each side, four beats a second.
+eprosima::fastdds::dds::DataWriterQos presenceWriterQos(std::chrono::milliseconds lease);
+
 /// The bytes a payload of canopy's own types starts with; a larger sample grows its buffer.
 inline constexpr std::uint32_t kInitialPayloadBytes = 512;
 
