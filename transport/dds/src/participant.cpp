@@ -110,10 +110,17 @@ fdds::DomainParticipantQos participantQos(
   // up after 100 taken ones, so the 101st agent on one machine silently discovered nobody.
   qos.wire_protocol().builtin.mutation_tries = 1000;
   auto& discovery = qos.wire_protocol().builtin.discovery_config;
-  // A missed first announcement is otherwise repaired only by the 3 s periodic one.
+  // Ten announcements in the first 200 ms, so that a lost one does not wait for the periodic
+  // announcement; a participant that hears a new one answers it at once (Fast DDS resends its
+  // own announcement to every participant it discovers).
   discovery.initial_announcements.count = 10;
   discovery.initial_announcements.period = eprosima::fastrtps::Duration_t(0, 20'000'000);
-  discovery.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(0, 500'000'000);
+  // The periodic announcement then only renews the participant's lease (Fast DDS's 20 s; an
+  // agent's loss is told within the agent's lease by its presence beats and its writers'
+  // liveliness, not by this) and repairs a discovery whose every initial message was lost. It was
+  // 0.5 s: 4 of an idle agent's datagrams a second and about 6 of its wake-ups
+  // (docs/performance.md).
+  discovery.leaseDuration_announcementperiod = eprosima::fastrtps::Duration_t(2, 0);
   if (!o.discovery_server.empty()) useDiscoveryServer(qos, o.discovery_server);
   if (o.security.enabled()) useSecurity(qos, o.security);
   return qos;
