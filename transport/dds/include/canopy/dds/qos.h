@@ -32,8 +32,8 @@ inline constexpr std::uint32_t kInitialPayloadBytes = 512;
 /// characters, so that maximum is 2.7 MB for a command, status or state sample, 53 kB for
 /// presence and 105 kB for tree telemetry; Fast DDS's PREALLOCATED_WITH_REALLOC history gave
 /// every payload (a reader's 100 reserved ones, each write, each unregister_instance) a buffer of
-/// that size, and glibc's calloc cleared it once malloc's mmap threshold had risen past it: most of
-/// a robot's resident memory and a large memset per write. In that mode the size is only the
+/// that size: most of a shared robot process's resident memory (docs/performance.md, "A hundred
+/// robots on one machine") and a large calloc per write. In that mode the size is only the
 /// first allocation (nothing is refused above it; PREALLOCATED_MEMORY_MODE alone checks it), and
 /// every participant that registers the type must give it the same size, so every endpoint of
 /// canopy's types takes it from here.
