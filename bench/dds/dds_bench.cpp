@@ -108,7 +108,9 @@ canopy_wire::CommandSample rawSample(std::uint64_t seq) {
 class RawLink final : public fdds::DataReaderListener {
  public:
   RawLink(std::uint32_t domain, const std::string& out, const std::string& in, bool echo)
-      : echo_(echo), type_(new canopy_wire::CommandSamplePubSubType()) {
+      // Sized as canopy's endpoints size it, so that the two sides allocate alike.
+      : echo_(echo),
+        type_(canopy::dds::sizedToSamples(new canopy_wire::CommandSamplePubSubType())) {
     auto* factory = fdds::DomainParticipantFactory::get_instance();
     participant_ = factory->create_participant(domain, rawParticipantQos());
     if (!participant_) throw std::runtime_error("raw: no participant");
