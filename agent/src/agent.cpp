@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -45,6 +47,31 @@ using format::NodeStatus;
 
 /// Refusals, bad bundles and bad options end the agent with this status.
 constexpr int kExitRefused = 2;
+
+/// How long deleting a stopped process's DDS entities may take before it exits without them.
+constexpr std::chrono::seconds kTeardownLimit{3};
+
+/// From here on the process exits with `code` within kTeardownLimit, whatever Fast DDS does.
+/// Deleting a writer can deadlock inside Fast DDS 2.9 while remote endpoints come and go: the
+/// writer's timer waits for the event thread, which waits for the discovery mutex, which a
+/// receive thread holds while it waits for the endpoint list that the deletion holds
+/// (eProsima/Fast-DDS#6193 and #6502, both open). A shared process at 100 robots met it at
+/// about one stop in three; before, the launcher SIGKILLed it 5 s after SIGINT. Everything a
+/// stop must leave has been written by then (HostAgent::shutdown).
+void armTeardownWatchdog(int code, const std::string& label) {
+  std::thread([code, label] {
+    pthread_setname_np(pthread_self(), "canopy-teardown");
+    std::this_thread::sleep_for(kTeardownLimit);
+    fmt::print(stderr,
+               "canopy-agent[{}]: Fast DDS did not finish deleting the endpoints within {} s (a "
+               "deadlock of Fast DDS 2.9's, eProsima/Fast-DDS#6193); exiting without them: the "
+               "trees were halted and the logs written\n",
+               label, kTeardownLimit.count());
+    std::fflush(stderr);
+    std::fflush(stdout);
+    std::_Exit(code);
+  }).detach();
+}
 
 /// What the agent runs, read from the bundle before anything touches the network.
 /// The bundle as the process read it once: every host of the process, and every new life of
@@ -584,6 +611,7 @@ void HostAgent::shutdown(bool refused) {
     tree_->halt();
     if (view_) view_->flush();
   }
+  if (log_) log_->flush();  // the halt's transitions, before any DDS entity goes
   if (refused && presence_) presence_->lingerUntilHeard(std::chrono::seconds(2));
 }
 
@@ -797,6 +825,8 @@ int Process::run() {
     }
     // The group's thread has returned: nothing ticks while the trees halt.
     for (auto& host : hosts_) host->shutdown(code == kExitRefused);
+    std::fflush(stdout);
+    armTeardownWatchdog(code, label_);
     hosts_.clear();
     return code;
   } catch (const std::exception& e) {
