@@ -41,6 +41,9 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+import netns  # noqa: E402  (bench/netns.py)
+
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 PATROL = os.path.join(ROOT, "examples", "patrol", "patrol.task")
 
@@ -85,18 +88,6 @@ def read_trace(path):
         else:
             pos += 16
     return host, messages
-
-
-def counters(ns):
-    """UDP datagrams sent and loopback bytes and packets sent, inside namespace `ns`."""
-    snmp = subprocess.run(["ip", "netns", "exec", ns, "cat", "/proc/net/snmp"],
-                          capture_output=True, text=True, check=True).stdout.splitlines()
-    udp = [line.split() for line in snmp if line.startswith("Udp:")]
-    out_datagrams = int(udp[1][udp[0].index("OutDatagrams")])
-    dev = subprocess.run(["ip", "netns", "exec", ns, "cat", "/proc/net/dev"],
-                         capture_output=True, text=True, check=True).stdout.splitlines()
-    lo = [line.split(":", 1)[1].split() for line in dev if line.strip().startswith("lo:")][0]
-    return out_datagrams, int(lo[8]), int(lo[9])
 
 
 def scratch_canopy(build, loss):
@@ -176,30 +167,23 @@ def analyse(report, speed):
 
 
 def run(build, loss, laps, speed, lease, domain):
-    ns = "canopy_loss_%d" % os.getpid()
-    made = subprocess.run(["ip", "netns", "add", ns], capture_output=True, text=True)
-    if made.returncode != 0:
-        print("SKIP: cannot make a network namespace (needs root and iproute2): %s"
-              % made.stderr.strip())
-        sys.exit(77)  # ctest's SKIP_RETURN_CODE
-    folder = scratch_canopy(build, loss)
     report = tempfile.mkdtemp(prefix="canopy-loss-%d-" % loss)
-    try:
-        subprocess.run(["ip", "-n", ns, "link", "set", "lo", "up"], check=True)
-        subprocess.run(["ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", "lo"], check=True)
-        before = counters(ns)
-        load = os.getloadavg()[0]
-        began = time.monotonic()
-        out = subprocess.run(
-            ["ip", "netns", "exec", ns, os.path.join(folder, "canopy"), "sim", PATROL, "--laps",
-             str(laps), "--speed", str(speed), "--lease", lease, "--domain", str(domain),
-             "--duration", "%ds" % (150 * laps), "--report", report],
-            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        wall = time.monotonic() - began
-        after = counters(ns)
-    finally:
-        subprocess.run(["ip", "netns", "del", ns])
-        shutil.rmtree(folder)
+    # 77: ctest's SKIP_RETURN_CODE, where no namespace can be made.
+    with netns.namespace("canopy_loss", skip_code=77) as ns:
+        folder = scratch_canopy(build, loss)
+        try:
+            before = netns.counters(ns)
+            load = os.getloadavg()[0]
+            began = time.monotonic()
+            out = subprocess.run(
+                ["ip", "netns", "exec", ns, os.path.join(folder, "canopy"), "sim", PATROL,
+                 "--laps", str(laps), "--speed", str(speed), "--lease", lease, "--domain",
+                 str(domain), "--duration", "%ds" % (150 * laps), "--report", report],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            wall = time.monotonic() - began
+            after = netns.counters(ns)
+        finally:
+            shutil.rmtree(folder)
     if out.returncode != 0:
         print(out.stdout[-3000:], file=sys.stderr)
         raise SystemExit("canopy sim failed (%d) at %d%% loss; report %s" % (out.returncode, loss,
@@ -207,8 +191,8 @@ def run(build, loss, laps, speed, lease, domain):
     with open(os.path.join(report, "summary.json")) as f:
         s = json.load(f)
     r = analyse(report, speed)
-    datagrams = after[0] - before[0]
-    rtps_bytes = (after[1] - before[1]) - 28 * (after[2] - before[2])
+    datagrams = after["out"] - before["out"]
+    rtps_bytes = (after["bytes"] - before["bytes"]) - 28 * (after["packets"] - before["packets"])
     collisions = sum(1 for c in s["closest_approach"] if c["distance"] < c["min_allowed"])
     r.update({"loss": loss, "laps": min(x["laps"] for x in s["robots"].values()),
               "stop": s["stop_reason"], "sim_s": s["sim_time_s"], "wall_s": round(wall, 1),

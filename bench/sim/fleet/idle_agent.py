@@ -22,6 +22,9 @@ import sys
 import tempfile
 import time
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+import netns  # noqa: E402  (bench/netns.py)
+
 PROGRAM = """fleet {
   planner tpu { tick = 100ms; }
   robot type Worker { tick = 50ms; }
@@ -175,12 +178,7 @@ def main():
     subprocess.run([canopy, "nodes", work_plugin(a.build), "-o", nodes], check=True)
     subprocess.run([canopy, "compile", os.path.join(folder, "idle.task"), "-o", bundle,
                     "--nodes", nodes], check=True)
-    ns = "canopy_idle_%d" % os.getpid()
-    subprocess.run(["ip", "netns", "add", ns], check=True)
-    try:
-        subprocess.run(["ip", "netns", "exec", ns, "ip", "link", "set", "lo", "up"], check=True)
-        subprocess.run(["ip", "netns", "exec", ns, "ip", "route", "add", "224.0.0.0/4", "dev",
-                        "lo"], check=True)
+    with netns.namespace("canopy_idle") as ns:
         cpus, runs = [], []
         for run in range(a.runs):
             load = os.getloadavg()[0]
@@ -195,8 +193,6 @@ def main():
         print("median %.3f %% of a core (stat), %.3f %% (schedstat) over %d runs of %g s%s" % (
             statistics.median(cpus), statistics.median(runs), a.runs, a.seconds,
             " (with the simulator)" if a.sim else ""))
-    finally:
-        subprocess.run(["ip", "netns", "del", ns])
 
 
 if __name__ == "__main__":

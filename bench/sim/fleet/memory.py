@@ -22,6 +22,9 @@ import time
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import fleet_bench  # noqa: E402
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+import netns  # noqa: E402  (bench/netns.py)
+
 
 def rss_kb(pid):
     for line in open("/proc/%d/status" % pid):
@@ -92,12 +95,7 @@ def main():
     p.add_argument("--runs", type=int, default=1)
     p.add_argument("--domain", type=int, default=203)
     a = p.parse_args()
-    ns = "canopy_mem_%d" % os.getpid()
-    subprocess.run(["ip", "netns", "add", ns], check=True)
-    try:
-        subprocess.run(["ip", "netns", "exec", ns, "ip", "link", "set", "lo", "up"], check=True)
-        subprocess.run(["ip", "netns", "exec", ns, "ip", "route", "add", "224.0.0.0/4", "dev",
-                        "lo"], check=True)
+    with netns.namespace("canopy_mem") as ns:
         for run in range(a.runs):
             load = os.getloadavg()[0]
             one = one_run(a, 1, ns, a.domain)
@@ -108,8 +106,6 @@ def main():
                               "per_robot_steady_mb": round(slope_steady, 2),
                               "per_robot_peak_mb": round(slope_peak, 2), "load_before": load,
                               "load_after": os.getloadavg()[0]}), flush=True)
-    finally:
-        subprocess.run(["ip", "netns", "del", ns])
 
 
 if __name__ == "__main__":

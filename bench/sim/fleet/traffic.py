@@ -20,17 +20,8 @@ import sys
 import tempfile
 import time
 
-
-def counters(ns):
-    snmp = subprocess.run(["ip", "netns", "exec", ns, "cat", "/proc/net/snmp"],
-                          stdout=subprocess.PIPE, text=True, check=True).stdout.splitlines()
-    udp = [l.split() for l in snmp if l.startswith("Udp:")]
-    fields = dict(zip(udp[0][1:], (int(x) for x in udp[1][1:])))
-    dev = subprocess.run(["ip", "netns", "exec", ns, "cat", "/proc/net/dev"],
-                         stdout=subprocess.PIPE, text=True, check=True).stdout
-    lo = [l for l in dev.splitlines() if l.strip().startswith("lo:")][0].split(":")[1].split()
-    return {"out": fields["OutDatagrams"], "in": fields["InDatagrams"],
-            "drops": fields.get("RcvbufErrors", 0), "bytes": int(lo[8])}  # lo tx bytes
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
+import netns  # noqa: E402  (bench/netns.py)
 
 
 def main():
@@ -50,14 +41,9 @@ def main():
                             body[len("tree main() {\n"):].rstrip().rstrip("}") + "  }\n}\n")
         program = os.path.join(a.fleet, "idle.task")
         open(program, "w").write(text)
-    ns = "canopy_traffic_%d" % os.getpid()
-    subprocess.run(["ip", "netns", "add", ns], check=True)
-    try:
-        subprocess.run(["ip", "netns", "exec", ns, "ip", "link", "set", "lo", "up"], check=True)
-        subprocess.run(["ip", "netns", "exec", ns, "ip", "route", "add", "224.0.0.0/4", "dev",
-                        "lo"], check=True)
+    with netns.namespace("canopy_traffic") as ns:
         report = tempfile.mkdtemp(prefix="canopy-traffic-")
-        before = counters(ns)
+        before = netns.counters(ns)
         out_path = os.path.join(report, "sim.out")
         out = open(out_path, "w")
         sim = subprocess.Popen(["ip", "netns", "exec", ns, os.path.join(a.build, "cli", "canopy"),
@@ -69,12 +55,12 @@ def main():
         # read a pipe afterwards, and a full one would stop canopy sim).
         while sim.poll() is None and not any(l.startswith("[") for l in open(out_path)):
             time.sleep(0.1)
-        ready = counters(ns)
+        ready = netns.counters(ns)
         ready_s = time.monotonic() - started
         time.sleep(2)
-        steady0 = counters(ns)
+        steady0 = netns.counters(ns)
         time.sleep(a.seconds)
-        steady1 = counters(ns)
+        steady1 = netns.counters(ns)
         sim.send_signal(2)
         sim.wait()
         per = lambda k, x, y, s: (y[k] - x[k]) / robots / s
@@ -89,8 +75,6 @@ def main():
               % (per("out", steady0, steady1, a.seconds),
                  per("bytes", steady0, steady1, a.seconds) / 1e3,
                  steady1["drops"] - steady0["drops"]))
-    finally:
-        subprocess.run(["ip", "netns", "del", ns])
 
 
 if __name__ == "__main__":

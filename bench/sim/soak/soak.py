@@ -40,8 +40,10 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "fleet"))
 sys.path.insert(0, os.path.join(HERE, "..", "..", "faults"))
+sys.path.insert(0, os.path.join(HERE, "..", ".."))
 import fleet_bench  # noqa: E402  (the fleet's program, world and map)
 import loss_patrol  # noqa: E402  (the transition log reader)
+import netns  # noqa: E402  (bench/netns.py)
 
 # The fault mix, per simulated minute of the run (the whole run draws from the seed).
 POWER_CYCLES_PER_ROBOT_HOUR = 2.0
@@ -133,14 +135,9 @@ def run_dds(a, folder, robots, events, last_fault, corners_of):
     canopy_dir = loss_patrol.scratch_canopy(a.build, a.loss)
     with open(os.path.join(folder, "scenario.yaml"), "w") as f:
         f.write("events:\n" + "".join("  - " + flow(e) + "\n" for e in events))
-    ns = "canopy_soak_%d" % os.getpid()
-    if subprocess.run(["ip", "netns", "add", ns]).returncode != 0:
-        raise SystemExit("cannot make a network namespace (needs root)")
     report = os.path.join(folder, "report")
     shutil.rmtree(report, ignore_errors=True)
-    try:
-        subprocess.run(["ip", "-n", ns, "link", "set", "lo", "up"], check=True)
-        subprocess.run(["ip", "-n", ns, "route", "add", "224.0.0.0/4", "dev", "lo"], check=True)
+    with netns.namespace("canopy_soak") as ns:
         load = os.getloadavg()[0]
         began = time.monotonic()
         out = subprocess.run(
@@ -150,8 +147,6 @@ def run_dds(a, folder, robots, events, last_fault, corners_of):
              "%ds" % int(a.minutes * 60), "--lease", "2s", "--domain", "194", "--report", report],
             capture_output=True, text=True)
         wall = time.monotonic() - began
-    finally:
-        subprocess.run(["ip", "netns", "del", ns])
     summary = json.load(open(os.path.join(report, "summary.json")))
     unreadable, twice, goals = check_logs(os.path.join(a.build, "cli", "canopy"), report)
     reached = {}
