@@ -26,6 +26,13 @@ target_link_libraries(canopy_lossy_network_tests PRIVATE
 gtest_discover_tests(canopy_lossy_network_tests PROPERTIES LABELS dds TIMEOUT 120
                      DISCOVERY_TIMEOUT 30)
 
+# Samples far larger than the 512 B payload canopy's types start with (domain 155).
+add_executable(canopy_dds_payload_tests dds_payload_test.cpp)
+target_link_libraries(canopy_dds_payload_tests PRIVATE
+  canopy::dds canopy::engine fastrtps GTest::gtest_main canopy::warnings)
+gtest_discover_tests(canopy_dds_payload_tests PROPERTIES LABELS dds TIMEOUT 60
+                     DISCOVERY_TIMEOUT 30)
+
 add_executable(canopy_channel_protocol_tests in_process_protocol_test.cpp)
 target_link_libraries(canopy_channel_protocol_tests PRIVATE
   canopy::engine canopy::engine_testing canopy::transport GTest::gtest_main canopy::warnings)

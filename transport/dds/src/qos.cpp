@@ -42,8 +42,8 @@ fdds::DataWriterQos actionWriterQos(std::chrono::milliseconds lease) {
   q.liveliness().announcement_period = toDds(lease / 4);
   // A lost sample is repaired when a heartbeat makes the reader ask for it: Fast DDS's 3 s
   // period made a goal on a lossy link wait seconds (docs/protocol.md, "Lossy networks"). The
-  // periodic heartbeat runs only while a sample is unacknowledged, so a healthy link pays
-  // nothing for a shorter one.
+  // periodic heartbeat runs only while a sample is unacknowledged: on a healthy link, once per
+  // sample of a writer whose history is not full (docs/protocol.md, QoS).
   q.reliable_writer_qos().times.heartbeatPeriod = eprosima::fastrtps::Duration_t(0, 100'000'000);
   return q;
 }
