@@ -147,7 +147,17 @@ void LiveState::addRobot(const sim::RobotState& state) {
   std::lock_guard lock(mutex_);
   time_ns_ = std::max(time_ns_, state.sim_time_ns);
   std::uint32_t& seen = robot_events_[state.robot];
-  if (state.event_seq != seen && !state.last_event.empty()) {
+  // Every event since the last sample heard, from the ones the sample carries: a lost sample
+  // hides none (an agent started afresh counts from 0 again).
+  const std::uint32_t from = state.event_seq >= seen ? seen : 0;
+  const std::size_t fresh = state.event_seq - from;
+  if (!state.recent_events.empty()) {
+    const std::size_t n = std::min(fresh, state.recent_events.size());
+    for (auto e = state.recent_events.end() - static_cast<long>(n); e != state.recent_events.end();
+         ++e) {
+      event(static_cast<double>(e->sim_time_ns) / 1e9, state.robot, e->text);
+    }
+  } else if (fresh > 0 && !state.last_event.empty()) {
     event(static_cast<double>(state.sim_time_ns) / 1e9, state.robot, state.last_event);
   }
   seen = state.event_seq;

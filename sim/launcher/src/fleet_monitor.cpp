@@ -82,12 +82,26 @@ void FleetMonitor::add(const TelemetrySample& s, double received) {
     if (r.seen && s.distance + 1e-9 < r.last.distance) r.distance_before = r.distance;
     ++r.lives;
   }
-  if (!new_life && s.event_seq != r.last.event_seq && !s.last_event.empty()) {
-    events_.push_back({t, s.robot, s.last_event});
+  // The events since the last sample heard: every one of them when the sample carries them
+  // (RobotState::recent_events), so that a sample lost, or a new life met a discovery late,
+  // hides none; else the last. An agent started afresh counts its events from 0 again, as its
+  // odometer; a robot switched on again in process carries on counting both.
+  const bool counts_afresh = new_life && (s.distance + 1e-9 < r.last.distance ||
+                                          s.event_seq < r.last.event_seq);
+  const std::uint32_t seen_seq = r.seen && !counts_afresh ? r.last.event_seq : 0;
+  const std::size_t fresh = s.event_seq > seen_seq ? s.event_seq - seen_seq : 0;
+  std::vector<std::pair<std::int64_t, std::string>> arrived;
+  if (!s.recent_events.empty()) {
+    const std::size_t n = std::min(fresh, s.recent_events.size());
+    arrived.assign(s.recent_events.end() - static_cast<long>(n), s.recent_events.end());
+  } else if (fresh > 0 && !s.last_event.empty()) {
+    arrived.emplace_back(s.sim_time_ns, s.last_event);
+  }
+  for (const auto& [at_ns, text] : arrived) {
+    const double at = seconds(at_ns);
+    events_.push_back({at, s.robot, text});
     double x = 0, y = 0;
-    if (parseGoalReached(s.last_event, x, y)) addVisit(r, t, x, y);
-  } else if (new_life && s.event_seq > 0 && !s.last_event.empty()) {
-    events_.push_back({t, s.robot, s.last_event});
+    if (parseGoalReached(text, x, y)) addVisit(r, at, x, y);
   }
   const bool keep =
       r.trajectory.empty() || new_life ||

@@ -22,6 +22,8 @@ TelemetrySample toSample(const sim::RobotState& s) {
   t.distance = s.distance;
   t.event_seq = s.event_seq;
   t.last_event = s.last_event;
+  for (const sim::RecentEvent& e : s.recent_events)
+    t.recent_events.emplace_back(e.sim_time_ns, e.text);
   return t;
 }
 

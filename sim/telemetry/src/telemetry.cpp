@@ -168,6 +168,10 @@ canopy_sim::SimState toWire(const RobotState& s) {
   w.goals_reached(s.goals_reached);
   w.event_seq(s.event_seq);
   w.last_event(s.last_event);
+  for (const RecentEvent& e : s.recent_events) {
+    w.recent_event_ns().push_back(e.sim_time_ns);
+    w.recent_events().push_back(e.text);
+  }
   return w;
 }
 
@@ -201,6 +205,10 @@ RobotState fromWire(const canopy_sim::SimState& w) {
   s.goals_reached = w.goals_reached();
   s.event_seq = w.event_seq();
   s.last_event = w.last_event();
+  const std::size_t n = std::min(w.recent_events().size(), w.recent_event_ns().size());
+  for (std::size_t i = 0; i < n; ++i) {
+    s.recent_events.push_back({w.recent_event_ns()[i], w.recent_events()[i]});
+  }
   return s;
 }
 

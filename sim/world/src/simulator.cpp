@@ -366,12 +366,15 @@ RobotState Simulator::stateLocked() const {
   s.goals_reached = goals_reached_;
   s.event_seq = event_seq_;
   s.last_event = last_event_;
+  s.recent_events = recent_events_;
   return s;
 }
 
 void Simulator::eventLocked(std::string text) {
   ++event_seq_;
   last_event_ = std::move(text);
+  if (recent_events_.size() == kRecentEvents) recent_events_.erase(recent_events_.begin());
+  recent_events_.push_back({nowLocked().count(), last_event_});
   outbox_.push_back(stateLocked());
 }
 

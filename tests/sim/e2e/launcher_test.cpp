@@ -159,6 +159,37 @@ TEST(FleetMonitor, ARestartedAgentIsANewLifeAndItsDistanceAddsUp) {
   EXPECT_TRUE(visitsInOrder(r.visits, 4));
 }
 
+// A new life that the launcher meets a discovery late, after it has planned and reached a
+// goal: the sample it first hears carries the robot's last events (RobotState::recent_events),
+// and the visit counts, at the time it happened. So does an event in a sample that was lost.
+TEST(FleetMonitor, EventsASampleCarriesAreSeenWhenItsEarlierSamplesWereNot) {
+  FleetMonitor m({"r3"}, kSquare);
+  m.add(sample("r3", 1.0, 4, 4, 1, "goal_reached (4.00, 4.00)", 5.0));
+  m.setPowered("r3", false, 2.0);
+  m.setPowered("r3", true, 5.0);
+  TelemetrySample first = sample("r3", 9.0, 0, 4, 3, "planned (0.00, 0.00)", 3.0);
+  first.recent_events = {{5'100'000'000, "planned (0.00, 4.00)"},
+                         {8'700'000'000, "goal_reached (0.00, 4.00)"},
+                         {9'000'000'000, "planned (0.00, 0.00)"}};
+  m.add(first);
+  // Event 4 was in a sample that never arrived; 5 comes with it.
+  TelemetrySample later = sample("r3", 14.0, 0, 0, 5, "planned (4.00, 0.00)", 7.0);
+  later.recent_events = {{9'000'000'000, "planned (0.00, 0.00)"},
+                         {13'900'000'000, "goal_reached (0.00, 0.00)"},
+                         {14'000'000'000, "planned (4.00, 0.00)"}};
+  m.add(later);
+  const RobotRecord r = m.snapshot()[0];
+  EXPECT_EQ(r.lives, 2);
+  ASSERT_EQ(r.visits.size(), 3u);
+  EXPECT_EQ(r.visits[1].goal, 3);
+  EXPECT_DOUBLE_EQ(r.visits[1].t, 8.7);
+  EXPECT_EQ(r.visits[2].goal, 0);
+  EXPECT_DOUBLE_EQ(r.visits[2].t, 13.9);
+  EXPECT_TRUE(visitsInOrder(r.visits, 4));
+  // Each event once: 1 before the cut, the cut's two, 3 of the new life's first sample, 2 after.
+  EXPECT_EQ(m.events().size(), 8u);
+}
+
 TEST(RunReport, GoalsOutOfOrderAreNotInOrder) {
   std::vector<GoalVisit> v = {{0, 1}, {1, 2}, {2, 0}};
   EXPECT_FALSE(visitsInOrder(v, 4));

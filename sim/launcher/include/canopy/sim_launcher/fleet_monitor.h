@@ -12,6 +12,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "canopy/format/value.h"
@@ -32,6 +33,8 @@ struct TelemetrySample {
   double distance = 0;
   std::uint32_t event_seq = 0;
   std::string last_event;
+  /// The robot's last few events, oldest first (sim::RobotState::recent_events): time, text.
+  std::vector<std::pair<std::int64_t, std::string>> recent_events;
 };
 
 struct TrajectoryPoint {

@@ -182,6 +182,7 @@ class Simulator {
   std::uint32_t event_seq_ = 0;
   std::uint32_t plans_ = 0;
   std::string last_event_;
+  std::vector<RecentEvent> recent_events_;  ///< The last kRecentEvents, oldest first.
   std::optional<Pose> goal_;
   bool planning_ = false;
   bool powered_ = true;
