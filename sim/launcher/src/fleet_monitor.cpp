@@ -86,8 +86,8 @@ void FleetMonitor::add(const TelemetrySample& s, double received) {
   // (RobotState::recent_events), so that a sample lost, or a new life met a discovery late,
   // hides none; else the last. An agent started afresh counts its events from 0 again, as its
   // odometer; a robot switched on again in process carries on counting both.
-  const bool counts_afresh = new_life && (s.distance + 1e-9 < r.last.distance ||
-                                          s.event_seq < r.last.event_seq);
+  const bool counts_afresh =
+      new_life && (s.distance + 1e-9 < r.last.distance || s.event_seq < r.last.event_seq);
   const std::uint32_t seen_seq = r.seen && !counts_afresh ? r.last.event_seq : 0;
   const std::size_t fresh = s.event_seq > seen_seq ? s.event_seq - seen_seq : 0;
   std::vector<std::pair<std::int64_t, std::string>> arrived;
