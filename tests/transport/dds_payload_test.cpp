@@ -4,7 +4,6 @@
 // intraprocess delivery off, so that every sample goes through the transport and both sides'
 // payload pools.
 
-#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <gtest/gtest.h>
 
 #include <chrono>
@@ -14,6 +13,7 @@
 
 #include "canopy/dds/participant.h"
 #include "canopy/engine/clock.h"
+#include "through_the_transport.h"
 
 namespace canopy::dds {
 namespace {
@@ -29,13 +29,7 @@ using format::Value;
 constexpr const char* kChannel = "/robot1/inspect";
 
 ParticipantOptions throughTheTransport(const char* name) {
-  static const bool kIntraprocessOff = [] {
-    eprosima::fastrtps::LibrarySettingsAttributes settings;
-    settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
-    return true;
-  }();
-  (void)kIntraprocessOff;
+  testing::deliverThroughTheTransport();
   ParticipantOptions o;
   o.domain_id = 155;
   o.name = name;

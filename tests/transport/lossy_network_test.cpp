@@ -4,7 +4,6 @@
 // must still reach the server exactly once and succeed at the client; the goal latencies are
 // printed, for docs/performance.md.
 
-#include <fastrtps/xmlparser/XMLProfileManager.h>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
@@ -21,6 +20,7 @@
 #include "canopy/engine/testing/scripted_nodes.h"
 #include "canopy/engine/tree.h"
 #include "canopy/format/tree_spec.h"
+#include "through_the_transport.h"
 
 namespace canopy::dds {
 namespace {
@@ -36,15 +36,7 @@ constexpr const char* kChannel = "/robot1/navigate";
 constexpr int kGoals = 20;
 
 ParticipantOptions lossy(std::uint32_t domain, std::uint8_t loss, const char* name) {
-  // Both participants are in this process: without this, Fast DDS hands user data from one to
-  // the other in memory, past the transport and its drops (agents are one process each).
-  static const bool kThroughTheTransport = [] {
-    eprosima::fastrtps::LibrarySettingsAttributes settings;
-    settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
-    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
-    return true;
-  }();
-  (void)kThroughTheTransport;
+  testing::deliverThroughTheTransport();  // both participants are in this process
   ParticipantOptions o;
   o.domain_id = domain;
   o.name = name;
