@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -305,7 +306,11 @@ TEST_F(Agents, ARestartedPlannerResyncsInsteadOfRestartingWork) {
   // r1 finishes the goal it had: the new planner adopted it rather than sending a new one.
   ASSERT_TRUE(r1->waitForLine("work done r1", kStart)) << r1->errText();
   EXPECT_EQ(r1->count("work halted r1"), 0) << r1->errText();
-  EXPECT_EQ(r1->count("work start r1"), 1);
+  // Started once before it was done (counted by order, not at this moment: on a busy machine
+  // the new planner's next job may already have started by now).
+  const std::vector<std::string>& out = r1->outLines();
+  const auto done = std::find(out.begin(), out.end(), "work done r1");
+  EXPECT_EQ(std::count(out.begin(), done, "work start r1"), 1);
   // ...and then it gets its next job from the new planner.
   EXPECT_TRUE(r1->waitForCount("work start r1", 2, kStart)) << r1->errText();
   EXPECT_TRUE(r1->waitForCount("work done r1", 2, kStart)) << r1->errText();
